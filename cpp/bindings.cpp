@@ -1,0 +1,292 @@
+// pybind11 bindings: the private module evohum._core. Only conversion lives here:
+// numpy in, numpy out, whole batches simulated with the GIL released.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <mutex>
+
+#include "decoder.hpp"
+#include "episode.hpp"
+#include "model.hpp"
+#include "ode_errors.hpp"
+
+namespace py = pybind11;
+using namespace evohum;
+
+namespace {
+
+using IntArray = py::array_t<int64_t, py::array::c_style | py::array::forcecast>;
+using FloatArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// ODE keeps process-wide state (the QuickStep random seed); one episode at a time.
+std::mutex& ode_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+template <typename T>
+py::array_t<T> to_numpy(const std::vector<T>& v, std::vector<py::ssize_t> shape) {
+  py::array_t<T> a(shape);
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+Eigen::Isometry3d pose_from(const FloatArray& pose) {
+  if (pose.ndim() != 1 || pose.shape(0) != 7)
+    throw std::invalid_argument("pose.shape should be (7,), got ndim " + std::to_string(pose.ndim()));
+  const double* p = pose.data();
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() << p[0], p[1], p[2];
+  Eigen::Quaterniond q(p[3], p[4], p[5], p[6]);
+  if (!(q.norm() > 0)) throw std::invalid_argument("pose quaternion must be non-zero");
+  t.linear() = q.normalized().toRotationMatrix();
+  return t;
+}
+
+void pose_to(const Eigen::Isometry3d& t, double* out) {
+  const Eigen::Quaterniond q(t.linear());
+  out[0] = t.translation().x(); out[1] = t.translation().y(); out[2] = t.translation().z();
+  out[3] = q.w(); out[4] = q.x(); out[5] = q.y(); out[6] = q.z();
+}
+
+py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator& sim, size_t n_points) {
+  const auto E = static_cast<py::ssize_t>(results.size());
+  const auto P = static_cast<py::ssize_t>(n_points);
+  const auto B = static_cast<py::ssize_t>(sim.model().links().size());
+  const auto D = static_cast<py::ssize_t>(sim.model().n_dof());
+  const auto G = static_cast<py::ssize_t>(sim.n_geoms());
+  py::array_t<int64_t> steps(E), fall_step(E);
+  py::array_t<double> elapsed(E), tilt(E);
+  py::array_t<bool> fell(E), unstable(E);
+  py::array_t<double> final_points({E, P, py::ssize_t(3)}), min_z({E, P}), max_z({E, P});
+  py::array_t<double> final_links({E, B, py::ssize_t(7)}), final_q({E, D});
+  py::array_t<bool> contact({E, G});
+  py::list reasons, recordings;
+  for (py::ssize_t e = 0; e < E; ++e) {
+    const auto& r = results[static_cast<size_t>(e)];
+    steps.mutable_at(e) = r.steps;
+    fall_step.mutable_at(e) = r.fall_step;
+    elapsed.mutable_at(e) = r.elapsed;
+    tilt.mutable_at(e) = r.max_torso_tilt;
+    fell.mutable_at(e) = r.fell;
+    unstable.mutable_at(e) = r.unstable;
+    std::copy(r.final_points.begin(), r.final_points.end(), final_points.mutable_data(e));
+    std::copy(r.min_point_z.begin(), r.min_point_z.end(), min_z.mutable_data(e));
+    std::copy(r.max_point_z.begin(), r.max_point_z.end(), max_z.mutable_data(e));
+    std::copy(r.final_links.begin(), r.final_links.end(), final_links.mutable_data(e));
+    std::copy(r.final_q.begin(), r.final_q.end(), final_q.mutable_data(e));
+    for (py::ssize_t g = 0; g < G; ++g) contact.mutable_at(e, g) = r.final_ground_contact[static_cast<size_t>(g)] != 0;
+    reasons.append(r.unstable_reason);
+    if (r.recording.frames > 0) {
+      const auto F = static_cast<py::ssize_t>(r.recording.frames);
+      py::dict rec;
+      rec["time"] = to_numpy(r.recording.time, {F});
+      rec["q"] = to_numpy(r.recording.q, {F, D});
+      rec["points"] = to_numpy(r.recording.points, {F, P, py::ssize_t(3)});
+      rec["links"] = to_numpy(r.recording.links, {F, B, py::ssize_t(7)});
+      recordings.append(rec);
+    } else {
+      recordings.append(py::none());
+    }
+  }
+  py::dict out;
+  out["steps"] = steps; out["elapsed"] = elapsed; out["fell"] = fell; out["fall_step"] = fall_step;
+  out["unstable"] = unstable; out["unstable_reason"] = reasons; out["max_torso_tilt"] = tilt;
+  out["final_points"] = final_points; out["min_point_z"] = min_z; out["max_point_z"] = max_z;
+  out["final_links"] = final_links; out["final_q"] = final_q; out["final_ground_contact"] = contact;
+  out["recordings"] = recordings;
+  return out;
+}
+
+std::vector<JointGroup> groups_from(const std::vector<std::tuple<std::vector<int>, std::vector<double>, std::vector<double>>>& spec) {
+  std::vector<JointGroup> groups;
+  for (const auto& [joints, signs, offsets] : spec) groups.push_back({joints, signs, offsets});
+  return groups;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "evohum's C++ physics core (ODE). Private: use the evohum package.";
+  ensure_ode_initialised();
+
+  py::register_exception<ModelError>(m, "ModelError", PyExc_ValueError);
+  py::register_exception<OdeError>(m, "OdeError", PyExc_RuntimeError);
+
+  m.def("ode_version", &ode_version);
+  m.def("ode_configuration", &ode_configuration);
+  m.def("_trigger_ode_debug_error", &trigger_ode_debug_error,
+        "Raise an error through ODE's own debug handler (tests the handler).");
+
+  m.def(
+      "decode_chromosome",
+      [](IntArray times, IntArray types, int64_t n_slots, int64_t steps_per_slot, double dt, double speed,
+         double q0, double lower, double upper) {
+        if (times.ndim() != 1 || types.ndim() != 1)
+          throw std::invalid_argument("times and types must be 1-D arrays");
+        DecodeParams p{n_slots, steps_per_slot, dt, speed, q0, lower, upper};
+        validate_chromosome(times.data(), types.data(), times.shape(0), types.shape(0), p);
+        auto q = decode_chromosome(times.data(), types.data(), times.shape(0), p);
+        return to_numpy(q, {static_cast<py::ssize_t>(q.size())});
+      },
+      py::arg("times"), py::arg("types"), py::arg("n_slots"), py::arg("steps_per_slot"), py::arg("dt"),
+      py::arg("speed"), py::arg("q0"), py::arg("lower"), py::arg("upper"));
+
+  py::class_<RobotModel>(m, "RobotModel")
+      .def_static("from_urdf_file", &RobotModel::from_urdf_file, py::arg("path"),
+                  py::arg("joint_order") = std::vector<std::string>{})
+      .def_static("from_urdf_string", &RobotModel::from_urdf_string, py::arg("xml"),
+                  py::arg("joint_order") = std::vector<std::string>{}, py::arg("source_name") = "<string>")
+      .def_property_readonly("n_dof", &RobotModel::n_dof)
+      .def_property_readonly("total_mass", &RobotModel::total_mass)
+      .def_property_readonly("link_names", [](const RobotModel& mdl) {
+        std::vector<std::string> names;
+        for (const auto& l : mdl.links()) names.push_back(l.name);
+        return names;
+      })
+      .def_property_readonly("link_masses", [](const RobotModel& mdl) {
+        std::vector<double> v;
+        for (const auto& l : mdl.links()) v.push_back(l.mass);
+        return to_numpy(v, {static_cast<py::ssize_t>(v.size())});
+      })
+      .def_property_readonly("link_parents", [](const RobotModel& mdl) {
+        std::vector<int64_t> v;
+        for (const auto& l : mdl.links())
+          v.push_back(l.parent_joint < 0 ? -1 : mdl.joints()[static_cast<size_t>(l.parent_joint)].parent);
+        return to_numpy(v, {static_cast<py::ssize_t>(v.size())});
+      })
+      .def_property_readonly("joint_names", [](const RobotModel& mdl) {
+        std::vector<std::string> names;
+        for (int i = 0; i < mdl.n_dof(); ++i) names.push_back(mdl.joints()[static_cast<size_t>(i)].name);
+        return names;
+      })
+      .def_property_readonly("joint_limits", [](const RobotModel& mdl) {
+        // n_dof x 4: lower (rad), upper (rad), effort (N m), velocity (rad/s)
+        std::vector<double> v;
+        for (int i = 0; i < mdl.n_dof(); ++i) {
+          const auto& j = mdl.joints()[static_cast<size_t>(i)];
+          v.insert(v.end(), {j.lower, j.upper, j.effort, j.velocity});
+        }
+        return to_numpy(v, {static_cast<py::ssize_t>(mdl.n_dof()), py::ssize_t(4)});
+      })
+      .def_property_readonly("joint_child_links", [](const RobotModel& mdl) {
+        std::vector<int64_t> v;
+        for (int i = 0; i < mdl.n_dof(); ++i) v.push_back(mdl.joints()[static_cast<size_t>(i)].child);
+        return to_numpy(v, {static_cast<py::ssize_t>(v.size())});
+      })
+      .def("boxes", [](const RobotModel& mdl) {
+        // [(link index, collision name, size (3,), pose in link frame (7,))]
+        py::list out;
+        for (size_t l = 0; l < mdl.links().size(); ++l)
+          for (const auto& b : mdl.links()[l].boxes) {
+            std::vector<double> size{b.size.x(), b.size.y(), b.size.z()}, pose(7);
+            pose_to(b.origin, pose.data());
+            out.append(py::make_tuple(l, b.name, to_numpy(size, {3}), to_numpy(pose, {7})));
+          }
+        return out;
+      })
+      .def("forward_kinematics", [](const RobotModel& mdl, FloatArray root_pose, FloatArray q) {
+        if (q.ndim() != 1 || q.shape(0) != mdl.n_dof())
+          throw std::invalid_argument("q.shape should be (" + std::to_string(mdl.n_dof()) + ",)");
+        const auto frames = mdl.forward_kinematics(pose_from(root_pose), std::vector<double>(q.data(), q.data() + q.shape(0)));
+        py::array_t<double> out({static_cast<py::ssize_t>(frames.size()), py::ssize_t(7)});
+        for (size_t i = 0; i < frames.size(); ++i) pose_to(frames[i], out.mutable_data(static_cast<py::ssize_t>(i)));
+        return out;
+      }, py::arg("root_pose"), py::arg("q"));
+
+  py::class_<PhysicsParams>(m, "PhysicsParams")
+      .def(py::init<>())
+      .def_readwrite("dt", &PhysicsParams::dt)
+      .def_readwrite("iterations", &PhysicsParams::iterations)
+      .def_readwrite("gravity", &PhysicsParams::gravity)
+      .def_readwrite("mu", &PhysicsParams::mu)
+      .def_readwrite("contact_erp", &PhysicsParams::contact_erp)
+      .def_readwrite("contact_cfm", &PhysicsParams::contact_cfm)
+      .def_readwrite("world_erp", &PhysicsParams::world_erp)
+      .def_readwrite("world_cfm", &PhysicsParams::world_cfm)
+      .def_readwrite("max_contacts", &PhysicsParams::max_contacts)
+      .def_readwrite("self_collision_min_hops", &PhysicsParams::self_collision_min_hops);
+
+  py::class_<EpisodeSettings>(m, "EpisodeSettings")
+      .def(py::init<>())
+      .def("add_point", [](EpisodeSettings& s, const std::string& name, int link, std::vector<double> offset) {
+        if (offset.size() != 3) throw std::invalid_argument("offset.size should be 3");
+        s.points.push_back({name, link, Eigen::Vector3d(offset[0], offset[1], offset[2])});
+      })
+      .def_property("fall_geoms",
+                    [](const EpisodeSettings& s) { return std::vector<bool>(s.fall_geoms.begin(), s.fall_geoms.end()); },
+                    [](EpisodeSettings& s, const std::vector<bool>& v) { s.fall_geoms.assign(v.begin(), v.end()); })
+      .def_readwrite("max_torso_tilt", &EpisodeSettings::max_torso_tilt)
+      .def_readwrite("stop_at_fall", &EpisodeSettings::stop_at_fall)
+      .def_readwrite("record_every", &EpisodeSettings::record_every)
+      .def_readwrite("max_speed", &EpisodeSettings::max_speed)
+      .def_readwrite("max_angular_speed", &EpisodeSettings::max_angular_speed);
+
+  py::class_<Simulator>(m, "Simulator")
+      .def(py::init<RobotModel, PhysicsParams, std::vector<double>, std::vector<double>, std::vector<double>, double,
+                    unsigned long>(),
+           py::arg("model"), py::arg("physics"), py::arg("kp"), py::arg("kd"), py::arg("standby"),
+           py::arg("settle_time"), py::arg("seed"), py::call_guard<py::gil_scoped_release>())
+      .def_property_readonly("geom_names", &Simulator::geom_names)
+      .def_property_readonly("n_geoms", &Simulator::n_geoms)
+      .def("initial_link_poses", [](const Simulator& sim) {
+        const auto& st = sim.initial_state();
+        const auto& links = sim.model().links();
+        py::array_t<double> out({static_cast<py::ssize_t>(st.size()), py::ssize_t(7)});
+        for (size_t i = 0; i < st.size(); ++i) {
+          Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+          t.linear() = Eigen::Quaterniond(st[i][3], st[i][4], st[i][5], st[i][6]).normalized().toRotationMatrix();
+          t.translation() = Eigen::Vector3d(st[i][0], st[i][1], st[i][2]) - t.linear() * links[i].com;
+          pose_to(t, out.mutable_data(static_cast<py::ssize_t>(i)));
+        }
+        return out;
+      })
+      .def("run_references", [](const Simulator& sim, FloatArray refs, const EpisodeSettings& settings) {
+        const int D = sim.model().n_dof();
+        if (refs.ndim() != 3 || refs.shape(2) != D)
+          throw std::invalid_argument("refs.shape should be (episodes, steps, " + std::to_string(D) + ")");
+        sim.validate_settings(settings);
+        std::vector<EpisodeResult> results(static_cast<size_t>(refs.shape(0)));
+        {
+          py::gil_scoped_release release;
+          std::lock_guard<std::mutex> lock(ode_mutex());
+          for (py::ssize_t e = 0; e < refs.shape(0); ++e)
+            results[static_cast<size_t>(e)] = sim.run_reference(refs.data(e), refs.shape(1), settings);
+        }
+        return pack_results(results, sim, settings.points.size());
+      }, py::arg("refs"), py::arg("settings"))
+      .def("reference_from_genome", [](const Simulator& sim, IntArray genome,
+                                       const std::vector<std::tuple<std::vector<int>, std::vector<double>, std::vector<double>>>& groups,
+                                       int64_t n_slots, int64_t steps_per_slot, double speed) {
+        const auto gs = groups_from(groups);
+        sim.validate_groups(gs);
+        if (genome.ndim() != 3 || genome.shape(0) != static_cast<py::ssize_t>(gs.size()) || genome.shape(2) != 2)
+          throw std::invalid_argument("genome.shape should be (" + std::to_string(gs.size()) + ", L, 2)");
+        std::vector<double> refs;
+        const int64_t n = sim.genome_to_reference(genome.data(), genome.shape(1), gs, n_slots, steps_per_slot, speed, refs);
+        return to_numpy(refs, {static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(sim.model().n_dof())});
+      }, py::arg("genome"), py::arg("groups"), py::arg("n_slots"), py::arg("steps_per_slot"), py::arg("speed"))
+      .def("run_genomes", [](const Simulator& sim, IntArray genomes,
+                             const std::vector<std::tuple<std::vector<int>, std::vector<double>, std::vector<double>>>& groups,
+                             int64_t n_slots, int64_t steps_per_slot, double speed, const EpisodeSettings& settings) {
+        const auto gs = groups_from(groups);
+        sim.validate_groups(gs);
+        sim.validate_settings(settings);
+        if (genomes.ndim() != 4 || genomes.shape(1) != static_cast<py::ssize_t>(gs.size()) || genomes.shape(3) != 2)
+          throw std::invalid_argument("genomes.shape should be (episodes, " + std::to_string(gs.size()) + ", L, 2)");
+        const py::ssize_t E = genomes.shape(0), L = genomes.shape(2);
+        std::vector<EpisodeResult> results(static_cast<size_t>(E));
+        {
+          py::gil_scoped_release release;
+          std::lock_guard<std::mutex> lock(ode_mutex());
+          std::vector<double> refs;
+          for (py::ssize_t e = 0; e < E; ++e) {
+            const int64_t n = sim.genome_to_reference(genomes.data(e), L, gs, n_slots, steps_per_slot, speed, refs);
+            results[static_cast<size_t>(e)] = sim.run_reference(refs.data(), n, settings);
+          }
+        }
+        return pack_results(results, sim, settings.points.size());
+      }, py::arg("genomes"), py::arg("groups"), py::arg("n_slots"), py::arg("steps_per_slot"), py::arg("speed"),
+         py::arg("settings"));
+}

@@ -1,0 +1,239 @@
+#include "episode.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "ode_errors.hpp"
+
+namespace evohum {
+
+Simulator::Simulator(RobotModel model, PhysicsParams physics, std::vector<double> kp,
+                     std::vector<double> kd, std::vector<double> standby, double settle_time,
+                     unsigned long seed)
+    : model_(std::move(model)), physics_(physics), kp_(std::move(kp)), kd_(std::move(kd)),
+      standby_(std::move(standby)), seed_(seed) {
+  ensure_ode_initialised();
+  const size_t n_dof = static_cast<size_t>(model_.n_dof());
+  auto check = [&](const std::vector<double>& v, const char* name, bool positive) {
+    if (v.size() != n_dof)
+      throw std::invalid_argument(std::string(name) + ".size should be " + std::to_string(n_dof) +
+                                  ", got " + std::to_string(v.size()));
+    for (double x : v)
+      if (!std::isfinite(x) || (positive && x < 0))
+        throw std::invalid_argument(std::string(name) + " must be finite" + (positive ? " and >= 0" : ""));
+  };
+  check(kp_, "kp", true);
+  check(kd_, "kd", true);
+  check(standby_, "standby", false);
+  if (!(physics_.dt > 0 && std::isfinite(physics_.dt))) throw std::invalid_argument("dt must be > 0");
+  if (physics_.iterations < 1) throw std::invalid_argument("iterations must be >= 1");
+  if (!(settle_time >= 0)) throw std::invalid_argument("settle_time must be >= 0");
+  for (size_t i = 0; i < n_dof; ++i) {
+    const auto& j = model_.joints()[i];
+    if (standby_[i] < j.lower || standby_[i] > j.upper)
+      throw std::invalid_argument("standby angle of '" + j.name + "' (" + std::to_string(standby_[i]) +
+                                  " rad) is outside its range");
+  }
+
+  // Standby pose with the lowest box corner 1 mm above the floor.
+  const auto frames = model_.forward_kinematics(Eigen::Isometry3d::Identity(), standby_);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < frames.size(); ++i)
+    for (const auto& box : model_.links()[i].boxes)
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d corner(((c & 1) ? 0.5 : -0.5) * box.size.x(), ((c & 2) ? 0.5 : -0.5) * box.size.y(),
+                                     ((c & 4) ? 0.5 : -0.5) * box.size.z());
+        lowest = std::min(lowest, (frames[i] * box.origin * corner).z());
+        ++n_geoms_;
+      }
+  n_geoms_ /= 8;
+  Eigen::Isometry3d root = Eigen::Isometry3d::Identity();
+  if (std::isfinite(lowest)) root.translation().z() = 0.001 - lowest;
+
+  World world(model_, physics_, kp_, kd_);
+  world.set_kinematic_pose(root, standby_);
+  dRandSetSeed(seed_);
+  const int64_t settle_steps = static_cast<int64_t>(std::llround(settle_time / physics_.dt));
+  for (int64_t i = 0; i < settle_steps; ++i) world.step(standby_.data());
+  if (!world.state_is_sane(50.0, 500.0))
+    throw std::runtime_error("the robot became unstable while settling in its standby pose");
+  initial_state_ = world.body_states();
+}
+
+std::vector<std::string> Simulator::geom_names() const {
+  std::vector<std::string> names;
+  for (const auto& link : model_.links())
+    for (const auto& box : link.boxes) names.push_back(link.name + "/" + box.name);
+  return names;
+}
+
+void Simulator::validate_groups(const std::vector<JointGroup>& groups) const {
+  for (size_t g = 0; g < groups.size(); ++g) {
+    const auto& group = groups[g];
+    if (group.joints.empty()) throw std::invalid_argument("joint group " + std::to_string(g) + " is empty");
+    if (group.signs.size() != group.joints.size() || group.offsets.size() != group.joints.size())
+      throw std::invalid_argument("joint group " + std::to_string(g) + ": signs and offsets need one value per joint");
+    for (int j : group.joints)
+      if (j < 0 || j >= model_.n_dof())
+        throw std::invalid_argument("joint group " + std::to_string(g) + ": joint index " + std::to_string(j) +
+                                    " is outside [0, " + std::to_string(model_.n_dof()) + ")");
+  }
+}
+
+void Simulator::validate_settings(const EpisodeSettings& s) const {
+  for (const auto& p : s.points)
+    if (p.link < 0 || p.link >= static_cast<int>(model_.links().size()) || !p.offset.allFinite())
+      throw std::invalid_argument("reference point '" + p.name + "' has a bad link index or offset");
+  if (!s.fall_geoms.empty() && static_cast<int>(s.fall_geoms.size()) != n_geoms_)
+    throw std::invalid_argument("fall_geoms.size should be " + std::to_string(n_geoms_) + ", got " +
+                                std::to_string(s.fall_geoms.size()));
+  if (s.record_every < 0) throw std::invalid_argument("record_every must be >= 0");
+}
+
+int64_t Simulator::genome_to_reference(const int64_t* genome, int64_t length,
+                                       const std::vector<JointGroup>& groups, int64_t n_slots,
+                                       int64_t steps_per_slot, double speed,
+                                       std::vector<double>& refs) const {
+  const int64_t n_steps = n_slots * steps_per_slot;
+  const size_t n_dof = static_cast<size_t>(model_.n_dof());
+  refs.resize(static_cast<size_t>(n_steps) * n_dof);
+  for (int64_t i = 0; i < n_steps; ++i)
+    std::copy(standby_.begin(), standby_.end(), refs.begin() + static_cast<std::ptrdiff_t>(i * n_dof));
+  std::vector<int64_t> times(static_cast<size_t>(length)), types(static_cast<size_t>(length));
+  std::vector<double> q(static_cast<size_t>(n_steps));
+  for (size_t g = 0; g < groups.size(); ++g) {
+    const int64_t* chromosome = genome + static_cast<int64_t>(g) * length * 2;
+    for (int64_t k = 0; k < length; ++k) {
+      times[static_cast<size_t>(k)] = chromosome[2 * k];
+      types[static_cast<size_t>(k)] = chromosome[2 * k + 1];
+    }
+    const auto& group = groups[g];
+    const auto& primary = model_.joints()[static_cast<size_t>(group.joints[0])];
+    DecodeParams params{n_slots, steps_per_slot, physics_.dt, speed,
+                        standby_[static_cast<size_t>(group.joints[0])], primary.lower, primary.upper};
+    try {
+      validate_chromosome(times.data(), types.data(), length, length, params);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("chromosome of joint group " + std::to_string(g) + " (" + primary.name +
+                                  "): " + e.what());
+    }
+    decode_into(slot_directions(times.data(), types.data(), length, n_slots), params, q.data());
+    for (size_t k = 0; k < group.joints.size(); ++k) {
+      const size_t j = static_cast<size_t>(group.joints[k]);
+      const auto& joint = model_.joints()[j];
+      for (int64_t i = 0; i < n_steps; ++i)
+        refs[static_cast<size_t>(i) * n_dof + j] =
+            std::min(std::max(group.signs[k] * q[static_cast<size_t>(i)] + group.offsets[k], joint.lower), joint.upper);
+    }
+  }
+  return n_steps;
+}
+
+namespace {
+
+void write_pose(const Eigen::Isometry3d& t, double* out) {
+  const Eigen::Quaterniond q(t.linear());
+  out[0] = t.translation().x();
+  out[1] = t.translation().y();
+  out[2] = t.translation().z();
+  out[3] = q.w();
+  out[4] = q.x();
+  out[5] = q.y();
+  out[6] = q.z();
+}
+
+}  // namespace
+
+EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
+                                       const EpisodeSettings& s) const {
+  ensure_ode_initialised();
+  const int n_dof = model_.n_dof();
+  const size_t n_points = s.points.size();
+  const size_t n_links = model_.links().size();
+  EpisodeResult r;
+  r.min_point_z.assign(n_points, std::numeric_limits<double>::infinity());
+  r.max_point_z.assign(n_points, -std::numeric_limits<double>::infinity());
+  r.final_points.assign(n_points * 3, 0.0);
+  r.final_links.assign(n_links * 7, 0.0);
+  r.final_q.assign(static_cast<size_t>(n_dof), 0.0);
+
+  World world(model_, physics_, kp_, kd_);
+  world.set_body_states(initial_state_);
+  dRandSetSeed(seed_);  // QuickStep's row shuffling draws from this process-wide seed
+
+  // Per step: reference-point altitudes and torso tilt. The full state (links, joints)
+  // is read only for recorded frames and at the end, to keep the step loop lean.
+  auto observe_points = [&]() {
+    for (size_t p = 0; p < n_points; ++p) {
+      const Eigen::Vector3d x = world.link_pose(s.points[p].link) * s.points[p].offset;
+      for (int k = 0; k < 3; ++k) r.final_points[3 * p + static_cast<size_t>(k)] = x[k];
+      r.min_point_z[p] = std::min(r.min_point_z[p], x.z());
+      r.max_point_z[p] = std::max(r.max_point_z[p], x.z());
+    }
+    const double tilt = std::acos(std::min(1.0, std::max(-1.0, world.link_pose(0).linear()(2, 2))));
+    r.max_torso_tilt = std::max(r.max_torso_tilt, tilt);
+    return tilt;
+  };
+  auto observe_full = [&]() {
+    for (size_t l = 0; l < n_links; ++l) write_pose(world.link_pose(static_cast<int>(l)), &r.final_links[7 * l]);
+    for (int j = 0; j < n_dof; ++j) r.final_q[static_cast<size_t>(j)] = world.joint_angle(j);
+  };
+  auto record_frame = [&](double time) {
+    observe_full();
+    auto& rec = r.recording;
+    rec.time.push_back(time);
+    rec.q.insert(rec.q.end(), r.final_q.begin(), r.final_q.end());
+    rec.points.insert(rec.points.end(), r.final_points.begin(), r.final_points.end());
+    rec.links.insert(rec.links.end(), r.final_links.begin(), r.final_links.end());
+    ++rec.frames;
+  };
+
+  const bool recording = s.record_every > 0;
+  observe_points();
+  if (recording) record_frame(0.0);
+  std::vector<BodyState> last_sane;
+  world.body_states(last_sane);
+  for (int64_t i = 0; i < n_steps; ++i) {
+    const double* q_ref = refs + i * n_dof;
+    for (int j = 0; j < n_dof; ++j)
+      if (!std::isfinite(q_ref[j]))
+        throw std::invalid_argument("reference angle of joint " + model_.joints()[static_cast<size_t>(j)].name +
+                                    " at step " + std::to_string(i) + " is not finite");
+    try {
+      world.step(q_ref);
+    } catch (const OdeError& e) {
+      r.unstable = true;
+      r.unstable_reason = e.what();
+    }
+    if (!r.unstable && !world.state_is_sane(s.max_speed, s.max_angular_speed)) {
+      r.unstable = true;
+      r.unstable_reason = "state became non-finite or exceeded the speed bounds at step " + std::to_string(i);
+    }
+    if (r.unstable) {
+      world.set_body_states(last_sane);  // report the last sane state: never a NaN
+      observe_points();
+      break;
+    }
+    r.steps = i + 1;
+    const double tilt = observe_points();
+    if (recording && r.steps % s.record_every == 0) record_frame(static_cast<double>(r.steps) * physics_.dt);
+    world.body_states(last_sane);
+    if (!r.fell) {
+      bool fell = tilt > s.max_torso_tilt;
+      const auto& contact = world.ground_contact();
+      for (size_t g = 0; !fell && g < s.fall_geoms.size(); ++g) fell = s.fall_geoms[g] && contact[g];
+      if (fell) {
+        r.fell = true;
+        r.fall_step = r.steps;
+      }
+    }
+    if (r.fell && s.stop_at_fall) break;
+  }
+  observe_full();
+  r.final_ground_contact.assign(world.ground_contact().begin(), world.ground_contact().end());
+  r.elapsed = static_cast<double>(r.steps) * physics_.dt;
+  return r;
+}
+
+}  // namespace evohum

@@ -1,0 +1,100 @@
+// Episodes: a robot settled in its standby pose, driven by a reference trajectory for a
+// fixed number of steps, summarised by the metrics the tasks score. Every episode starts
+// from the same settled state in a fresh world with ODE's random seed reset, so its
+// result depends on nothing that ran before it in the process.
+#pragma once
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "decoder.hpp"
+#include "world.hpp"
+
+namespace evohum {
+
+struct ReferencePoint {
+  std::string name;
+  int link = 0;                                     // link index
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero(); // in the link frame, m
+};
+
+// One joint group: one chromosome drives joints[0]; joint k receives
+// signs[k] * q + offsets[k], clamped to its own range.
+struct JointGroup {
+  std::vector<int> joints;
+  std::vector<double> signs;
+  std::vector<double> offsets;
+};
+
+struct EpisodeSettings {
+  std::vector<ReferencePoint> points;
+  std::vector<char> fall_geoms;   // per geom: touching the floor means a fall (empty: none)
+  double max_torso_tilt = std::numeric_limits<double>::infinity();  // rad; beyond = fall
+  bool stop_at_fall = false;
+  int record_every = 0;           // steps between recorded frames; 0 = no recording
+  double max_speed = 50.0;        // m/s; beyond = unstable
+  double max_angular_speed = 500.0;  // rad/s; beyond = unstable
+};
+
+struct Recording {
+  int frames = 0;
+  std::vector<double> time;    // frames, s
+  std::vector<double> q;       // frames x n_dof, rad
+  std::vector<double> points;  // frames x n_points x 3, m
+  std::vector<double> links;   // frames x n_links x 7 (xyz, wxyz)
+};
+
+struct EpisodeResult {
+  int64_t steps = 0;          // physics steps simulated
+  double elapsed = 0.0;       // s simulated
+  bool fell = false;
+  int64_t fall_step = -1;     // first step at which the fall criterion held, -1 if never
+  bool unstable = false;      // the state blew up (or ODE failed); the results are the last sane state
+  std::string unstable_reason;
+  double max_torso_tilt = 0.0;             // rad, over the episode
+  std::vector<double> final_points;        // n_points x 3
+  std::vector<double> min_point_z;         // n_points
+  std::vector<double> max_point_z;         // n_points
+  std::vector<double> final_links;         // n_links x 7
+  std::vector<double> final_q;             // n_dof
+  std::vector<char> final_ground_contact;  // n_geoms
+  Recording recording;
+};
+
+class Simulator {
+ public:
+  // standby: n_dof angles (rad) held during settling and by joints outside every group.
+  // settle_time: seconds the robot stands in standby (from 1 mm above the floor) before
+  // the state every episode starts from is taken.
+  Simulator(RobotModel model, PhysicsParams physics, std::vector<double> kp, std::vector<double> kd,
+            std::vector<double> standby, double settle_time, unsigned long seed);
+
+  // refs: n_steps x n_dof reference angles (rad), row-major.
+  EpisodeResult run_reference(const double* refs, int64_t n_steps, const EpisodeSettings& settings) const;
+
+  // genome: n_groups x length x 2 (time, type) int64, one chromosome per group.
+  // Fills refs (n_slots*steps_per_slot x n_dof) and returns the number of steps.
+  int64_t genome_to_reference(const int64_t* genome, int64_t length, const std::vector<JointGroup>& groups,
+                              int64_t n_slots, int64_t steps_per_slot, double speed,
+                              std::vector<double>& refs) const;
+  void validate_groups(const std::vector<JointGroup>& groups) const;
+  void validate_settings(const EpisodeSettings& settings) const;
+
+  const RobotModel& model() const { return model_; }
+  const PhysicsParams& physics() const { return physics_; }
+  const std::vector<double>& standby() const { return standby_; }
+  const std::vector<BodyState>& initial_state() const { return initial_state_; }
+  int n_geoms() const { return n_geoms_; }
+  std::vector<std::string> geom_names() const;
+
+ private:
+  RobotModel model_;
+  PhysicsParams physics_;
+  std::vector<double> kp_, kd_, standby_;
+  unsigned long seed_;
+  std::vector<BodyState> initial_state_;
+  int n_geoms_ = 0;
+};
+
+}  // namespace evohum

@@ -1,0 +1,236 @@
+#include "model.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+namespace evohum {
+namespace {
+
+// urdfdom reports why a file is bad only through console_bridge; collect those
+// messages so the exception can carry them.
+class CollectingOutput : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) {
+      if (!messages.empty()) messages += "; ";
+      messages += text;
+    }
+  }
+  std::string messages;
+};
+
+Eigen::Isometry3d to_isometry(const urdf::Pose& pose) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() << pose.position.x, pose.position.y, pose.position.z;
+  Eigen::Quaterniond q(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z);
+  t.linear() = q.normalized().toRotationMatrix();
+  return t;
+}
+
+}  // namespace
+
+RobotModel RobotModel::from_urdf_file(const std::string& path,
+                                      const std::vector<std::string>& joint_order) {
+  std::ifstream file(path);
+  if (!file) throw ModelError("cannot open URDF file '" + path + "'");
+  std::stringstream buffer;
+  buffer << file.rdbuf();
+  return from_urdf_string(buffer.str(), joint_order, path);
+}
+
+RobotModel RobotModel::from_urdf_string(const std::string& xml,
+                                        const std::vector<std::string>& joint_order,
+                                        const std::string& source) {
+  urdf::ModelInterfaceSharedPtr urdf_model;
+  {
+    static std::mutex console_mutex;  // console_bridge's handler is process-wide
+    std::lock_guard<std::mutex> lock(console_mutex);
+    CollectingOutput output;
+    console_bridge::useOutputHandler(&output);
+    urdf_model = urdf::parseURDF(xml);
+    console_bridge::restorePreviousOutputHandler();
+    if (!urdf_model)
+      throw ModelError("'" + source + "' is not a valid URDF: " +
+                       (output.messages.empty() ? std::string("urdfdom rejected it")
+                                                : output.messages));
+  }
+  const auto root = urdf_model->getRoot();
+  if (!root) throw ModelError("'" + source + "' has no root link");
+
+  RobotModel model;
+  std::vector<JointSpec> actuated, fixed;
+  std::map<std::string, int> link_ids;
+
+  // Breadth-first from the root: parents before children. urdfdom keeps a link's
+  // child joints sorted by name, so the default joint order is deterministic.
+  std::vector<std::pair<urdf::LinkConstSharedPtr, urdf::JointConstSharedPtr>> queue{{root, nullptr}};
+  std::vector<std::pair<urdf::JointConstSharedPtr, int>> pending_joints;  // joint, child id
+  for (size_t head = 0; head < queue.size(); ++head) {
+    const auto& [link, via] = queue[head];
+    LinkSpec spec;
+    spec.name = link->name;
+    if (!link->inertial || !(link->inertial->mass > 0.0))
+      throw ModelError("'" + source + "': link '" + link->name +
+                       "' needs an <inertial> with mass > 0 to be simulated");
+    const auto& in = *link->inertial;
+    const Eigen::Isometry3d inertial_origin = to_isometry(in.origin);
+    spec.mass = in.mass;
+    spec.com = inertial_origin.translation();
+    Eigen::Matrix3d inertia;
+    inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+    const Eigen::Matrix3d r = inertial_origin.linear();
+    spec.inertia = r * inertia * r.transpose();  // into the link axes
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(spec.inertia);
+    const auto ev = eig.eigenvalues();
+    if (!(ev.minCoeff() > 0.0) || !spec.inertia.allFinite() ||
+        ev(0) + ev(1) < ev(2) * (1 - 1e-9))
+      throw ModelError("'" + source + "': link '" + link->name +
+                       "' has an inertia that is not positive definite or violates the "
+                       "triangle inequality");
+    for (size_t c = 0; c < link->collision_array.size(); ++c) {
+      const auto& col = link->collision_array[c];
+      if (!col->geometry) continue;
+      if (col->geometry->type != urdf::Geometry::BOX)
+        throw ModelError("'" + source + "': link '" + link->name +
+                         "' has a collision geometry that is not a box; evohum simulates boxes only");
+      const auto* box = static_cast<const urdf::Box*>(col->geometry.get());
+      Box b;
+      b.name = col->name.empty() ? link->name + "/" + std::to_string(c) : col->name;
+      b.size << box->dim.x, box->dim.y, box->dim.z;
+      if (!(b.size.minCoeff() > 0.0))
+        throw ModelError("'" + source + "': collision box '" + b.name + "' of link '" +
+                         link->name + "' has a non-positive size");
+      b.origin = to_isometry(col->origin);
+      spec.boxes.push_back(b);
+    }
+    const int id = static_cast<int>(model.links_.size());
+    link_ids[link->name] = id;
+    model.links_.push_back(spec);
+    if (via) pending_joints.push_back({via, id});
+    for (const auto& joint : link->child_joints) {
+      const auto child = urdf_model->getLink(joint->child_link_name);
+      if (!child) throw ModelError("'" + source + "': joint '" + joint->name + "' has no child link");
+      queue.push_back({child, joint});
+    }
+  }
+
+  // Depth-first order of actuated joints, the default when no order is given.
+  std::vector<std::string> dfs_names;
+  std::function<void(const urdf::LinkConstSharedPtr&)> dfs = [&](const urdf::LinkConstSharedPtr& l) {
+    for (const auto& j : l->child_joints) {
+      if (j->type == urdf::Joint::REVOLUTE || j->type == urdf::Joint::CONTINUOUS)
+        dfs_names.push_back(j->name);
+      dfs(urdf_model->getLink(j->child_link_name));
+    }
+  };
+  dfs(root);
+
+  std::map<std::string, JointSpec> by_name;
+  for (const auto& [joint, child_id] : pending_joints) {
+    JointSpec j;
+    j.name = joint->name;
+    j.parent = link_ids.at(joint->parent_link_name);
+    j.child = child_id;
+    j.origin = to_isometry(joint->parent_to_joint_origin_transform);
+    switch (joint->type) {
+      case urdf::Joint::REVOLUTE: j.type = JointType::Revolute; break;
+      case urdf::Joint::CONTINUOUS: j.type = JointType::Continuous; break;
+      case urdf::Joint::FIXED: j.type = JointType::Fixed; break;
+      default:
+        throw ModelError("'" + source + "': joint '" + joint->name +
+                         "' is not revolute, continuous or fixed; evohum cannot simulate it");
+    }
+    if (j.type != JointType::Fixed) {
+      j.axis << joint->axis.x, joint->axis.y, joint->axis.z;
+      if (!(j.axis.norm() > 1e-9))
+        throw ModelError("'" + source + "': joint '" + joint->name + "' has a zero axis");
+      j.axis.normalize();
+      const bool has_limits = static_cast<bool>(joint->limits);
+      if (j.type == JointType::Revolute) {
+        if (!has_limits)
+          throw ModelError("'" + source + "': revolute joint '" + joint->name + "' needs <limit>");
+        j.lower = joint->limits->lower;
+        j.upper = joint->limits->upper;
+        if (!(j.lower <= j.upper))
+          throw ModelError("'" + source + "': joint '" + joint->name + "' has lower > upper");
+      } else {
+        j.lower = -INFINITY;
+        j.upper = INFINITY;
+      }
+      j.effort = has_limits ? joint->limits->effort : 0.0;
+      j.velocity = has_limits ? joint->limits->velocity : 0.0;
+      if (!(j.effort > 0.0))
+        throw ModelError("'" + source + "': joint '" + joint->name +
+                         "' needs <limit effort=...> > 0 (the servo clamps its torque to it)");
+    }
+    by_name[j.name] = j;
+  }
+
+  const std::vector<std::string>& order = joint_order.empty() ? dfs_names : joint_order;
+  std::set<std::string> used;
+  for (const auto& name : order) {
+    auto it = by_name.find(name);
+    if (it == by_name.end())
+      throw ModelError("'" + source + "': joint_order names '" + name + "', which the URDF does not have");
+    if (it->second.type == JointType::Fixed)
+      throw ModelError("'" + source + "': joint_order names the fixed joint '" + name + "'");
+    if (!used.insert(name).second)
+      throw ModelError("'" + source + "': joint_order names '" + name + "' twice");
+    model.joints_.push_back(it->second);
+  }
+  for (const auto& name : dfs_names)
+    if (!used.count(name))
+      throw ModelError("'" + source + "': joint_order leaves out the actuated joint '" + name + "'");
+  model.n_dof_ = static_cast<int>(model.joints_.size());
+  for (const auto& [name, j] : by_name)
+    if (j.type == JointType::Fixed) model.joints_.push_back(j);
+  for (size_t i = 0; i < model.joints_.size(); ++i)
+    model.links_[static_cast<size_t>(model.joints_[i].child)].parent_joint = static_cast<int>(i);
+  return model;
+}
+
+double RobotModel::total_mass() const {
+  double m = 0.0;
+  for (const auto& l : links_) m += l.mass;
+  return m;
+}
+
+int RobotModel::link_index(const std::string& name) const {
+  for (size_t i = 0; i < links_.size(); ++i)
+    if (links_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+int RobotModel::joint_index(const std::string& name) const {
+  for (size_t i = 0; i < joints_.size(); ++i)
+    if (joints_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+std::vector<Eigen::Isometry3d> RobotModel::forward_kinematics(const Eigen::Isometry3d& root_pose,
+                                                              const std::vector<double>& q) const {
+  if (static_cast<int>(q.size()) != n_dof_)
+    throw std::invalid_argument("q.size should be " + std::to_string(n_dof_) + ", got " +
+                                std::to_string(q.size()));
+  std::vector<Eigen::Isometry3d> frames(links_.size(), Eigen::Isometry3d::Identity());
+  frames[0] = root_pose;
+  for (size_t i = 1; i < links_.size(); ++i) {  // parents come first
+    const auto& joint = joints_[static_cast<size_t>(links_[i].parent_joint)];
+    Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+    const int ji = links_[i].parent_joint;
+    if (ji < n_dof_) motion.linear() = Eigen::AngleAxisd(q[static_cast<size_t>(ji)], joint.axis).toRotationMatrix();
+    frames[i] = frames[static_cast<size_t>(joint.parent)] * joint.origin * motion;
+  }
+  return frames;
+}
+
+}  // namespace evohum

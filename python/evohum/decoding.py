@@ -1,0 +1,68 @@
+"""The chromosome decoder (contract: docs/decoding.md), implemented in the C++ core."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _core
+
+__all__ = ["decode_chromosome"]
+
+
+def _integer_array(values, name: str) -> np.ndarray:
+    arr = np.asarray(values)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be a 1-D sequence, got shape {arr.shape}")
+    if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
+        if arr.size:
+            raise ValueError(f"{name} must hold integers, got dtype {arr.dtype}")
+    if np.issubdtype(arr.dtype, np.floating):
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be finite integers, got {arr.tolist()}")
+        if not np.all(arr == np.round(arr)):
+            raise ValueError(f"{name} must be integers, got non-integer values {arr[arr != np.round(arr)].tolist()}")
+    return arr.astype(np.int64)
+
+
+def _positive_int(value, name: str) -> int:
+    if isinstance(value, bool) or not float(value).is_integer() or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def decode_chromosome(
+    times,
+    types,
+    *,
+    n_slots: int,
+    steps_per_slot: int,
+    dt: float,
+    speed: float,
+    q0: float = 0.0,
+    lower: float = -math.inf,
+    upper: float = math.inf,
+) -> np.ndarray:
+    """Reference angles (rad) of one joint for one chromosome.
+
+    ``times``, ``types``: the L genes' transition slots (distinct, in [0, n_slots),
+    smallest 0) and types (0/1). Returns a float64 array of ``n_slots *
+    steps_per_slot`` angles, one per physics step of ``dt`` seconds: ``q[0] =
+    clamp(q0)``, ``q[i+1] = clamp(q[i] + speed*dt*d(i // steps_per_slot))`` where the
+    slot direction d is +1, -1 or 0 (still) as docs/decoding.md defines.
+
+    >>> decode_chromosome([0, 3, 6, 9], [1, 0, 1, 0], n_slots=10, steps_per_slot=1, dt=1.0, speed=1.0)
+    array([0., 1., 2., 3., 2., 1., 0., 1., 2., 3.])
+
+    Raises ValueError naming the violation (duplicate or out-of-range times, smallest
+    time not 0, types other than 0/1, mismatched lengths, non-integer slot timing).
+    """
+    t = _integer_array(times, "times")
+    p = _integer_array(types, "types")
+    n_slots = _positive_int(n_slots, "n_slots")
+    steps_per_slot = _positive_int(steps_per_slot, "steps_per_slot")
+    for name, value in (("dt", dt), ("speed", speed), ("q0", q0)):
+        if not math.isfinite(float(value)):
+            raise ValueError(f"{name} must be finite, got {value!r}")
+    return _core.decode_chromosome(t, p, n_slots, steps_per_slot, float(dt), float(speed), float(q0), float(lower), float(upper))

@@ -1,0 +1,339 @@
+"""Batches of episodes on the C++ core, spread over worker processes.
+
+ODE's QuickStep draws from one random seed per process, so evohum runs one episode at
+a time per process and parallelises with processes. Every episode starts from the same
+settled state in a fresh world with the seed reset, so a result depends only on its
+own inputs: the same bits for 1, 2 or N workers and any order of episodes.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import difflib
+import math
+import multiprocessing as mp
+import os
+from dataclasses import asdict, dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from . import _core
+from .model import Model
+
+__all__ = ["PhysicsConfig", "JointGroup", "EpisodeSpec", "BatchResult", "Simulator", "WorkerError", "ode_info"]
+
+
+class WorkerError(RuntimeError):
+    """A simulation worker process died (crash, out of memory, killed)."""
+
+
+def ode_info() -> dict:
+    """ODE's version and build configuration (different builds give different bits)."""
+    return {"version": _core.ode_version(), "configuration": _core.ode_configuration()}
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """World settings. dt (s), iterations (QuickStep), gravity (m/s²), contact softness,
+    self-collision between links at least ``self_collision_min_hops`` joints apart,
+    ``settle_time`` (s) standing in standby before the state every episode starts from,
+    and ``seed`` for ODE's process-wide random generator, reset before every episode."""
+
+    dt: float = 0.001
+    iterations: int = 20
+    gravity: float = 9.81
+    contact_erp: float = 0.2
+    contact_cfm: float = 1e-5
+    world_erp: float = 0.2
+    world_cfm: float = 1e-9
+    max_contacts: int = 8
+    self_collision_min_hops: int = 3
+    settle_time: float = 0.5
+    seed: int = 0
+
+    def to_core(self, mu: float) -> "_core.PhysicsParams":
+        p = _core.PhysicsParams()
+        for key, value in asdict(self).items():
+            if key not in ("settle_time", "seed"):
+                setattr(p, key, value)
+        p.mu = mu
+        return p
+
+
+@dataclass(frozen=True)
+class JointGroup:
+    """One chromosome's joints: ``joints[0]`` follows the decoded trajectory q; joint k
+    receives ``signs[k] * q + offsets[k]`` (rad), clamped to its own range."""
+
+    name: str
+    joints: tuple[str, ...]
+    signs: tuple[float, ...] = ()
+    offsets: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        n = len(self.joints)
+        object.__setattr__(self, "joints", tuple(self.joints))
+        object.__setattr__(self, "signs", tuple(float(s) for s in self.signs) or (1.0,) * n)
+        object.__setattr__(self, "offsets", tuple(float(o) for o in self.offsets) or (0.0,) * n)
+        if n == 0 or len(self.signs) != n or len(self.offsets) != n:
+            raise ValueError(f"joint group {self.name!r}: needs joints, with one sign and one offset each")
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """What a task asks of every episode.
+
+    groups: the joint groups, one chromosome each; other joints hold standby.
+    n_slots, steps_per_slot: episode = n_slots * steps_per_slot physics steps.
+    speed: primitive speed, rad/s.
+    fall_on_contact: geoms whose touching the floor is a fall: ``"link"`` (all its
+        boxes) or ``"link/box"``.
+    max_torso_tilt: torso z-axis angle from vertical (rad) beyond which it is a fall.
+    stop_at_fall: end the episode at the fall (saves time; the task must score it so).
+    """
+
+    groups: tuple[JointGroup, ...]
+    n_slots: int
+    steps_per_slot: int
+    speed: float
+    fall_on_contact: tuple[str, ...] = ()
+    max_torso_tilt: float = math.inf
+    stop_at_fall: bool = False
+
+    @property
+    def n_steps(self) -> int:
+        return self.n_slots * self.steps_per_slot
+
+
+@dataclass
+class BatchResult:
+    """Per-episode results of a batch of E episodes (P reference points, B links,
+    n joints, G geoms). Positions m, angles rad, times s. No field is ever NaN."""
+
+    point_names: list[str]
+    steps: np.ndarray            # (E,) int, physics steps simulated
+    elapsed: np.ndarray          # (E,) s simulated
+    fell: np.ndarray             # (E,) bool
+    fall_step: np.ndarray        # (E,) int, -1 if it did not fall
+    unstable: np.ndarray         # (E,) bool: the state blew up; results are the last sane state
+    unstable_reason: list[str]
+    max_torso_tilt: np.ndarray   # (E,) rad
+    final_points: np.ndarray     # (E, P, 3)
+    min_point_z: np.ndarray      # (E, P)
+    max_point_z: np.ndarray      # (E, P)
+    final_links: np.ndarray      # (E, B, 7) link-frame poses xyz + wxyz
+    final_q: np.ndarray          # (E, n)
+    final_ground_contact: np.ndarray  # (E, G) bool
+    recordings: list = field(default_factory=list)  # per episode: dict(time, q, points, links) or None
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    def point(self, name: str) -> np.ndarray:
+        """Final world position ``(E, 3)`` of a reference point."""
+        return self.final_points[:, self.point_names.index(name)]
+
+    @staticmethod
+    def concatenate(parts: Sequence["BatchResult"]) -> "BatchResult":
+        first = parts[0]
+        out = {}
+        for key in first.__dataclass_fields__:
+            values = [getattr(p, key) for p in parts]
+            if key == "point_names":
+                out[key] = first.point_names
+            elif isinstance(values[0], list):
+                out[key] = [v for part in values for v in part]
+            else:
+                out[key] = np.concatenate(values)
+        return BatchResult(**out)
+
+
+# ---------------------------------------------------------------------------------------
+# The per-process engine: the C++ simulator plus the episode spec in core form.
+
+
+class _Engine:
+    def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
+        self.model = model
+        self.spec = spec
+        self.core = _core.Simulator(
+            model.core, physics.to_core(model.mu), model.kp.tolist(), model.kd.tolist(),
+            model.standby.tolist(), physics.settle_time, physics.seed,
+        )
+        self.point_names = point_names
+        self.groups = [
+            ([model.joint_index(j) for j in g.joints], list(g.signs), list(g.offsets)) for g in spec.groups
+        ]
+        self.fall_geoms = _resolve_geoms(spec.fall_on_contact, list(self.core.geom_names))
+
+    def settings(self, record_every: int) -> "_core.EpisodeSettings":
+        s = _core.EpisodeSettings()
+        for name in self.point_names:
+            p = self.model.reference_points[name]
+            s.add_point(name, self.model.link_names.index(p.link), list(p.xyz))
+        s.fall_geoms = self.fall_geoms
+        s.max_torso_tilt = float(self.spec.max_torso_tilt)
+        s.stop_at_fall = bool(self.spec.stop_at_fall)
+        s.record_every = int(record_every)
+        return s
+
+    def run(self, kind: str, data: np.ndarray, record_every: int) -> BatchResult:
+        settings = self.settings(record_every)
+        if kind == "genomes":
+            raw = self.core.run_genomes(data, self.groups, self.spec.n_slots, self.spec.steps_per_slot,
+                                        float(self.spec.speed), settings)
+        else:
+            raw = self.core.run_references(data, settings)
+        return BatchResult(point_names=self.point_names, **raw)
+
+
+def _resolve_geoms(patterns: Sequence[str], geom_names: list[str]) -> list[bool]:
+    links = sorted({g.split("/", 1)[0] for g in geom_names})
+    flags = [False] * len(geom_names)
+    for pattern in patterns:
+        hits = [i for i, g in enumerate(geom_names) if g == pattern or g.split("/", 1)[0] == pattern]
+        if not hits:
+            close = difflib.get_close_matches(pattern, geom_names + links, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(f"fall_on_contact names {pattern!r}, which is no link or 'link/box' of the model{hint}")
+        for i in hits:
+            flags[i] = True
+    return flags
+
+
+_worker_engine: _Engine | None = None
+
+
+def _worker_init(model_path: str | None, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]) -> None:
+    global _worker_engine
+    from .model import load_model
+
+    _worker_engine = _Engine(load_model(model_path), spec, physics, point_names)
+
+
+def _worker_run(kind: str, data: np.ndarray, record_every: int) -> BatchResult:
+    assert _worker_engine is not None
+    return _worker_engine.run(kind, data, record_every)
+
+
+class Simulator:
+    """Evaluates batches of episodes of one task's :class:`EpisodeSpec`.
+
+    ``workers``: processes to spread a batch over (default: all cores; 1 = in this
+    process). Results are bit-identical for any worker count. Use as a context manager
+    or call :meth:`close` to stop the workers.
+
+    >>> import evohum, numpy as np
+    >>> model = evohum.load_model()
+    >>> spec = EpisodeSpec(groups=(JointGroup("knee", ("right_knee", "left_knee")),), n_slots=2, steps_per_slot=50, speed=0.27)
+    >>> with Simulator(model, spec, workers=1) as sim:
+    ...     result = sim.run_genomes(np.array([[[[0, 1], [1, 0]]]]))
+    >>> int(result.steps[0]), bool(result.fell[0])
+    (100, False)
+    """
+
+    def __init__(
+        self,
+        model: Model,
+        spec: EpisodeSpec,
+        physics: PhysicsConfig = PhysicsConfig(),
+        *,
+        workers: int | None = None,
+        points: Sequence[str] | None = None,
+    ):
+        self.model = model
+        self.spec = spec
+        self.physics = physics
+        self.point_names = list(model.reference_points) if points is None else list(points)
+        for name in self.point_names:
+            if name not in model.reference_points:
+                close = difflib.get_close_matches(name, list(model.reference_points), n=1)
+                raise ValueError(f"unknown reference point {name!r}" + (f"; did you mean {close[0]!r}?" if close else ""))
+        self.workers = (os.cpu_count() or 1) if workers is None else int(workers)
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1, got {workers}")
+        self._local = _Engine(model, spec, physics, self.point_names)  # validates everything here
+        self._pool: cf.ProcessPoolExecutor | None = None
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def __enter__(self) -> "Simulator":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def _get_pool(self) -> cf.ProcessPoolExecutor:
+        if self._pool is None:
+            model_path = str(self.model.companion_path or self.model.urdf_path)
+            self._pool = cf.ProcessPoolExecutor(
+                max_workers=self.workers,
+                mp_context=mp.get_context("forkserver"),
+                initializer=_worker_init,
+                initargs=(model_path, self.spec, self.physics, self.point_names),
+            )
+        return self._pool
+
+    # -- inputs --------------------------------------------------------------------------
+    def _genome_batch(self, genomes) -> np.ndarray:
+        arr = np.asarray(genomes)
+        if arr.ndim == 3:
+            arr = arr[None]
+        n_groups = len(self.spec.groups)
+        if arr.ndim != 4 or arr.shape[1] != n_groups or arr.shape[3] != 2:
+            raise ValueError(f"genomes.shape should be (episodes, {n_groups}, L, 2), got {arr.shape}")
+        if not np.issubdtype(arr.dtype, np.integer):
+            raise ValueError(f"genomes must hold integers, got dtype {arr.dtype}")
+        return np.ascontiguousarray(arr, dtype=np.int64)
+
+    def _reference_batch(self, refs) -> np.ndarray:
+        arr = np.asarray(refs, dtype=np.float64)
+        if arr.ndim == 2:
+            arr = arr[None]
+        n = len(self.model.joint_names)
+        if arr.ndim != 3 or arr.shape[2] != n:
+            raise ValueError(f"refs.shape should be (episodes, steps, {n}), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            e, s, j = np.argwhere(~np.isfinite(arr))[0]
+            raise ValueError(f"refs holds a non-finite angle: episode {e}, step {s}, joint {self.model.joint_names[j]!r}")
+        return np.ascontiguousarray(arr)
+
+    # -- running -------------------------------------------------------------------------
+    def run_genomes(self, genomes, *, record_every: int = 0) -> BatchResult:
+        """Simulate genomes ``(E, n_groups, L, 2)`` (or one ``(n_groups, L, 2)``)."""
+        return self._run("genomes", self._genome_batch(genomes), record_every)
+
+    def run_references(self, refs, *, record_every: int = 0) -> BatchResult:
+        """Simulate raw reference trajectories ``(E, steps, n_joints)`` rad (or one 2-D)."""
+        return self._run("references", self._reference_batch(refs), record_every)
+
+    def reference(self, genome) -> np.ndarray:
+        """The reference angles ``(n_steps, n_joints)`` rad a genome drives the servos with."""
+        g = self._genome_batch(genome)[0]
+        return np.asarray(self._local.core.reference_from_genome(
+            g, self._local.groups, self.spec.n_slots, self.spec.steps_per_slot, float(self.spec.speed)))
+
+    def _run(self, kind: str, data: np.ndarray, record_every: int) -> BatchResult:
+        if len(data) == 0:
+            raise ValueError("an empty batch: give at least one episode")
+        if self.workers == 1 or len(data) == 1:
+            return self._local.run(kind, data, record_every)
+        # Several chunks per worker balance episodes that stop early at a fall.
+        n_chunks = min(len(data), self.workers * 4)
+        bounds = np.linspace(0, len(data), n_chunks + 1).astype(int)
+        pool = self._get_pool()
+        try:
+            futures = [pool.submit(_worker_run, kind, data[a:b], record_every) for a, b in zip(bounds[:-1], bounds[1:])]
+            parts = [f.result() for f in futures]
+        except cf.process.BrokenProcessPool as e:
+            self._pool = None
+            raise WorkerError(
+                "a simulation worker process died (killed, out of memory or crashed); "
+                "the batch was not completed. Re-run, or use workers=1 to see the error in this process"
+            ) from e
+        return BatchResult.concatenate(parts)

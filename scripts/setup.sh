@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Set up evohum on Debian 12: system packages, a virtual environment in .venv with the
+# package and its extras, and the C++ test build in build/ctest. Safe to re-run.
+# Usage: bash scripts/setup.sh    (afterwards: source .venv/bin/activate)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+APT_PACKAGES=(
+  build-essential pkg-config cmake ninja-build
+  python3 python3-venv python3-dev
+  libode-dev libeigen3-dev liburdfdom-dev liburdfdom-tools
+  libgtest-dev nlohmann-json3-dev
+  chromium chromium-driver
+)
+
+missing=()
+for p in "${APT_PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  echo "evohum setup: installing Debian packages: ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+PYTHON=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+  echo "evohum setup: creating the virtual environment .venv"
+  "$PYTHON" -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+echo "evohum setup: building and installing evohum into .venv"
+.venv/bin/python -m pip install -q ".[all]"
+
+echo "evohum setup: building the C++ tests in build/ctest"
+cmake -S . -B build/ctest -G Ninja -DCMAKE_BUILD_TYPE=Release -DEVOHUM_BUILD_PYTHON=OFF > build-ctest.log 2>&1 \
+  || { cat build-ctest.log; exit 1; }
+cmake --build build/ctest >> build-ctest.log 2>&1 || { tail -50 build-ctest.log; exit 1; }
+rm -f build-ctest.log
+echo "evohum setup: done"

@@ -1,0 +1,36 @@
+"""Shared fixtures: the packaged model and a small episode spec (cheap to simulate)."""
+
+import numpy as np
+import pytest
+
+import evohum
+
+
+@pytest.fixture(scope="session")
+def model():
+    return evohum.load_model()
+
+
+@pytest.fixture(scope="session")
+def arm_spec():
+    """Shoulder pitch and knee groups, mirrored, 1 s episodes of 10 slots."""
+    return evohum.EpisodeSpec(
+        groups=(
+            evohum.JointGroup("arm", ("right_shoulder_pitch", "left_shoulder_pitch")),
+            evohum.JointGroup("knee", ("right_knee", "left_knee")),
+        ),
+        n_slots=10,
+        steps_per_slot=100,
+        speed=0.27 * 4,
+        fall_on_contact=("torso",),
+    )
+
+
+def random_genomes(rng, n, n_groups=2, length=4, n_slots=10):
+    out = np.zeros((n, n_groups, length, 2), dtype=np.int64)
+    for e in range(n):
+        for g in range(n_groups):
+            times = np.concatenate([[0], rng.choice(np.arange(1, n_slots), length - 1, replace=False)])
+            out[e, g, :, 0] = times
+            out[e, g, :, 1] = rng.integers(0, 2, length)
+    return out

@@ -1,0 +1,187 @@
+"""The Python API over the core: models, batches, workers, determinism and bad inputs."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import evohum
+from conftest import random_genomes
+
+HOAP_ORDER = [
+    f"{side}_{j}"
+    for side in ("right", "left")
+    for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+]
+HOAP_ORDER = HOAP_ORDER[:6] + [f"right_{j}" for j in ("shoulder_pitch", "shoulder_roll", "upper_arm_yaw", "elbow")] \
+    + HOAP_ORDER[6:] + [f"left_{j}" for j in ("shoulder_pitch", "shoulder_roll", "upper_arm_yaw", "elbow")]
+
+
+def test_packaged_model_is_the_hoap1(model):
+    assert model.joint_names == HOAP_ORDER
+    assert abs(model.total_mass - 6.0) <= 0.12
+    assert model.standby.shape == (20,) and model.kp.shape == (20,)
+    assert {"waist", "chest", "right_ankle", "left_ankle", "right_hand", "left_hand"} <= set(model.reference_points)
+    assert len(model.boxes) >= 21
+    assert np.all(model.lower <= model.standby) and np.all(model.standby <= model.upper)
+
+
+def test_ode_info_names_a_double_precision_build():
+    info = evohum.ode_info()
+    assert info["version"] == "0.16.2" or info["version"]
+    assert "ODE_double_precision" in info["configuration"]
+
+
+def _bits(result):
+    return b"".join(np.ascontiguousarray(getattr(result, k)).tobytes()
+                    for k in ("steps", "fell", "final_points", "min_point_z", "max_point_z", "final_links", "final_q"))
+
+
+def test_results_are_identical_for_one_and_two_workers_and_any_order(model, arm_spec):
+    genomes = random_genomes(np.random.default_rng(1), 6)
+    with evohum.Simulator(model, arm_spec, workers=1) as one, evohum.Simulator(model, arm_spec, workers=2) as two:
+        a = one.run_genomes(genomes)
+        b = two.run_genomes(genomes)
+        c = two.run_genomes(genomes[::-1])
+    assert _bits(a) == _bits(b)
+    for e in range(len(genomes)):
+        assert np.array_equal(a.final_links[e], c.final_links[len(genomes) - 1 - e])
+        assert np.array_equal(a.final_q[e], c.final_q[len(genomes) - 1 - e])
+    # The genomes differ, so the robots do: a real check, not a constant.
+    assert not np.array_equal(a.final_q[0], a.final_q[1])
+
+
+def test_genome_drives_exactly_its_decoded_reference(model, arm_spec):
+    genome = random_genomes(np.random.default_rng(2), 1)[0]
+    with evohum.Simulator(model, arm_spec, workers=1) as sim:
+        refs = sim.reference(genome)
+        j = model.joint_index("right_shoulder_pitch")
+        t, p = genome[0, :, 0], genome[0, :, 1]
+        expected = evohum.decode_chromosome(t, p, n_slots=10, steps_per_slot=100, dt=0.001, speed=0.27 * 4,
+                                            q0=model.standby[j], lower=model.lower[j], upper=model.upper[j])
+        assert np.array_equal(refs[:, j], expected)
+        assert np.array_equal(refs[:, model.joint_index("left_shoulder_pitch")], expected)
+        hold = model.joint_index("right_hip_yaw")
+        assert np.all(refs[:, hold] == model.standby[hold])
+        by_genome = sim.run_genomes(genome)
+        by_reference = sim.run_references(refs)
+    assert _bits(by_genome) == _bits(by_reference)
+
+
+def test_recording_has_the_documented_shapes(model, arm_spec):
+    with evohum.Simulator(model, arm_spec, workers=1) as sim:
+        r = sim.run_genomes(random_genomes(np.random.default_rng(3), 1), record_every=10)
+    rec = r.recordings[0]
+    assert rec["time"].shape == (101,) and rec["time"][-1] == pytest.approx(1.0)
+    assert rec["q"].shape == (101, 20)
+    assert rec["points"].shape == (101, len(r.point_names), 3)
+    assert rec["links"].shape == (101, 21, 7)
+    assert np.allclose(np.linalg.norm(rec["links"][..., 3:], axis=-1), 1.0)
+
+
+@pytest.mark.parametrize(
+    "genomes, message",
+    [
+        (np.zeros((2, 3, 4, 2), dtype=np.int64), r"genomes.shape should be \(episodes, 2, L, 2\)"),
+        (np.zeros((1, 2, 4, 2)), "must hold integers"),
+        (np.array([[[[0, 1], [0, 0]], [[0, 1], [1, 1]]]]), "joint group 0 .*duplicate time 0"),
+        (np.array([[[[0, 1], [3, 0]], [[0, 1], [12, 1]]]]), r"joint group 1 .*outside \[0, 10\)"),
+    ],
+)
+def test_bad_genomes_raise_value_errors_naming_the_problem(model, arm_spec, genomes, message):
+    with evohum.Simulator(model, arm_spec, workers=1) as sim:
+        with pytest.raises(ValueError, match=message):
+            sim.run_genomes(genomes)
+
+
+def test_bad_references_raise_value_errors(model, arm_spec):
+    with evohum.Simulator(model, arm_spec, workers=1) as sim:
+        with pytest.raises(ValueError, match=r"refs.shape should be \(episodes, steps, 20\)"):
+            sim.run_references(np.zeros((1, 10, 19)))
+        refs = np.tile(model.standby, (10, 1))
+        refs[4, 3] = np.nan
+        with pytest.raises(ValueError, match="non-finite angle: episode 0, step 4, joint 'right_knee'"):
+            sim.run_references(refs)
+        with pytest.raises(ValueError, match="empty batch"):
+            sim.run_references(np.zeros((0, 10, 20)))
+
+
+def test_bad_task_settings_suggest_close_matches(model, arm_spec):
+    import dataclasses
+
+    with pytest.raises(ValueError, match="did you mean 'torso'"):
+        evohum.Simulator(model, dataclasses.replace(arm_spec, fall_on_contact=("torsoo",)), workers=1)
+    with pytest.raises(ValueError, match="unknown joint 'right_kne'; did you mean 'right_knee'"):
+        evohum.Simulator(model, dataclasses.replace(arm_spec, groups=(evohum.JointGroup("k", ("right_kne",)),)), workers=1)
+    with pytest.raises(ValueError, match="unknown reference point 'wasit'"):
+        evohum.Simulator(model, arm_spec, workers=1, points=["wasit"])
+
+
+def test_model_errors_name_the_problem(tmp_path):
+    with pytest.raises(FileNotFoundError, match="model file not found"):
+        evohum.load_model(tmp_path / "missing.urdf")
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='r'><link name='a'>")
+    with pytest.raises(ValueError, match="not a valid URDF"):
+        evohum.load_model(bad)
+    sphere = tmp_path / "sphere.urdf"
+    sphere.write_text(
+        "<robot name='r'><link name='a'><inertial><mass value='1'/>"
+        "<inertia ixx='1e-3' ixy='0' ixz='0' iyy='1e-3' iyz='0' izz='1e-3'/></inertial>"
+        "<collision><geometry><sphere radius='0.1'/></geometry></collision></link></robot>"
+    )
+    with pytest.raises(ValueError, match="not a box"):
+        evohum.load_model(sphere)
+    companion = tmp_path / "robot.json"
+    companion.write_text('{"urdf": "sphere.urdf", "standby_poze": {}}')
+    with pytest.raises(ValueError, match="unknown key 'standby_poze'.*did you mean 'standby_pose'"):
+        evohum.load_model(companion)
+
+
+def _run_python(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=120)
+
+
+def test_ode_errors_and_bad_inputs_never_abort_the_interpreter(tmp_path):
+    # Each failure must surface as a Python exception; the process then exits normally.
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot><link name='a'></robot>")
+    proc = _run_python(f"""
+        import numpy as np, evohum
+        from evohum import _core
+        caught = []
+        for f in (lambda: _core._trigger_ode_debug_error("probe"),
+                  lambda: evohum.load_model({str(bad)!r}),
+                  lambda: evohum.decode_chromosome([0, 0], [1, 1], n_slots=4, steps_per_slot=1, dt=0.1, speed=1.0)):
+            try:
+                f()
+            except Exception as e:
+                caught.append(type(e).__name__)
+        print(",".join(caught))
+    """)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "OdeError,ModelError,ValueError"
+
+
+def test_a_dead_worker_gives_a_clear_error_not_a_hang(model):
+    spec = evohum.EpisodeSpec(groups=(evohum.JointGroup("knee", ("right_knee", "left_knee")),),
+                              n_slots=10, steps_per_slot=1000, speed=0.27)
+    genomes = np.zeros((8, 1, 1, 2), dtype=np.int64)
+    genomes[:, 0, 0, 1] = 1
+    with evohum.Simulator(model, spec, workers=2) as sim:
+        sim.run_genomes(genomes[:2])  # start the workers
+        pids = list(sim._pool._processes)
+
+        def kill_soon():
+            time.sleep(1.0)
+            os.kill(pids[0], signal.SIGKILL)
+
+        threading.Thread(target=kill_soon).start()
+        with pytest.raises(evohum.WorkerError, match="worker process died"):
+            sim.run_genomes(genomes)
