@@ -1,0 +1,191 @@
+"""Genomes: one chromosome of ``L`` (time, type) genes per joint group.
+
+A genome is an ``int64`` array of shape ``(n_groups, L, 2)``.  ``genome[g, k]`` is
+gene ``k`` of joint group ``g``: column 0 (:data:`TIME`) is its transition time ``t``
+in slots, ``0 <= t < n_slots``; column 1 (:data:`TYPE`) is its type ``p`` in {0, 1}.
+Within a chromosome the times are distinct and the smallest is 0 (design contract,
+section 3).  Gene order carries no meaning (paper section 3.1), so two genomes
+that differ only in gene order are the same individual: :func:`genome_key` gives
+them one identity for caching.
+
+>>> import numpy as np
+>>> g = random_genome(np.random.default_rng(1), n_groups=2, length=4, n_slots=10)
+>>> g.shape, g.dtype.name
+((2, 4, 2), 'int64')
+>>> validate_genome(g, n_slots=10) is not None
+True
+>>> from_json(to_json(g)).tolist() == g.tolist()
+True
+"""
+
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+
+TIME = 0
+TYPE = 1
+
+__all__ = [
+    "TIME",
+    "TYPE",
+    "from_json",
+    "genome_key",
+    "postprocess",
+    "random_genome",
+    "to_json",
+    "validate_genome",
+]
+
+
+def _check_sizes(n_groups: int, length: int, n_slots: int) -> None:
+    for name, value in (("n_groups", n_groups), ("length", length), ("n_slots", n_slots)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise TypeError(f"{name} should be an int, got {type(value).__name__}")
+        if value < 1:
+            raise ValueError(f"{name} should be >= 1, got {value}")
+    if length > n_slots:
+        # L distinct times need at least L slots.
+        raise ValueError(f"length should be <= n_slots ({n_slots}), got {length}")
+
+
+def random_genome(
+    rng: np.random.Generator, n_groups: int, length: int, n_slots: int
+) -> np.ndarray:
+    """A uniformly random valid genome, shape ``(n_groups, length, 2)``, int64.
+
+    Per chromosome: time 0 plus ``length - 1`` distinct times drawn without
+    replacement from ``1 .. n_slots - 1``, in random gene order; types uniform in
+    {0, 1}.
+    """
+    _check_sizes(n_groups, length, n_slots)
+    genome = np.empty((n_groups, length, 2), dtype=np.int64)
+    for g in range(n_groups):
+        times = np.concatenate(
+            ([0], 1 + rng.choice(n_slots - 1, size=length - 1, replace=False))
+        )
+        # Shuffled so that nothing downstream can rely on gene 0 holding time 0.
+        genome[g, :, TIME] = rng.permutation(times)
+        genome[g, :, TYPE] = rng.integers(0, 2, size=length)
+    return genome
+
+
+def postprocess(genome: np.ndarray, n_slots: int) -> np.ndarray:
+    """Post-processing of paper section 3.3, on a copy.
+
+    Times are first wrapped into ``[0, n_slots)`` (the chromosome is circular),
+    then the gene with the smallest time in each chromosome gets time 0, so every
+    joint has a first primitive action.  Works on one chromosome ``(L, 2)`` or a
+    genome ``(n_groups, L, 2)``; returns a new int64 array of the same shape.
+    Duplicate times are not repaired here: the operators never create them.
+    """
+    out = np.array(genome, dtype=np.int64, copy=True)
+    if out.ndim < 2 or out.shape[-1] != 2 or out.shape[-2] < 1:
+        raise ValueError(f"expected shape (..., L, 2) with L >= 1, got shape {out.shape}")
+    times = out[..., TIME] % n_slots
+    first = np.argmin(times, axis=-1)[..., None]
+    np.put_along_axis(times, first, 0, axis=-1)
+    out[..., TIME] = times
+    return out
+
+
+def validate_genome(
+    genome, n_slots: int, n_groups: int | None = None, length: int | None = None
+) -> np.ndarray:
+    """Check ``genome`` against the contract; return it as an int64 array.
+
+    Raises ``ValueError`` naming the first problem found: shape, dtype, a time out
+    of ``[0, n_slots)``, duplicate times in a group, a smallest time other than 0,
+    or a type other than 0/1.
+    """
+    arr = np.asarray(genome)
+    if arr.ndim != 3 or arr.shape[2] != 2:
+        raise ValueError(f"genome should have shape (n_groups, L, 2), got shape {arr.shape}")
+    if n_groups is not None and arr.shape[0] != n_groups:
+        raise ValueError(f"genome should have {n_groups} groups, got {arr.shape[0]}")
+    if length is not None and arr.shape[1] != length:
+        raise ValueError(f"chromosome length should be {length}, got {arr.shape[1]}")
+    if arr.shape[0] < 1 or arr.shape[1] < 1:
+        raise ValueError(f"genome needs at least one group and one gene, got shape {arr.shape}")
+    if arr.dtype.kind not in "iu":
+        raise ValueError(f"genome dtype should be an integer type (int64), got {arr.dtype}")
+    arr = arr.astype(np.int64, copy=False)
+    times, types = arr[..., TIME], arr[..., TYPE]
+    bad = np.argwhere((times < 0) | (times >= n_slots))
+    if bad.size:
+        g, k = bad[0]
+        raise ValueError(
+            f"time out of range in group {g} gene {k}: {times[g, k]} not in [0, {n_slots})"
+        )
+    bad = np.argwhere((types != 0) & (types != 1))
+    if bad.size:
+        g, k = bad[0]
+        raise ValueError(f"type of group {g} gene {k} is {types[g, k]}, should be 0 or 1")
+    for g in range(arr.shape[0]):
+        uniq, counts = np.unique(times[g], return_counts=True)
+        if (counts > 1).any():
+            raise ValueError(
+                f"duplicate transition times in group {g}: {uniq[counts > 1].tolist()}"
+            )
+        if uniq[0] != 0:
+            raise ValueError(
+                f"smallest transition time in group {g} is {uniq[0]}, should be 0 "
+                "(postprocess the genome)"
+            )
+    return arr
+
+
+def genome_key(genome) -> bytes:
+    """Canonical identity of a genome (bytes), for caching evaluations.
+
+    Genes are sorted by (time, type) in each chromosome, so genomes equal up to
+    gene order share a key; the shape is part of the key.
+    """
+    arr = np.asarray(genome, dtype=np.int64)
+    if arr.ndim != 3 or arr.shape[2] != 2:
+        raise ValueError(f"genome should have shape (n_groups, L, 2), got shape {arr.shape}")
+    order = np.lexsort((arr[..., TYPE], arr[..., TIME]), axis=-1)
+    canon = np.take_along_axis(arr, order[..., None], axis=1)
+    header = struct.pack("<qq", arr.shape[0], arr.shape[1])
+    return header + np.ascontiguousarray(canon, dtype="<i8").tobytes()
+
+
+def to_json(genome) -> list[list[list[int]]]:
+    """Per joint group a list of ``[t, p]`` pairs, in stored gene order."""
+    arr = np.asarray(genome, dtype=np.int64)
+    if arr.ndim != 3 or arr.shape[2] != 2:
+        raise ValueError(f"genome should have shape (n_groups, L, 2), got shape {arr.shape}")
+    return arr.tolist()
+
+
+def from_json(obj, n_slots: int | None = None) -> np.ndarray:
+    """Inverse of :func:`to_json`: an int64 ``(n_groups, L, 2)`` array.
+
+    Values must be JSON integers (no floats, no booleans).  With ``n_slots`` the
+    result is also checked by :func:`validate_genome`.
+    """
+
+    def check(x, depth):
+        if depth == 3:
+            if isinstance(x, bool) or not isinstance(x, (int, np.integer)):
+                raise ValueError(f"genome values should be integers, got {x!r}")
+            return
+        if not isinstance(x, (list, tuple)):
+            raise ValueError(
+                "genome JSON should be per group a list of [t, p] pairs, "
+                f"got {type(x).__name__} at depth {depth}"
+            )
+        for item in x:
+            check(item, depth + 1)
+
+    check(obj, 0)
+    try:
+        arr = np.array(obj, dtype=np.int64)
+    except ValueError as exc:  # ragged nesting
+        raise ValueError(f"genome JSON is not rectangular: {exc}") from None
+    if arr.ndim != 3 or arr.shape[2] != 2:
+        raise ValueError(f"genome should have shape (n_groups, L, 2), got shape {arr.shape}")
+    if n_slots is not None:
+        validate_genome(arr, n_slots)
+    return arr
