@@ -57,7 +57,7 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
   const auto D = static_cast<py::ssize_t>(sim.model().n_dof());
   const auto G = static_cast<py::ssize_t>(sim.n_geoms());
   py::array_t<int64_t> steps(E), fall_step(E);
-  py::array_t<double> elapsed(E), tilt(E);
+  py::array_t<double> elapsed(E), tilt(E), wall(E);
   py::array_t<bool> fell(E), unstable(E);
   py::array_t<double> final_points({E, P, py::ssize_t(3)}), min_z({E, P}), max_z({E, P});
   py::array_t<double> final_links({E, B, py::ssize_t(7)}), final_q({E, D});
@@ -68,6 +68,7 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
     steps.mutable_at(e) = r.steps;
     fall_step.mutable_at(e) = r.fall_step;
     elapsed.mutable_at(e) = r.elapsed;
+    wall.mutable_at(e) = r.wall_seconds;
     tilt.mutable_at(e) = r.max_torso_tilt;
     fell.mutable_at(e) = r.fell;
     unstable.mutable_at(e) = r.unstable;
@@ -92,7 +93,7 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
   }
   py::dict out;
   out["steps"] = steps; out["elapsed"] = elapsed; out["fell"] = fell; out["fall_step"] = fall_step;
-  out["unstable"] = unstable; out["unstable_reason"] = reasons; out["max_torso_tilt"] = tilt;
+  out["unstable"] = unstable; out["unstable_reason"] = reasons; out["max_torso_tilt"] = tilt; out["wall_seconds"] = wall;
   out["final_points"] = final_points; out["min_point_z"] = min_z; out["max_point_z"] = max_z;
   out["final_links"] = final_links; out["final_q"] = final_q; out["final_ground_contact"] = contact;
   out["recordings"] = recordings;

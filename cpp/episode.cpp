@@ -1,6 +1,7 @@
 #include "episode.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -148,6 +149,7 @@ void write_pose(const Eigen::Isometry3d& t, double* out) {
 EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
                                        const EpisodeSettings& s) const {
   ensure_ode_initialised();
+  const auto wall_start = std::chrono::steady_clock::now();
   const int n_dof = model_.n_dof();
   const size_t n_points = s.points.size();
   const size_t n_links = model_.links().size();
@@ -233,6 +235,7 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   observe_full();
   r.final_ground_contact.assign(world.ground_contact().begin(), world.ground_contact().end());
   r.elapsed = static_cast<double>(r.steps) * physics_.dt;
+  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return r;
 }
 

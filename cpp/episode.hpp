@@ -48,6 +48,7 @@ struct Recording {
 struct EpisodeResult {
   int64_t steps = 0;          // physics steps simulated
   double elapsed = 0.0;       // s simulated
+  double wall_seconds = 0.0;  // wall-clock time the episode took (benchmarks)
   bool fell = false;
   int64_t fall_step = -1;     // first step at which the fall criterion held, -1 if never
   bool unstable = false;      // the state blew up (or ODE failed); the results are the last sane state

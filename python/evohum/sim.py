@@ -125,6 +125,7 @@ class BatchResult:
     final_links: np.ndarray      # (E, B, 7) link-frame poses xyz + wxyz
     final_q: np.ndarray          # (E, n)
     final_ground_contact: np.ndarray  # (E, G) bool
+    wall_seconds: np.ndarray     # (E,) wall-clock s per episode (timing only, not a result)
     recordings: list = field(default_factory=list)  # per episode: dict(time, q, points, links) or None
 
     def __len__(self) -> int:
