@@ -232,6 +232,9 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
     }
     if (r.fell && s.stop_at_fall) break;
   }
+  // The last frame always holds the final state (an episode may stop between frames).
+  if (recording && r.recording.time.back() != static_cast<double>(r.steps) * physics_.dt)
+    record_frame(static_cast<double>(r.steps) * physics_.dt);
   observe_full();
   r.final_ground_contact.assign(world.ground_contact().begin(), world.ground_contact().end());
   r.elapsed = static_cast<double>(r.steps) * physics_.dt;

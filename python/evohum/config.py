@@ -59,6 +59,16 @@ def _coerce(value: Any, tp: Any, where: str, name: str) -> Any:
             f"{where} option {name!r} should be {_type_name(tp)}, "
             f"got {type(value).__name__} {value!r}"
         )
+    if origin is tuple:
+        # tuple[float, float, float] (fixed) or tuple[int, ...]; JSON gives lists.
+        args = typing.get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            raise TypeError(f"{where} option {name!r} should be {_type_name(tp)}, got {type(value).__name__} {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            args = (args[0],) * len(value)
+        if len(args) != len(value):
+            raise ValueError(f"{where} option {name!r} should have {len(args)} values, got {len(value)}")
+        return tuple(_coerce(v, a, where, f"{name}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
     if origin is Literal:
         choices = typing.get_args(tp)
         if value not in choices or isinstance(value, bool) != isinstance(choices[0], bool):
@@ -173,7 +183,8 @@ class Options:
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict (nested sections become dicts)."""
         return {
-            f.name: (v.to_dict() if isinstance(v := getattr(self, f.name), Options) else v)
+            f.name: (v.to_dict() if isinstance(v := getattr(self, f.name), Options)
+                     else list(v) if isinstance(v, tuple) else v)
             for f in dataclasses.fields(self)
         }
 

@@ -88,7 +88,7 @@ class EpisodeSpec:
     n_slots, steps_per_slot: episode = n_slots * steps_per_slot physics steps.
     speed: primitive speed, rad/s.
     fall_on_contact: geoms whose touching the floor is a fall: ``"link"`` (all its
-        boxes) or ``"link/box"``.
+        boxes), ``"link/box"``, ``"*"`` (all), ``"!link"`` (except), applied in order.
     max_torso_tilt: torso z-axis angle from vertical (rad) beyond which it is a fall.
     stop_at_fall: end the episode at the fall (saves time; the task must score it so).
     """
@@ -190,16 +190,20 @@ class _Engine:
 
 
 def _resolve_geoms(patterns: Sequence[str], geom_names: list[str]) -> list[bool]:
+    """Flags per geom from patterns: ``"link"`` (its boxes), ``"link/box"``, ``"*"``
+    (every box), and ``"!pattern"`` to take boxes out again (applied in order)."""
     links = sorted({g.split("/", 1)[0] for g in geom_names})
     flags = [False] * len(geom_names)
     for pattern in patterns:
-        hits = [i for i, g in enumerate(geom_names) if g == pattern or g.split("/", 1)[0] == pattern]
+        value = not pattern.startswith("!")
+        name = pattern.lstrip("!")
+        hits = [i for i, g in enumerate(geom_names) if name == "*" or g == name or g.split("/", 1)[0] == name]
         if not hits:
-            close = difflib.get_close_matches(pattern, geom_names + links, n=1)
+            close = difflib.get_close_matches(name, geom_names + links, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ValueError(f"fall_on_contact names {pattern!r}, which is no link or 'link/box' of the model{hint}")
+            raise ValueError(f"fall_on_contact names {name!r}, which is no link or 'link/box' of the model{hint}")
         for i in hits:
-            flags[i] = True
+            flags[i] = value
     return flags
 
 

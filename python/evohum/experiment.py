@@ -1,0 +1,543 @@
+"""Run the paper's experiments: ``python -m evohum.experiment {handstand,limbo}``.
+
+Evolves a behaviour with the genetic algorithm and/or next-ascent hill climbing at
+equal evaluation budgets, checkpointing after every generation, and writes a run
+directory (docs/run-directory.md):
+
+    config.json      the resolved configuration and the versions that produced it
+    history.csv      one row per algorithm and generation (hill climbing: per block of
+                     `population` evaluations)
+    best.json        each algorithm's best genome, fitness and task metrics
+    trajectory.csv   the best individual's reference angles, one row per physics step
+    motion.csv       its simulated joint angles, reference points and link poses
+    fitness.png, fall_rate.png, filmstrip.png, replay.html
+    checkpoint.json  everything needed to resume (--resume DIR)
+
+The same seed and configuration give byte-identical history.csv and best.json for any
+--workers, and after --resume of an interrupted run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import difflib
+import hashlib
+import json
+import platform
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+
+from . import __version__
+from .config import GAOptions, HillClimbOptions, Options
+from .ga import HISTORY_FIELDS, GeneticAlgorithm, Summary
+from .genome import from_json, genome_key, to_json
+from .hillclimb import NextAscentHillClimber
+from .model import Model, load_model
+from .motion import Motion, write_motion_csv
+from .runio import atomic_write_json, load_best, write_history, write_trajectory
+from .sim import BatchResult, PhysicsConfig, Simulator, ode_info
+from .tasks import Task, get_task, load_task_file, task_names
+
+__all__ = ["PhysicsOptions", "RunOptions", "Experiment", "resolve_config", "main"]
+
+ALGORITHMS = ("ga", "hillclimb")
+CHECKPOINT_FORMAT = 1
+SECTIONS = ("task", "ga", "hillclimb", "physics", "run")
+
+
+@dataclass(frozen=True)
+class PhysicsOptions(Options):
+    """The physics section of a configuration (see :class:`evohum.PhysicsConfig`)."""
+
+    section: ClassVar[str] = "physics"
+
+    dt: float = 0.001
+    iterations: int = 20
+    gravity: float = 9.81
+    contact_erp: float = 0.2
+    contact_cfm: float = 1e-5
+    world_erp: float = 0.2
+    world_cfm: float = 1e-9
+    max_contacts: int = 8
+    self_collision_min_hops: int = 3
+    settle_time: float = 0.5
+    seed: int = 0
+
+    def check(self) -> None:
+        if not self.dt > 0:
+            self._fail("dt", "> 0")
+        if self.iterations < 1:
+            self._fail("iterations", ">= 1")
+
+    def config(self) -> PhysicsConfig:
+        return PhysicsConfig(**self.to_dict())
+
+
+@dataclass(frozen=True)
+class RunOptions(Options):
+    """seed: the run's random seed (each algorithm draws from its own stream of it).
+    algorithm: ga, hillclimb or both. motion_hz: sampling rate of motion.csv."""
+
+    section: ClassVar[str] = "run"
+
+    seed: int = 0
+    algorithm: Literal["ga", "hillclimb", "both"] = "both"
+    motion_hz: float = 100.0
+
+    @property
+    def algorithms(self) -> tuple[str, ...]:
+        return ALGORITHMS if self.algorithm == "both" else (self.algorithm,)
+
+
+def _suggest(word: str, choices) -> str:
+    close = difflib.get_close_matches(word, list(choices), n=1)
+    return f"; did you mean {close[0]!r}?" if close else f"; valid: {', '.join(choices)}"
+
+
+def resolve_config(task_cls: type[Task], data: dict | None = None, **overrides: Any) -> dict[str, Options]:
+    """Build every section of a run's configuration from a config-file dict plus CLI
+    overrides (``population``, ``generations``, ``seed``, ``algorithm``). Unknown keys
+    raise ValueError with the close match."""
+    data = dict(data or {})
+    for key in data:
+        if key not in SECTIONS:
+            raise ValueError(f"unknown section {key!r} in the configuration{_suggest(key, SECTIONS)}")
+    ga = dict(data.get("ga", {}))
+    hc = dict(data.get("hillclimb", {}))
+    run = dict(data.get("run", {}))
+    for name in ("population", "generations"):
+        if overrides.get(name) is not None:
+            ga[name] = hc[name] = overrides[name]
+    for name in ("seed", "algorithm"):
+        if overrides.get(name) is not None:
+            run[name] = overrides[name]
+    # Hill climbing is told in small batches (a batch's evaluations after an accepted
+    # move are spent without use); 10 keeps that waste small and both cores busy.
+    hc.setdefault("batch_size", 10)
+    for key in ("chromosome_length", "mutation_lower", "mutation_upper"):
+        if key in ga:
+            hc.setdefault(key, ga[key])
+    return {
+        "task": task_cls.Options.from_dict(data.get("task", {})),
+        "ga": GAOptions.from_dict(ga),
+        "hillclimb": HillClimbOptions.from_dict(hc),
+        "physics": PhysicsOptions.from_dict(data.get("physics", {})),
+        "run": RunOptions.from_dict(run),
+    }
+
+
+def _config_dict(config: dict[str, Options]) -> dict:
+    return {k: v.to_dict() for k, v in config.items()}
+
+
+def _sha(obj: Any) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()
+
+
+def _git_commit() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
+                             text=True, timeout=5)
+        return (out.stdout.strip() or None) if out.returncode == 0 else None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+class _Evaluator:
+    """Scores genomes, simulating each distinct genome once per run (the simulation is
+    deterministic, so a cached result is exact: elites and unchanged copies are free)."""
+
+    def __init__(self, task: Task, model: Model, sim: Simulator):
+        self.task, self.model, self.sim = task, model, sim
+        self.cache: dict[bytes, tuple[float, bool, dict]] = {}
+        self.simulated = 0
+
+    def __call__(self, genomes: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, list[dict]]:
+        keys = [genome_key(g) for g in genomes]
+        todo: dict[bytes, np.ndarray] = {}
+        for k, g in zip(keys, genomes):
+            if k not in self.cache and k not in todo:
+                todo[k] = g
+        if todo:
+            result = self.sim.run_genomes(np.stack(list(todo.values())))
+            scores = self.task.evaluate(result, self.model)
+            for i, k in enumerate(todo):
+                self.cache[k] = (float(scores.fitness[i]), bool(scores.fell[i]), scores.metrics[i])
+            self.simulated += len(todo)
+        hits = [self.cache[k] for k in keys]
+        return (np.array([h[0] for h in hits]), np.array([h[1] for h in hits], dtype=bool), [h[2] for h in hits])
+
+
+class _Track:
+    """Book-keeping of one algorithm in a run: its search object, its best individual,
+    and (hill climbing) the block of `population` evaluations being accumulated."""
+
+    def __init__(self, name: str, search, population: int):
+        self.name = name
+        self.search = search
+        self.population = population
+        self.done = False
+        self.best: dict | None = None
+        self.best_so_far = -np.inf
+        self.block_fitness: list[float] = []
+        self.block_fell: list[bool] = []
+        self.blocks = 0
+        self.evaluations = 0
+        self.seconds = 0.0
+
+    def observe(self, genomes, fitness, fell, metrics) -> list[Summary]:
+        """Record told evaluations; returns the history rows they complete."""
+        rows = []
+        for g, f, fl, m in zip(genomes, fitness, fell, metrics):
+            self.evaluations += 1
+            if f > self.best_so_far:
+                self.best_so_far = float(f)
+                self.best = {"genome": to_json(g), "fitness": float(f), "fell": bool(fl), "metrics": m,
+                             "found_at_evaluation": self.evaluations}
+            if self.name == "hillclimb":
+                self.block_fitness.append(float(f))
+                self.block_fell.append(bool(fl))
+                if len(self.block_fitness) == self.population:
+                    rows.append(self._block_row())
+        return rows
+
+    def _block_row(self) -> Summary:
+        row = Summary.of(self.blocks, self.evaluations, np.array(self.block_fitness), np.array(self.block_fell),
+                         self.best_so_far)
+        self.blocks += 1
+        self.block_fitness, self.block_fell = [], []
+        return row
+
+    def flush(self) -> list[Summary]:
+        """A last, partial hill-climbing block (only when the budget is not a multiple)."""
+        return [self._block_row()] if self.block_fitness else []
+
+    def state(self) -> dict:
+        return {"search": self.search.state_dict(), "done": self.done, "best": self.best,
+                "best_so_far": self.best_so_far if np.isfinite(self.best_so_far) else None,
+                "block_fitness": self.block_fitness, "block_fell": self.block_fell, "blocks": self.blocks,
+                "evaluations": self.evaluations, "seconds": self.seconds}
+
+    def load(self, state: dict) -> None:
+        self.search.load_state_dict(state["search"])
+        self.done, self.best = state["done"], state["best"]
+        self.best_so_far = -np.inf if state["best_so_far"] is None else state["best_so_far"]
+        self.block_fitness, self.block_fell = list(state["block_fitness"]), list(state["block_fell"])
+        self.blocks, self.evaluations, self.seconds = state["blocks"], state["evaluations"], state["seconds"]
+
+
+class Experiment:
+    """One run: a task, its configuration and a run directory.
+
+    >>> exp = Experiment("handstand", {"run": {"algorithm": "ga"}}, out="runs/demo")  # doctest: +SKIP
+    >>> exp.run()                                                                     # doctest: +SKIP
+    """
+
+    def __init__(self, task: str | type[Task], config: dict | None = None, *, out: str | Path,
+                 workers: int | None = None, model: Model | None = None, task_file: str | None = None,
+                 **overrides: Any):
+        self.task_cls = get_task(task) if isinstance(task, str) else task
+        self.task_file = task_file
+        self.config = resolve_config(self.task_cls, config, **overrides)
+        self.task = self.task_cls(self.config["task"])
+        self.out = Path(out)
+        self.workers = workers
+        self.model = model or load_model()
+        self.physics = self.config["physics"].config()
+        self.spec = self.task.episode_spec(self.physics.dt)
+        self.history: list[tuple] = []
+        seeds = np.random.SeedSequence(self.config["run"].seed).spawn(len(ALGORITHMS))
+        rngs = dict(zip(ALGORITHMS, (np.random.default_rng(s) for s in seeds)))
+        n_groups = len(self.spec.groups)
+        self.tracks: dict[str, _Track] = {}
+        for name in self.config["run"].algorithms:
+            if name == "ga":
+                search = GeneticAlgorithm(self.config["ga"], n_groups, self.spec.n_slots, rngs["ga"])
+                population = self.config["ga"].population
+            else:
+                search = NextAscentHillClimber(self.config["hillclimb"], n_groups, self.spec.n_slots, rngs["hillclimb"])
+                population = self.config["hillclimb"].population
+            self.tracks[name] = _Track(name, search, population)
+
+    # -- provenance ----------------------------------------------------------------------
+    def fingerprint(self) -> dict:
+        """What a checkpoint must match to be resumed by this run."""
+        return {"task": self.task.id, "config_sha256": _sha(_config_dict(self.config)),
+                "model_sha256": self.model.sha256, "ode_configuration": ode_info()["configuration"]}
+
+    def config_json(self) -> dict:
+        return {
+            "task": self.task.id,
+            "task_file": self.task_file,
+            "config": _config_dict(self.config),
+            "episode": {"n_slots": self.spec.n_slots, "steps_per_slot": self.spec.steps_per_slot,
+                        "dt": self.physics.dt, "speed": self.spec.speed,
+                        "groups": [{"name": g.name, "joints": list(g.joints)} for g in self.spec.groups],
+                        "fall_on_contact": list(self.spec.fall_on_contact), "stop_at_fall": self.spec.stop_at_fall},
+            "versions": {"evohum": __version__, "ode": ode_info(), "python": platform.python_version(),
+                         "numpy": np.__version__, "git_commit": _git_commit()},
+            "model": {"name": self.model.name, "urdf": str(self.model.urdf_path), "sha256": self.model.sha256},
+            "workers": self.workers,
+        }
+
+    # -- checkpoints ---------------------------------------------------------------------
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.out / "checkpoint.json"
+
+    def save_checkpoint(self) -> None:
+        atomic_write_json(self.checkpoint_path, {
+            "format": CHECKPOINT_FORMAT, "fingerprint": self.fingerprint(),
+            "history": [list(r) for r in self.history],
+            "tracks": {name: t.state() for name, t in self.tracks.items()},
+        })
+
+    def load_checkpoint(self) -> None:
+        if not self.checkpoint_path.exists():
+            raise FileNotFoundError(f"{self.out}: no checkpoint.json to resume from")
+        state = json.loads(self.checkpoint_path.read_text())
+        if state.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError(f"{self.checkpoint_path}: checkpoint format {state.get('format')!r}, this evohum reads {CHECKPOINT_FORMAT}")
+        saved, now = state["fingerprint"], self.fingerprint()
+        reasons = {
+            "task": f"it was made with task {saved['task']}, this evohum runs {now['task']}",
+            "config_sha256": "its configuration differs from this run's",
+            "model_sha256": "it was made with another robot model (URDF or companion file changed)",
+            "ode_configuration": f"it was made with another ODE build ({saved.get('ode_configuration')})",
+        }
+        for key, why in reasons.items():
+            if saved.get(key) != now[key]:
+                raise ValueError(f"cannot resume {self.out}: {why}")
+        self.history = [tuple(r) for r in state["history"]]
+        for name, track in self.tracks.items():
+            track.load(state["tracks"][name])
+
+    # -- the run -------------------------------------------------------------------------
+    def run(self, *, resume: bool = False, progress: bool = True) -> dict:
+        """Evolve, checkpointing after every generation, then write the results.
+        Returns the summary printed at the end."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        if resume:
+            self.load_checkpoint()
+        else:
+            if self.checkpoint_path.exists():
+                raise FileExistsError(f"{self.out} already holds a run; resume it with --resume {self.out} or choose another --out")
+            atomic_write_json(self.out / "config.json", self.config_json())
+            self.save_checkpoint()
+        budgets = {name: (self.config[name].population * (self.config[name].generations + 1)) for name in self.tracks}
+        from tqdm import tqdm
+
+        with Simulator(self.model, self.spec, self.physics, workers=self.workers, points=self.task.points) as sim:
+            evaluate = _Evaluator(self.task, self.model, sim)
+            bar = tqdm(total=sum(budgets.values()), initial=sum(t.evaluations for t in self.tracks.values()),
+                       unit="ep", desc=self.task.id, dynamic_ncols=True, disable=not progress)
+            try:
+                for name, track in self.tracks.items():
+                    while not track.done:
+                        t0 = time.perf_counter()
+                        genomes = track.search.ask()
+                        fitness, fell, metrics = evaluate(genomes)
+                        summary = track.search.tell(fitness, fell)
+                        rows = [summary] if name == "ga" else []
+                        rows += track.observe(genomes, fitness, fell, metrics)
+                        track.done = track.search.done
+                        if track.done and name == "hillclimb":
+                            rows += track.flush()
+                        self.history.extend(r.as_row(name) for r in rows)
+                        track.seconds += time.perf_counter() - t0
+                        self.save_checkpoint()
+                        self._write_history()
+                        bar.update(len(genomes))
+                        bar.set_postfix_str(f"{name} gen {summary.generation} best {track.best_so_far:.2f} "
+                                            f"falls {100 * np.mean(fell):.0f}%")
+            finally:
+                bar.close()
+            self._write_history()
+            return self.write_results(sim)
+
+    def _write_history(self) -> None:
+        write_history(self.out / "history.csv", HISTORY_FIELDS, self.history)
+
+    # -- results -------------------------------------------------------------------------
+    def best_json(self) -> dict:
+        return {
+            "format": "evohum-best-1",
+            "task": self.task.id,
+            "task_options": self.config["task"].to_dict(),
+            "episode": self.config_json()["episode"],
+            "model": {"name": self.model.name, "sha256": self.model.sha256},
+            "algorithms": {
+                name: {**t.best, "genome": {g.name: chrom for g, chrom in zip(self.spec.groups, t.best["genome"])}}
+                for name, t in self.tracks.items() if t.best is not None
+            },
+        }
+
+    def write_results(self, sim: Simulator) -> dict:
+        best = self.best_json()
+        atomic_write_json(self.out / "best.json", best)
+        motions = replay_best(best, self.model, sim, self.config["run"].motion_hz)
+        primary = "ga" if "ga" in motions else next(iter(motions))
+        motion, refs = motions[primary]
+        write_trajectory(self.out / "trajectory.csv", self.physics.dt, self.model.joint_names, refs)
+        write_motion_csv(self.out / "motion.csv", motion)
+        written = write_figures(self.out, self.task, self.model, {k: m for k, (m, _) in motions.items()})
+        summary = {
+            "task": self.task.id, "out": str(self.out),
+            "algorithms": {name: {"best_fitness": t.best_so_far, "fell": t.best["fell"] if t.best else None,
+                                  "evaluations": t.evaluations, "wall_seconds": round(t.seconds, 1)}
+                           for name, t in self.tracks.items()},
+            "files": ["config.json", "history.csv", "best.json", "trajectory.csv", "motion.csv", *written],
+        }
+        return summary
+
+
+def genome_from_best(entry: dict, groups: list[dict]) -> np.ndarray:
+    """The genome array (n_groups, L, 2) of one algorithm's entry of best.json."""
+    table = entry["genome"]
+    missing = [g["name"] for g in groups if g["name"] not in table]
+    if missing:
+        raise ValueError(f"the genome has no chromosome for joint group {missing[0]!r}")
+    return from_json([table[g["name"]] for g in groups])
+
+
+def replay_best(best: dict, model: Model, sim: Simulator, motion_hz: float) -> dict[str, tuple[Motion, np.ndarray]]:
+    """Re-simulate every algorithm's best genome of a best.json with recording on.
+    Returns {algorithm: (Motion, reference angles (steps, n_joints))}."""
+    every = max(1, int(round(1.0 / (motion_hz * sim.physics.dt))))
+    out = {}
+    for name, entry in best["algorithms"].items():
+        genome = genome_from_best(entry, best["episode"]["groups"])
+        result = sim.run_genomes(genome[None], record_every=every)
+        rec = result.recordings[0]
+        motion = Motion(time=rec["time"], joint_names=list(model.joint_names), q=rec["q"],
+                        points={p: rec["points"][:, i] for i, p in enumerate(result.point_names)},
+                        link_names=list(model.link_names), link_poses=rec["links"])
+        out[name] = (motion, sim.reference(genome))
+    return out
+
+
+def write_figures(out: Path, task: Task, model: Model, motions: dict[str, Motion]) -> list[str]:
+    """fitness.png, fall_rate.png (when history.csv exists), filmstrip.png, replay.html."""
+    from . import plots
+
+    written = []
+    history_path = out / "history.csv"
+    if history_path.exists():
+        history = plots.read_history(history_path)
+        if history:
+            plots.plot_fitness(history, out / "fitness.png", task.id)
+            plots.plot_fall_rate(history, out / "fall_rate.png", task.id)
+            written += ["fitness.png", "fall_rate.png"]
+    plots.plot_filmstrip(list(motions.items()), model.boxes, out / "filmstrip.png", props=task.props(),
+                         title=f"{task.id}: best individual")
+    written.append("filmstrip.png")
+    from .viewer import write_replay_html
+
+    labels = {"ga": "genetic algorithm", "hillclimb": "hill climbing"}
+    write_replay_html(out / "replay.html", [(labels.get(k, k), m) for k, m in motions.items()], model.boxes,
+                      props=task.props(), title=f"evohum {task.id}")
+    written.append("replay.html")
+    return written
+
+
+# ---------------------------------------------------------------------------------------
+# CLI
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m evohum.experiment",
+        description="Evolve a HOAP-1 behaviour with the paper's GA and/or next-ascent hill climbing. "
+                    "Defaults are the paper's Table 3 (population 100, 50 generations, 30 genes, "
+                    "roulette wheel, p_mut 0.1, p_c 0.9, 0.27 rad/s).",
+        epilog="Examples:\n"
+               "  python -m evohum.experiment handstand --out runs/handstand\n"
+               "  python -m evohum.experiment limbo --algorithm ga --generations 10 --seed 3\n"
+               "  python -m evohum.experiment --resume runs/handstand\n"
+               "  python -m evohum.experiment examples/tasks/bow.py --population 20\n"
+               "Config files are JSON with the sections task, ga, hillclimb, physics and run; "
+               "see docs/configuration.md.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("task", nargs="?", help=f"task to evolve: {', '.join(task_names())}, or a .py file defining TASK")
+    p.add_argument("--algorithm", choices=("ga", "hillclimb", "both"), help="search algorithm(s) (default: both)")
+    p.add_argument("--population", type=int, help="population size; hill climbing: evaluations per block (default 100)")
+    p.add_argument("--generations", type=int, help="generations after the initial one (default 50)")
+    p.add_argument("--seed", type=int, help="random seed of the run (default 0)")
+    p.add_argument("--workers", type=int, default=None, help="simulation processes (default: all cores); results do not depend on it")
+    p.add_argument("--out", help="run directory (default: runs/<task>-<algorithm>-seed<seed>)")
+    p.add_argument("--config", metavar="FILE", help="JSON configuration file")
+    p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _print_summary(summary: dict) -> None:
+    print(f"\n{summary['task']} finished: {summary['out']}")
+    for name, s in summary["algorithms"].items():
+        fell = "fell" if s["fell"] else "stable"
+        print(f"  {name:<10} best fitness {s['best_fitness']:.3f} ({fell}), {s['evaluations']} evaluations, {s['wall_seconds']} s")
+    print("  wrote: " + ", ".join(summary["files"]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    overrides = {"population": args.population, "generations": args.generations, "seed": args.seed,
+                 "algorithm": args.algorithm}
+
+    def on_term(signum, frame):  # a killed run checkpoints like an interrupted one
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_term)
+    try:
+        if args.resume:
+            out = Path(args.resume)
+            cfg_path = out / "config.json"
+            if not cfg_path.exists():
+                raise FileNotFoundError(f"{out}: no config.json, so no run to resume")
+            saved = json.loads(cfg_path.read_text())
+            task_cls = load_task_file(saved["task_file"]) if saved.get("task_file") else get_task(saved["task"].rsplit("-v", 1)[0])
+            if task_cls(None).id != saved["task"]:
+                raise ValueError(f"cannot resume {out}: it was made with task {saved['task']}, this evohum has {task_cls(None).id}")
+            if args.task and args.task not in (saved["task"], saved["task"].rsplit("-v", 1)[0], saved.get("task_file")):
+                raise ValueError(f"cannot resume {out} as {args.task!r}: it is a {saved['task']} run")
+            for name, value in overrides.items():
+                section = "run" if name in ("seed", "algorithm") else "ga"
+                if value is not None and saved["config"][section][name] != value:
+                    raise ValueError(f"cannot resume {out} with --{name} {value}: the run was made with "
+                                     f"{saved['config'][section][name]!r} (a resumed run keeps its configuration)")
+            exp = Experiment(task_cls, saved["config"], out=out, workers=args.workers, task_file=saved.get("task_file"))
+            summary = exp.run(resume=True, progress=not args.no_progress)
+        else:
+            if not args.task:
+                _parser().error("a task is required (or --resume DIR)")
+            task_file = args.task if args.task.endswith(".py") else None
+            task_cls = load_task_file(task_file) if task_file else get_task(args.task)
+            config = json.loads(Path(args.config).read_text()) if args.config else {}
+            algorithm = args.algorithm or config.get("run", {}).get("algorithm", "both")
+            seed = args.seed if args.seed is not None else config.get("run", {}).get("seed", 0)
+            out = Path(args.out or f"runs/{task_cls.name}-{algorithm}-seed{seed}")
+            exp = Experiment(task_cls, config, out=out, workers=args.workers, task_file=task_file, **overrides)
+            summary = exp.run(progress=not args.no_progress)
+    except KeyboardInterrupt:
+        where = args.resume or (str(out) if "out" in locals() else "the run directory")
+        print(f"\ninterrupted: the last completed generation is checkpointed; continue with\n"
+              f"  python -m evohum.experiment --resume {where}", file=sys.stderr)
+        return 130
+    except (ValueError, FileNotFoundError, FileExistsError, TypeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    _print_summary(summary)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,101 @@
+"""Replay a saved genome without evolving: ``python -m evohum.replay FILE``.
+
+FILE is a run's ``best.json`` or a genome file from ``examples/``. The best genome is
+simulated again and ``trajectory.csv`` (the reference angles to send to a robot),
+``motion.csv`` and ``filmstrip.png`` are written, plus ``replay.html`` (a 3D viewer
+that opens offline in any browser) and, on request, a video.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+
+from .experiment import PhysicsOptions, genome_from_best, replay_best, write_figures
+from .model import load_model
+from .motion import write_motion_csv
+from .runio import load_best, write_trajectory
+from .sim import Simulator
+from .tasks import get_task
+
+__all__ = ["replay", "main"]
+
+
+def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = None, html: str | Path | None = None,
+           video: str | Path | None = None, motion_hz: float = 100.0, progress: bool = True) -> dict:
+    """Re-simulate the genomes of a best.json into ``out``. Returns {algorithm:
+    {"fitness": replayed, "stored": saved, "fell": bool}}."""
+    best = load_best(path)
+    task_name, _, version = best["task"].partition("-v")
+    task_cls = get_task(task_name)
+    if str(task_cls.version) != version:
+        raise ValueError(f"{path}: the genome was evolved for {best['task']}, this evohum has {task_name}-v{task_cls.version}")
+    task = task_cls(best.get("task_options"))
+    model = load_model()
+    if best.get("model", {}).get("sha256") not in (None, model.sha256):
+        warnings.warn(f"{path}: evolved with another version of the robot model; the replay may differ", stacklevel=2)
+    algorithms = algorithms or list(best["algorithms"])
+    for name in algorithms:
+        if name not in best["algorithms"]:
+            raise ValueError(f"{path}: has no genome of algorithm {name!r} (it has {', '.join(best['algorithms'])})")
+    chosen = {**best, "algorithms": {k: best["algorithms"][k] for k in algorithms}}
+    physics = PhysicsOptions(dt=float(best["episode"]["dt"])).config()
+    spec = task.episode_spec(physics.dt)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with Simulator(model, spec, physics, workers=1, points=task.points) as sim:
+        motions = replay_best(chosen, model, sim, motion_hz)
+        report = {}
+        for name, entry in chosen["algorithms"].items():
+            result = sim.run_genomes(genome_from_best(entry, best["episode"]["groups"])[None])
+            scores = task.evaluate(result, model)
+            report[name] = {"fitness": float(scores.fitness[0]), "stored": entry.get("fitness"), "fell": bool(scores.fell[0]),
+                            "metrics": scores.metrics[0]}
+    primary = algorithms[0]
+    motion, refs = motions[primary]
+    write_trajectory(out / "trajectory.csv", physics.dt, model.joint_names, refs)
+    write_motion_csv(out / "motion.csv", motion)
+    write_figures(out, task, model, {k: m for k, (m, _) in motions.items()})
+    labels = {"ga": "genetic algorithm", "hillclimb": "hill climbing"}
+    if html:
+        from .viewer import write_replay_html
+
+        write_replay_html(html, [(labels.get(k, k), m) for k, (m, _) in motions.items()], model.boxes,
+                          props=task.props(), title=f"evohum {task.id}")
+    if video:
+        from .video import write_video
+
+        write_video(video, motion, model.boxes, props=task.props(), progress=progress, title=f"{task.id} ({labels.get(primary, primary)})")
+    return report
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m evohum.replay", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="Example: python -m evohum.replay examples/handstand.json --html handstand.html --video handstand.mp4")
+    p.add_argument("file", help="best.json of a run, or a genome file from examples/")
+    p.add_argument("--algorithm", choices=("ga", "hillclimb"), action="append",
+                   help="which genome to replay (repeatable; default: all in the file, the first drives trajectory.csv)")
+    p.add_argument("--out", help="folder for trajectory.csv, motion.csv, filmstrip.png, replay.html (default: replay-<file stem>)")
+    p.add_argument("--html", metavar="OUT.html", help="also write the 3D viewer here")
+    p.add_argument("--video", metavar="OUT.mp4", help="also render a video (.mp4 or .gif)")
+    p.add_argument("--motion-hz", type=float, default=100.0, help="sampling rate of motion.csv (default 100)")
+    args = p.parse_args(argv)
+    out = Path(args.out or f"replay-{Path(args.file).stem}")
+    try:
+        report = replay(args.file, out, algorithms=args.algorithm, html=args.html, video=args.video, motion_hz=args.motion_hz)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    for name, r in report.items():
+        same = "" if r["stored"] is None else (" = stored" if r["stored"] == r["fitness"] else f" (stored {r['stored']:.6g})")
+        print(f"{name}: fitness {r['fitness']:.6g}{same}, {'fell' if r['fell'] else 'stable'}")
+    print(f"wrote {out}/trajectory.csv, motion.csv, filmstrip.png, replay.html" + (f", {args.html}" if args.html else "")
+          + (f", {args.video}" if args.video else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

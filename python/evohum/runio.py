@@ -1,0 +1,77 @@
+"""Run-directory files: atomic writes, history.csv, trajectory.csv, best.json."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+__all__ = ["atomic_write_text", "atomic_write_json", "format_float", "write_history", "write_trajectory", "load_best"]
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` so that a reader (or a crash) sees the old file or the
+    new one, never a part: a temporary file in the same folder, fsync, rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def atomic_write_json(path: str | Path, obj: Any) -> Path:
+    return atomic_write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+def format_float(x: float) -> str:
+    """Shortest text that reads back as the same float (so files are bit-faithful)."""
+    return repr(float(x))
+
+
+def write_history(path: str | Path, header: Sequence[str], rows: Iterable[Sequence]) -> Path:
+    buf = io.StringIO()
+    buf.write(",".join(header) + "\n")
+    for row in rows:
+        buf.write(",".join(format_float(v) if isinstance(v, float) else str(v) for v in row) + "\n")
+    return atomic_write_text(path, buf.getvalue())
+
+
+def write_trajectory(path: str | Path, dt: float, joint_names: Sequence[str], refs: np.ndarray) -> Path:
+    """trajectory.csv: ``time,<joints>``, one row per physics step, radians."""
+    refs = np.asarray(refs, dtype=float)
+    time = np.arange(len(refs)) * dt
+    buf = io.StringIO()
+    buf.write("time," + ",".join(joint_names) + "\n")
+    np.savetxt(buf, np.column_stack([time, refs]), delimiter=",", fmt="%.9g")
+    return atomic_write_text(path, buf.getvalue())
+
+
+def load_best(path: str | Path) -> dict:
+    """Read a best.json (or an examples/ genome file) and check its shape."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"genome file not found: {path}")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not valid JSON: {e}") from None
+    if not isinstance(data, dict) or "task" not in data or "algorithms" not in data:
+        raise ValueError(f"{path}: not an evohum best.json (needs 'task' and 'algorithms')")
+    if not data["algorithms"]:
+        raise ValueError(f"{path}: holds no genome (the 'algorithms' table is empty)")
+    return data

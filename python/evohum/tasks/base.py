@@ -1,0 +1,127 @@
+"""The Task base class."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..config import Options
+from ..model import Model
+from ..sim import BatchResult, EpisodeSpec, JointGroup
+
+__all__ = ["Task", "TaskOptions", "Scores", "mirrored"]
+
+
+@dataclass(frozen=True)
+class TaskOptions(Options):
+    """Settings every task has. duration (s) = n_slots * slot_seconds; speed (rad/s)
+    is the primitive action's angular speed (the paper's 0.27, open loop)."""
+
+    section: ClassVar[str] = "task"
+
+    duration: float = 20.0
+    slot_seconds: float = 0.2
+    speed: float = 0.27
+
+    def check(self) -> None:
+        if not self.duration > 0:
+            self._fail("duration", "> 0")
+        if not self.slot_seconds > 0:
+            self._fail("slot_seconds", "> 0")
+        n = self.duration / self.slot_seconds
+        if abs(n - round(n)) > 1e-9:
+            self._fail("duration", f"a whole number of slots of {self.slot_seconds} s")
+
+
+@dataclass
+class Scores:
+    """A batch's fitness (E,) (finite, higher is better), whether each episode fell
+    (E,) bool, and per-episode task metrics (JSON-ready dicts)."""
+
+    fitness: np.ndarray
+    fell: np.ndarray
+    metrics: list[dict[str, Any]]
+
+
+def mirrored(name: str, right: str, left: str) -> JointGroup:
+    """A joint group driving a right joint and its left mirror with the same angle
+    (the HOAP-1 pitch joints share one axis direction on both sides)."""
+    return JointGroup(name, (right, left))
+
+
+class Task:
+    """One behaviour. Subclasses set ``name``, ``version``, ``Options`` and implement
+    :meth:`groups`, :meth:`fall_on_contact` and :meth:`score`."""
+
+    name: ClassVar[str] = "task"
+    version: ClassVar[int] = 1
+    Options: ClassVar[type[TaskOptions]] = TaskOptions
+    #: reference points of the model the task reads
+    points: ClassVar[tuple[str, ...]] = ()
+    #: end the episode at a fall (the score must then be defined at the fall)
+    stop_at_fall: ClassVar[bool] = True
+
+    def __init__(self, options: TaskOptions | dict | None = None):
+        self.options = self.Options.coerce(options)
+
+    @property
+    def id(self) -> str:
+        return f"{self.name}-v{self.version}"
+
+    # -- what a subclass defines ---------------------------------------------------------
+    def groups(self) -> tuple[JointGroup, ...]:
+        raise NotImplementedError
+
+    def fall_on_contact(self) -> tuple[str, ...]:
+        """Links (or ``link/box``) whose touching the floor counts as a fall."""
+        return ()
+
+    def max_torso_tilt(self) -> float:
+        return float("inf")
+
+    def score(self, result: BatchResult, model: Model) -> Scores:
+        raise NotImplementedError
+
+    def props(self) -> list[dict]:
+        """Scene props for the viewers (docs: evohum.viewer)."""
+        return []
+
+    # -- derived -------------------------------------------------------------------------
+    def episode_spec(self, dt: float) -> EpisodeSpec:
+        o = self.options
+        steps_per_slot = o.slot_seconds / dt
+        if abs(steps_per_slot - round(steps_per_slot)) > 1e-9:
+            raise ValueError(f"task option slot_seconds ({o.slot_seconds} s) must be a whole number of physics steps of {dt} s")
+        return EpisodeSpec(
+            groups=self.groups(),
+            n_slots=int(round(o.duration / o.slot_seconds)),
+            steps_per_slot=int(round(steps_per_slot)),
+            speed=o.speed,
+            fall_on_contact=self.fall_on_contact(),
+            max_torso_tilt=self.max_torso_tilt(),
+            stop_at_fall=self.stop_at_fall,
+        )
+
+    def evaluate(self, result: BatchResult, model: Model) -> Scores:
+        """:meth:`score`, with the guarantees the search relies on: an episode that
+        became unstable counts as fallen, and no fitness is ever NaN or infinite."""
+        scores = self.score(result, model)
+        fell = np.asarray(scores.fell, dtype=bool) | np.asarray(result.unstable, dtype=bool)
+        fitness = np.asarray(scores.fitness, dtype=float)
+        if fitness.shape != (len(result),) or not np.all(np.isfinite(fitness)):
+            bad = int(np.flatnonzero(~np.isfinite(fitness))[0]) if fitness.shape == (len(result),) else -1
+            raise ValueError(f"task {self.id} produced a non-finite fitness (episode {bad}); this is a bug in its score()")
+        for m, unstable, reason in zip(scores.metrics, result.unstable, result.unstable_reason):
+            m["unstable"] = bool(unstable)
+            if unstable:
+                m["unstable_reason"] = reason
+        return Scores(fitness=fitness, fell=fell, metrics=scores.metrics)
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, **self.options.to_dict()}
+
+    def with_options(self, **changes) -> "Task":
+        return type(self)(dataclasses.replace(self.options, **changes))

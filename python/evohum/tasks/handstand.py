@@ -1,0 +1,84 @@
+"""handstand-v1: raise the legs while balancing on the hands (paper section 4.2).
+
+Joint groups ("waist, arm and knees"; HOAP-1 has no trunk joint, so the waist is the
+hip pitch): shoulder pitch, hip pitch and knee, each one chromosome mirrored onto both
+sides. Fitness, eq. (1)-(2) in cm at the end of the episode:
+
+    F = waist_alt + chest_alt + ankle_alt;   F -= waist_alt  if waist_alt > ankle_alt
+
+waist: the midpoint between the hip joints (torso frame origin); chest: the front of
+the chest at shoulder height; ankle: the mean of the two ankle-axis points.
+
+A fall is the trunk lying on the floor: the torso's body box or its battery pack
+touching it. Hands, forearms, head, knees and feet may touch the floor (a handstand
+rests on the hands and optionally the forehead). A fall ends the episode and the
+fitness is taken from the pose at the fall.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..config import Options  # noqa: F401  (re-exported for task authors copying this file)
+from ..model import Model
+from ..sim import BatchResult, JointGroup
+from ._common import CM, floor_contacts, geom_names
+from .base import Scores, Task, TaskOptions, mirrored
+
+_SUPPORT = ("right_forearm", "left_forearm", "torso/head")
+
+
+@dataclass(frozen=True)
+class HandstandOptions(TaskOptions):
+    """handstand settings: the paper's 20 s at 0.27 rad/s; 0.2 s slots (our choice:
+    "a coarse granularity", 100 slots for 30 genes)."""
+
+    section: ClassVar[str] = "task"
+
+
+class Handstand(Task):
+    name = "handstand"
+    version = 1
+    Options = HandstandOptions
+    points = ("waist", "chest", "right_ankle", "left_ankle", "right_hand", "left_hand")
+    stop_at_fall = True
+
+    def groups(self) -> tuple[JointGroup, ...]:
+        return (
+            mirrored("arm", "right_shoulder_pitch", "left_shoulder_pitch"),
+            mirrored("waist", "right_hip_pitch", "left_hip_pitch"),
+            mirrored("knee", "right_knee", "left_knee"),
+        )
+
+    def fall_on_contact(self) -> tuple[str, ...]:
+        return ("torso/body", "torso/backpack")
+
+    def score(self, result: BatchResult, model: Model) -> Scores:
+        waist = result.point("waist")[:, 2] * CM
+        chest = result.point("chest")[:, 2] * CM
+        ankle = 0.5 * (result.point("right_ankle")[:, 2] + result.point("left_ankle")[:, 2]) * CM
+        penalised = waist > ankle
+        fitness = waist + chest + ankle - np.where(penalised, waist, 0.0)
+        names = geom_names(model)
+        metrics = []
+        for e in range(len(result)):
+            contacts = floor_contacts(result, model, e, names)
+            on_support = bool(contacts) and all(c.split("/")[0] in _SUPPORT or c in _SUPPORT for c in contacts)
+            metrics.append({
+                "waist_alt_cm": float(waist[e]),
+                "chest_alt_cm": float(chest[e]),
+                "ankle_alt_cm": float(ankle[e]),
+                "waist_penalty": bool(penalised[e]),
+                "fell": bool(result.fell[e]),
+                "elapsed_s": float(result.elapsed[e]),
+                "floor_contacts": contacts,
+                # The paper's goal: ankles above the waist, resting on hands (and head) only.
+                "handstand": bool(ankle[e] > waist[e] and on_support and not result.fell[e]),
+            })
+        return Scores(fitness=fitness, fell=result.fell.copy(), metrics=metrics)
+
+    def props(self) -> list[dict]:
+        return [{"kind": "trace", "point": p} for p in ("waist", "chest", "right_ankle", "left_ankle")]

@@ -1,0 +1,93 @@
+"""limbo-v1: lean the body back far enough to pass under a bar (paper section 4.3).
+
+Joint groups ("knee, ankle and waist"): knee, ankle pitch and hip pitch, each one
+chromosome mirrored onto both sides. A target point sits just behind the robot; the
+hand point ("the arm ankle", the wrist end of the forearm) is the midpoint of the two
+hands. Fitness, eq. (3)-(5), distances in cm, elapsed in s:
+
+    stable:  F = (k1 - |hand - target|) + k2
+    fallen:  F = elapsed * k3           (a fall ends the episode)
+
+with k2 > duration * k3, so any stable robot beats any fallen one. A fall is any
+link other than the feet touching the floor. The highest point of the robot at the
+end is reported against ``bar_height``: a robot under it would pass the bar.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..model import Model
+from ..sim import BatchResult, JointGroup
+from ._common import CM, floor_contacts, geom_names, highest_point
+from .base import Scores, Task, TaskOptions, mirrored
+
+
+@dataclass(frozen=True)
+class LimboOptions(TaskOptions):
+    """limbo settings. target (m, world frame; x forward): just behind the robot, at
+    the height the hands reach when the body leans back. k1, k2 in cm, k3 in 1/s
+    (fitness units per second survived). bar_height (m): the bar to pass under."""
+
+    section: ClassVar[str] = "task"
+
+    target: tuple[float, float, float] = (-0.15, 0.0, 0.15)
+    k1: float = 100.0
+    k2: float = 100.0
+    k3: float = 1.0
+    bar_height: float = 0.40
+
+    def check(self) -> None:
+        super().check()
+        if not self.k2 > self.duration * self.k3:
+            self._fail("k2", f"> duration * k3 = {self.duration * self.k3} (so any stable robot beats any fallen one)")
+
+
+class Limbo(Task):
+    name = "limbo"
+    version = 1
+    Options = LimboOptions
+    points = ("waist", "chest", "right_ankle", "left_ankle", "right_hand", "left_hand")
+    stop_at_fall = True
+
+    def groups(self) -> tuple[JointGroup, ...]:
+        return (
+            mirrored("knee", "right_knee", "left_knee"),
+            mirrored("ankle", "right_ankle_pitch", "left_ankle_pitch"),
+            mirrored("waist", "right_hip_pitch", "left_hip_pitch"),
+        )
+
+    def fall_on_contact(self) -> tuple[str, ...]:
+        return ("*", "!right_foot", "!left_foot")
+
+    def score(self, result: BatchResult, model: Model) -> Scores:
+        o = self.options
+        hand = 0.5 * (result.point("right_hand") + result.point("left_hand"))
+        distance = np.linalg.norm(hand - np.asarray(o.target), axis=1) * CM
+        fell = result.fell.copy()
+        fitness = np.where(fell, result.elapsed * o.k3, (o.k1 - distance) + o.k2)
+        top = highest_point(result, model)
+        names = geom_names(model)
+        metrics = [{
+            "hand_target_distance_cm": float(distance[e]),
+            "hand_position_m": [float(v) for v in hand[e]],
+            "fell": bool(fell[e]),
+            "elapsed_s": float(result.elapsed[e]),
+            "highest_point_cm": float(top[e] * CM),
+            "bar_height_cm": o.bar_height * CM,
+            "clears_bar": bool(top[e] < o.bar_height and not fell[e]),
+            "floor_contacts": floor_contacts(result, model, e, names),
+        } for e in range(len(result))]
+        return Scores(fitness=fitness, fell=fell, metrics=metrics)
+
+    def props(self) -> list[dict]:
+        o = self.options
+        return [
+            {"kind": "bar", "height": o.bar_height, "x": 0.0, "width": 0.6},
+            {"kind": "point", "name": "target", "xyz": list(o.target)},
+            {"kind": "trace", "point": "right_hand"},
+            {"kind": "trace", "point": "left_hand"},
+        ]
