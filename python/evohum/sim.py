@@ -13,6 +13,7 @@ import difflib
 import math
 import multiprocessing as mp
 import os
+import threading
 from dataclasses import asdict, dataclass, field
 from typing import Sequence
 
@@ -260,6 +261,8 @@ class Simulator:
             raise ValueError(f"workers must be >= 1, got {workers}")
         self._local = _Engine(model, spec, physics, self.point_names)  # validates everything here
         self._pool: cf.ProcessPoolExecutor | None = None
+        if self.workers > 1:
+            self._get_pool()  # now, while the caller is most likely single-threaded
 
     # -- lifecycle -----------------------------------------------------------------------
     def __enter__(self) -> "Simulator":
@@ -276,9 +279,13 @@ class Simulator:
     def _get_pool(self) -> cf.ProcessPoolExecutor:
         if self._pool is None:
             model_path = str(self.model.companion_path or self.model.urdf_path)
+            # fork needs no re-import of the caller's __main__ (scripts without an
+            # `if __name__ == "__main__"` guard work); it is only safe while this
+            # process has a single thread, so otherwise forkserver.
+            single = threading.active_count() == 1 and "fork" in mp.get_all_start_methods()
             self._pool = cf.ProcessPoolExecutor(
                 max_workers=self.workers,
-                mp_context=mp.get_context("forkserver"),
+                mp_context=mp.get_context("fork" if single else "forkserver"),
                 initializer=_worker_init,
                 initargs=(model_path, self.spec, self.physics, self.point_names),
             )

@@ -11,8 +11,11 @@ the chest at shoulder height; ankle: the mean of the two ankle-axis points.
 
 A fall is the trunk lying on the floor: the torso's body box or its battery pack
 touching it. Hands, forearms, head, knees and feet may touch the floor (a handstand
-rests on the hands and optionally the forehead). A fall ends the episode and the
-fitness is taken from the pose at the fall.
+rests on the hands and optionally the forehead). The paper gives the handstand no fall
+term; evohum ends the episode at a fall (a robot lying on its back could otherwise
+score by raising its legs) and scales the fitness at the fall by the share of the
+episode survived, F * elapsed / duration, so that surviving longer always pays, as
+the limbo's eq. (5) does.
 """
 
 from __future__ import annotations
@@ -62,6 +65,8 @@ class Handstand(Task):
         ankle = 0.5 * (result.point("right_ankle")[:, 2] + result.point("left_ankle")[:, 2]) * CM
         penalised = waist > ankle
         fitness = waist + chest + ankle - np.where(penalised, waist, 0.0)
+        survived = np.where(result.fell, result.elapsed / self.options.duration, 1.0)
+        fitness = fitness * survived
         names = geom_names(model)
         metrics = []
         for e in range(len(result)):
@@ -72,6 +77,7 @@ class Handstand(Task):
                 "chest_alt_cm": float(chest[e]),
                 "ankle_alt_cm": float(ankle[e]),
                 "waist_penalty": bool(penalised[e]),
+                "survival_factor": float(survived[e]),
                 "fell": bool(result.fell[e]),
                 "elapsed_s": float(result.elapsed[e]),
                 "floor_contacts": contacts,

@@ -1,0 +1,186 @@
+"""End-to-end runs of the experiment CLI on tiny configurations: the run directory's
+files, byte-identical results for any worker count and after a killed-and-resumed
+run, and the errors for bad configurations."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import evohum
+from evohum.experiment import main
+from evohum.motion import read_motion_csv
+
+TINY = {"task": {"duration": 2.0}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 3}}
+FILES = ["config.json", "history.csv", "best.json", "trajectory.csv", "motion.csv", "fitness.png",
+         "fall_rate.png", "filmstrip.png", "replay.html", "checkpoint.json"]
+
+
+def run_cli(tmp_path, name, *args, config=TINY):
+    cfg = tmp_path / f"{name}.config.json"
+    cfg.write_text(json.dumps(config))
+    out = tmp_path / name
+    code = main([*args, "--config", str(cfg), "--out", str(out), "--no-progress"])
+    return code, out
+
+
+@pytest.mark.parametrize("task", ["handstand", "limbo"])
+def test_a_small_run_writes_every_file_with_the_contract_headers(tmp_path, task, model):
+    code, out = run_cli(tmp_path, task, task, "--population", "4", "--generations", "1", "--workers", "1")
+    assert code == 0
+    for name in FILES:
+        assert (out / name).stat().st_size > 0, name
+    with open(out / "history.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["algorithm", "generation", "evaluations", "best_fitness", "best_so_far", "mean_fitness", "fall_rate"]
+    assert [r[0] for r in rows[1:]] == ["ga", "ga", "hillclimb", "hillclimb"]
+    assert [int(r[2]) for r in rows[1:]] == [4, 8, 4, 8]
+    best_so_far = [float(r[4]) for r in rows[1:3]]
+    assert best_so_far[1] >= best_so_far[0]
+    assert all(0.0 <= float(r[6]) <= 1.0 for r in rows[1:])
+    with open(out / "trajectory.csv") as f:
+        header = next(csv.reader(f))
+        n_rows = sum(1 for _ in f)
+    assert header == ["time", *model.joint_names]
+    assert n_rows == 2000  # one row per 1 ms physics step of the 2 s episode
+    config = json.loads((out / "config.json").read_text())
+    assert config["task"] == f"{task}-v1"
+    assert config["versions"]["ode"]["version"] and config["model"]["sha256"] == model.sha256
+    best = json.loads((out / "best.json").read_text())
+    assert set(best["algorithms"]) == {"ga", "hillclimb"}
+    motion = read_motion_csv(out / "motion.csv")
+    assert motion.q.shape[1] == 20 and motion.link_poses.shape[1] == 21
+    html = (out / "replay.html").read_text()
+    assert "<script src=\"http" not in html
+
+
+def test_handstand_fitness_in_best_json_is_eq_1_2_of_the_final_motion(tmp_path):
+    code, out = run_cli(tmp_path, "h", "handstand", "--population", "4", "--generations", "1",
+                        "--workers", "1", "--algorithm", "ga")
+    assert code == 0
+    best = json.loads((out / "best.json").read_text())["algorithms"]["ga"]
+    motion = read_motion_csv(out / "motion.csv")
+    waist = motion.points["waist"][-1, 2] * 100
+    chest = motion.points["chest"][-1, 2] * 100
+    ankle = 0.5 * (motion.points["right_ankle"][-1, 2] + motion.points["left_ankle"][-1, 2]) * 100
+    fitness = waist + chest + ankle - (waist if waist > ankle else 0.0)
+    fitness *= motion.time[-1] / 2.0 if best["fell"] else 1.0  # the survival factor of a fall
+    assert fitness == pytest.approx(best["fitness"], abs=1e-9)
+    assert best["metrics"]["waist_alt_cm"] == pytest.approx(waist, abs=1e-9)
+
+
+def test_limbo_fitness_in_best_json_is_eq_3_5_of_the_final_motion(tmp_path):
+    code, out = run_cli(tmp_path, "l", "limbo", "--population", "4", "--generations", "1",
+                        "--workers", "1", "--algorithm", "ga")
+    assert code == 0
+    best = json.loads((out / "best.json").read_text())["algorithms"]["ga"]
+    motion = read_motion_csv(out / "motion.csv")
+    hand = 0.5 * (motion.points["right_hand"][-1] + motion.points["left_hand"][-1])
+    distance = np.linalg.norm(hand - np.array([-0.15, 0.0, 0.15])) * 100
+    expected = motion.time[-1] * 1.0 if best["fell"] else (100 - distance) + 100
+    assert expected == pytest.approx(best["fitness"], abs=1e-9)
+
+
+def test_same_seed_gives_identical_bytes_for_one_and_two_workers(tmp_path):
+    a = run_cli(tmp_path, "w1", "limbo", "--population", "6", "--generations", "2", "--workers", "1", "--seed", "5")[1]
+    b = run_cli(tmp_path, "w2", "limbo", "--population", "6", "--generations", "2", "--workers", "2", "--seed", "5")[1]
+    for name in ("history.csv", "best.json"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    c = run_cli(tmp_path, "s6", "limbo", "--population", "6", "--generations", "2", "--workers", "1", "--seed", "6")[1]
+    assert (a / "history.csv").read_bytes() != (c / "history.csv").read_bytes()
+
+
+def test_a_killed_run_resumes_to_the_same_bytes_as_an_uninterrupted_one(tmp_path):
+    args = ["handstand", "--population", "6", "--generations", "6", "--workers", "1", "--seed", "2"]
+    whole = run_cli(tmp_path, "whole", *args)[1]
+    cfg = tmp_path / "killed.config.json"
+    cfg.write_text(json.dumps(TINY))
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "evohum.experiment", *args, "--config", str(cfg), "--out", str(out),
+                             "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline:  # kill it once a few generations are checkpointed
+        history = out / "history.csv"
+        if history.exists() and len(history.read_text().splitlines()) >= 4:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    rows_at_kill = len((out / "history.csv").read_text().splitlines())
+    assert 4 <= rows_at_kill < len((whole / "history.csv").read_text().splitlines()), "the run was not interrupted"
+    assert main(["--resume", str(out), "--no-progress"]) == 0
+    for name in ("history.csv", "best.json"):
+        assert (out / name).read_bytes() == (whole / name).read_bytes(), name
+
+
+def test_resume_refuses_another_configuration_or_task_version(tmp_path, capsys):
+    code, out = run_cli(tmp_path, "r", "limbo", "--population", "4", "--generations", "1", "--workers", "1")
+    assert code == 0
+    assert main(["--resume", str(out), "--population", "8", "--no-progress"]) == 2
+    assert "was made with 4" in capsys.readouterr().err
+    checkpoint = json.loads((out / "checkpoint.json").read_text())
+    checkpoint["fingerprint"]["config_sha256"] = "0" * 64
+    (out / "checkpoint.json").write_text(json.dumps(checkpoint))
+    assert main(["--resume", str(out), "--no-progress"]) == 2
+    assert "configuration differs" in capsys.readouterr().err
+    checkpoint["fingerprint"]["task"] = "limbo-v0"
+    (out / "checkpoint.json").write_text(json.dumps(checkpoint))
+    assert main(["--resume", str(out), "--no-progress"]) == 2
+    assert "limbo-v0" in capsys.readouterr().err
+
+
+def test_a_finished_run_directory_is_not_overwritten(tmp_path, capsys):
+    code, out = run_cli(tmp_path, "x", "limbo", "--population", "4", "--generations", "0", "--workers", "1")
+    assert code == 0
+    code, _ = run_cli(tmp_path, "x", "limbo", "--population", "4", "--generations", "0", "--workers", "1")
+    assert code == 2 and "already holds a run" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "config, message",
+    [
+        ({"ga": {"poplation": 10}}, "unknown key 'poplation' in ga options; did you mean 'population'?"),
+        ({"gaa": {}}, "unknown section 'gaa' in the configuration; did you mean 'ga'?"),
+        ({"task": {"durration": 3.0}}, "did you mean 'duration'?"),
+        ({"ga": {"p_mut": 2.0}}, "p_mut"),
+        ({"task": {"k2": 1.0}}, "k2"),
+    ],
+)
+def test_bad_configurations_are_rejected_with_a_suggestion(tmp_path, capsys, config, message):
+    code, _ = run_cli(tmp_path, "bad", "limbo", "--workers", "1", config=config)
+    assert code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_unknown_task_suggests_the_close_one(tmp_path, capsys):
+    code, _ = run_cli(tmp_path, "bad", "handstnd", "--workers", "1")
+    assert code == 2 and "did you mean 'handstand'" in capsys.readouterr().err
+
+
+def test_replay_reproduces_the_stored_fitness(tmp_path):
+    code, out = run_cli(tmp_path, "rp", "limbo", "--population", "4", "--generations", "1", "--workers", "1")
+    assert code == 0
+    from evohum.replay import replay
+
+    report = replay(out / "best.json", tmp_path / "replayed", progress=False)
+    best = json.loads((out / "best.json").read_text())
+    for name, r in report.items():
+        assert r["fitness"] == best["algorithms"][name]["fitness"]
+    assert (tmp_path / "replayed" / "trajectory.csv").read_bytes() == (out / "trajectory.csv").read_bytes()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["handstand", "limbo"])
+def test_paper_scale_run(tmp_path, task):
+    """The paper's Table 3 settings, GA and hill climbing (tens of minutes)."""
+    out = tmp_path / task
+    assert main([task, "--out", str(out), "--no-progress"]) == 0
+    best = json.loads((out / "best.json").read_text())["algorithms"]
+    assert best["ga"]["fitness"] > 0 and best["hillclimb"]["fitness"] > 0
