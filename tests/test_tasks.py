@@ -1,0 +1,97 @@
+"""Tasks: the paper's fitness equations on simulated episodes, and user task files."""
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import evohum
+from evohum.tasks import Handstand, Limbo, get_task, load_task_file
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def standing_result(task, model, seconds=1.0):
+    spec = dataclasses.replace(task.episode_spec(0.001), n_slots=int(seconds / task.options.slot_seconds))
+    with evohum.Simulator(model, spec, workers=1, points=task.points) as sim:
+        refs = np.tile(model.standby, (spec.n_steps, 1))
+        return sim.run_references(refs)
+
+
+def test_handstand_scores_a_standing_robot_by_eq_1_and_2(model):
+    task = Handstand()
+    r = standing_result(task, model)
+    s = task.evaluate(r, model)
+    m = s.metrics[0]
+    # Standing: the waist is above the ankles, so eq. (2) removes it: F = chest + ankle.
+    assert m["waist_penalty"] and not s.fell[0]
+    assert s.fitness[0] == pytest.approx(m["chest_alt_cm"] + m["ankle_alt_cm"])
+    assert 20 < m["waist_alt_cm"] < 25 and 30 < m["chest_alt_cm"] < 40 and 2 < m["ankle_alt_cm"] < 6
+    assert not m["handstand"]
+    assert sorted(c.split("/")[0] for c in m["floor_contacts"]) == ["left_foot", "right_foot"]
+
+
+def test_limbo_scores_stable_above_fallen_and_reports_the_bar(model):
+    task = Limbo()
+    r = standing_result(task, model)
+    s = task.evaluate(r, model)
+    m = s.metrics[0]
+    assert not s.fell[0]
+    assert s.fitness[0] == pytest.approx(100 - m["hand_target_distance_cm"] + 100)
+    assert s.fitness[0] > task.options.duration * task.options.k3  # beats any fallen robot
+    assert 44 < m["highest_point_cm"] < 49 and not m["clears_bar"]  # the standing robot is ~46 cm tall
+    fallen = dataclasses.replace(r, fell=np.array([True]), elapsed=np.array([3.5]))
+    assert task.evaluate(fallen, model).fitness[0] == pytest.approx(3.5)
+
+
+def test_a_fall_of_the_handstand_is_scaled_by_the_time_survived(model):
+    task = Handstand()
+    r = standing_result(task, model)
+    stable = task.evaluate(r, model).fitness[0]
+    fallen = dataclasses.replace(r, fell=np.array([True]), elapsed=np.array([5.0]))
+    assert task.evaluate(fallen, model).fitness[0] == pytest.approx(stable * 5.0 / 20.0)
+
+
+def test_an_unstable_episode_counts_as_a_fall(model):
+    task = Limbo()
+    r = standing_result(task, model)
+    blown = dataclasses.replace(r, unstable=np.array([True]), unstable_reason=["state became non-finite"])
+    s = task.evaluate(blown, model)
+    assert s.fell[0] and s.metrics[0]["unstable"] and "non-finite" in s.metrics[0]["unstable_reason"]
+
+
+def test_a_nan_fitness_never_reaches_the_search(model):
+    class Broken(Limbo):
+        def score(self, result, model):
+            s = super().score(result, model)
+            s.fitness[:] = np.nan
+            return s
+
+    r = standing_result(Limbo(), model)
+    with pytest.raises(ValueError, match="non-finite fitness"):
+        Broken().evaluate(r, model)
+
+
+def test_task_names_and_versions():
+    assert get_task("handstand") is Handstand and get_task("limbo-v1") is Limbo
+    with pytest.raises(ValueError, match="did you mean 'limbo'"):
+        get_task("limob")
+    with pytest.raises(ValueError, match="not available"):
+        get_task("limbo-v9")
+
+
+def test_the_example_task_file_loads_and_runs(tmp_path):
+    cls = load_task_file(REPO / "examples" / "tasks" / "reach_up.py")
+    assert cls(None).id == "reach-up-v1"
+    from evohum.experiment import main
+
+    code = main([str(REPO / "examples" / "tasks" / "reach_up.py"), "--population", "4", "--generations", "1",
+                 "--workers", "1", "--out", str(tmp_path / "r"), "--no-progress"])
+    assert code == 0
+    assert json.loads((tmp_path / "r" / "best.json").read_text())["task"] == "reach-up-v1"
+    with pytest.raises(ValueError, match="must define TASK"):
+        bad = tmp_path / "bad.py"
+        bad.write_text("x = 1\n")
+        load_task_file(bad)
