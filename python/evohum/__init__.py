@@ -14,6 +14,7 @@ Public API::
 
 __version__ = "0.1.0"
 
+from . import genome, tasks
 from .decoding import decode_chromosome
 from .model import Model, ReferencePoint, load_model
 from .sim import BatchResult, EpisodeSpec, JointGroup, PhysicsConfig, Simulator, WorkerError, ode_info
@@ -29,6 +30,8 @@ __all__ = [
     "Simulator",
     "WorkerError",
     "decode_chromosome",
+    "genome",
+    "tasks",
     "load_model",
     "ode_info",
 ]
