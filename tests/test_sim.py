@@ -156,9 +156,16 @@ def test_ode_errors_and_bad_inputs_never_abort_the_interpreter(tmp_path):
         import numpy as np, evohum
         from evohum import _core
         caught = []
+        model = evohum.load_model()
+        spec = evohum.EpisodeSpec(groups=(evohum.JointGroup("k", ("right_knee",)),), n_slots=2, steps_per_slot=5, speed=0.3)
+        sim = evohum.Simulator(model, spec, workers=1)
+        nan_refs = np.full((1, 10, 20), np.nan)
         for f in (lambda: _core._trigger_ode_debug_error("probe"),
                   lambda: evohum.load_model({str(bad)!r}),
-                  lambda: evohum.decode_chromosome([0, 0], [1, 1], n_slots=4, steps_per_slot=1, dt=0.1, speed=1.0)):
+                  lambda: evohum.decode_chromosome([0, 0], [1, 1], n_slots=4, steps_per_slot=1, dt=0.1, speed=1.0),
+                  lambda: sim.run_references(nan_refs),
+                  lambda: sim._local.core.run_references(nan_refs, sim._local.settings(0)),
+                  lambda: sim._local.core.run_genomes(np.zeros((1, 2, 1, 2), dtype=np.int64), [([3], [1.0], [0.0])], 2, 5, 0.3, sim._local.settings(0))):
             try:
                 f()
             except Exception as e:
@@ -166,7 +173,8 @@ def test_ode_errors_and_bad_inputs_never_abort_the_interpreter(tmp_path):
         print(",".join(caught))
     """)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == "OdeError,ModelError,ValueError"
+    # The last three reach the C++ core directly, past the Python checks.
+    assert proc.stdout.strip() == "OdeError,ModelError,ValueError,ValueError,ValueError,ValueError"
 
 
 def test_a_dead_worker_gives_a_clear_error_not_a_hang(model):
