@@ -46,39 +46,11 @@ from .runio import atomic_write_json, load_best, write_history, write_trajectory
 from .sim import BatchResult, PhysicsConfig, Simulator, ode_info
 from .tasks import Task, get_task, load_task_file, task_names
 
-__all__ = ["PhysicsOptions", "RunOptions", "Experiment", "resolve_config", "main"]
+__all__ = ["RunOptions", "Experiment", "resolve_config", "main"]
 
 ALGORITHMS = ("ga", "hillclimb")
 CHECKPOINT_FORMAT = 1
 SECTIONS = ("task", "ga", "hillclimb", "physics", "run")
-
-
-@dataclass(frozen=True)
-class PhysicsOptions(Options):
-    """The physics section of a configuration (see :class:`evohum.PhysicsConfig`)."""
-
-    section: ClassVar[str] = "physics"
-
-    dt: float = 0.001
-    iterations: int = 20
-    gravity: float = 9.81
-    contact_erp: float = 0.2
-    contact_cfm: float = 1e-5
-    world_erp: float = 0.2
-    world_cfm: float = 1e-9
-    max_contacts: int = 8
-    self_collision_min_hops: int = 3
-    settle_time: float = 0.5
-    seed: int = 0
-
-    def check(self) -> None:
-        if not self.dt > 0:
-            self._fail("dt", "> 0")
-        if self.iterations < 1:
-            self._fail("iterations", ">= 1")
-
-    def config(self) -> PhysicsConfig:
-        return PhysicsConfig(**self.to_dict())
 
 
 @dataclass(frozen=True)
@@ -129,7 +101,7 @@ def resolve_config(task_cls: type[Task], data: dict | None = None, **overrides: 
         "task": task_cls.Options.from_dict(data.get("task", {})),
         "ga": GAOptions.from_dict(ga),
         "hillclimb": HillClimbOptions.from_dict(hc),
-        "physics": PhysicsOptions.from_dict(data.get("physics", {})),
+        "physics": PhysicsConfig.from_dict(data.get("physics", {})),
         "run": RunOptions.from_dict(run),
     }
 
@@ -251,7 +223,7 @@ class Experiment:
         self.out = Path(out)
         self.workers = workers
         self.model = model or load_model()
-        self.physics = self.config["physics"].config()
+        self.physics = self.config["physics"]
         self.spec = self.task.episode_spec(self.physics.dt)
         self.history: list[tuple] = []
         seeds = np.random.SeedSequence(self.config["run"].seed).spawn(len(ALGORITHMS))

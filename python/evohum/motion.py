@@ -11,8 +11,6 @@ Pure numpy: this module must not import ``evohum._core``.
 from __future__ import annotations
 
 import io
-import os
-import tempfile
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .geometry import quat_normalize
+from .runio import atomic_write_text
 
 __all__ = ["Motion", "read_motion_csv", "write_motion_csv", "sample_times"]
 
@@ -209,22 +208,11 @@ def write_motion_csv(path, motion: Motion) -> Path:
         axis=1,
     )
     assert data.shape[1] == len(cols)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(",".join(cols) + "\n")
-            for row in data.tolist():
-                f.write(",".join(map(repr, row)) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    buf = io.StringIO()
+    buf.write(",".join(cols) + "\n")
+    for row in data.tolist():
+        buf.write(",".join(map(repr, row)) + "\n")
+    atomic_write_text(path, buf.getvalue())
     return path
 
 

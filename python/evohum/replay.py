@@ -13,11 +13,11 @@ import sys
 import warnings
 from pathlib import Path
 
-from .experiment import PhysicsOptions, genome_from_best, replay_best, write_figures
+from .experiment import genome_from_best, replay_best, write_figures
 from .model import load_model
 from .motion import write_motion_csv
 from .runio import load_best, write_trajectory
-from .sim import Simulator
+from .sim import PhysicsConfig, Simulator
 from .tasks import get_task
 
 __all__ = ["replay", "main"]
@@ -41,7 +41,7 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
         if name not in best["algorithms"]:
             raise ValueError(f"{path}: has no genome of algorithm {name!r} (it has {', '.join(best['algorithms'])})")
     chosen = {**best, "algorithms": {k: best["algorithms"][k] for k in algorithms}}
-    physics = PhysicsOptions(dt=float(best["episode"]["dt"])).config()
+    physics = PhysicsConfig(dt=float(best["episode"]["dt"]))
     spec = task.episode_spec(physics.dt)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

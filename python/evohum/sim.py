@@ -15,11 +15,12 @@ import multiprocessing as mp
 import os
 import threading
 from dataclasses import asdict, dataclass, field
-from typing import Sequence
+from typing import ClassVar, Sequence
 
 import numpy as np
 
 from . import _core
+from .config import Options
 from .model import Model
 
 __all__ = ["PhysicsConfig", "JointGroup", "EpisodeSpec", "BatchResult", "Simulator", "WorkerError", "ode_info"]
@@ -35,11 +36,14 @@ def ode_info() -> dict:
 
 
 @dataclass(frozen=True)
-class PhysicsConfig:
-    """World settings. dt (s), iterations (QuickStep), gravity (m/s²), contact softness,
-    self-collision between links at least ``self_collision_min_hops`` joints apart,
-    ``settle_time`` (s) standing in standby before the state every episode starts from,
-    and ``seed`` for ODE's process-wide random generator, reset before every episode."""
+class PhysicsConfig(Options):
+    """World settings (the ``physics`` section of a configuration). dt (s), iterations
+    (QuickStep), gravity (m/s²), contact softness, self-collision between links at least
+    ``self_collision_min_hops`` joints apart, ``settle_time`` (s) standing in standby
+    before the state every episode starts from is taken, and ``seed`` for ODE's
+    process-wide random generator, reset before every episode."""
+
+    section: ClassVar[str] = "physics"
 
     dt: float = 0.001
     iterations: int = 20
@@ -52,6 +56,14 @@ class PhysicsConfig:
     self_collision_min_hops: int = 3
     settle_time: float = 0.5
     seed: int = 0
+
+    def check(self) -> None:
+        if not self.dt > 0:
+            self._fail("dt", "> 0")
+        if self.iterations < 1:
+            self._fail("iterations", ">= 1")
+        if self.settle_time < 0:
+            self._fail("settle_time", ">= 0")
 
     def to_core(self, mu: float) -> "_core.PhysicsParams":
         p = _core.PhysicsParams()

@@ -18,14 +18,13 @@ Pure numpy + matplotlib: this module must not import ``evohum._core``.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .geometry import BOX_FACES, Box, box_world_vertices
 from .motion import Motion, read_motion_csv
+from .runio import atomic_path
 from .viewer import TRACK_COLORS, _check_boxes, _side, check_props
 
 __all__ = ["write_video", "Box"]
@@ -133,26 +132,13 @@ def write_video(path, motion, boxes, props=None, fps: float = 25, size=(640, 480
     n_frames = m.n_frames
 
     renderer = _Renderer(m, verts, boxes, props, width, height, title)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp" + suffix, dir=path.parent)
-    os.close(fd)
     from tqdm import tqdm
 
     bar = tqdm(total=n_frames, desc=f"video {path.name}", unit="frame", disable=not progress,
                leave=True, dynamic_ncols=True)
     try:
-        if suffix == ".mp4":
-            _write_mp4(tmp, renderer, n_frames, fps, bar)
-        else:
-            _write_gif(tmp, renderer, n_frames, fps, bar)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+        with atomic_path(path, suffix=".tmp" + suffix) as tmp:
+            (_write_mp4 if suffix == ".mp4" else _write_gif)(str(tmp), renderer, n_frames, fps, bar)
     finally:
         bar.close()
         renderer.close()

@@ -31,9 +31,7 @@ import html
 import importlib.util
 import json
 import math
-import os
 import re
-import tempfile
 import zipfile
 from functools import lru_cache
 from pathlib import Path
@@ -42,6 +40,7 @@ import numpy as np
 
 from .geometry import Box, box_world_vertices, quat_normalize
 from .motion import Motion
+from .runio import atomic_write_text
 
 __all__ = ["Box", "write_replay_html", "three_js_source"]
 
@@ -422,19 +421,7 @@ def write_replay_html(path, tracks, boxes, props=None, fps: float = 50,
         "<script>\n", _APP_JS, "\n</script>\n</body>\n</html>\n",
     ])
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(page)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    atomic_write_text(path, page)
     return path
 
 
