@@ -3,7 +3,7 @@
   Fujitsu HOAP-1 (20 DOF, 48 cm, 6 kg) for evohum.
 
   Sources and trust tags ([O] official, [M] S4 HOAP-1 third-party model, [H2] HOAP-2,
-  [H3] HOAP-3, [E] estimate): /work/shared/spec/hoap1.md; the per-number table is in
+  [H3] HOAP-3, [E] estimate): the per-number table and the sources are in
   models/README.md.  Generated values are rounded; units SI (m, kg, rad, N m, rad/s).
 
   Conventions (docs/architecture.md): x forward, y left, z up.  Every link frame has the
