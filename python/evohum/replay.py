@@ -24,7 +24,8 @@ __all__ = ["replay", "main"]
 
 
 def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = None, html: str | Path | None = None,
-           video: str | Path | None = None, motion_hz: float = 100.0, progress: bool = True) -> dict:
+           video: str | Path | None = None, video_fps: float = 25, video_size: tuple[int, int] = (640, 480),
+           motion_hz: float = 100.0, progress: bool = True) -> dict:
     """Re-simulate the genomes of a best.json into ``out``. Returns {algorithm:
     {"fitness": replayed, "stored": saved, "fell": bool}}."""
     best = load_best(path)
@@ -67,7 +68,8 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
     if video:
         from .video import write_video
 
-        write_video(video, motion, model.boxes, props=task.props(), progress=progress, title=f"{task.id} ({labels.get(primary, primary)})")
+        write_video(video, motion, model.boxes, props=task.props(), fps=video_fps, size=video_size, progress=progress,
+                    title=f"{task.id} ({labels.get(primary, primary)})")
     return report
 
 
@@ -81,11 +83,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="folder for trajectory.csv, motion.csv, filmstrip.png, replay.html (default: replay-<file stem>)")
     p.add_argument("--html", metavar="OUT.html", help="also write the 3D viewer here")
     p.add_argument("--video", metavar="OUT.mp4", help="also render a video (.mp4 or .gif)")
+    p.add_argument("--fps", type=float, default=25, help="video frame rate (default 25)")
+    p.add_argument("--size", default="640x480", help="video size WIDTHxHEIGHT in pixels (default 640x480)")
     p.add_argument("--motion-hz", type=float, default=100.0, help="sampling rate of motion.csv (default 100)")
     args = p.parse_args(argv)
     out = Path(args.out or f"replay-{Path(args.file).stem}")
     try:
-        report = replay(args.file, out, algorithms=args.algorithm, html=args.html, video=args.video, motion_hz=args.motion_hz)
+        width, _, height = args.size.partition("x")
+        size = (int(width), int(height))
+    except ValueError:
+        p.error(f"--size should be WIDTHxHEIGHT, e.g. 640x480, got {args.size!r}")
+    try:
+        report = replay(args.file, out, algorithms=args.algorithm, html=args.html, video=args.video,
+                        video_fps=args.fps, video_size=size, motion_hz=args.motion_hz)
     except (ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
