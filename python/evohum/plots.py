@@ -104,7 +104,10 @@ def plot_filmstrip(
     for r, (label, motion) in enumerate(motions):
         frames = [int(np.argmin(np.abs(motion.time - t))) for t in times]
         corners = box_world_vertices(motion.link_poses[frames], motion.link_names, boxes)
-        centre = motion.link_poses[:, 0, :2].mean(axis=0)
+        # One fixed camera per row, framing everywhere the robot goes (as the paper's figures).
+        xy = motion.link_poses[:, :, :2].reshape(-1, 2)
+        centre = 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+        half = max(0.32, 0.5 * float(np.max(xy.max(axis=0) - xy.min(axis=0))) + 0.12)
         for c, (t, k) in enumerate(zip(times, frames)):
             ax = fig.add_subplot(n_rows, n_cols, r * n_cols + c + 1, projection="3d")
             _draw_robot(ax, corners[c], boxes, COLORS.get(label, "#1f5fa8"))
@@ -114,7 +117,6 @@ def plot_filmstrip(
                 elif prop.get("kind") == "point":
                     x, y, z = prop["xyz"]
                     ax.scatter([x], [y], [z], color="#20a040", s=12)
-            half = 0.32
             ax.set_xlim(centre[0] - half, centre[0] + half)
             ax.set_ylim(centre[1] - half, centre[1] + half)
             ax.set_zlim(0, 2 * half)
