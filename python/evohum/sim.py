@@ -225,7 +225,13 @@ _worker_engine: _Engine | None = None
 
 def _worker_init(model_path: str | None, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]) -> None:
     global _worker_engine
+    import signal
+
     from .model import load_model
+
+    # Ctrl-C is the parent's to handle (it checkpoints and stops the pool); a worker
+    # dying of it mid-batch would only turn the interrupt into a broken pool.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     _worker_engine = _Engine(load_model(model_path), spec, physics, point_names)
 
@@ -280,13 +286,18 @@ class Simulator:
     def __enter__(self) -> "Simulator":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(wait=exc_type is None)
 
-    def close(self) -> None:
+    def close(self, wait: bool = True) -> None:
+        """Stop the worker processes. ``wait=False`` (on an error or Ctrl-C) does not
+        wait for the episodes under way."""
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+            pool, self._pool = self._pool, None
+            if not wait:
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    process.terminate()
+            pool.shutdown(wait=wait, cancel_futures=True)
 
     def _get_pool(self) -> cf.ProcessPoolExecutor:
         if self._pool is None:
