@@ -26,3 +26,13 @@ def test_the_reference_headstand_rests_on_head_and_forearms(tmp_path):
     metrics = report["reference"]["metrics"]
     assert metrics["handstand"] and metrics["ankle_alt_cm"] > metrics["waist_alt_cm"]
     assert {c.split("/")[0] for c in metrics["floor_contacts"]} == {"torso", "left_forearm", "right_forearm"}
+    assert report["reference"]["holds_final_pose"]["stays_up"]
+
+
+def test_the_hold_check_sees_a_pose_caught_mid_fall(tmp_path):
+    # The hill climber's best limbo scores as stable at t = 20 s but is falling then.
+    report = replay(EXAMPLES[0].parent / "limbo.json", tmp_path, algorithms=["hillclimb"], progress=False)
+    hold = report["hillclimb"]["holds_final_pose"]
+    assert not report["hillclimb"]["fell"] and not hold["stays_up"] and 20.0 < hold["fall_time_s"] < 21.0
+    bow = replay(EXAMPLES[0].parent / "limbo-bow-reference.json", tmp_path / "bow", progress=False)
+    assert bow["reference"]["holds_final_pose"]["stays_up"]

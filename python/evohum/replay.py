@@ -13,6 +13,8 @@ import sys
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from .experiment import genome_from_best, replay_best, write_figures
 from .model import load_model
 from .motion import write_motion_csv
@@ -23,11 +25,25 @@ from .tasks import get_task
 __all__ = ["replay", "main"]
 
 
+def hold_check(sim: Simulator, genome, hold_seconds: float) -> dict:
+    """Does the robot stay up when its final reference is held ``hold_seconds`` longer?
+    The fitness is taken at the episode's last instant, so a pose caught mid-fall can
+    score as stable; a robot should only be sent a trajectory that passes this check."""
+    refs = sim.reference(genome)
+    extra = int(round(hold_seconds / sim.physics.dt))
+    held = np.concatenate([refs, np.repeat(refs[-1:], extra, axis=0)])
+    result = sim.run_references(held)
+    fell = bool(result.fell[0])
+    return {"hold_seconds": hold_seconds, "stays_up": not fell,
+            "fall_time_s": float(result.fall_step[0] * sim.physics.dt) if fell else None}
+
+
 def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = None, html: str | Path | None = None,
            video: str | Path | None = None, video_fps: float = 25, video_size: tuple[int, int] = (640, 480),
-           motion_hz: float = 100.0, progress: bool = True) -> dict:
+           motion_hz: float = 100.0, hold_seconds: float = 5.0, progress: bool = True) -> dict:
     """Re-simulate the genomes of a best.json into ``out``. Returns {algorithm:
-    {"fitness": replayed, "stored": saved, "fell": bool}}."""
+    {"fitness": replayed, "stored": saved, "fell": bool, "metrics": ..., "holds_final_pose":
+    :func:`hold_check`}}."""
     best = load_best(path)
     task_name, _, version = best["task"].partition("-v")
     task_cls = get_task(task_name)
@@ -54,6 +70,8 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
             scores = task.evaluate(result, model)
             report[name] = {"fitness": float(scores.fitness[0]), "stored": entry.get("fitness"), "fell": bool(scores.fell[0]),
                             "metrics": scores.metrics[0]}
+        for name, entry in chosen["algorithms"].items():
+            report[name]["holds_final_pose"] = hold_check(sim, genome_from_best(entry, best["episode"]["groups"]), hold_seconds)
     primary = algorithms[0]
     motion, refs = motions[primary]
     write_trajectory(out / "trajectory.csv", physics.dt, model.joint_names, refs)
@@ -86,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fps", type=float, default=25, help="video frame rate (default 25)")
     p.add_argument("--size", default="640x480", help="video size WIDTHxHEIGHT in pixels (default 640x480)")
     p.add_argument("--motion-hz", type=float, default=100.0, help="sampling rate of motion.csv (default 100)")
+    p.add_argument("--hold", type=float, default=5.0, help="seconds to hold the final pose in the stay-up check (default 5)")
     args = p.parse_args(argv)
     out = Path(args.out or f"replay-{Path(args.file).stem}")
     try:
@@ -95,13 +114,17 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--size should be WIDTHxHEIGHT, e.g. 640x480, got {args.size!r}")
     try:
         report = replay(args.file, out, algorithms=args.algorithm, html=args.html, video=args.video,
-                        video_fps=args.fps, video_size=size, motion_hz=args.motion_hz)
+                        video_fps=args.fps, video_size=size, motion_hz=args.motion_hz, hold_seconds=args.hold)
     except (ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     for name, r in report.items():
         same = "" if r["stored"] is None else (" = stored" if r["stored"] == r["fitness"] else f" (stored {r['stored']:.6g})")
-        print(f"{name}: fitness {r['fitness']:.6g}{same}, {'fell' if r['fell'] else 'stable'}")
+        hold = r["holds_final_pose"]
+        after = ("it fell during the episode" if r["fell"] else
+                 f"stays up when its final pose is held {hold['hold_seconds']:g} s more" if hold["stays_up"] else
+                 f"but falls at {hold['fall_time_s']:.2f} s when its final pose is held: caught mid-fall at the end")
+        print(f"{name}: fitness {r['fitness']:.6g}{same}, {'fell' if r['fell'] else 'stable'}; {after}")
     print(f"wrote {out}/trajectory.csv, motion.csv, filmstrip.png, replay.html" + (f", {args.html}" if args.html else "")
           + (f", {args.video}" if args.video else ""))
     return 0
