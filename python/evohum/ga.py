@@ -120,7 +120,38 @@ def _check_state(state: Mapping[str, Any], algorithm: str, expected: dict[str, A
         raise ValueError(f"state rng is {state['rng'].get('bit_generator')}, this run's is {name}")
 
 
-class GeneticAlgorithm:
+class _Record:
+    """Best-so-far and the per-tell history, shared by the GA and the hill climber.
+    The subclass sets ``generation``, ``evaluations``, ``history``, ``_best`` and
+    ``_unit`` (what one tell is called, for messages)."""
+
+    _unit = "generation"
+
+    def _record(self, genomes, f: np.ndarray, fl: np.ndarray) -> Summary:
+        """Count a told batch: best so far (first found wins ties), summary, history."""
+        j = int(np.argmax(f))
+        if self._best is None or f[j] > self._best[1]:
+            self._best = (genomes[j].copy(), float(f[j]))
+        self.evaluations += len(f)
+        summary = Summary.of(self.generation, self.evaluations, f, fl, self._best[1])
+        self.history.append(summary)
+        self.generation += 1
+        return summary
+
+    @property
+    def summary(self) -> Summary | None:
+        """The last told summary (None before the first tell)."""
+        return self.history[-1] if self.history else None
+
+    @property
+    def best(self) -> tuple[np.ndarray, float]:
+        """``(genome, fitness)`` of the best evaluated genome so far (first found wins ties)."""
+        if self._best is None:
+            raise RuntimeError(f"no {self._unit} has been told yet")
+        return self._best[0].copy(), self._best[1]
+
+
+class GeneticAlgorithm(_Record):
     """Generational GA over genomes of shape ``(n_groups, L, 2)``.
 
     Parameters
@@ -202,27 +233,9 @@ class GeneticAlgorithm:
             raise RuntimeError("tell() without a pending ask()")
         f, fl = _check_results(fitness, fell, len(self._population))
         self._fitness = f
-        i = int(np.argmax(f))  # first of the ties
-        if self._best is None or f[i] > self._best[1]:
-            self._best = (self._population[i].copy(), float(f[i]))
-        self.evaluations += len(f)
-        summary = Summary.of(self.generation, self.evaluations, f, fl, self._best[1])
-        self.history.append(summary)
-        self.generation += 1
+        summary = self._record(self._population, f, fl)
         self._population = None if self.done else self._breed(self._population, f)
         return summary
-
-    @property
-    def summary(self) -> Summary | None:
-        """The last told generation's summary (None before the first tell)."""
-        return self.history[-1] if self.history else None
-
-    @property
-    def best(self) -> tuple[np.ndarray, float]:
-        """``(genome, fitness)`` of the best evaluated genome so far (first found wins ties)."""
-        if self._best is None:
-            raise RuntimeError("no generation has been told yet")
-        return self._best[0].copy(), self._best[1]
 
     # -- variation ----------------------------------------------------------------
 

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from .config import HillClimbOptions
-from .ga import _STATE_VERSION, Summary, _check_results, _check_state
+from .ga import _STATE_VERSION, Summary, _check_results, _check_state, _Record
 from .genome import TIME, TYPE, from_json, genome_key, postprocess, random_genome, to_json
 from .operators import nonzero_offsets
 
@@ -114,7 +114,7 @@ class _Frame:
                 "moves": self.moves.tolist(), "cursor": self.cursor}
 
 
-class NextAscentHillClimber:
+class NextAscentHillClimber(_Record):
     """Next-ascent hill climbing with restarts, over genomes ``(n_groups, L, 2)``.
 
     Parameters are those of :class:`evohum.ga.GeneticAlgorithm`, with
@@ -125,6 +125,7 @@ class NextAscentHillClimber:
     """
 
     algorithm = "hillclimb"
+    _unit = "batch"
 
     def __init__(self, options: HillClimbOptions | Mapping[str, Any] | None, n_groups: int,
                  n_slots: int, rng: np.random.Generator) -> None:
@@ -196,27 +197,9 @@ class NextAscentHillClimber:
             else:
                 frame.cursor = i + 1
         self._current = accepted or frames[active]
-        j = int(np.argmax(f))
-        if self._best is None or f[j] > self._best[1]:
-            self._best = (candidates[j].copy(), float(f[j]))
-        self.evaluations += len(f)
-        summary = Summary.of(self.generation, self.evaluations, f, fl, self._best[1])
-        self.history.append(summary)
-        self.generation += 1
+        summary = self._record(candidates, f, fl)  # best so far spans restarts
         self._pending = None if self.done else self._plan()
         return summary
-
-    @property
-    def summary(self) -> Summary | None:
-        """The last told batch's summary (None before the first tell)."""
-        return self.history[-1] if self.history else None
-
-    @property
-    def best(self) -> tuple[np.ndarray, float]:
-        """``(genome, fitness)`` of the best evaluated genome so far, across restarts."""
-        if self._best is None:
-            raise RuntimeError("no batch has been told yet")
-        return self._best[0].copy(), self._best[1]
 
     @property
     def current(self) -> tuple[np.ndarray, float | None] | None:
