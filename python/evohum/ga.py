@@ -127,6 +127,21 @@ class _Record:
 
     _unit = "generation"
 
+    def _setup(self, options_type, options, n_groups: int, n_slots: int, rng: np.random.Generator) -> None:
+        """The constructor checks both searches share: the generator, the options table,
+        and that a chromosome's distinct times fit in the slots."""
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng should be a numpy.random.Generator, got {type(rng).__name__}")
+        self.options = options_type.coerce(options)
+        if self.options.chromosome_length > n_slots:
+            raise ValueError(
+                f"chromosome_length ({self.options.chromosome_length}) should be <= n_slots "
+                f"({n_slots}): the times of a chromosome are distinct"
+            )
+        self.n_groups = int(n_groups)
+        self.n_slots = int(n_slots)
+        self.rng = rng
+
     def _record(self, genomes, f: np.ndarray, fl: np.ndarray) -> Summary:
         """Count a told batch: best so far (first found wins ties), summary, history."""
         j = int(np.argmax(f))
@@ -179,17 +194,7 @@ class GeneticAlgorithm(_Record):
 
     def __init__(self, options: GAOptions | Mapping[str, Any] | None, n_groups: int,
                  n_slots: int, rng: np.random.Generator) -> None:
-        if not isinstance(rng, np.random.Generator):
-            raise TypeError(f"rng should be a numpy.random.Generator, got {type(rng).__name__}")
-        self.options = GAOptions.coerce(options)
-        if self.options.chromosome_length > n_slots:
-            raise ValueError(
-                f"chromosome_length ({self.options.chromosome_length}) should be <= n_slots "
-                f"({n_slots}): the times of a chromosome are distinct"
-            )
-        self.n_groups = int(n_groups)
-        self.n_slots = int(n_slots)
-        self.rng = rng
+        self._setup(GAOptions, options, n_groups, n_slots, rng)
         #: index of the generation the next ask() returns
         self.generation = 0
         self.evaluations = 0

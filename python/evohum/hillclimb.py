@@ -129,18 +129,8 @@ class NextAscentHillClimber(_Record):
 
     def __init__(self, options: HillClimbOptions | Mapping[str, Any] | None, n_groups: int,
                  n_slots: int, rng: np.random.Generator) -> None:
-        if not isinstance(rng, np.random.Generator):
-            raise TypeError(f"rng should be a numpy.random.Generator, got {type(rng).__name__}")
-        self.options = HillClimbOptions.coerce(options)
-        if self.options.chromosome_length > n_slots:
-            raise ValueError(
-                f"chromosome_length ({self.options.chromosome_length}) should be <= n_slots "
-                f"({n_slots}): the times of a chromosome are distinct"
-            )
+        self._setup(HillClimbOptions, options, n_groups, n_slots, rng)
         nonzero_offsets(self.options.mutation_lower, self.options.mutation_upper, n_slots)
-        self.n_groups = int(n_groups)
-        self.n_slots = int(n_slots)
-        self.rng = rng
         self.batch_size = self.options.batch_size or self.options.population
         #: index of the batch the next ask() returns
         self.generation = 0
