@@ -245,15 +245,19 @@ class Experiment:
         return {"task": self.task.id, "config_sha256": _sha(_config_dict(self.config)),
                 "model_sha256": self.model.sha256, "ode_configuration": ode_info()["configuration"]}
 
+    def episode_json(self) -> dict:
+        """The episode layout a saved genome needs to be replayed."""
+        return {"n_slots": self.spec.n_slots, "steps_per_slot": self.spec.steps_per_slot,
+                "dt": self.physics.dt, "speed": self.spec.speed,
+                "groups": [{"name": g.name, "joints": list(g.joints)} for g in self.spec.groups],
+                "fall_on_contact": list(self.spec.fall_on_contact), "stop_at_fall": self.spec.stop_at_fall}
+
     def config_json(self) -> dict:
         return {
             "task": self.task.id,
             "task_file": self.task_file,
             "config": _config_dict(self.config),
-            "episode": {"n_slots": self.spec.n_slots, "steps_per_slot": self.spec.steps_per_slot,
-                        "dt": self.physics.dt, "speed": self.spec.speed,
-                        "groups": [{"name": g.name, "joints": list(g.joints)} for g in self.spec.groups],
-                        "fall_on_contact": list(self.spec.fall_on_contact), "stop_at_fall": self.spec.stop_at_fall},
+            "episode": self.episode_json(),
             "versions": {"evohum": __version__, "ode": ode_info(), "python": platform.python_version(),
                          "numpy": np.__version__, "git_commit": _git_commit()},
             "model": {"name": self.model.name, "urdf": str(self.model.urdf_path), "sha256": self.model.sha256},
@@ -344,7 +348,7 @@ class Experiment:
             "format": "evohum-best-1",
             "task": self.task.id,
             "task_options": self.config["task"].to_dict(),
-            "episode": self.config_json()["episode"],
+            "episode": self.episode_json(),
             "model": {"name": self.model.name, "sha256": self.model.sha256},
             "algorithms": {
                 name: {**t.best, "genome": {g.name: chrom for g, chrom in zip(self.spec.groups, t.best["genome"])}}
