@@ -29,7 +29,7 @@ from . import __version__
 from .engines.mujoco import MUJOCO_HIGH_GAIN, MUJOCO_HIGH_GAIN_KP, MujocoHighGain, mujoco_model  # noqa: F401
 from .genome import random_genome
 from .model import Model, load_model
-from .sim import EpisodeSpec, PhysicsConfig, Simulator, ode_info
+from .sim import EpisodeSpec, PhysicsConfig, Simulator, limit_blas_threads, ode_info
 from .tasks import Handstand
 
 
@@ -110,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo comparison")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = parser.parse_args(argv)
+    limit_blas_threads()
 
     model = load_model()
     physics = PhysicsConfig(iterations=args.iterations, servo=args.servo, dt=args.dt,

@@ -53,7 +53,7 @@ from .results import (  # noqa: F401  (genome_from_best: also imported from here
     write_motion_files,
 )
 from .runio import atomic_write_json, write_history
-from .sim import PhysicsConfig, Simulator, ode_info
+from .sim import PhysicsConfig, Simulator, limit_blas_threads, ode_info
 from .tasks import Task, get_task, load_task_file, parse_task_id, task_ids, task_names
 
 __all__ = ["RunOptions", "Experiment", "resolve_config", "main"]
@@ -437,6 +437,7 @@ def _print_summary(summary: dict) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    limit_blas_threads()
     overrides = {"population": args.population, "generations": args.generations, "seed": args.seed,
                  "algorithm": args.algorithm}
 

@@ -279,6 +279,16 @@ _worker_runner: _Runner | None = None
 _worker_error: BaseException | None = None
 
 
+def limit_blas_threads() -> None:
+    """Run numpy's BLAS on one thread in this process. evohum's arrays are small, and an
+    idle OpenBLAS pool spins beside the simulation workers: 6 % of a core in a 1-worker
+    episode loop, and 2 workers scaled x1.79 with it against x1.86 without
+    (BENCHMARKS.md)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1, user_api="blas")
+
+
 def _worker_init(model_bytes: bytes, sha256: str, spec: EpisodeSpec, physics: PhysicsConfig,
                  point_names: list[str]) -> None:
     """Build this worker's engine from the model it received, pickled as its content
@@ -290,6 +300,7 @@ def _worker_init(model_bytes: bytes, sha256: str, spec: EpisodeSpec, physics: Ph
     # Ctrl-C is the parent's to handle (it checkpoints and stops the pool); a worker
     # dying of it mid-batch would only turn the interrupt into a broken pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    limit_blas_threads()
     try:  # an error here is raised by the first batch, not lost in a broken pool
         model = pickle.loads(model_bytes)  # rebuilds the robot and checks its content's hash
         if model.sha256 != sha256:

@@ -61,6 +61,7 @@ import numpy as np
 from . import __version__
 from .experiment import ALGORITHMS, SECTIONS, Experiment
 from .runio import atomic_path, atomic_write_json, atomic_write_text, format_float, read_history
+from .sim import limit_blas_threads
 from .stats import PairedComparison, bootstrap_band, paired_comparison, wilson_interval
 from .tasks import Task, get_task, load_task_file
 
@@ -484,6 +485,7 @@ def _worker_init() -> None:
     tqdm.set_lock(threading.RLock())
     signal.signal(signal.SIGINT, _worker_stop)
     signal.signal(signal.SIGTERM, _worker_stop)
+    limit_blas_threads()
 
 
 def _worker_stop(signum, frame) -> None:
@@ -1094,6 +1096,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
+    limit_blas_threads()
 
     def on_term(signum, frame):  # a killed study stops like an interrupted one
         raise KeyboardInterrupt
