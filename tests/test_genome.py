@@ -12,7 +12,9 @@ import evohum.genome as genome_mod
 from evohum.genome import (
     from_json,
     genome_key,
+    initial_genome,
     postprocess,
+    quiet_genome,
     random_genome,
     to_json,
     validate_genome,
@@ -188,3 +190,33 @@ def test_from_json_rejects_malformed_input():
         from_json({"t": 0})
     with pytest.raises(ValueError, match="duplicate"):
         from_json([[[0, 1], [0, 0]]], n_slots=5)
+
+
+def _direction_changes(genome):
+    """Per chromosome, how many genes after the first change the motion (decoding
+    contract: a gene whose type differs from the previous one in time order)."""
+    out = []
+    for chrom in genome:
+        types = chrom[np.argsort(chrom[:, 0]), 1]
+        out.append(int(np.sum(types[1:] != types[:-1])))
+    return out
+
+
+def test_quiet_genomes_are_valid_and_change_as_often_as_asked():
+    rng = np.random.default_rng(3)
+    for p in (0.0, 0.05, 0.5, 1.0):
+        genomes = [quiet_genome(rng, 3, 30, 100, p) for _ in range(200)]
+        for g in genomes:
+            validate_genome(g, 100, 3, 30)
+        changes = np.array([_direction_changes(g) for g in genomes])
+        # 29 genes after the first, each a change with probability p (a binomial mean)
+        assert changes.mean() == pytest.approx(29 * p, abs=0.6)
+    with pytest.raises(ValueError, match="p_change"):
+        quiet_genome(rng, 1, 3, 10, 1.5)
+
+
+def test_the_initial_genome_is_the_paper_s_random_one_unless_asked():
+    a = initial_genome(np.random.default_rng(7), 3, 30, 100, None)
+    assert np.array_equal(a, random_genome(np.random.default_rng(7), 3, 30, 100))
+    b = initial_genome(np.random.default_rng(7), 3, 30, 100, 0.0)
+    assert _direction_changes(b) == [0, 0, 0]  # every joint moves once, then stays still

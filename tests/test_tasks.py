@@ -96,3 +96,25 @@ def test_the_example_task_file_loads_and_runs(tmp_path):
         bad = tmp_path / "bad.py"
         bad.write_text("x = 1\n")
         load_task_file(bad)
+
+
+def test_limbo_v2_s_limbo_reward_pays_k2_by_the_limbo_posture_reached(model):
+    paper = get_task("limbo-v2")()
+    limbo = get_task("limbo-v2")({"reward": "limbo"})
+    r = standing_result(paper, model)
+    s_paper, s_limbo = paper.evaluate(r, model), limbo.evaluate(r, model)
+    m = s_limbo.metrics[0]
+    # Standing: no lean, no drop towards the bar, so g is ~0 and k2 / 2 is paid.
+    assert m["limbo_progress"] < 0.1 and not m["limbo_posture"]
+    k2 = limbo.options.k2
+    assert s_limbo.fitness[0] == pytest.approx(s_paper.fitness[0] - k2 + k2 * 0.5 * (1 + m["limbo_progress"]))
+    assert s_limbo.fitness[0] > limbo.episode_seconds * limbo.options.k3  # still beats any fall
+    # g: the mean of the lean's share of min_lean_deg and the drop's share, each capped at 1.
+    g = limbo.limbo_progress(np.array([10.0, 40.0, 40.0, -30.0]), np.array([0.47, 0.40, 0.30, 0.30]))
+    assert g == pytest.approx([0.25, 1.0, 1.0, 0.5])
+    fallen = dataclasses.replace(r, fell=np.array([True]), elapsed=np.array([3.5]))
+    assert limbo.evaluate(fallen, model).fitness[0] == pytest.approx(3.5)  # a fall scores eq. (5) alone
+    with pytest.raises(ValueError, match="k2"):
+        get_task("limbo-v2")({"reward": "limbo", "k2": 40.0})
+    with pytest.raises(ValueError, match="reward"):
+        get_task("limbo-v2")({"reward": "limb"})

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .genome import TIME, TYPE, random_genome
+from .genome import quiet_genome, random_genome
 from .model import Model, load_model
 from .operators import range_mutation
 from .sim import PhysicsConfig, Simulator
@@ -58,20 +58,6 @@ def _task_name(task_id) -> str | None:
         return parse_task_id(str(task_id))[0]
     except ValueError:
         return None
-
-
-def _quiet_genome(rng: np.random.Generator, n_groups: int, length: int, n_slots: int, p_change: float) -> np.ndarray:
-    """A random genome whose types (in time order) repeat the previous one except with
-    probability ``p_change``: mostly "still" genes, so the joints move little."""
-    g = random_genome(rng, n_groups, length, n_slots)
-    for c in range(n_groups):
-        order = np.argsort(g[c, :, TIME])
-        types = np.empty(length, dtype=np.int64)
-        types[0] = rng.integers(0, 2)
-        for k in range(1, length):
-            types[k] = 1 - types[k - 1] if rng.random() < p_change else types[k - 1]
-        g[c, order, TYPE] = types
-    return g
 
 
 def _example_genomes(task: Task) -> list[np.ndarray]:
@@ -140,7 +126,7 @@ def genome_set(task: Task, *, n_random: int = 30, n_quiet: int = 30, n_mutants: 
         genomes.append(random_genome(rng, n_groups, length, n_slots))
         kinds.append("random")
     for _ in range(n_quiet):
-        genomes.append(_quiet_genome(rng, n_groups, length, n_slots, p_change=0.1))
+        genomes.append(quiet_genome(rng, n_groups, length, n_slots, p_change=0.1))
         kinds.append("quiet")
     examples = [g for g in _example_genomes(task) if g.shape[1] == length]
     for g in examples:

@@ -13,7 +13,7 @@ Traceback (most recent call last):
 ...
 ValueError: unknown key 'poplation' in ga options; did you mean 'population'?
 >>> GAOptions(p_mut=1)  # ints are accepted where floats are expected
-GAOptions(population=100, generations=50, chromosome_length=30, p_mut=1.0, mutation_lower=-5, mutation_upper=5, p_crossover=0.9, selection='roulette', tournament_size=2, elitism=1, p_flip=0.0)
+GAOptions(population=100, generations=50, chromosome_length=30, p_mut=1.0, mutation_lower=-5, mutation_upper=5, p_crossover=0.9, selection='roulette', tournament_size=2, elitism=1, p_flip=0.0, initial_change_prob=None)
 """
 
 from __future__ import annotations
@@ -227,6 +227,12 @@ class GAOptions(Options):
     p_flip (0.0):
         per-gene probability of flipping a type after range mutation.  Not in the
         paper (0 keeps its operator set); types then change only by crossover.
+    initial_change_prob (None):
+        None: generation 0 is uniformly random genomes (the paper's reading). A
+        probability p: "quiet" genomes instead, whose types in time order change with
+        probability p, so that most genes are "still" and the joints move little
+        (:func:`evohum.genome.quiet_genome`). Not in the paper: a deviation, named
+        where a task version uses it.
     """
 
     section: ClassVar[str] = "ga"
@@ -242,6 +248,9 @@ class GAOptions(Options):
     tournament_size: int = 2
     elitism: int = 1
     p_flip: float = 0.0
+    initial_change_prob: float | None = None
+
+    omit_at_default: ClassVar[tuple[str, ...]] = ("initial_change_prob",)
 
     def check(self) -> None:
         if self.population < 2:
@@ -253,6 +262,7 @@ class GAOptions(Options):
         for name in ("p_mut", "p_crossover", "p_flip"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 self._fail(name, "in [0, 1]")
+        _check_change_prob(self)
         _check_bounds(self)
         if self.tournament_size < 1:
             self._fail("tournament_size", ">= 1")
@@ -275,6 +285,9 @@ class HillClimbOptions(Options):
     batch_size (None = population):
         candidates per ask(); with the default one batch is one GA generation's
         worth of evaluations, so history rows line up.
+    initial_change_prob (None):
+        each climb's (and restart's) starting genome, as the GA's generation 0:
+        None uniformly random, a probability p a quiet genome.
     """
 
     section: ClassVar[str] = "hillclimb"
@@ -285,6 +298,9 @@ class HillClimbOptions(Options):
     mutation_lower: int = -5
     mutation_upper: int = 5
     batch_size: int | None = None
+    initial_change_prob: float | None = None
+
+    omit_at_default: ClassVar[tuple[str, ...]] = ("initial_change_prob",)
 
     @property
     def budget(self) -> int:
@@ -298,9 +314,16 @@ class HillClimbOptions(Options):
             self._fail("generations", ">= 0")
         if self.chromosome_length < 1:
             self._fail("chromosome_length", ">= 1")
+        _check_change_prob(self)
         _check_bounds(self)
         if self.batch_size is not None and self.batch_size < 1:
             self._fail("batch_size", ">= 1 or None")
+
+
+def _check_change_prob(opts: GAOptions | HillClimbOptions) -> None:
+    p = opts.initial_change_prob
+    if p is not None and not (isinstance(p, (int, float)) and 0.0 <= p <= 1.0):
+        opts._fail("initial_change_prob", "None or in [0, 1]")
 
 
 def _check_bounds(opts: GAOptions | HillClimbOptions) -> None:

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from .config import GAOptions
-from .genome import from_json, random_genome, to_json
+from .genome import from_json, initial_genome, to_json
 from .operators import (
     crossover,
     flip_mutation,
@@ -54,7 +54,8 @@ class GeneticAlgorithm(SearchRecord):
         and :meth:`load_state_dict` restores its state, so give each algorithm
         its own generator.
 
-    Generation 0 is ``population`` random genomes.  Each later generation is the
+    Generation 0 is ``population`` random genomes (quiet ones with the
+    ``initial_change_prob`` option).  Each later generation is the
     ``elitism`` best of the previous one, unchanged, plus children: pairs of
     parents chosen by ``selection``, crossed with probability ``p_crossover``
     (time-cut crossover, each joint group on its own), then every chromosome of
@@ -93,7 +94,7 @@ class GeneticAlgorithm(SearchRecord):
         if self._population is None:
             o = self.options
             self._population = [
-                random_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots)
+                initial_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots, o.initial_change_prob)
                 for _ in range(o.population)
             ]
         return [g.copy() for g in self._population]

@@ -34,6 +34,8 @@ __all__ = [
     "genome_key",
     "postprocess",
     "random_genome",
+    "quiet_genome",
+    "initial_genome",
     "to_json",
     "validate_genome",
 ]
@@ -69,6 +71,39 @@ def random_genome(
         genome[g, :, TIME] = rng.permutation(times)
         genome[g, :, TYPE] = rng.integers(0, 2, size=length)
     return genome
+
+
+def quiet_genome(
+    rng: np.random.Generator, n_groups: int, length: int, n_slots: int, p_change: float
+) -> np.ndarray:
+    """A random valid genome whose joints move little, shape ``(n_groups, length, 2)``.
+
+    The times are drawn as in :func:`random_genome`; the types, taken in time order,
+    repeat the previous one (a "still" gene) except with probability ``p_change``. The
+    first gene still moves, as every chromosome's does (decoding contract), until the
+    first change or the second gene.
+    """
+    _check_sizes(n_groups, length, n_slots)
+    if not 0.0 <= p_change <= 1.0:
+        raise ValueError(f"p_change should be in [0, 1], got {p_change}")
+    genome = random_genome(rng, n_groups, length, n_slots)
+    for g in range(n_groups):
+        order = np.argsort(genome[g, :, TIME])
+        types = np.empty(length, dtype=np.int64)
+        types[0] = rng.integers(0, 2)
+        for k in range(1, length):
+            types[k] = 1 - types[k - 1] if rng.random() < p_change else types[k - 1]
+        genome[g, order, TYPE] = types
+    return genome
+
+
+def initial_genome(rng: np.random.Generator, n_groups: int, length: int, n_slots: int,
+                   change_prob: float | None) -> np.ndarray:
+    """A search's starting genome: :func:`random_genome` when ``change_prob`` is None
+    (the paper's reading), else :func:`quiet_genome` with that change probability."""
+    if change_prob is None:
+        return random_genome(rng, n_groups, length, n_slots)
+    return quiet_genome(rng, n_groups, length, n_slots, change_prob)
 
 
 def postprocess(genome: np.ndarray, n_slots: int) -> np.ndarray:

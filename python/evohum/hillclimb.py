@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from .config import HillClimbOptions
-from .genome import TIME, TYPE, from_json, genome_key, postprocess, random_genome, to_json
+from .genome import TIME, TYPE, from_json, genome_key, initial_genome, postprocess, to_json
 from .operators import nonzero_offsets
 from .search import STATE_VERSION, SearchRecord, Summary, check_results, check_state
 
@@ -207,7 +207,7 @@ class NextAscentHillClimber(SearchRecord):
 
     def _new_frame(self) -> _Frame:
         o = self.options
-        genome = random_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots)
+        genome = initial_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots, o.initial_change_prob)
         return _Frame(genome, None, self._moves(genome), 0)
 
     def _plan(self):

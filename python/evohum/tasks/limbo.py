@@ -16,7 +16,7 @@ end is reported against ``bar_height``: a robot under it would pass the bar.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 
@@ -102,20 +102,35 @@ class LimboV2Options(LimboOptions):
     handstand-v2), ``groups`` (the evolved joint groups), ``min_lean_deg``: how far
     the trunk must lean back for a limbo posture (a forward bow does not count), and
     ``robust`` (K, default 0): score each genome in K perturbed worlds besides the
-    nominal one (docs/robustness.md)."""
+    nominal one (docs/robustness.md).
 
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust",)
+    ``reward``: what a stable robot earns besides ``k1 - distance``.
+    ``"paper"``: ``k2``, eq. (4) as written, for any stable pose. ``"limbo"`` (a
+    deviation): ``k2 * (1 + g) / 2``, where g in [0, 1] is the progress towards the
+    limbo posture, the mean of ``lean / min_lean_deg`` and of the drop of the highest
+    point from ``standing_top`` (m) towards ``bar_height``, each capped at 1. A limbo
+    posture earns the paper's k2; standing still earns k2 / 2, still above any fall
+    (k2 / 2 > (duration + hold) * k3 is checked)."""
+
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "reward", "standing_top")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("knee", "ankle", "waist")
     min_lean_deg: float = 20.0
     robust: int = 0
+    reward: Literal["paper", "limbo"] = "paper"
+    standing_top: float = 0.47  # m: the settled standby pose's highest point
 
     def check(self) -> None:
         super().check()
         check_v2_options(self, "limbo-v2")
-        if not self.k2 > (self.duration + self.hold_seconds) * self.k3:
-            self._fail("k2", f"> (duration + hold_seconds) * k3 = {(self.duration + self.hold_seconds) * self.k3}")
+        survived = (self.duration + self.hold_seconds) * self.k3
+        if not self.k2 > survived:
+            self._fail("k2", f"> (duration + hold_seconds) * k3 = {survived}")
+        if self.reward == "limbo" and not self.k2 / 2 > survived:
+            self._fail("k2", f"> 2 * (duration + hold_seconds) * k3 = {2 * survived} with reward = 'limbo'")
+        if not self.standing_top > self.bar_height:
+            self._fail("standing_top", f"> bar_height = {self.bar_height} m")
 
 
 class LimboV2(V2Task, Limbo):
@@ -125,10 +140,26 @@ class LimboV2(V2Task, Limbo):
     Options = LimboV2Options
     verdicts = ("limbo_posture", "clears_bar")
 
+    def limbo_progress(self, lean_deg: np.ndarray, top_m: np.ndarray) -> np.ndarray:
+        """(E,) g in [0, 1]: the mean of the lean back's share of ``min_lean_deg`` and of
+        the highest point's drop from ``standing_top`` towards ``bar_height``, each
+        capped at 1 (1: a limbo posture's lean, at or under the bar)."""
+        o = self.options
+        lean = np.clip(lean_deg / o.min_lean_deg, 0.0, 1.0)
+        drop = np.clip((o.standing_top - top_m) / (o.standing_top - o.bar_height), 0.0, 1.0)
+        return 0.5 * (lean + drop)
+
     def score(self, result: BatchResult, model: Model) -> Scores:
         scores = super().score(result, model)
+        o = self.options
         lean = trunk_pitch_deg(result, model)
+        top = np.array([m["highest_point_cm"] for m in scores.metrics]) / CM
+        progress = self.limbo_progress(lean, top)
+        fitness = scores.fitness
+        if o.reward == "limbo":  # the deviation: k2 in proportion to the limbo posture reached
+            fitness = np.where(scores.fell, fitness, fitness - o.k2 + o.k2 * 0.5 * (1.0 + progress))
         for e, m in enumerate(scores.metrics):
             m["trunk_lean_back_deg"] = float(lean[e])
-            m["limbo_posture"] = bool(m["clears_bar"] and lean[e] >= self.options.min_lean_deg)
-        return scores
+            m["limbo_progress"] = float(progress[e])
+            m["limbo_posture"] = bool(m["clears_bar"] and lean[e] >= o.min_lean_deg)
+        return Scores(fitness=fitness, fell=scores.fell, metrics=scores.metrics)
