@@ -56,3 +56,60 @@ def test_the_report_calls_a_standing_still_genome_robust_and_writes_its_files(tm
     assert (out / "robustness.png").stat().st_size > 10_000
     if importlib.util.find_spec("mujoco") is not None:
         assert a["other_engine"]["survived"]
+
+
+# -- a whole study -------------------------------------------------------------------------
+
+TINY_STUDY = """\
+name = "tiny-robust"
+tasks = ["handstand-v1"]
+algorithms = "both"
+seeds = [0]
+population = 4
+generations = 0
+
+[base.task]
+duration = 2.0
+
+[base.ga]
+chromosome_length = 6
+
+[variants.default]
+"""
+
+
+def test_the_study_report_covers_every_run_and_reuses_its_reports(tmp_path, capsys):
+    import csv
+    import io
+
+    from evohum.study import main as study_main
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY_STUDY)
+    out = tmp_path / "study"
+    assert study_main([str(spec), "--out", str(out), "--jobs", "1", "--no-progress"]) == 0
+    args = ["--study", str(out), "--worlds", "2", "--no-other-engine", "--workers", "1"]
+    assert report_main(args) == 0
+    rows = list(csv.DictReader(io.StringIO((out / "robustness.csv").read_text())))
+    assert [(r["variant"], r["task"], r["algorithm"], r["seed"]) for r in rows] == [
+        ("default", "handstand-v1", "ga", "0"), ("default", "handstand-v1", "hillclimb", "0")]
+    # The per-run report is the single-file report of that best.json, without its world list.
+    per_run = out / "robustness" / "default" / "handstand-v1-seed0.json"
+    direct = robustness(out / "runs/default/handstand-v1-seed0/best.json", worlds=2, other=False, workers=1)
+    stored = json.loads(per_run.read_text())
+    for name in ("ga", "hillclimb"):
+        assert stored["algorithms"][name]["survival_rate"] == direct["algorithms"][name]["survival_rate"]
+        row = next(r for r in rows if r["algorithm"] == name)
+        assert float(row["survival_rate"]) == direct["algorithms"][name]["survival_rate"]
+        assert row["robust"] == str(int(direct["algorithms"][name]["verdict"] == "robust"))
+        assert row["other_survived"] == ""  # the other engine was skipped
+        assert row["sendable"] == "0"  # needs the other engine's replay
+    md = (out / "robustness.md").read_text()
+    assert "| default | handstand-v1 | ga | 1 |" in md
+    # A second pass reuses the reports (same worlds and seed); other worlds redo them.
+    mtime = per_run.stat().st_mtime_ns
+    assert report_main(args) == 0 and per_run.stat().st_mtime_ns == mtime
+    assert report_main(["--study", str(out), "--worlds", "3", "--no-other-engine", "--workers", "1"]) == 0
+    assert per_run.stat().st_mtime_ns != mtime
+    assert report_main(["--study", str(tmp_path / "nothing")]) == 2
+    assert "study.csv" in capsys.readouterr().err

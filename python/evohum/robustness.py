@@ -26,6 +26,9 @@ docs/robustness.md describes the perturbations and the choices made.
 from __future__ import annotations
 
 import argparse
+import csv
+import io
+import json
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -37,10 +40,11 @@ from .model import Model, load_model
 from .perturb import KINDS, RANGES, UNITS, World, draw
 from .replay import physics_of, task_of
 from .results import genome_from_best, versions_json
-from .runio import atomic_write_json, load_best
+from .runio import atomic_write_json, atomic_write_text, load_best
 from .sim import Simulator
 
-__all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "format_report", "plot_report", "main"]
+__all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "format_report", "plot_report", "study_robustness",
+           "study_robustness_markdown", "main"]
 
 FORMAT = "evohum-robustness-1"
 #: The survival rate a genome needs (with the nominal world) to be called robust: the
@@ -248,11 +252,145 @@ def plot_report(report: dict, path: str | Path) -> Path:
     return path
 
 
+# -- a whole study --------------------------------------------------------------------
+
+#: The columns of a study's robustness.csv, one row per run and algorithm.
+STUDY_COLUMNS = ("variant", "task", "algorithm", "seed", "nominal_fitness", "nominal_verdict", "nominal_survived",
+                 "survival_rate", "success_rate", "other_engine", "other_survived", "other_verdict", "robust",
+                 "sendable")
+
+
+def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, algorithms: list[str] | None = None,
+                     other: bool = True, workers: int | None = None, progress: bool = True) -> list[dict]:
+    """The robustness report of every finished run of a study (``study.csv``'s rows),
+    one ``robustness/<variant>/<task>-seed<s>.json`` per run, kept and reused when
+    it was made with the same worlds, seed and engines (so an interrupted pass
+    resumes). Returns one row per run and algorithm (:data:`STUDY_COLUMNS`):
+
+    - ``nominal_verdict``: the task's first verdict (``handstand``, ``limbo_posture``)
+      in the nominal world, held;
+    - ``survival_rate``, ``success_rate`` (of that verdict) over the perturbed worlds;
+    - ``other_survived``, ``other_verdict``: the same genome in the other engine;
+    - ``robust``: the report's verdict (nominal held, survival >= 90 %);
+    - ``sendable``: the robustness issue's target for one seed: the verdict holds
+      nominally, the robot stays up in the other engine, and survives >= 90 % of the
+      perturbed worlds."""
+    study_dir = Path(study_dir)
+    table = study_dir / "study.csv"
+    if not table.exists():
+        raise FileNotFoundError(f"{table} does not exist: is {study_dir} a study directory (python -m evohum.study)?")
+    with table.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    runs: dict[str, dict] = {}
+    for r in rows:
+        if algorithms and r["algorithm"] not in algorithms:
+            continue
+        runs.setdefault(r["run_dir"], {"variant": r["variant"], "task": r["task"], "seed": int(r["seed"]),
+                                       "algorithms": []})["algorithms"].append(r["algorithm"])
+    out_rows = []
+    todo = list(runs.items())
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(todo), desc="robustness", unit="run")
+    for run_dir, run in todo:
+        target = study_dir / "robustness" / run["variant"] / f"{run['task']}-seed{run['seed']}.json"
+        report = None
+        if target.exists():
+            old = json.loads(target.read_text())
+            if (old.get("worlds") == worlds and old.get("seed") == seed and sorted(old["algorithms"]) == sorted(run["algorithms"])
+                    and all((a.get("other_engine") is not None) == other for a in old["algorithms"].values())):
+                report = old
+        if report is None:
+            report = robustness(study_dir / run_dir / "best.json", worlds=worlds, seed=seed, other=other,
+                                algorithms=run["algorithms"], workers=workers)
+            for a in report["algorithms"].values():
+                a.pop("worlds", None)  # the per-world list: kept in a single report, not in a study's
+            target.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_json(target, report)
+        verdict = _primary_verdict(report)
+        for name in run["algorithms"]:
+            a = report["algorithms"][name]
+            o = a.get("other_engine") or {"skipped": "not asked for"}
+            row = {"variant": run["variant"], "task": run["task"], "algorithm": name, "seed": run["seed"],
+                   "nominal_fitness": a["nominal"]["fitness"],
+                   "nominal_verdict": bool(a["nominal"].get(verdict, a["nominal"]["survived"])),
+                   "nominal_survived": bool(a["nominal"]["survived"]),
+                   "survival_rate": a["survival_rate"],
+                   "success_rate": a["success_rates"].get(verdict, a["survival_rate"]),
+                   "other_engine": o.get("engine", "") if "skipped" not in o else "",
+                   "other_survived": bool(o.get("survived", False)) if "skipped" not in o else None,
+                   "other_verdict": bool(o.get(verdict, o.get("survived", False))) if "skipped" not in o else None,
+                   "robust": a["verdict"] == "robust"}
+            row["sendable"] = bool(row["nominal_verdict"] and row["other_survived"] and a["survival_rate"] >= ROBUST_SURVIVAL)
+            out_rows.append(row)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return out_rows
+
+
+def _primary_verdict(report: dict) -> str:
+    """The task's first verdict (``handstand``, ``limbo_posture``); ``survived`` for a
+    task without verdicts or one not in the registry (a task file)."""
+    from .tasks import get_task
+
+    try:
+        verdicts = get_task(report["task"]).verdicts
+    except (KeyError, ValueError):
+        return "survived"
+    return verdicts[0] if verdicts else "survived"
+
+
+def study_robustness_csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=STUDY_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else ("" if r[k] is None else int(r[k]) if isinstance(r[k], bool) else r[k]))
+                    for k in STUDY_COLUMNS})
+    return buf.getvalue()
+
+
+def study_robustness_markdown(rows: list[dict], *, worlds: int, seed: int) -> str:
+    """Per variant, task and algorithm: survival over the seeds, and the counts (with
+    95 % Wilson intervals) of bests that are robust, stay up in the other engine, and
+    meet the robustness issue's target."""
+    from .stats import wilson_interval
+
+    def rate(flags: list) -> str:
+        known = [f for f in flags if f is not None]
+        if not known:
+            return "n/a"
+        k, n = sum(bool(f) for f in known), len(known)
+        lo, hi = wilson_interval(k, n)
+        return f"{k}/{n} [{100 * lo:.0f}, {100 * hi:.0f}] %"
+
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["variant"], r["task"], r["algorithm"]), []).append(r)
+    lines = [f"Each run's best, replayed open loop in {worlds} perturbed worlds (seed {seed}, sizes spread over the "
+             "ranges of docs/robustness.md) and in the other engine (`python -m evohum.robustness --study DIR`).",
+             "", "| variant | task | algorithm | seeds | verdict held (nominal) | survival, median [IQR] | robust (>= 90 %) "
+             "| other engine: stays up | verdict and >= 90 % and other engine up |", "|---|---|---|---|---|---|---|---|---|"]
+    for (variant, task, alg), rs in sorted(groups.items()):
+        surv = np.array([r["survival_rate"] for r in rs])
+        q = np.percentile(surv, [25, 50, 75])
+        lines.append(f"| {variant} | {task} | {alg} | {len(rs)} | {rate([r['nominal_verdict'] for r in rs])} | "
+                     f"{100 * q[1]:.0f} [{100 * q[0]:.0f}, {100 * q[2]:.0f}] % | {rate([r['robust'] for r in rs])} | "
+                     f"{rate([r['other_survived'] for r in rs])} | {rate([r['sendable'] for r in rs])} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m evohum.robustness", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog="Example: python -m evohum.robustness examples/limbo.json --worlds 20")
-    p.add_argument("file", help="best.json of a run, or a genome file from examples/")
+    p.add_argument("file", nargs="?", help="best.json of a run, or a genome file from examples/")
+    p.add_argument("--study", metavar="DIR", help="report on every run's best of the study in DIR instead (writes "
+                   "DIR/robustness.csv, DIR/robustness.md and one report per run in DIR/robustness/; resumable)")
     p.add_argument("--worlds", type=int, default=20, help="perturbed worlds per genome (default 20)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbed worlds (default 0)")
     p.add_argument("--perturb", default=",".join(KINDS),
@@ -269,7 +407,25 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--model", metavar="FILE", help="robot model file (default: the packaged HOAP-1)")
     p.add_argument("--task-file", metavar="FILE", help="the .py file of a task evolved from a file")
     args = p.parse_args(argv)
+    if (args.file is None) == (args.study is None):
+        p.error("give a FILE or --study DIR (one of them)")
     kinds = [k.strip() for k in args.perturb.split(",") if k.strip()]
+    if args.study:
+        if kinds != list(KINDS) or args.full_range or args.hold != 5.0:
+            p.error("--study uses the default perturbations, sizes and hold (so that its runs compare)")
+        try:
+            rows = study_robustness(args.study, worlds=args.worlds, seed=args.seed, algorithms=args.algorithm,
+                                    other=not args.no_other_engine, workers=args.workers)
+        except (ValueError, FileNotFoundError, EngineUnavailable) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        study = Path(args.study)
+        atomic_write_text(study / "robustness.csv", study_robustness_csv(rows))
+        md = study_robustness_markdown(rows, worlds=args.worlds, seed=args.seed)
+        atomic_write_text(study / "robustness.md", md)
+        print(md)
+        print(f"wrote {study}/robustness.csv, robustness.md")
+        return 0
     try:
         report = robustness(args.file, worlds=args.worlds, seed=args.seed, kinds=kinds, full_range=args.full_range,
                             hold_seconds=args.hold, other=not args.no_other_engine, algorithms=args.algorithm,
