@@ -84,6 +84,9 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
   dGeomSetData(floor_, nullptr);
 
   weld_angles_.assign(static_cast<size_t>(n_dof), 0.0);
+  kinematics_.resize(model.links().size());
+  pose_known_.assign(model.links().size(), 0);
+  motion_known_.assign(model.links().size(), 0);
   if (any_weld)
     build_welded(welded, weld_angles);
   else
@@ -326,6 +329,7 @@ void World::set_body_states(const std::vector<BodyState>& states) {
   if (states.size() != model_.links().size())
     throw std::invalid_argument("states.size should be " + std::to_string(model_.links().size()) +
                                 ", got " + std::to_string(states.size()));
+  forget_kinematics();
   if (!welded_world_) {
     for (size_t i = 0; i < bodies_.size(); ++i) write(bodies_[i], states[i]);
     return;
@@ -366,7 +370,7 @@ void World::body_states(std::vector<BodyState>& states) const {
   for (size_t l = 0; l < n_links; ++l) {
     Eigen::Vector3d x, v, w;
     const Eigen::Isometry3d pose = link_pose(static_cast<int>(l));
-    link_motion(l, pose, x, v, w);
+    link_motion(l, x, v, w);
     const Eigen::Quaterniond q(pose.linear());
     states[l] = {x.x(), x.y(), x.z(), q.w(), q.x(), q.y(), q.z(), v.x(), v.y(), v.z(), w.x(), w.y(), w.z()};
   }
@@ -378,18 +382,31 @@ void World::snapshot(std::vector<BodyState>& out) const {
 }
 
 void World::restore(const std::vector<BodyState>& states) {
+  forget_kinematics();
   for (size_t i = 0; i < bodies_.size(); ++i) write(bodies_[i], states[i]);
 }
 
-void World::link_motion(size_t l, const Eigen::Isometry3d& pose, Eigen::Vector3d& x, Eigen::Vector3d& v,
-                        Eigen::Vector3d& w) const {
-  dBodyID body = bodies_[static_cast<size_t>(link_body_[l])];
-  const dReal* p = dBodyGetPosition(body);
-  const dReal* lv = dBodyGetLinearVel(body);
-  const dReal* av = dBodyGetAngularVel(body);
-  x = pose * model_.links()[l].com;
-  w = Eigen::Vector3d(av[0], av[1], av[2]);
-  v = Eigen::Vector3d(lv[0], lv[1], lv[2]) + w.cross(x - Eigen::Vector3d(p[0], p[1], p[2]));
+void World::forget_kinematics() {
+  std::fill(pose_known_.begin(), pose_known_.end(), 0);
+  std::fill(motion_known_.begin(), motion_known_.end(), 0);
+}
+
+void World::link_motion(size_t l, Eigen::Vector3d& x, Eigen::Vector3d& v, Eigen::Vector3d& w) const {
+  LinkKinematics& k = kinematics_[l];
+  if (!motion_known_[l]) {
+    const Eigen::Isometry3d pose = link_pose(static_cast<int>(l));
+    dBodyID body = bodies_[static_cast<size_t>(link_body_[l])];
+    const dReal* p = dBodyGetPosition(body);
+    const dReal* lv = dBodyGetLinearVel(body);
+    const dReal* av = dBodyGetAngularVel(body);
+    k.x = pose * model_.links()[l].com;
+    k.w = Eigen::Vector3d(av[0], av[1], av[2]);
+    k.v = Eigen::Vector3d(lv[0], lv[1], lv[2]) + k.w.cross(k.x - Eigen::Vector3d(p[0], p[1], p[2]));
+    motion_known_[l] = 1;
+  }
+  x = k.x;
+  v = k.v;
+  w = k.w;
 }
 
 void World::step(const double* q_ref) {
@@ -421,15 +438,16 @@ void World::step(const double* q_ref) {
       pre_lever_[static_cast<size_t>(i)] = Eigen::Vector3d(anchor[0] - c[0], anchor[1] - c[1], anchor[2] - c[2]);
       pre_axis_[static_cast<size_t>(i)] = Eigen::Vector3d(axis[0], axis[1], axis[2]);
     }
-    for (size_t l = 0; l < pre_v_.size(); ++l) {
+    for (size_t l = 0; l < pre_v_.size(); ++l) {  // usually known from the last step's readback
       pre_pose_[l] = link_pose(static_cast<int>(l));
-      link_motion(l, pre_pose_[l], pre_x_[l], pre_v_[l], pre_w_[l]);
+      link_motion(l, pre_x_[l], pre_v_[l], pre_w_[l]);
     }
     contact_records_.clear();
     contact_feedback_.clear();
   }
   std::fill(ground_contact_.begin(), ground_contact_.end(), 0);
   dSpaceCollide(space_, this, &World::near_callback);
+  forget_kinematics();  // the step changes the state (even when it throws)
   if (params_.stepper == Stepper::QuickStep)
     dWorldQuickStep(world_, params_.dt);
   else
@@ -471,7 +489,7 @@ void World::subtree_torques(std::vector<double>& out) const {
   // velocity change the step made.
   for (size_t l = 0; l < n_links; ++l) {
     Eigen::Vector3d x, v, w;
-    link_motion(l, link_pose(static_cast<int>(l)), x, v, w);
+    link_motion(l, x, v, w);
     const Eigen::Vector3d a = (v - pre_v_[l]) * inv_dt, alpha = (w - pre_w_[l]) * inv_dt;
     const Eigen::Matrix3d R = pre_pose_[l].linear();
     const Eigen::Matrix3d I = R * links[l].inertia * R.transpose();
@@ -550,6 +568,15 @@ double World::joint_angle(int joint) const {
 }
 
 Eigen::Isometry3d World::link_pose(int link) const {
+  const size_t l = static_cast<size_t>(link);
+  if (!pose_known_[l]) {
+    kinematics_[l].pose = compute_link_pose(link);
+    pose_known_[l] = 1;
+  }
+  return kinematics_[l].pose;
+}
+
+Eigen::Isometry3d World::compute_link_pose(int link) const {
   dBodyID body = bodies_[static_cast<size_t>(link_body_[static_cast<size_t>(link)])];
   const dReal* p = dBodyGetPosition(body);
   const dReal* q = dBodyGetQuaternion(body);

@@ -121,11 +121,7 @@ class World {
   void build_welded(const std::vector<char>& welded, const std::vector<double>& weld_angles);
   static BodyState read(dBodyID body);
   static void write(dBodyID body, const BodyState& s);
-  // Link l's CoM position and velocity, angular velocity, from its cluster body.
   double hinge_feedback_torque(int joint) const;
-  // (pose: link l's world pose, link_pose(l), which the caller usually has already.)
-  void link_motion(size_t l, const Eigen::Isometry3d& pose, Eigen::Vector3d& x, Eigen::Vector3d& v,
-                   Eigen::Vector3d& w) const;
   // A hinge from child to parent at the child's frame (build pose), with the joint's stops.
   dJointID make_hinge(const JointSpec& joint, const Eigen::Isometry3d& child_frame, dBodyID child, dBodyID parent);
 
@@ -153,6 +149,17 @@ class World {
   std::vector<Eigen::Vector3d> pre_x_, pre_v_, pre_w_;
   std::vector<Eigen::Isometry3d> pre_pose_;
   std::vector<Eigen::Vector3d> pre_lever_, pre_axis_;  // per hinge: anchor - child CoM, axis
+  // Per link, of the current state: its pose and motion, computed on first use and kept
+  // until the state changes (a step, set_body_states, restore). A step's torque
+  // readback, the episode's observations and the next step's start all read the same
+  // state; the cache computes each once, with the same arithmetic (so the same bits).
+  struct LinkKinematics { Eigen::Isometry3d pose; Eigen::Vector3d x, v, w; };
+  mutable std::vector<LinkKinematics> kinematics_;
+  mutable std::vector<char> pose_known_, motion_known_;
+  void forget_kinematics();
+  Eigen::Isometry3d compute_link_pose(int link) const;
+  // Link l's CoM position and velocity and its angular velocity (cached as link_pose).
+  void link_motion(size_t l, Eigen::Vector3d& x, Eigen::Vector3d& v, Eigen::Vector3d& w) const;
   std::vector<std::vector<int>> subtree_;       // per joint: the links it carries
   std::vector<int> geom_link_;
   std::vector<char> ground_contact_;
