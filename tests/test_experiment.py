@@ -77,15 +77,22 @@ def test_handstand_fitness_in_best_json_is_eq_1_2_of_the_final_motion(tmp_path):
     assert best["metrics"]["waist_alt_cm"] == pytest.approx(waist, abs=1e-9)
 
 
-def test_limbo_fitness_in_best_json_is_eq_3_5_of_the_final_motion(tmp_path):
-    code, out = run_cli(tmp_path, "l", "limbo", "--population", "4", "--generations", "1",
+@pytest.mark.parametrize("task", ["limbo-v1", "limbo"])
+def test_limbo_fitness_in_best_json_is_eq_3_5_of_the_final_motion(tmp_path, task):
+    code, out = run_cli(tmp_path, "l", task, "--population", "4", "--generations", "1",
                         "--workers", "1", "--algorithm", "ga")
     assert code == 0
     best = json.loads((out / "best.json").read_text())["algorithms"]["ga"]
     motion = read_motion_csv(out / "motion.csv")
     hand = 0.5 * (motion.points["right_hand"][-1] + motion.points["left_hand"][-1])
     distance = np.linalg.norm(hand - np.array([-0.15, 0.0, 0.15])) * 100
-    expected = motion.time[-1] * 1.0 if best["fell"] else (100 - distance) + 100
+    k2 = 100.0
+    if task == "limbo":  # limbo-v2's reward: k2 (1 + g) / 2, g from the lean and the highest point
+        m = best["metrics"]
+        g = 0.5 * (np.clip(m["trunk_lean_back_deg"] / 20, 0, 1) + np.clip((47 - m["highest_point_cm"]) / 7, 0, 1))
+        assert m["limbo_progress"] == pytest.approx(g, abs=1e-12)
+        k2 = 100.0 * 0.5 * (1 + g)
+    expected = motion.time[-1] * 1.0 if best["fell"] else (100 - distance) + k2
     assert expected == pytest.approx(best["fitness"], abs=1e-9)
 
 

@@ -99,8 +99,9 @@ def test_the_example_task_file_loads_and_runs(tmp_path):
 
 
 def test_limbo_v2_s_limbo_reward_pays_k2_by_the_limbo_posture_reached(model):
-    paper = get_task("limbo-v2")()
-    limbo = get_task("limbo-v2")({"reward": "limbo"})
+    paper = get_task("limbo-v2")({"reward": "paper"})
+    limbo = get_task("limbo-v2")()
+    assert limbo.options.reward == "limbo" and limbo.to_dict()["reward"] == "limbo"  # the default, always recorded
     r = standing_result(paper, model)
     s_paper, s_limbo = paper.evaluate(r, model), limbo.evaluate(r, model)
     m = s_limbo.metrics[0]

@@ -105,20 +105,25 @@ class LimboV2Options(LimboOptions):
     nominal one (docs/robustness.md).
 
     ``reward``: what a stable robot earns besides ``k1 - distance``.
-    ``"paper"``: ``k2``, eq. (4) as written, for any stable pose. ``"limbo"`` (a
-    deviation): ``k2 * (1 + g) / 2``, where g in [0, 1] is the progress towards the
-    limbo posture, the mean of ``lean / min_lean_deg`` and of the drop of the highest
-    point from ``standing_top`` (m) towards ``bar_height``, each capped at 1. A limbo
-    posture earns the paper's k2; standing still earns k2 / 2, still above any fall
-    (k2 / 2 > (duration + hold) * k3 is checked)."""
+    ``"limbo"`` (the default, a deviation chosen by study R2, docs/reproduction.md):
+    ``k2 * (1 + g) / 2``, where g in [0, 1] is the progress towards the limbo posture,
+    the mean of ``lean / min_lean_deg`` and of the drop of the highest point from
+    ``standing_top`` (m) towards ``bar_height``, each capped at 1. A limbo posture
+    earns the paper's k2; standing still earns k2 / 2, still above any fall
+    (k2 / 2 > (duration + hold) * k3 is checked). ``"paper"``: ``k2``, eq. (4) as
+    written, for any stable pose (with a target behind the robot it rewards a forward
+    bow)."""
 
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "reward", "standing_top")
+    # reward is always written out: it changed default before limbo-v2 was first
+    # shipped, and a configuration without it is refused on resume rather than read
+    # with the new default.
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust",)
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("knee", "ankle", "waist")
     min_lean_deg: float = 20.0
     robust: int = 0
-    reward: Literal["paper", "limbo"] = "paper"
+    reward: Literal["paper", "limbo"] = "limbo"
     standing_top: float = 0.47  # m: the settled standby pose's highest point
 
     def check(self) -> None:
@@ -135,10 +140,14 @@ class LimboV2Options(LimboOptions):
 
 class LimboV2(V2Task, Limbo):
     """limbo-v2: OpenHRP's high-gain joints, a held final pose, and a limbo posture
-    verdict: stable, the trunk leaning back at least ``min_lean_deg``, under the bar."""
+    verdict: stable, the trunk leaning back at least ``min_lean_deg``, under the bar.
+    Two deviations from the paper, chosen by study R2 (docs/reproduction.md): the
+    ``"limbo"`` reward, and quiet initial genomes for both searches (with high-gain
+    joints almost every random genome falls within a second)."""
 
     Options = LimboV2Options
     verdicts = ("limbo_posture", "clears_bar")
+    search_defaults = {"ga": {"initial_change_prob": 0.02}, "hillclimb": {"initial_change_prob": 0.02}}
 
     def limbo_progress(self, lean_deg: np.ndarray, top_m: np.ndarray) -> np.ndarray:
         """(E,) g in [0, 1]: the mean of the lean back's share of ``min_lean_deg`` and of
