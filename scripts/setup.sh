@@ -31,8 +31,12 @@ if [ ! -x .venv/bin/python ]; then
   "$PYTHON" -m venv .venv
 fi
 .venv/bin/python -m pip install -q --upgrade pip
-echo "evohum setup: building and installing evohum into .venv"
-.venv/bin/python -m pip install -q ".[all]"
+# Ray (evohum[ray], not in [all]) is installed under CI=true, so its tests run there;
+# elsewhere they are skipped unless it is installed (EVOHUM_EXTRAS=all,ray does that).
+EXTRAS=${EVOHUM_EXTRAS:-all}
+if [ "${CI:-}" = "true" ]; then EXTRAS="$EXTRAS,ray"; fi
+echo "evohum setup: building and installing evohum[$EXTRAS] into .venv"
+.venv/bin/python -m pip install -q ".[$EXTRAS]"
 
 echo "evohum setup: building the C++ tests in build/ctest"
 cmake -S . -B build/ctest -G Ninja -DCMAKE_BUILD_TYPE=Release -DEVOHUM_BUILD_PYTHON=OFF > build-ctest.log 2>&1 \

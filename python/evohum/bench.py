@@ -10,6 +10,14 @@ the MuJoCo engine's model (:func:`evohum.engines.mujoco.mujoco_model`).
 With ``--servo high_gain`` MuJoCo runs its counterpart of high-gain joints, timed side
 by side with evohum, and both report their worst joint tracking error. The "falling" episode then ramps its references at 2 rad/s instead of
 jumping them at t = 0 (a jump is an impulse for joints that follow their references).
+
+``--ray`` times only the executors instead (``evohum[ray]``): batches of the paper's
+size (100 random handstand-v2 genomes of 30 genes, the task's own episodes, falls
+ending them) through ``Simulator.run_genomes`` on local worker processes and on as
+many Ray actors, in turn in one process so that a shared machine's load weighs on both
+alike; episodes per second, their ratio, and Ray's overhead per batch (also alone, on
+a batch of 10-step episodes). ``--ray-address`` names a cluster; by default a Ray
+instance is started on this machine.
 """
 
 from __future__ import annotations
@@ -96,6 +104,79 @@ def _evohum_tracking_error(sim: Simulator, ref: np.ndarray) -> float:
     return float(np.max(np.abs(q - ref[np.minimum(np.arange(len(q)), len(ref) - 1)])))
 
 
+def _median(values: list[float]) -> float:
+    return float(np.median(values))
+
+
+def bench_executors(model: Model, *, batch: int, workers: int, rounds: int, address: str | None,
+                    seed: int = 0) -> dict:
+    """Local worker processes against Ray actors (as many of each) on batches of
+    ``batch`` random handstand-v2 genomes: per round one batch on each, in turn (the
+    first alternating), after a warm-up batch on each. Returns the figures (seconds of
+    wall time per batch, episodes per second, medians over the rounds, ``ray_over_local``
+    the ratio of Ray's to local's episodes per second, ``overhead_s`` Ray's median extra
+    wall time per batch, ``dispatch_s`` each one's median wall time for a batch of
+    10-step episodes: the cost of moving a batch with no physics in it)."""
+    from .distributed import connect
+    from .tasks import HandstandV2
+
+    import ray
+
+    owns = False
+    if address is None and not ray.is_initialized():
+        # Two pools of actors live side by side (the full and the 10-step episodes), each
+        # busy only in turn: logical CPUs for both, on the machine's cores.
+        ray.init(address="local", num_cpus=2 * workers)
+        owns = True
+    else:
+        owns = connect(address)
+    task = HandstandV2()
+    physics = PhysicsConfig.from_dict(HandstandV2.physics_defaults)
+    spec = task.episode_spec(physics.dt)
+    rng = np.random.default_rng(seed)
+    genomes = np.stack([random_genome(rng, len(spec.groups), 30, spec.n_slots) for _ in range(batch)])
+    tiny = replace(spec, n_slots=1, steps_per_slot=10, hold_steps=0)
+    tiny_genomes = np.zeros((batch, len(spec.groups), 1, 2), dtype=np.int64)
+    times: dict[str, list[float]] = {"local": [], "ray": []}
+    dispatch: dict[str, list[float]] = {"local": [], "ray": []}
+    try:
+        with (Simulator(model, spec, physics, workers=workers) as local,
+              Simulator(model, spec, physics, workers=workers, executor="ray") as on_ray,
+              Simulator(model, tiny, physics, workers=workers) as local_tiny,
+              Simulator(model, tiny, physics, workers=workers, executor="ray") as ray_tiny):
+            sims = {"local": (local, local_tiny), "ray": (on_ray, ray_tiny)}
+            results = {}
+            for name, (sim, sim_tiny) in sims.items():  # warm-up: workers started, code paged in
+                results[name] = sim.run_genomes(genomes[:workers * 2])
+                sim_tiny.run_genomes(tiny_genomes)
+            for r in range(rounds):
+                for name in (("local", "ray") if r % 2 == 0 else ("ray", "local")):
+                    sim, sim_tiny = sims[name]
+                    t0 = time.perf_counter()
+                    results[name] = sim.run_genomes(genomes)
+                    times[name].append(time.perf_counter() - t0)
+                    t0 = time.perf_counter()
+                    sim_tiny.run_genomes(tiny_genomes)
+                    dispatch[name].append(time.perf_counter() - t0)
+                    print(f"  round {r + 1}: {name:<5} {batch / times[name][-1]:6.2f} episodes/s "
+                          f"({times[name][-1]:.2f} s)", flush=True)
+            identical = all(np.array_equal(getattr(results["local"], k), getattr(results["ray"], k))
+                            for k in ("steps", "fell", "final_points", "final_links", "final_q"))
+            steps = int(np.sum(results["local"].steps))
+    finally:
+        if owns:
+            ray.shutdown()
+    out = {"batch": batch, "workers": workers, "rounds": rounds, "task": task.id, "genes": 30,
+           "physics_steps_per_batch": steps, "identical": identical, "ray": ray.__version__}
+    for name in times:
+        out[name] = {"wall_s": times[name], "median_wall_s": _median(times[name]),
+                     "episodes_per_s": batch / _median(times[name]), "dispatch_s": _median(dispatch[name])}
+    out["ray_over_local"] = out["ray"]["episodes_per_s"] / out["local"]["episodes_per_s"]
+    out["overhead_s"] = out["ray"]["median_wall_s"] - out["local"]["median_wall_s"]
+    out["ratios"] = [lw / rw for lw, rw in zip(times["local"], times["ray"])]  # per round: ray's speed / local's
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m evohum.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -109,8 +190,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="workers to compare with 1 (default: all cores)")
     parser.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo comparison")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument("--ray", action="store_true",
+                        help="time local workers against Ray actors instead (pip install 'evohum[ray]')")
+    parser.add_argument("--ray-address", metavar="ADDRESS|auto", help="with --ray: the Ray cluster (default: one started here)")
+    parser.add_argument("--ray-batch", type=int, default=100, help="with --ray: episodes per batch (default 100, the paper's population)")
+    parser.add_argument("--rounds", type=int, default=5, help="with --ray: batches timed on each executor (default 5)")
     args = parser.parse_args(argv)
     limit_blas_threads()
+    if args.ray:
+        return _main_ray(args)
 
     model = load_model()
     physics = PhysicsConfig(iterations=args.iterations, servo=args.servo, dt=args.dt,
@@ -228,6 +316,34 @@ def main(argv: list[str] | None = None) -> int:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)
     return 0
+
+
+def _main_ray(args) -> int:
+    from .sim import ExecutorUnavailable
+
+    try:
+        from .distributed import import_ray
+
+        import_ray()
+    except ExecutorUnavailable as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"evohum {__version__} bench: local worker processes against Ray actors, {args.workers} of each, "
+          f"batches of {args.ray_batch} random handstand-v2 genomes, {args.rounds} rounds in turn")
+    report = bench_executors(load_model(), batch=args.ray_batch, workers=args.workers, rounds=args.rounds,
+                             address=args.ray_address)
+    report["machine"] = f"{platform.machine()} {os.cpu_count()} cores, {platform.processor() or platform.platform()}"
+    for name in ("local", "ray"):
+        r = report[name]
+        print(f"{name:<6} median {r['episodes_per_s']:6.2f} episodes/s ({r['median_wall_s']:.2f} s per batch); "
+              f"a batch of {args.ray_batch} 10-step episodes: {1e3 * r['dispatch_s']:.1f} ms")
+    print(f"Ray / local episodes per second: {report['ray_over_local']:.3f} (per round: "
+          f"{', '.join(f'{x:.3f}' for x in report['ratios'])}); Ray's overhead per batch "
+          f"{1e3 * report['overhead_s']:+.0f} ms; results identical: {'yes' if report['identical'] else 'NO'}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(report, f, indent=2)
+    return 0 if report["identical"] else 1
 
 
 if __name__ == "__main__":

@@ -14,7 +14,8 @@ directory (docs/run-directory.md):
     checkpoint.json  everything needed to resume (--resume DIR)
 
 The same seed and configuration give byte-identical history.csv and best.json for any
---workers, and after --resume of an interrupted run.
+--workers, on either --executor (local processes or a Ray cluster, docs/ray.md), and
+after --resume of an interrupted run.
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ from .results import (  # noqa: F401  (genome_from_best: also imported from here
     write_motion_files,
 )
 from .runio import atomic_write_json, write_history
-from .sim import PhysicsConfig, Simulator, limit_blas_threads, ode_info
+from .sim import ClusterError, ExecutorUnavailable, PhysicsConfig, Simulator, check_executor, limit_blas_threads, ode_info
 from .tasks import Task, get_task, load_task_file, parse_task_id, task_ids, task_names
 
 __all__ = ["RunOptions", "Experiment", "resolve_config", "main"]
@@ -226,11 +227,22 @@ class Experiment:
 
     >>> exp = Experiment("handstand", {"run": {"algorithm": "ga"}}, out="runs/demo")  # doctest: +SKIP
     >>> exp.run()                                                                     # doctest: +SKIP
+
+    ``workers``, ``executor`` and ``ray_address`` say where the episodes run, as for
+    :class:`~evohum.sim.Simulator`; they change no result.
     """
 
     def __init__(self, task: str | type[Task], config: dict | None = None, *, out: str | Path,
                  workers: int | None = None, model: Model | None = None, task_file: str | None = None,
-                 **overrides: Any):
+                 executor: str = "local", ray_address: str | None = None, **overrides: Any):
+        self.executor = check_executor(executor)
+        if ray_address is not None and executor != "ray":
+            raise ValueError(f"a Ray address ({ray_address}) is for the ray executor; this run's is {executor!r}")
+        if executor == "ray":  # now, not after the run directory is made
+            from .distributed import import_ray
+
+            import_ray()
+        self.ray_address = ray_address
         self.task_cls = get_task(task) if isinstance(task, str) else task
         self.task_file = task_file
         self.config = resolve_config(self.task_cls, config, **overrides)
@@ -280,6 +292,7 @@ class Experiment:
                          "python": platform.python_version(), "numpy": np.__version__, "git_commit": _git_commit()},
             "model": {"name": self.model.name, "urdf": str(self.model.urdf_path), "sha256": self.model.sha256},
             "workers": self.workers,
+            "executor": self.executor,
         }
 
     # -- checkpoints ---------------------------------------------------------------------
@@ -339,7 +352,8 @@ class Experiment:
         budgets = {name: (self.config[name].population * (self.config[name].generations + 1)) for name in self.tracks}
         from tqdm import tqdm
 
-        with Simulator(self.model, self.spec, self.physics, workers=self.workers, points=self.task.points) as sim:
+        with Simulator(self.model, self.spec, self.physics, workers=self.workers, points=self.task.points,
+                       executor=self.executor, ray_address=self.ray_address) as sim:
             evaluate = _Evaluator(self.task, self.model, sim, self.config["run"].seed)
             bar = tqdm(total=sum(budgets.values()), initial=sum(t.evaluations for t in self.tracks.values()),
                        unit="ep", desc=self.task.id, dynamic_ncols=True, disable=not progress)
@@ -409,6 +423,7 @@ def _parser() -> argparse.ArgumentParser:
                "  python -m evohum.experiment --resume runs/handstand\n"
                "  python -m evohum.experiment handstand-v1 --seed 0      # the paper's literal reading\n"
                "  python -m evohum.experiment examples/tasks/reach_up.py --population 20\n"
+               "  python -m evohum.experiment handstand --executor ray --ray-address auto   # on a Ray cluster\n"
                "Config files are JSON with the sections task, ga, hillclimb, physics and run; "
                "see docs/configuration.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -419,7 +434,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--population", type=int, help="population size; hill climbing: evaluations per block (default 100)")
     p.add_argument("--generations", type=int, help="generations after the initial one (default 50)")
     p.add_argument("--seed", type=int, help="random seed of the run (default 0)")
-    p.add_argument("--workers", type=int, default=None, help="simulation processes (default: all cores); results do not depend on it")
+    p.add_argument("--workers", type=int, default=None,
+                   help="simulation processes (default: all cores; with --executor ray: Ray workers, default the "
+                        "cluster's CPUs); results do not depend on it")
+    p.add_argument("--executor", default="local", metavar="local|ray",
+                   help="where episodes run: local processes (default) or a Ray cluster (pip install 'evohum[ray]'; "
+                        "docs/ray.md); results do not depend on it")
+    p.add_argument("--ray-address", metavar="ADDRESS|auto",
+                   help="the Ray cluster for --executor ray: its head's ip:port, or auto (the one `ray start` made "
+                        "on this machine); default: RAY_ADDRESS, else a Ray instance started here")
     p.add_argument("--out", help="run directory (default: runs/<task>-<algorithm>-seed<seed>)")
     p.add_argument("--config", metavar="FILE", help="JSON configuration file")
     p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
@@ -438,6 +461,7 @@ def _print_summary(summary: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     limit_blas_threads()
+    placement = {"workers": args.workers, "executor": args.executor, "ray_address": args.ray_address}
     overrides = {"population": args.population, "generations": args.generations, "seed": args.seed,
                  "algorithm": args.algorithm}
 
@@ -466,7 +490,7 @@ def main(argv: list[str] | None = None) -> int:
                 if value is not None and saved["config"][section][name] != value:
                     raise ValueError(f"cannot resume {out} with --{name} {value}: the run was made with "
                                      f"{saved['config'][section][name]!r} (a resumed run keeps its configuration)")
-            exp = Experiment(task_cls, saved["config"], out=out, workers=args.workers, task_file=saved.get("task_file"))
+            exp = Experiment(task_cls, saved["config"], out=out, task_file=saved.get("task_file"), **placement)
             summary = exp.run(resume=True, progress=not args.no_progress)
         else:
             if not args.task:
@@ -477,14 +501,18 @@ def main(argv: list[str] | None = None) -> int:
             algorithm = args.algorithm or config.get("run", {}).get("algorithm", "both")
             seed = args.seed if args.seed is not None else config.get("run", {}).get("seed", 0)
             out = Path(args.out or f"runs/{task_cls.name}-{algorithm}-seed{seed}")
-            exp = Experiment(task_cls, config, out=out, workers=args.workers, task_file=task_file, **overrides)
+            exp = Experiment(task_cls, config, out=out, task_file=task_file, **placement, **overrides)
             summary = exp.run(progress=not args.no_progress)
     except KeyboardInterrupt:
         where = args.resume or (str(out) if "out" in locals() else "the run directory")
         print(f"\ninterrupted: the last completed generation is checkpointed; continue with\n"
               f"  python -m evohum.experiment --resume {where}", file=sys.stderr)
         return 130
-    except (ValueError, FileNotFoundError, FileExistsError, TypeError, EngineUnavailable) as e:
+    except ClusterError as e:  # the cluster went away: the checkpoint holds the last generation
+        where = args.resume or (str(out) if "out" in locals() else "DIR")
+        print(f"error: {e}\n  continue with: python -m evohum.experiment --resume {where}", file=sys.stderr)
+        return 1
+    except (ValueError, FileNotFoundError, FileExistsError, TypeError, EngineUnavailable, ExecutorUnavailable) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     _print_summary(summary)

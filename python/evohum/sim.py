@@ -19,6 +19,12 @@ built for that episode from the changed model, in whichever process runs it.
 Workers receive the :class:`~evohum.model.Model` itself, pickled as its URDF text and
 companion dict (never a file path), rebuild it and check its hash: a model built or
 changed in memory simulates the same in every worker as in the parent.
+
+The workers are chosen by an *executor*: ``"local"`` (worker processes on this
+machine, the default) or ``"ray"`` (Ray actors on a cluster, one engine each:
+:mod:`evohum.distributed`, the optional extra ``evohum[ray]``, docs/ray.md). Both cut
+a batch into the same chunks and put the results back in episode order, so the
+executor changes no result.
 """
 
 from __future__ import annotations
@@ -40,15 +46,38 @@ from .config import Options
 from .decoding import GenomeDecoder
 from .model import Model
 
-__all__ = ["PhysicsConfig", "JointGroup", "EpisodeSpec", "BatchResult", "Simulator", "WorkerError", "ode_info",
-           "ENGINES"]
+__all__ = ["PhysicsConfig", "JointGroup", "EpisodeSpec", "BatchResult", "Simulator", "WorkerError", "ClusterError",
+           "ExecutorUnavailable", "ode_info", "ENGINES", "EXECUTORS", "check_executor"]
 
 #: The physics engines the ``engine`` option names (docs/engines.md).
 ENGINES = ("ode", "mujoco")
 
+#: Where a Simulator's workers run: ``"local"`` (processes on this machine) or
+#: ``"ray"`` (Ray actors, on this machine or a cluster; docs/ray.md).
+EXECUTORS = ("local", "ray")
+
 
 class WorkerError(RuntimeError):
     """A simulation worker process died (crash, out of memory, killed)."""
+
+
+class ClusterError(WorkerError):
+    """The Ray cluster cannot be reached or went away (or its workers keep dying), so a
+    batch cannot be completed. A run stopped by it resumes from its checkpoint."""
+
+
+class ExecutorUnavailable(ImportError):
+    """The executor asked for cannot run here (Ray is not installed); the message says
+    what to install."""
+
+
+def check_executor(name: str) -> str:
+    """``name`` if it is one of :data:`EXECUTORS`, else a ValueError with the close match."""
+    if name not in EXECUTORS:
+        close = difflib.get_close_matches(str(name), EXECUTORS, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else f"; executors: {', '.join(EXECUTORS)}"
+        raise ValueError(f"unknown executor {name!r}{hint}")
+    return name
 
 
 def ode_info() -> dict:
@@ -289,11 +318,21 @@ def limit_blas_threads() -> None:
     threadpool_limits(1, user_api="blas")
 
 
+def build_runner(model_bytes: bytes, sha256: str, spec: EpisodeSpec, physics: PhysicsConfig,
+                 point_names: list[str]) -> _Runner:
+    """A worker's engine, built from the model it received pickled as its content (URDF
+    text and companion, whatever the start method or machine), after checking that it
+    hashes as the parent's. Every executor's workers are built by it."""
+    model = pickle.loads(model_bytes)  # rebuilds the robot and checks its content's hash
+    if model.sha256 != sha256:
+        raise ValueError(f"the robot model in a simulation worker hashes {model.sha256[:12]}..., "
+                         f"the parent's {sha256[:12]}...: it differs from the parent's")
+    return _Runner(model, spec, physics, point_names)
+
+
 def _worker_init(model_bytes: bytes, sha256: str, spec: EpisodeSpec, physics: PhysicsConfig,
                  point_names: list[str]) -> None:
-    """Build this worker's engine from the model it received, pickled as its content
-    (URDF text and companion, whatever the start method), after checking that it
-    hashes as the parent's."""
+    """Build this worker process's engine (:func:`build_runner`)."""
     global _worker_runner, _worker_error
     import signal
 
@@ -302,11 +341,7 @@ def _worker_init(model_bytes: bytes, sha256: str, spec: EpisodeSpec, physics: Ph
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     limit_blas_threads()
     try:  # an error here is raised by the first batch, not lost in a broken pool
-        model = pickle.loads(model_bytes)  # rebuilds the robot and checks its content's hash
-        if model.sha256 != sha256:
-            raise ValueError(f"the robot model in a simulation worker hashes {model.sha256[:12]}..., "
-                             f"the parent's {sha256[:12]}...: it differs from the parent's")
-        _worker_runner = _Runner(model, spec, physics, point_names)
+        _worker_runner = build_runner(model_bytes, sha256, spec, physics, point_names)
     except Exception as e:  # noqa: BLE001 - reported to the parent
         _worker_error = e
 
@@ -318,6 +353,14 @@ def _worker_run(kind: str, data: np.ndarray, record_every: int, worlds: Sequence
     return _worker_runner.run(kind, data, record_every, worlds)
 
 
+def chunk_bounds(n_episodes: int, workers: int) -> np.ndarray:
+    """Where a batch of ``n_episodes`` is cut for ``workers`` workers: chunk k is
+    episodes ``bounds[k]:bounds[k + 1]``. Several chunks per worker balance episodes
+    that stop early at a fall."""
+    n_chunks = min(n_episodes, workers * 4)
+    return np.linspace(0, n_episodes, n_chunks + 1).astype(int)
+
+
 class Simulator:
     """Evaluates batches of episodes of one task's :class:`EpisodeSpec`.
 
@@ -325,6 +368,14 @@ class Simulator:
     process). Results are bit-identical for any worker count. Use as a context manager
     or call :meth:`close` to stop the workers. ``physics.engine`` picks the engine
     (each worker builds its own: one ODE simulator or one MjModel per process).
+
+    ``executor``: ``"local"`` (the worker processes above) or ``"ray"``: ``workers``
+    Ray actors (default: the cluster's CPUs), each holding one engine, on the cluster
+    at ``ray_address`` (``"auto"``: the one ``ray start`` made on this machine; an
+    ``"ip:port"``; None: the ``RAY_ADDRESS`` environment variable, else a Ray instance
+    started on this machine). Every batch goes to the actors, and an actor that dies
+    mid-batch has its episodes rerun: the results are those of ``"local"``, bit for bit
+    (:mod:`evohum.distributed`, docs/ray.md).
 
     >>> import evohum, numpy as np
     >>> model = evohum.load_model()
@@ -343,6 +394,8 @@ class Simulator:
         *,
         workers: int | None = None,
         points: Sequence[str] | None = None,
+        executor: str = "local",
+        ray_address: str | None = None,
     ):
         self.model = model
         self.spec = spec
@@ -352,11 +405,21 @@ class Simulator:
             if name not in model.reference_points:
                 close = difflib.get_close_matches(name, list(model.reference_points), n=1)
                 raise ValueError(f"unknown reference point {name!r}" + (f"; did you mean {close[0]!r}?" if close else ""))
-        self.workers = (os.cpu_count() or 1) if workers is None else int(workers)
-        if self.workers < 1:
+        self.executor = check_executor(executor)
+        if ray_address is not None and executor != "ray":
+            raise ValueError(f"ray_address {ray_address!r} is for executor='ray' (this Simulator's is {executor!r})")
+        if workers is not None and int(workers) < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
         self._local = _Runner(model, spec, physics, self.point_names)  # validates everything here
         self._pool: cf.ProcessPoolExecutor | None = None
+        self._ray = None
+        if self.executor == "ray":
+            from .distributed import RayEpisodes
+
+            self._ray = RayEpisodes(model, spec, physics, self.point_names, workers=workers, address=ray_address)
+            self.workers = self._ray.workers
+            return
+        self.workers = (os.cpu_count() or 1) if workers is None else int(workers)
         if self.workers > 1:
             self._get_pool()  # now, while the caller is most likely single-threaded
 
@@ -368,8 +431,11 @@ class Simulator:
         self.close(wait=exc_type is None)
 
     def close(self, wait: bool = True) -> None:
-        """Stop the worker processes. ``wait=False`` (on an error or Ctrl-C) does not
-        wait for the episodes under way."""
+        """Stop the worker processes (or Ray actors). ``wait=False`` (on an error or
+        Ctrl-C) does not wait for the episodes under way."""
+        if self._ray is not None:
+            ray_pool, self._ray = self._ray, None
+            ray_pool.close()
         if self._pool is not None:
             pool, self._pool = self._pool, None
             if not wait:
@@ -454,11 +520,13 @@ class Simulator:
     def _run(self, kind: str, data: np.ndarray, record_every: int, worlds: list | None) -> BatchResult:
         if len(data) == 0:
             raise ValueError("an empty batch: give at least one episode")
+        if self.executor == "ray":
+            if self._ray is None:
+                raise RuntimeError("this Simulator is closed")
+            return self._ray.run(kind, data, record_every, worlds)
         if self.workers == 1 or len(data) == 1:
             return self._local.run(kind, data, record_every, worlds)
-        # Several chunks per worker balance episodes that stop early at a fall.
-        n_chunks = min(len(data), self.workers * 4)
-        bounds = np.linspace(0, len(data), n_chunks + 1).astype(int)
+        bounds = chunk_bounds(len(data), self.workers)
         pool = self._get_pool()
         try:
             futures = [pool.submit(_worker_run, kind, data[a:b], record_every, None if worlds is None else worlds[a:b])

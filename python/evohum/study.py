@@ -32,6 +32,9 @@ The spec (TOML or JSON)::
 
 The executor is a seam: :func:`execute` takes any :class:`concurrent.futures.Executor`
 whose workers can import evohum; by default a local process pool of ``--jobs`` processes.
+``--executor ray`` (``executor="ray"``) runs each run as a Ray task of one CPU on the
+cluster at ``--ray-address``, so a grid fills a cluster (docs/ray.md); the results are
+the same bits as with local processes.
 """
 
 from __future__ import annotations
@@ -61,12 +64,12 @@ import numpy as np
 from . import __version__
 from .experiment import ALGORITHMS, SECTIONS, Experiment
 from .runio import atomic_path, atomic_write_json, atomic_write_text, format_float, read_history
-from .sim import limit_blas_threads
+from .sim import ClusterError, ExecutorUnavailable, check_executor, limit_blas_threads
 from .stats import PairedComparison, bootstrap_band, paired_comparison, wilson_interval
 from .tasks import Task, get_task, load_task_file
 
 __all__ = ["StudySpec", "RunJob", "PlannedRun", "RunResult", "Interrupted", "load_spec", "load_study", "parse_seeds",
-           "plan_study", "execute", "run_job", "local_executor", "collect", "write_outputs", "run_study", "main"]
+           "plan_study", "execute", "run_job", "run_job_resuming", "local_executor", "collect", "write_outputs", "run_study", "main"]
 
 STUDY_FORMAT = "evohum-study-1"
 SUMMARY_FORMAT = "evohum-study-summary-1"
@@ -514,6 +517,27 @@ def run_job(job: RunJob) -> dict:
         _IN_RUN = False
 
 
+_TASK_READY = False
+
+
+def run_job_resuming(job: RunJob) -> dict:
+    """:func:`run_job` in a Ray task. Ray reruns a task whose worker died; the run
+    directory then holds the checkpoint that earlier attempt left (a run planned as new
+    had none), so the rerun resumes from it instead of refusing the directory."""
+    global _TASK_READY
+    if not _TASK_READY:  # once per Ray worker process, as _worker_init for a local pool
+        import threading
+
+        from tqdm import tqdm
+
+        tqdm.set_lock(threading.RLock())
+        limit_blas_threads()
+        _TASK_READY = True
+    if not job.resume and (Path(job.out) / "checkpoint.json").exists():
+        job = dataclasses.replace(job, resume=True)
+    return run_job(job)
+
+
 def local_executor(jobs: int) -> cf.ProcessPoolExecutor:
     """A process pool of ``jobs`` workers (forkserver, else spawn: never fork, whose
     copies of the parent's threads and locks are unsafe)."""
@@ -544,17 +568,33 @@ class Interrupted(Exception):
     """The study was interrupted (Ctrl-C, SIGTERM); finished runs are kept."""
 
 
-def execute(runs: list[PlannedRun], *, jobs: int, progress: bool = True, executor: cf.Executor | None = None,
+def execute(runs: list[PlannedRun], *, jobs: int, progress: bool = True, executor: cf.Executor | str | None = None,
             on_finished: Callable[[PlannedRun], None] | None = None, total: int | None = None,
-            worker: Callable[[RunJob], dict] = run_job) -> dict[str, str]:
+            worker: Callable[[RunJob], dict] = run_job, ray_address: str | None = None) -> dict[str, str]:
     """Run (or resume) ``runs``, the longest-expected first, ``jobs`` at a time.
 
     ``executor``: any :class:`concurrent.futures.Executor` whose workers can import evohum
-    and reach the study directory (a distributed engine's, for instance); by default a
-    local process pool of ``jobs`` workers, or this process when ``jobs == 1``. Returns
+    and reach the study directory (a distributed engine's, for instance); by default
+    (None or ``"local"``) a local process pool of ``jobs`` workers, or this process when
+    ``jobs == 1``; ``"ray"``: every run a Ray task of one CPU on the cluster at
+    ``ray_address`` (:class:`evohum.distributed.RayRuns`; ``jobs`` is not used, the
+    cluster's CPUs are), a task rerun after its worker died resuming its run. Returns
     {run directory (relative): error text} for runs that failed; raises
     :class:`Interrupted` at Ctrl-C or SIGTERM after stopping the workers."""
     from tqdm import tqdm
+
+    own_ray = False
+    if isinstance(executor, str):
+        if check_executor(executor) == "ray":
+            from .distributed import RayRuns
+
+            executor, own_ray = RayRuns(ray_address), True
+            if worker is run_job:
+                worker = run_job_resuming
+        else:
+            executor = None
+    if ray_address is not None and not own_ray:
+        raise ValueError(f"a Ray address ({ray_address}) is for executor='ray'")
 
     todo = sorted((r for r in runs if r.status != "finished"), key=lambda r: -r.remaining_cost)
     total = len(runs) if total is None else total
@@ -563,6 +603,8 @@ def execute(runs: list[PlannedRun], *, jobs: int, progress: bool = True, executo
     failures: dict[str, str] = {}
 
     def finished(run: PlannedRun, error: BaseException | None) -> None:
+        if isinstance(error, ClusterError):  # the cluster went away: no run can go on
+            raise error
         if error is None:
             run.status = "finished"
             if on_finished is not None:
@@ -596,14 +638,14 @@ def execute(runs: list[PlannedRun], *, jobs: int, progress: bool = True, executo
                 futures[pool.submit(worker, job_of(run))] = run
             for fut in cf.as_completed(futures):
                 finished(futures[fut], fut.exception())
-        except BaseException:
+        except BaseException as e:
             if own:
                 _stop_pool(pool)
-            else:
+            elif not isinstance(e, ClusterError):  # (nothing to cancel on a lost cluster)
                 for fut in futures:
                     fut.cancel()
             raise
-        if own:
+        if own or own_ray:
             pool.shutdown(wait=True)
         return failures
     except KeyboardInterrupt:
@@ -1001,9 +1043,11 @@ def load_study(out: str | Path) -> StudySpec:
 
 
 def run_study(spec: StudySpec, out: str | Path, *, resume: bool = False, jobs: int | None = None,
-              progress: bool = True, executor: cf.Executor | None = None) -> dict:
+              progress: bool = True, executor: cf.Executor | str | None = None,
+              ray_address: str | None = None) -> dict:
     """Run (or continue) a study and write its outputs. Returns {"planned", "finished",
-    "ran", "failures", "files"}; raises :class:`Interrupted` at Ctrl-C (finished runs are kept)."""
+    "ran", "failures", "files"}; raises :class:`Interrupted` at Ctrl-C (finished runs are kept).
+    ``executor`` and ``ray_address`` as for :func:`execute`."""
     out = Path(out)
     spec = spec.pinned()
     jobs = jobs or os.cpu_count() or 1
@@ -1019,7 +1063,8 @@ def run_study(spec: StudySpec, out: str | Path, *, resume: bool = False, jobs: i
     def partial(run: PlannedRun) -> None:  # study.csv grows while the study runs
         atomic_write_text(out / "study.csv", study_csv(collect(planned), planned))
 
-    failures = execute(planned, jobs=jobs, progress=progress, executor=executor, on_finished=partial)
+    failures = execute(planned, jobs=jobs, progress=progress, executor=executor, on_finished=partial,
+                       ray_address=ray_address)
     files = write_outputs(out, spec, planned, failures)
     finished = sum(1 for r in planned if _load_result(r) is not None)
     return {"planned": len(planned), "finished": finished, "ran": len(todo), "failures": failures, "files": files}
@@ -1077,6 +1122,7 @@ def _parser() -> argparse.ArgumentParser:
                "  python -m evohum.study studies/servo.toml --out runs/servo --jobs 2\n"
                "  python -m evohum.study --resume runs/servo                # after Ctrl-C or a crash\n"
                "  python -m evohum.study --resume runs/servo --seeds 0-9     # more seeds for the same study\n"
+               "  python -m evohum.study studies/servo.toml --executor ray --ray-address auto   # on a Ray cluster\n"
                "The spec (TOML or JSON) holds tasks, algorithms, seeds, population, generations, base and "
                "variants; see docs/study.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -1087,6 +1133,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help=f"runs at a time, one process each (default: all cores, here {os.cpu_count()}); "
                         "results do not depend on it")
+    p.add_argument("--executor", default="local", metavar="local|ray",
+                   help="where runs run: local processes (default) or a Ray cluster, one Ray task per run "
+                        "(pip install 'evohum[ray]'; docs/ray.md); results do not depend on it")
+    p.add_argument("--ray-address", metavar="ADDRESS|auto",
+                   help="the Ray cluster for --executor ray: its head's ip:port, or auto (the one `ray start` made "
+                        "on this machine); default: RAY_ADDRESS, else a Ray instance started here")
     p.add_argument("--seeds", help="override the spec's seeds, e.g. 0-9 or 0,2,5-7")
     p.add_argument("--dry-run", action="store_true", help="check the spec and print the grid, run nothing")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -1104,6 +1156,15 @@ def main(argv: list[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, on_term)
     out: Path | None = None
     try:
+        if check_executor(args.executor) == "ray":
+            if args.jobs is not None:
+                raise ValueError("--jobs is for the local executor: on Ray, runs fill the cluster's CPUs")
+            if not args.dry_run:
+                from .distributed import import_ray
+
+                import_ray()  # now, before any run directory is made
+        elif args.ray_address is not None:
+            raise ValueError("--ray-address is for --executor ray")
         if args.resume:
             if args.out and Path(args.out) != Path(args.resume):
                 raise ValueError("give --resume DIR alone: the study continues in its own directory")
@@ -1136,13 +1197,19 @@ def main(argv: list[str] | None = None) -> int:
             spec = spec.pinned()
             print_plan(spec, plan_study(spec, out), out)
             return 0
-        result = run_study(spec, out, resume=bool(args.resume), jobs=args.jobs, progress=not args.no_progress)
+        result = run_study(spec, out, resume=bool(args.resume), jobs=args.jobs, progress=not args.no_progress,
+                           executor=args.executor, ray_address=args.ray_address)
     except (Interrupted, KeyboardInterrupt):
         where = out if out is not None else "DIR"
         print(f"\ninterrupted: finished runs are kept and interrupted ones are checkpointed; continue with\n"
               f"  python -m evohum.study --resume {where}", file=sys.stderr)
         return 130
-    except (ValueError, FileNotFoundError, FileExistsError, TypeError) as e:
+    except ClusterError as e:
+        where = out if out is not None else "DIR"
+        print(f"error: {e}\n  finished runs are kept; continue with: python -m evohum.study --resume {where}",
+              file=sys.stderr)
+        return 1
+    except (ValueError, FileNotFoundError, FileExistsError, TypeError, ExecutorUnavailable) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     finally:
