@@ -122,14 +122,7 @@ def bench_executors(model: Model, *, batch: int, workers: int, rounds: int, addr
 
     import ray
 
-    owns = False
-    if address is None and not ray.is_initialized():
-        # Two pools of actors live side by side (the full and the 10-step episodes), each
-        # busy only in turn: logical CPUs for both, on the machine's cores.
-        ray.init(address="local", num_cpus=2 * workers)
-        owns = True
-    else:
-        owns = connect(address)
+    owns = connect(address)
     task = HandstandV2()
     physics = PhysicsConfig.from_dict(HandstandV2.physics_defaults)
     spec = task.episode_spec(physics.dt)
@@ -139,30 +132,34 @@ def bench_executors(model: Model, *, batch: int, workers: int, rounds: int, addr
     tiny_genomes = np.zeros((batch, len(spec.groups), 1, 2), dtype=np.int64)
     times: dict[str, list[float]] = {"local": [], "ray": []}
     dispatch: dict[str, list[float]] = {"local": [], "ray": []}
+    results = {}
     try:
         with (Simulator(model, spec, physics, workers=workers) as local,
-              Simulator(model, spec, physics, workers=workers, executor="ray") as on_ray,
-              Simulator(model, tiny, physics, workers=workers) as local_tiny,
-              Simulator(model, tiny, physics, workers=workers, executor="ray") as ray_tiny):
-            sims = {"local": (local, local_tiny), "ray": (on_ray, ray_tiny)}
-            results = {}
-            for name, (sim, sim_tiny) in sims.items():  # warm-up: workers started, code paged in
+              Simulator(model, spec, physics, workers=workers, executor="ray") as on_ray):
+            sims = {"local": local, "ray": on_ray}
+            for name, sim in sims.items():  # warm-up: workers started, code paged in
                 results[name] = sim.run_genomes(genomes[:workers * 2])
-                sim_tiny.run_genomes(tiny_genomes)
             for r in range(rounds):
                 for name in (("local", "ray") if r % 2 == 0 else ("ray", "local")):
-                    sim, sim_tiny = sims[name]
                     t0 = time.perf_counter()
-                    results[name] = sim.run_genomes(genomes)
+                    results[name] = sims[name].run_genomes(genomes)
                     times[name].append(time.perf_counter() - t0)
-                    t0 = time.perf_counter()
-                    sim_tiny.run_genomes(tiny_genomes)
-                    dispatch[name].append(time.perf_counter() - t0)
                     print(f"  round {r + 1}: {name:<5} {batch / times[name][-1]:6.2f} episodes/s "
                           f"({times[name][-1]:.2f} s)", flush=True)
-            identical = all(np.array_equal(getattr(results["local"], k), getattr(results["ray"], k))
-                            for k in ("steps", "fell", "final_points", "final_links", "final_q"))
-            steps = int(np.sum(results["local"].steps))
+        # Afterwards, so that only one pool of each lives at a time (one CPU per actor).
+        with (Simulator(model, tiny, physics, workers=workers) as local,
+              Simulator(model, tiny, physics, workers=workers, executor="ray") as on_ray):
+            sims = {"local": local, "ray": on_ray}
+            for name, sim in sims.items():
+                sim.run_genomes(tiny_genomes)
+            for r in range(rounds):
+                for name in (("local", "ray") if r % 2 == 0 else ("ray", "local")):
+                    t0 = time.perf_counter()
+                    sims[name].run_genomes(tiny_genomes)
+                    dispatch[name].append(time.perf_counter() - t0)
+        identical = all(np.array_equal(getattr(results["local"], k), getattr(results["ray"], k))
+                        for k in ("steps", "fell", "final_points", "final_links", "final_q"))
+        steps = int(np.sum(results["local"].steps))
     finally:
         if owns:
             ray.shutdown()
@@ -174,6 +171,7 @@ def bench_executors(model: Model, *, batch: int, workers: int, rounds: int, addr
     out["ray_over_local"] = out["ray"]["episodes_per_s"] / out["local"]["episodes_per_s"]
     out["overhead_s"] = out["ray"]["median_wall_s"] - out["local"]["median_wall_s"]
     out["ratios"] = [lw / rw for lw, rw in zip(times["local"], times["ray"])]  # per round: ray's speed / local's
+    out["median_ratio"] = _median(out["ratios"])
     return out
 
 
@@ -337,7 +335,8 @@ def _main_ray(args) -> int:
         r = report[name]
         print(f"{name:<6} median {r['episodes_per_s']:6.2f} episodes/s ({r['median_wall_s']:.2f} s per batch); "
               f"a batch of {args.ray_batch} 10-step episodes: {1e3 * r['dispatch_s']:.1f} ms")
-    print(f"Ray / local episodes per second: {report['ray_over_local']:.3f} (per round: "
+    print(f"Ray / local episodes per second: {report['ray_over_local']:.3f} of the medians, "
+          f"{report['median_ratio']:.3f} the median of the rounds' ratios (per round: "
           f"{', '.join(f'{x:.3f}' for x in report['ratios'])}); Ray's overhead per batch "
           f"{1e3 * report['overhead_s']:+.0f} ms; results identical: {'yes' if report['identical'] else 'NO'}")
     if args.json:

@@ -1,6 +1,7 @@
 """The ``evohum`` command: the command-line tools under one name.
 
     evohum run handstand --seed 3          python -m evohum.experiment handstand --seed 3
+    evohum run handstand --executor ray --ray-address auto     (on a Ray cluster: docs/ray.md)
     evohum replay examples/limbo.json      python -m evohum.replay examples/limbo.json
     evohum robustness examples/limbo.json  python -m evohum.robustness examples/limbo.json
     evohum study studies/grid.toml         python -m evohum.study studies/grid.toml
@@ -26,7 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("evohum.experiment", "evolve a behaviour with the GA and/or hill climbing (a run directory)"),
     "replay": ("evohum.replay", "re-simulate a best.json or an examples/ genome: viewer, video, trajectory"),
     "robustness": ("evohum.robustness", "replay a best.json's genomes in perturbed worlds and the other engine"),
-    "study": ("evohum.study", "a grid of tasks, seeds and variants on all cores, with statistics"),
+    "study": ("evohum.study", "a grid of tasks, seeds and variants on all cores or a Ray cluster, with statistics"),
     "bench": ("evohum.bench", "simulation speed, and MuJoCo on the same model"),
     "accuracy": ("evohum.accuracy", "how dt and the other physics settings change results"),
     "claims": ("evohum.claims", "the paper's claims C1-C6 tested on a study, with intervals"),
