@@ -248,3 +248,14 @@ def test_the_evohum_command_forwards_the_executor_options(capsys):
             main([command, "--help"])
         text = capsys.readouterr().out
         assert "--executor" in text and "--ray-address" in text
+
+
+def test_a_cluster_that_does_not_answer_is_a_clear_error_before_any_run_directory(tmp_path):
+    pytest.importorskip("ray", reason=NO_RAY)
+    out = tmp_path / "x"
+    proc = subprocess.run([sys.executable, "-m", "evohum.experiment", "handstand-v1", "--executor", "ray",
+                           "--ray-address", "127.0.0.1:1", "--out", str(out), "--no-progress"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1
+    assert "no Ray cluster answers at 127.0.0.1:1" in proc.stderr and "--resume" not in proc.stderr
+    assert not out.exists()

@@ -341,6 +341,20 @@ class Experiment:
     def run(self, *, resume: bool = False, progress: bool = True) -> dict:
         """Evolve, checkpointing after every generation, then write the results.
         Returns the summary printed at the end."""
+        if self.executor == "ray":  # reach the cluster before a run directory is made
+            from .distributed import connect
+
+            connected = connect(self.ray_address)
+            try:
+                return self._run(resume, progress)
+            finally:
+                if connected:
+                    import ray
+
+                    ray.shutdown()
+        return self._run(resume, progress)
+
+    def _run(self, resume: bool, progress: bool) -> dict:
         self.out.mkdir(parents=True, exist_ok=True)
         if resume:
             self.load_checkpoint()
@@ -509,8 +523,11 @@ def main(argv: list[str] | None = None) -> int:
               f"  python -m evohum.experiment --resume {where}", file=sys.stderr)
         return 130
     except ClusterError as e:  # the cluster went away: the checkpoint holds the last generation
-        where = args.resume or (str(out) if "out" in locals() else "DIR")
-        print(f"error: {e}\n  continue with: python -m evohum.experiment --resume {where}", file=sys.stderr)
+        where = args.resume or (str(out) if "out" in locals() else None)
+        hint = ""
+        if where is not None and (Path(where) / "checkpoint.json").exists():
+            hint = f"\n  continue with: python -m evohum.experiment --resume {where}"
+        print(f"error: {e}{hint}", file=sys.stderr)
         return 1
     except (ValueError, FileNotFoundError, FileExistsError, TypeError, EngineUnavailable, ExecutorUnavailable) as e:
         print(f"error: {e}", file=sys.stderr)
