@@ -111,5 +111,11 @@ def test_the_study_report_covers_every_run_and_reuses_its_reports(tmp_path, caps
     assert report_main(args) == 0 and per_run.stat().st_mtime_ns == mtime
     assert report_main(["--study", str(out), "--worlds", "3", "--no-other-engine", "--workers", "1"]) == 0
     assert per_run.stat().st_mtime_ns != mtime
+    if importlib.util.find_spec("mujoco") is not None:  # asking for the other engine now redoes the reports
+        mtime = per_run.stat().st_mtime_ns
+        assert report_main(["--study", str(out), "--worlds", "3", "--workers", "1"]) == 0
+        assert per_run.stat().st_mtime_ns != mtime
+        rows = list(csv.DictReader(io.StringIO((out / "robustness.csv").read_text())))
+        assert {r["other_engine"] for r in rows} == {"mujoco"} and all(r["other_survived"] in ("0", "1") for r in rows)
     assert report_main(["--study", str(tmp_path / "nothing")]) == 2
     assert "study.csv" in capsys.readouterr().err

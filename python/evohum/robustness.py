@@ -299,8 +299,10 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
         report = None
         if target.exists():
             old = json.loads(target.read_text())
+            # Reused when made alike: the same worlds, genomes, and the other engine
+            # replayed (not skipped, say for a missing MuJoCo) exactly when asked for now.
             if (old.get("worlds") == worlds and old.get("seed") == seed and sorted(old["algorithms"]) == sorted(run["algorithms"])
-                    and all((a.get("other_engine") is not None) == other for a in old["algorithms"].values())):
+                    and all(_other_replayed(a) == other for a in old["algorithms"].values())):
                 report = old
         if report is None:
             report = robustness(study_dir / run_dir / "best.json", worlds=worlds, seed=seed, other=other,
@@ -330,6 +332,11 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
     if bar is not None:
         bar.close()
     return out_rows
+
+
+def _other_replayed(entry: dict) -> bool:
+    other = entry.get("other_engine")
+    return other is not None and "skipped" not in other
 
 
 def _primary_verdict(report: dict) -> str:
