@@ -211,9 +211,11 @@ def test_ctrl_c_stops_the_study_and_resume_finishes_it(tmp_path):
     spec = write_spec(tmp_path, SPEC.replace("generations = 1", "generations = 6").replace(
         "\n[variants.default]\n\n[variants.iter10.physics]\niterations = 10\n", ""))
     out = tmp_path / "k"
+    # As from a terminal: SIGINT not ignored (a test run started in the background by a
+    # shell without job control inherits it ignored, and Python then keeps it so).
     proc = subprocess.Popen([sys.executable, "-m", "evohum.study", str(spec), "--out", str(out), "--jobs", "2",
                              "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     histories = [out / "runs/default/handstand-v1-seed0/history.csv", out / "runs/default/handstand-v1-seed1/history.csv"]
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:  # Ctrl-C once a run has a few generations
