@@ -54,7 +54,8 @@ from .results import (  # noqa: F401  (genome_from_best: also imported from here
     write_motion_files,
 )
 from .runio import atomic_write_json, write_history
-from .sim import ClusterError, ExecutorUnavailable, PhysicsConfig, Simulator, check_executor, limit_blas_threads, ode_info
+from .sim import (ClusterError, ExecutorUnavailable, PhysicsConfig, Simulator, add_executor_arguments, check_executor,
+                  limit_blas_threads, ode_info)
 from .tasks import Task, get_task, load_task_file, parse_task_id, task_ids, task_names
 
 __all__ = ["RunOptions", "Experiment", "resolve_config", "main"]
@@ -451,12 +452,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None,
                    help="simulation processes (default: all cores; with --executor ray: Ray workers, default the "
                         "cluster's CPUs); results do not depend on it")
-    p.add_argument("--executor", default="local", metavar="local|ray",
-                   help="where episodes run: local processes (default) or a Ray cluster (pip install 'evohum[ray]'; "
-                        "docs/ray.md); results do not depend on it")
-    p.add_argument("--ray-address", metavar="ADDRESS|auto",
-                   help="the Ray cluster for --executor ray: its head's ip:port, or auto (the one `ray start` made "
-                        "on this machine); default: RAY_ADDRESS, else a Ray instance started here")
+    add_executor_arguments(p, "episodes")
     p.add_argument("--out", help="run directory (default: runs/<task>-<algorithm>-seed<seed>)")
     p.add_argument("--config", metavar="FILE", help="JSON configuration file")
     p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")

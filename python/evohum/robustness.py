@@ -365,15 +365,11 @@ def study_robustness_markdown(rows: list[dict], *, worlds: int, seed: int) -> st
     """Per variant, task and algorithm: survival over the seeds, and the counts (with
     95 % Wilson intervals) of bests that are robust, stay up in the other engine, and
     meet the robustness issue's target."""
-    from .stats import wilson_interval
+    from .stats import format_success, success_rate
 
-    def rate(flags: list) -> str:
-        known = [f for f in flags if f is not None]
-        if not known:
-            return "n/a"
-        k, n = sum(bool(f) for f in known), len(known)
-        lo, hi = wilson_interval(k, n)
-        return f"{k}/{n} [{100 * lo:.0f}, {100 * hi:.0f}] %"
+    def rate(flags: list) -> str:  # None: not measured (the other engine skipped)
+        known = [bool(f) for f in flags if f is not None]
+        return format_success(success_rate(known)) if known else "n/a"
 
     groups: dict[tuple, list[dict]] = {}
     for r in rows:

@@ -80,6 +80,17 @@ def check_executor(name: str) -> str:
     return name
 
 
+def add_executor_arguments(parser, where: str) -> None:
+    """``--executor local|ray`` and ``--ray-address`` on a CLI's ``parser``; ``where``
+    says what runs on the executor ("episodes", "runs, one Ray task per run")."""
+    parser.add_argument("--executor", default="local", metavar="local|ray",
+                        help=f"where {where} run: local processes (default) or a Ray cluster "
+                             "(pip install 'evohum[ray]'; docs/ray.md); results do not depend on it")
+    parser.add_argument("--ray-address", metavar="ADDRESS|auto",
+                        help="the Ray cluster for --executor ray: its head's ip:port, or auto (the one `ray start` "
+                             "made on this machine); default: RAY_ADDRESS, else a Ray instance started here")
+
+
 def ode_info() -> dict:
     """ODE's version and build configuration (different builds give different bits)."""
     return {"version": _core.ode_version(), "configuration": _core.ode_configuration()}

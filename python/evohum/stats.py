@@ -27,7 +27,7 @@ from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
-__all__ = ["wilson_interval", "bootstrap_ci", "bootstrap_band", "Band", "wilcoxon_signed_rank", "sign_test",
+__all__ = ["wilson_interval", "success_rate", "format_success", "bootstrap_ci", "bootstrap_band", "Band", "wilcoxon_signed_rank", "sign_test",
            "paired_comparison", "PairedComparison", "EXACT_WILCOXON_MAX_N"]
 
 #: up to this many non-zero differences the Wilcoxon p-value is exact (else normal approximation)
@@ -71,6 +71,23 @@ def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
     if k == n:
         hi = 1.0
     return (lo, hi)
+
+
+def success_rate(flags) -> dict:
+    """Successes among ``flags`` (bools): ``{"k", "n", "rate" (None when n = 0),
+    "wilson95": [lo, hi]}``, the 95 % Wilson interval."""
+    flags = list(flags)
+    k, n = int(sum(flags)), len(flags)
+    lo, hi = wilson_interval(k, n)
+    return {"k": k, "n": n, "rate": k / n if n else None, "wilson95": [lo, hi]}
+
+
+def format_success(s: dict) -> str:
+    """A :func:`success_rate` as the summaries print it: ``k/n [lo, hi] %``."""
+    if not s["n"]:
+        return "–"
+    lo, hi = s["wilson95"]
+    return f"{s['k']}/{s['n']} [{100 * lo:.0f}, {100 * hi:.0f}] %"
 
 
 def _statistic_name(statistic: Callable | str) -> str:

@@ -64,8 +64,8 @@ import numpy as np
 from . import __version__
 from .experiment import ALGORITHMS, SECTIONS, Experiment
 from .runio import atomic_path, atomic_write_json, atomic_write_text, format_float, read_history
-from .sim import ClusterError, ExecutorUnavailable, check_executor, limit_blas_threads
-from .stats import PairedComparison, bootstrap_band, paired_comparison, wilson_interval
+from .sim import ClusterError, ExecutorUnavailable, add_executor_arguments, check_executor, limit_blas_threads
+from .stats import PairedComparison, bootstrap_band, format_success, paired_comparison, success_rate
 from .tasks import Task, get_task, load_task_file
 
 __all__ = ["StudySpec", "RunJob", "PlannedRun", "RunResult", "Interrupted", "load_spec", "load_study", "parse_seeds",
@@ -773,12 +773,6 @@ def _quartiles(x: np.ndarray) -> dict:
             "max": float(np.max(x)), "mean": float(np.mean(x))}
 
 
-def _rate(flags: list[bool]) -> dict:
-    k, n = int(sum(flags)), len(flags)
-    lo, hi = wilson_interval(k, n)
-    return {"k": k, "n": n, "rate": k / n if n else None, "wilson95": [lo, hi]}
-
-
 def _group_stats(variant: str, task_id: str, results: list[RunResult], algorithms: tuple[str, ...],
                  verdicts: tuple[str, ...]) -> dict:
     by_alg: dict[str, dict] = {}
@@ -792,9 +786,9 @@ def _group_stats(variant: str, task_id: str, results: list[RunResult], algorithm
                                   **{f"v:{v}": _verdict(e, v) for v in verdicts}}
         per_seed[alg] = rows
         seeds = sorted(rows)
-        success = {"stable": _rate([not rows[s]["fell"] for s in seeds])}
+        success = {"stable": success_rate([not rows[s]["fell"] for s in seeds])}
         for v in verdicts:
-            success[v] = _rate([rows[s][f"v:{v}"] for s in seeds if rows[s][f"v:{v}"] is not None])
+            success[v] = success_rate([rows[s][f"v:{v}"] for s in seeds if rows[s][f"v:{v}"] is not None])
         by_alg[alg] = {"seeds": seeds, "best_fitness": _quartiles(np.array([rows[s]["best"] for s in seeds])),
                        "mean_fall_rate": _quartiles(np.array([rows[s]["fall_rate"] for s in seeds])),
                        "success": success}
@@ -881,13 +875,6 @@ def _iqr(q: dict, digits: int = 2, scale: float = 1.0) -> str:
     return f"{q['median'] * scale:.{digits}f} [{q['q1'] * scale:.{digits}f}, {q['q3'] * scale:.{digits}f}]"
 
 
-def _success(s: dict) -> str:
-    if not s["n"]:
-        return "–"
-    lo, hi = s["wilson95"]
-    return f"{s['k']}/{s['n']} [{100 * lo:.0f}, {100 * hi:.0f}] %"
-
-
 def _paired_row(what: str, c: dict, digits: int = 2, scale: float = 1.0, unit: str = "") -> str:
     if not c["n"]:
         return f"| {what} | – | – | {c['test']} | – | 0 |"
@@ -928,8 +915,8 @@ def summary_markdown(summary: dict) -> str:
         for a in spec["algorithms"]:
             s = g["algorithms"][a]
             row.append(_iqr(s["best_fitness"]))
-            row.append("; ".join(f"{v} {_success(s['success'][v])}" for v in verdicts) or
-                       f"stable {_success(s['success']['stable'])}")
+            row.append("; ".join(f"{v} {format_success(s['success'][v])}" for v in verdicts) or
+                       f"stable {format_success(s['success']['stable'])}")
         if both:
             c = g["paired"]["best_fitness"]
             row += [f"{c['effect']:+.2f}" if c["n"] else "–", _p(c["p_value"])]
@@ -946,7 +933,7 @@ def summary_markdown(summary: dict) -> str:
             s = g["algorithms"][a]
             cells = [LABELS[a], str(s["best_fitness"]["n"]), _iqr(s["best_fitness"]),
                      (_iqr(s["mean_fall_rate"], 0, 100.0) + " %") if s["mean_fall_rate"]["n"] else "–",
-                     _success(s["success"]["stable"]), *[_success(s["success"][v]) for v in g["verdicts"]]]
+                     format_success(s["success"]["stable"]), *[format_success(s["success"][v]) for v in g["verdicts"]]]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
         if g["paired"] is not None:
@@ -1133,12 +1120,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help=f"runs at a time, one process each (default: all cores, here {os.cpu_count()}); "
                         "results do not depend on it")
-    p.add_argument("--executor", default="local", metavar="local|ray",
-                   help="where runs run: local processes (default) or a Ray cluster, one Ray task per run "
-                        "(pip install 'evohum[ray]'; docs/ray.md); results do not depend on it")
-    p.add_argument("--ray-address", metavar="ADDRESS|auto",
-                   help="the Ray cluster for --executor ray: its head's ip:port, or auto (the one `ray start` made "
-                        "on this machine); default: RAY_ADDRESS, else a Ray instance started here")
+    add_executor_arguments(p, "runs (one Ray task per run)")
     p.add_argument("--seeds", help="override the spec's seeds, e.g. 0-9 or 0,2,5-7")
     p.add_argument("--dry-run", action="store_true", help="check the spec and print the grid, run nothing")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
