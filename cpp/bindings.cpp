@@ -260,6 +260,21 @@ PYBIND11_MODULE(_core, m) {
            py::arg("model"), py::arg("physics"), py::arg("kp"), py::arg("kd"), py::arg("standby"),
            py::arg("settle_time"), py::arg("seed"), py::arg("drop_height") = 0.001,
            py::call_guard<py::gil_scoped_release>())
+      .def_property("prefix_cache_capacity", &Simulator::prefix_cache_capacity, &Simulator::set_prefix_cache_capacity,
+                    "States the prefix cache holds (about 5 kB each; 0 = off). It changes no result.")
+      .def("prefix_cache_stats", [](const Simulator& sim) {
+        const PrefixCacheStats st = sim.prefix_cache_stats();
+        py::dict d;
+        d["episodes"] = st.episodes;
+        d["resumed"] = st.resumed;
+        d["steps_skipped"] = st.steps_skipped;
+        d["stored"] = st.stored;
+        d["entries"] = st.entries;
+        return d;
+      })
+      .def("clear_prefix_cache", &Simulator::clear_prefix_cache)
+      .def_property_readonly_static("default_prefix_cache_entries",
+                                    [](py::object) { return Simulator::kDefaultPrefixCacheEntries; })
       .def_property_readonly("geom_names", &Simulator::geom_names)
       .def_property_readonly("n_geoms", &Simulator::n_geoms)
       .def("initial_link_poses", [](const Simulator& sim) {

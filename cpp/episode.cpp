@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 
@@ -149,7 +150,126 @@ int64_t genome_to_reference(const RobotModel& model, const std::vector<double>& 
   return n_steps + hold_steps;
 }
 
+size_t PrefixCache::capacity() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return capacity_;
+}
+
+void PrefixCache::set_capacity(size_t entries) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  capacity_ = entries;
+  evict_locked();
+}
+
+std::shared_ptr<const PrefixCache::Entry> PrefixCache::find(const Key& key) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = index_.find(key);
+  if (it == index_.end()) return nullptr;
+  lru_.splice(lru_.begin(), lru_, it->second);
+  return it->second->second;
+}
+
+void PrefixCache::store(const Key& key, std::shared_ptr<const Entry> entry) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (capacity_ == 0) return;
+  auto it = index_.find(key);
+  if (it != index_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second);
+    return;
+  }
+  lru_.emplace_front(key, std::move(entry));
+  index_[key] = lru_.begin();
+  ++stats_.stored;
+  evict_locked();
+}
+
+void PrefixCache::evict_locked() {
+  while (lru_.size() > capacity_) {
+    index_.erase(lru_.back().first);
+    lru_.pop_back();
+  }
+}
+
+void PrefixCache::count(bool resumed, int64_t steps_skipped) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.episodes;
+  if (resumed) ++stats_.resumed;
+  stats_.steps_skipped += steps_skipped;
+}
+
+PrefixCacheStats PrefixCache::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  PrefixCacheStats s = stats_;
+  s.entries = static_cast<int64_t>(lru_.size());
+  return s;
+}
+
+void PrefixCache::clear() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  lru_.clear();
+  index_.clear();
+  stats_ = PrefixCacheStats{};
+}
+
 namespace {
+
+// splitmix64's finaliser: a well-mixed 64-bit function of a 64-bit word.
+uint64_t mix64(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+uint64_t bits_of(double x) {
+  uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+// Two independent 64-bit hashes over a growing prefix of the reference rows, on their
+// exact bits. Rows are only ever added, in order, as the episode needs longer prefixes.
+class PrefixHasher {
+ public:
+  PrefixHasher(const double* refs, int n_dof, uint64_t seed1, uint64_t seed2)
+      : refs_(refs), n_dof_(n_dof), h1_(seed1), h2_(seed2) {}
+  // The key of a state at `step` whose past depends on the first `rows` rows.
+  PrefixCache::Key key(int64_t step, int64_t rows) {
+    for (; rows_ < rows; ++rows_)
+      for (int j = 0; j < n_dof_; ++j) {
+        const uint64_t b = bits_of(refs_[rows_ * n_dof_ + j]);
+        h1_ = mix64(h1_ ^ b);
+        h2_ = mix64(h2_ + (b ^ 0x2545f4914f6cdd1dULL)) * 0xff51afd7ed558ccdULL;
+      }
+    return {step, h1_, h2_};
+  }
+
+ private:
+  const double* refs_;
+  int n_dof_;
+  int64_t rows_ = 0;
+  uint64_t h1_, h2_;
+};
+
+// Everything besides the references that an episode's course depends on (the Simulator's
+// own model, physics and start state are fixed for its cache).
+uint64_t settings_hash(const EpisodeSettings& s, int64_t n_steps, uint64_t h) {
+  auto add = [&h](uint64_t x) { h = mix64(h ^ x); };
+  add(static_cast<uint64_t>(n_steps));
+  add(s.points.size());
+  for (const auto& p : s.points) {
+    add(static_cast<uint64_t>(p.link));
+    for (int k = 0; k < 3; ++k) add(bits_of(p.offset[k]));
+  }
+  add(s.fall_geoms.size());
+  for (char f : s.fall_geoms) add(static_cast<uint64_t>(f));
+  add(bits_of(s.max_torso_tilt));
+  add(s.stop_at_fall ? 1 : 0);
+  add(bits_of(s.max_speed));
+  add(bits_of(s.max_height));
+  add(bits_of(s.max_angular_speed));
+  return h;
+}
 
 void write_pose(const Eigen::Isometry3d& t, double* out) {
   const Eigen::Quaterniond q(t.linear());
@@ -216,10 +336,45 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
     for (int j = 0; j < n_dof; ++j) q[static_cast<size_t>(j)] = start_angle(i, j);
     return q;
   };
-  auto w = std::make_unique<World>(model_, physics_, kp_, kd_, welded,
-                                   welded.empty() ? std::vector<double>{} : weld_angles(0));
-  w->set_body_states(initial_state_);
-  dRandSetSeed(seed_);  // QuickStep's row shuffling draws from this process-wide seed
+  const bool recording = s.record_every > 0;
+
+  // The prefix cache: states stored at weld rebuilds, keyed by the reference rows that
+  // decided them (rows up to the look-ahead of the rebuild step's welds). An episode
+  // starts at the latest rebuild whose state is stored; the steps before it would
+  // repeat an earlier episode's bit for bit.
+  const bool caching = welding && !recording && prefix_cache_->capacity() > 0;
+  PrefixHasher hasher(refs, n_dof, settings_hash(s, n_steps, 0x243f6a8885a308d3ULL),
+                      settings_hash(s, n_steps, 0x13198a2e03707344ULL));
+  auto key_at = [&](int64_t i) { return hasher.key(i, std::min(i + margin + 1, n_steps - 1) + 1); };
+  int64_t first_step = 0;
+  std::shared_ptr<const PrefixCache::Entry> stored;
+  if (caching) {
+    std::vector<char> mask = welded, probe;
+    for (int64_t i = 1; i < n_steps; ++i) {
+      welded_at(i, probe);
+      if (probe == mask) continue;
+      mask.swap(probe);
+      auto entry = prefix_cache_->find(key_at(i));
+      if (!entry) break;
+      stored = std::move(entry);
+      first_step = i;
+    }
+    prefix_cache_->count(stored != nullptr, first_step);
+  }
+
+  std::unique_ptr<World> w;
+  if (stored) {  // exactly as the rebuild at first_step made it
+    welded_at(first_step, welded);
+    w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(first_step));
+    w->set_body_states(stored->links);
+    r = stored->result;
+    dRandSetSeed(stored->ode_seed);
+  } else {
+    w = std::make_unique<World>(model_, physics_, kp_, kd_, welded,
+                                welded.empty() ? std::vector<double>{} : weld_angles(0));
+    w->set_body_states(initial_state_);
+    dRandSetSeed(seed_);  // QuickStep's row shuffling draws from this process-wide seed
+  }
 
   // Per step: reference-point altitudes and torso tilt. The full state (links, joints)
   // is read only for recorded frames and at the end, to keep the step loop lean.
@@ -249,19 +404,20 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
     ++rec.frames;
   };
 
-  const bool recording = s.record_every > 0;
-  observe_points();
-  if (recording) record_frame(0.0);
+  if (!stored) {
+    observe_points();
+    if (recording) record_frame(0.0);
+  }
   std::vector<BodyState> last_sane;
   w->snapshot(last_sane);
-  for (int64_t i = 0; i < n_steps; ++i) {
+  for (int64_t i = first_step; i < n_steps; ++i) {
     // Pd aims at the reference of the step's start; high-gain reaches the next one.
     const double* q_ref = refs + (high_gain ? std::min(i + 1, n_steps - 1) : i) * n_dof;
     for (int j = 0; j < n_dof; ++j)
       if (!std::isfinite(q_ref[j]))
         throw std::invalid_argument("reference angle of joint " + model_.joints()[static_cast<size_t>(j)].name +
                                     " at step " + std::to_string(i) + " is not finite");
-    if (welding && i > 0) {
+    if (welding && i > first_step) {
       welded_at(i, next_welded);
       if (next_welded != welded) {  // rebuild the world with the new welds, in the same state
         std::vector<BodyState> links;
@@ -270,6 +426,13 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
         w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(i));
         w->set_body_states(links);
         w->snapshot(last_sane);
+        if (caching) {
+          auto entry = std::make_shared<PrefixCache::Entry>();
+          entry->links = std::move(links);
+          entry->result = r;
+          entry->ode_seed = dRandGetSeed();
+          prefix_cache_->store(key_at(i), std::move(entry));
+        }
       }
     }
     try {

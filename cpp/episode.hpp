@@ -5,7 +5,11 @@
 #pragma once
 #include <cstdint>
 #include <limits>
+#include <list>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "decoder.hpp"
@@ -81,6 +85,56 @@ int64_t genome_to_reference(const RobotModel& model, const std::vector<double>& 
                             int64_t hold_steps = 0);
 void validate_groups(const RobotModel& model, const std::vector<JointGroup>& groups);
 
+// How much work the prefix cache (Simulator::set_prefix_cache_capacity) saved.
+struct PrefixCacheStats {
+  int64_t episodes = 0;       // episodes that could use it (high-gain, welding, not recording)
+  int64_t resumed = 0;        // of those, episodes started from a stored state
+  int64_t steps_skipped = 0;  // physics steps those episodes did not simulate again
+  int64_t stored = 0;         // states stored
+  int64_t entries = 0;        // states held now
+};
+
+// Stored episode states, keyed by the references that led to them. Welded high-gain
+// episodes rebuild their world whenever the set of held joints changes, from the link
+// states alone; a state stored at such a rebuild is where every episode whose
+// references agree up to that step (and its weld look-ahead) would be, bit for bit.
+// The hill climber's neighbours and the GA's children share long prefixes with genomes
+// simulated before them, so they start there. Least recently used states are dropped.
+class PrefixCache {
+ public:
+  struct Key {
+    int64_t step = 0;
+    uint64_t h1 = 0, h2 = 0;  // 128-bit hash of the settings, the episode length and the reference rows
+    bool operator==(const Key& o) const { return step == o.step && h1 == o.h1 && h2 == o.h2; }
+  };
+  struct KeyHash {
+    size_t operator()(const Key& k) const { return static_cast<size_t>(k.h1 ^ (k.h2 * 0x9e3779b97f4a7c15ULL) ^ static_cast<uint64_t>(k.step)); }
+  };
+  struct Entry {
+    std::vector<BodyState> links;  // link states the world is rebuilt from
+    EpisodeResult result;          // the episode's summary so far (steps done: the key's step)
+    unsigned long ode_seed = 0;    // ODE's random seed (QuickStep's row order) at that step
+  };
+
+  explicit PrefixCache(size_t capacity) : capacity_(capacity) {}
+  size_t capacity() const;
+  void set_capacity(size_t entries);
+  std::shared_ptr<const Entry> find(const Key& key);
+  void store(const Key& key, std::shared_ptr<const Entry> entry);
+  void count(bool resumed, int64_t steps_skipped);
+  PrefixCacheStats stats() const;
+  void clear();
+
+ private:
+  void evict_locked();
+  using Item = std::pair<Key, std::shared_ptr<const Entry>>;
+  mutable std::mutex mutex_;
+  size_t capacity_;
+  std::list<Item> lru_;  // most recently used first
+  std::unordered_map<Key, std::list<Item>::iterator, KeyHash> index_;
+  PrefixCacheStats stats_;
+};
+
 class Simulator {
  public:
   // standby: n_dof angles (rad) held during settling and by joints outside every group.
@@ -103,6 +157,15 @@ class Simulator {
   int n_geoms() const { return n_geoms_; }
   std::vector<std::string> geom_names() const;
 
+  // The prefix cache (see PrefixCache): episode states stored to start later episodes
+  // from. It changes no result, only how many steps are simulated again. Entries of
+  // about 5 kB each; 0 turns it off. Copies of a Simulator share it.
+  static constexpr size_t kDefaultPrefixCacheEntries = 8192;
+  void set_prefix_cache_capacity(size_t entries) { prefix_cache_->set_capacity(entries); }
+  size_t prefix_cache_capacity() const { return prefix_cache_->capacity(); }
+  PrefixCacheStats prefix_cache_stats() const { return prefix_cache_->stats(); }
+  void clear_prefix_cache() { prefix_cache_->clear(); }
+
  private:
   RobotModel model_;
   PhysicsParams physics_;
@@ -110,6 +173,7 @@ class Simulator {
   unsigned long seed_;
   std::vector<BodyState> initial_state_;
   int n_geoms_ = 0;
+  std::shared_ptr<PrefixCache> prefix_cache_ = std::make_shared<PrefixCache>(kDefaultPrefixCacheEntries);
 };
 
 }  // namespace evohum

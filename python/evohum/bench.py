@@ -18,6 +18,12 @@ many Ray actors, in turn in one process so that a shared machine's load weighs o
 alike; episodes per second, their ratio, and Ray's overhead per batch (also alone, on
 a batch of 10-step episodes). ``--ray-address`` names a cluster; by default a Ray
 instance is started on this machine.
+
+``--prefix-cache [BEST]`` times the prefix cache instead (docs/physics.md): the GA
+genome of BEST (default ``examples/handstand-v2-ga.json``) and ``--batch`` of its
+single-gene neighbours, a hill-climbing block, on one core with the cache off and on in
+turn; the speed-up, the share of steps not simulated again, and whether the results
+are identical. The step costs above are timed with the cache off.
 """
 
 from __future__ import annotations
@@ -30,10 +36,11 @@ import platform
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from . import __version__, _core
 from .engines.mujoco import MUJOCO_HIGH_GAIN, MUJOCO_HIGH_GAIN_KP, MujocoHighGain, mujoco_model  # noqa: F401
 from .genome import random_genome
 from .model import Model, load_model
@@ -41,6 +48,8 @@ from .sim import EpisodeSpec, PhysicsConfig, Simulator, limit_blas_threads, ode_
 from .tasks import Handstand
 
 
+# The GA handstand of a source checkout (examples/ is not part of the wheel).
+DEFAULT_CACHE_BEST = Path(__file__).resolve().parents[2] / "examples" / "handstand-v2-ga.json"
 FALL_RAMP_RATE = 2.0  # rad/s: the high-gain "falling" episode's references move at this rate
 
 
@@ -193,10 +202,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ray-address", metavar="ADDRESS|auto", help="with --ray: the Ray cluster (default: one started here)")
     parser.add_argument("--ray-batch", type=int, default=100, help="with --ray: episodes per batch (default 100, the paper's population)")
     parser.add_argument("--rounds", type=int, default=5, help="with --ray: batches timed on each executor (default 5)")
+    parser.add_argument("--prefix-cache", nargs="?", const=str(DEFAULT_CACHE_BEST), metavar="BEST",
+                        help="time the prefix cache instead: a hill-climbing block (the single-gene neighbours of "
+                             "BEST's GA genome, default examples/handstand-v2-ga.json) with the cache off and on, "
+                             "in turn, on one core")
     args = parser.parse_args(argv)
     limit_blas_threads()
     if args.ray:
         return _main_ray(args)
+    if args.prefix_cache:
+        return _main_prefix_cache(args)
+    # Step costs: the same episodes are timed repeatedly, which the prefix cache would
+    # start from stored states (worker processes inherit the setting).
+    os.environ["EVOHUM_PREFIX_CACHE"] = "0"
 
     model = load_model()
     physics = PhysicsConfig(iterations=args.iterations, servo=args.servo, dt=args.dt,
@@ -314,6 +332,64 @@ def main(argv: list[str] | None = None) -> int:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)
     return 0
+
+
+def _main_prefix_cache(args) -> int:
+    from .decoding import GenomeDecoder
+    from .engines import make_engine
+    from .experiment import genome_from_best
+    from .hillclimb import apply_move, neighbour_moves
+    from .replay import physics_of
+    from .tasks import get_task
+
+    path = Path(args.prefix_cache)
+    if not path.exists():
+        print(f"error: {path}: no such best.json or examples/ file", file=sys.stderr)
+        return 2
+    best = json.loads(path.read_text())
+    cls = get_task(best["task"])
+    task = cls(best.get("task_options"))
+    physics = physics_of(best, cls)
+    spec = task.episode_spec(physics.dt)
+    model = load_model()
+    algorithm = "ga" if "ga" in best["algorithms"] else next(iter(best["algorithms"]))
+    genome = genome_from_best(best["algorithms"][algorithm], best["episode"]["groups"])
+    moves = neighbour_moves(genome, spec.n_slots, -5, 5)
+    rng = np.random.default_rng(0)
+    block = [apply_move(genome, m, spec.n_slots) for m in moves[rng.permutation(len(moves))[:args.batch]]]
+    decoder = GenomeDecoder(model, spec, physics.dt)
+    refs = [decoder(genome)] + [decoder(g) for g in block]
+    print(f"evohum {__version__} bench: the prefix cache on {path.name} ({best['task']}, {physics.servo}, "
+          f"dt {physics.dt * 1e3:g} ms), the incumbent then {len(block)} single-gene neighbours, one core, "
+          f"{args.repeats} rounds in turn")
+    times: dict[str, list[float]] = {"off": [], "on": []}
+    stats = None
+    results = {}
+    for r in range(args.repeats):
+        for mode in (("off", "on") if r % 2 == 0 else ("on", "off")):
+            engine = make_engine(model, spec, physics, task.points)
+            engine.core.prefix_cache_capacity = 0 if mode == "off" else int(_core.Simulator.default_prefix_cache_entries)
+            t0 = time.perf_counter()
+            results[mode] = [engine.run_references(x[None]) for x in refs]
+            times[mode].append(time.perf_counter() - t0)
+            if mode == "on":
+                stats = engine.core.prefix_cache_stats()
+            print(f"  round {r + 1}: cache {mode:<3} {len(refs) / times[mode][-1]:6.2f} episodes/s "
+                  f"({times[mode][-1]:.1f} s)", flush=True)
+    identical = all(np.array_equal(a.final_links, b.final_links) and np.array_equal(a.steps, b.steps)
+                    for a, b in zip(results["off"], results["on"]))
+    total_steps = sum(int(x.steps[0]) for x in results["off"])
+    off, on = _median(times["off"]), _median(times["on"])
+    print(f"median: off {len(refs) / off:.2f}, on {len(refs) / on:.2f} episodes/s: x{off / on:.2f}; "
+          f"{100 * stats['steps_skipped'] / total_steps:.0f} % of the steps not simulated again "
+          f"({stats['resumed']} of {stats['episodes']} episodes resumed); results identical: {identical}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"best": str(path), "task": best["task"], "episodes": len(refs), "rounds": args.repeats,
+                       "off_s": times["off"], "on_s": times["on"], "speedup": off / on,
+                       "skipped_share": stats["steps_skipped"] / total_steps, "stats": stats,
+                       "identical": identical}, f, indent=2)
+    return 0 if identical else 1
 
 
 def _main_ray(args) -> int:

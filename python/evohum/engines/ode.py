@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -10,7 +11,23 @@ from .. import _core
 from ..model import Model
 from ..sim import BatchResult, EpisodeSpec, PhysicsConfig, _resolve_geoms
 
-__all__ = ["OdeEngine"]
+__all__ = ["OdeEngine", "prefix_cache_entries"]
+
+
+def prefix_cache_entries() -> int:
+    """States each simulator's prefix cache holds: ``EVOHUM_PREFIX_CACHE`` (entries of
+    about 5 kB; 0 turns it off), else the core's default. The cache changes no result
+    (docs/physics.md): it only spares the steps an episode shares with one before it."""
+    raw = os.environ.get("EVOHUM_PREFIX_CACHE")
+    if raw is None or raw.strip() == "":
+        return int(_core.Simulator.default_prefix_cache_entries)
+    try:
+        value = int(raw)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise ValueError(f"EVOHUM_PREFIX_CACHE should be a number of entries >= 0 (0 = off), got {raw!r}")
+    return value
 
 
 class OdeEngine:
@@ -24,6 +41,7 @@ class OdeEngine:
             model.core, physics.to_core(model.mu), model.kp.tolist(), model.kd.tolist(),
             model.standby.tolist(), physics.settle_time, physics.seed, physics.drop_height,
         )
+        self.core.prefix_cache_capacity = prefix_cache_entries()
         self.geom_names = list(self.core.geom_names)
         self.fall_geoms = _resolve_geoms(spec.fall_on_contact, self.geom_names)
 

@@ -1,0 +1,149 @@
+"""The prefix cache: episodes started from a stored state give the bits a full episode gives."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from evohum.decoding import GenomeDecoder
+from evohum.engines import make_engine
+from evohum.engines.ode import prefix_cache_entries
+from evohum.experiment import genome_from_best
+from evohum.hillclimb import apply_move, neighbour_moves
+from evohum.operators import crossover
+from evohum.sim import PhysicsConfig
+from evohum.tasks import HandstandV2
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json"
+# Every field of a BatchResult but the wall-clock time.
+FIELDS = ("steps", "elapsed", "fell", "fall_step", "unstable", "max_torso_tilt", "final_points", "min_point_z",
+          "max_point_z", "final_links", "final_q", "final_ground_contact", "peak_torque", "over_effort_steps")
+
+
+def _bits(x: np.ndarray) -> np.ndarray:
+    return x.view(np.uint64) if x.dtype == np.float64 else x
+
+
+def _assert_same_bits(a, b):
+    for name in FIELDS:
+        assert np.array_equal(_bits(getattr(a, name)), _bits(getattr(b, name))), name
+
+
+@pytest.fixture(scope="module")
+def handstand():
+    """The shipped GA handstand, its task and 1 ms high-gain physics, and some genomes
+    that share prefixes with it: hill-climbing neighbours and crossover children."""
+    best = json.loads(EXAMPLE.read_text())
+    genome = genome_from_best(best["algorithms"]["ga"], best["episode"]["groups"])
+    task = HandstandV2(best.get("task_options"))
+    physics = PhysicsConfig.from_dict(HandstandV2.physics_defaults)
+    spec = task.episode_spec(physics.dt)
+    rng = np.random.default_rng(5)
+    moves = neighbour_moves(genome, spec.n_slots, -5, 5)
+    family = [genome] + [apply_move(genome, m, spec.n_slots) for m in moves[rng.permutation(len(moves))[:8]]]
+    other = family[3]
+    for _ in range(3):
+        child = genome.copy()
+        for g in range(len(genome)):
+            child[g], _ = crossover(rng, genome[g], other[g], spec.n_slots)
+        family.append(child)
+    return task, physics, spec, family
+
+
+def _run(model, task, physics, spec, refs, capacity):
+    engine = make_engine(model, spec, physics, task.points)
+    engine.core.prefix_cache_capacity = capacity
+    return engine, [engine.run_references(r[None]) for r in refs]
+
+
+def test_episodes_started_from_stored_states_equal_full_episodes(model, handstand):
+    task, physics, spec, family = handstand
+    decoder = GenomeDecoder(model, spec, physics.dt)
+    refs = [decoder(g) for g in family]
+    _, full = _run(model, task, physics, spec, refs, 0)
+    engine, cached = _run(model, task, physics, spec, refs, 10_000)
+    stats = engine.core.prefix_cache_stats()
+    assert stats["episodes"] == len(refs)
+    # Every relative after the first shares a prefix with one simulated before it.
+    assert stats["resumed"] >= len(refs) - 2 and stats["steps_skipped"] > 0.2 * len(refs) * spec.n_steps
+    for a, b in zip(full, cached):
+        _assert_same_bits(a, b)
+    # The same references again: from the last stored state, the same result.
+    again = engine.run_references(refs[1][None])
+    _assert_same_bits(full[1], again)
+
+
+def test_a_state_stored_under_other_settings_is_not_used(model, handstand):
+    task, physics, spec, family = handstand
+    decoder = GenomeDecoder(model, spec, physics.dt)
+    refs = decoder(family[0])
+    engine = make_engine(model, spec, physics, task.points)
+    engine.run_references(refs[None])
+    stored = engine.core.prefix_cache_stats()["stored"]
+    assert stored > 0
+    strict = engine.settings(0)
+    strict.max_torso_tilt = 0.3  # rad: the handstand's inversion is a fall now
+    raw = engine.core.run_references(np.ascontiguousarray(refs[None]), strict)
+    assert engine.core.prefix_cache_stats()["resumed"] == 0
+    fresh = make_engine(model, spec, physics, task.points)
+    fresh.core.prefix_cache_capacity = 0
+    expected = fresh.core.run_references(np.ascontiguousarray(refs[None]), strict)
+    assert raw["fell"][0] and np.array_equal(raw["final_links"], expected["final_links"])
+    assert raw["fall_step"][0] == expected["fall_step"][0]
+
+
+def test_quickstep_high_gain_restores_ode_s_random_seed(model, handstand):
+    # QuickStep shuffles its rows with ODE's process-wide random numbers: a resumed
+    # episode must draw the ones the full episode drew.
+    task, _, _, family = handstand
+    physics = PhysicsConfig.from_dict({**HandstandV2.physics_defaults, "stepper": "quickstep"})
+    spec = task.episode_spec(physics.dt)
+    decoder = GenomeDecoder(model, spec, physics.dt)
+    refs = [decoder(g) for g in family[:4]]
+    _, full = _run(model, task, physics, spec, refs, 0)
+    engine, cached = _run(model, task, physics, spec, refs, 10_000)
+    assert engine.core.prefix_cache_stats()["resumed"] > 0
+    for a, b in zip(full, cached):
+        _assert_same_bits(a, b)
+
+
+def test_the_cache_keeps_at_most_its_capacity_and_zero_turns_it_off(model, handstand):
+    task, physics, spec, family = handstand
+    decoder = GenomeDecoder(model, spec, physics.dt)
+    refs = decoder(family[0])
+    engine, _ = _run(model, task, physics, spec, [refs], 5)
+    assert engine.core.prefix_cache_stats()["entries"] == 5
+    engine.core.prefix_cache_capacity = 2
+    assert engine.core.prefix_cache_stats()["entries"] == 2
+    engine.core.clear_prefix_cache()
+    assert engine.core.prefix_cache_stats() == {"episodes": 0, "resumed": 0, "steps_skipped": 0, "stored": 0,
+                                                "entries": 0}
+    off, _ = _run(model, task, physics, spec, [refs, refs], 0)
+    assert off.core.prefix_cache_stats()["stored"] == 0 and off.core.prefix_cache_stats()["episodes"] == 0
+
+
+def test_the_environment_sets_the_capacity_and_a_bad_value_is_named(monkeypatch):
+    monkeypatch.setenv("EVOHUM_PREFIX_CACHE", "123")
+    assert prefix_cache_entries() == 123
+    monkeypatch.setenv("EVOHUM_PREFIX_CACHE", "lots")
+    with pytest.raises(ValueError, match="EVOHUM_PREFIX_CACHE.*'lots'"):
+        prefix_cache_entries()
+    monkeypatch.delenv("EVOHUM_PREFIX_CACHE")
+    assert prefix_cache_entries() > 0
+
+
+def test_a_hill_climbing_run_is_byte_identical_with_the_cache_off(tmp_path, monkeypatch):
+    from evohum.experiment import main
+
+    outs = []
+    for entries in ("0", "8192"):
+        monkeypatch.setenv("EVOHUM_PREFIX_CACHE", entries)
+        out = tmp_path / f"cache{entries}"
+        config = tmp_path / "config.json"
+        config.write_text(json.dumps({"task": {"duration": 4.0, "hold_seconds": 1.0}, "hillclimb": {"chromosome_length": 8}}))
+        assert main(["handstand-v2", "--algorithm", "hillclimb", "--population", "8", "--generations", "3",
+                     "--workers", "2", "--config", str(config), "--out", str(out), "--no-progress"]) == 0
+        outs.append(out)
+    for name in ("history.csv", "best.json"):
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
