@@ -22,12 +22,14 @@ def test_example_replays_to_its_stored_fitness(path, tmp_path):
     assert (tmp_path / "trajectory.csv").exists() and (tmp_path / "replay.html").exists()
 
 
-def test_the_reference_headstand_rests_on_head_and_forearms(tmp_path):
-    report = replay(EXAMPLES[0].parent / "handstand-tripod-reference.json", tmp_path, progress=False)
-    metrics = report["reference"]["metrics"]
-    assert metrics["handstand"] and metrics["ankle_alt_cm"] > metrics["waist_alt_cm"]
-    assert {c.split("/")[0] for c in metrics["floor_contacts"]} == {"torso", "left_forearm", "right_forearm"}
-    assert report["reference"]["holds_final_pose"]["stays_up"]
+def test_the_evolved_handstand_rests_on_head_and_forearms_with_the_legs_up(tmp_path):
+    report = replay(EXAMPLES[0].parent / "handstand-v2-ga.json", tmp_path, progress=False)
+    metrics = report["ga"]["metrics"]
+    assert metrics["handstand"] and metrics["ankle_alt_cm"] > metrics["waist_alt_cm"] + 10
+    touching = {c.split("/")[0] for c in metrics["floor_contacts"]}
+    assert "torso" in touching and touching <= {"torso", "left_forearm", "right_forearm", "left_hand", "right_hand"}
+    assert {c for c in metrics["floor_contacts"] if c.startswith("torso/")} == {"torso/head"}
+    assert report["ga"]["holds_final_pose"]["stays_up"]
 
 
 def test_the_hold_check_sees_a_pose_caught_mid_fall(tmp_path):
@@ -35,8 +37,8 @@ def test_the_hold_check_sees_a_pose_caught_mid_fall(tmp_path):
     report = replay(EXAMPLES[0].parent / "limbo.json", tmp_path, algorithms=["hillclimb"], progress=False)
     hold = report["hillclimb"]["holds_final_pose"]
     assert not report["hillclimb"]["fell"] and not hold["stays_up"] and 20.0 < hold["fall_time_s"] < 21.0
-    bow = replay(EXAMPLES[0].parent / "limbo-bow-reference.json", tmp_path / "bow", progress=False)
-    assert bow["reference"]["holds_final_pose"]["stays_up"]
+    bow = replay(EXAMPLES[0].parent / "limbo-v2-bow-ga.json", tmp_path / "bow", progress=False)
+    assert bow["ga"]["holds_final_pose"]["stays_up"]
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])

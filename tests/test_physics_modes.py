@@ -140,10 +140,10 @@ def test_resume_refuses_other_physics_and_names_the_setting(tmp_path):
 
 
 def test_limbo_v2_calls_a_forward_bow_no_limbo_posture(model, tmp_path):
-    # The shipped forward bow clears the bar but leans forward: no limbo posture.
+    # The GA's forward bow under eq. (4) clears the bar but leans forward: no limbo posture.
     from evohum.genome import from_json
 
-    data = json.loads((Path(__file__).parents[1] / "examples" / "limbo-bow-reference.json").read_text())
+    data = json.loads((Path(__file__).parents[1] / "examples" / "limbo-v2-bow-ga.json").read_text())
     entry = next(iter(data["algorithms"].values()))
     task = LimboV2()
     genome = from_json([entry["genome"][g.name] for g in task.groups()])

@@ -103,7 +103,7 @@ def test_the_study_report_covers_every_run_and_reuses_its_reports(tmp_path, caps
         assert float(row["survival_rate"]) == direct["algorithms"][name]["survival_rate"]
         assert row["robust"] == str(int(direct["algorithms"][name]["verdict"] == "robust"))
         assert row["other_survived"] == ""  # the other engine was skipped
-        assert row["sendable"] == "0"  # needs the other engine's replay
+        assert row["stays_up"] == "0" and row["sendable"] == "0"  # both need the other engine's replay
     md = (out / "robustness.md").read_text()
     assert "| default | handstand-v1 | ga | 1 |" in md
     # A second pass reuses the reports (same worlds and seed); other worlds redo them.

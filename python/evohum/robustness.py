@@ -257,7 +257,7 @@ def plot_report(report: dict, path: str | Path) -> Path:
 #: The columns of a study's robustness.csv, one row per run and algorithm.
 STUDY_COLUMNS = ("variant", "task", "algorithm", "seed", "nominal_fitness", "nominal_verdict", "nominal_survived",
                  "survival_rate", "success_rate", "other_engine", "other_survived", "other_verdict", "robust",
-                 "sendable")
+                 "stays_up", "sendable")
 
 
 def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, algorithms: list[str] | None = None,
@@ -272,9 +272,11 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
     - ``survival_rate``, ``success_rate`` (of that verdict) over the perturbed worlds;
     - ``other_survived``, ``other_verdict``: the same genome in the other engine;
     - ``robust``: the report's verdict (nominal held, survival >= 90 %);
-    - ``sendable``: the robustness issue's target for one seed: the verdict holds
-      nominally, the robot stays up in the other engine, and survives >= 90 % of the
-      perturbed worlds."""
+    - ``stays_up``: the verdict holds nominally, and the robot stays up (in whatever
+      pose) in the other engine and in >= 90 % of the perturbed worlds;
+    - ``sendable``: the robustness issue's target for one seed, the behaviour itself
+      surviving: the verdict holds nominally, in the other engine, and in >= 90 % of the
+      perturbed worlds (a handstand that ends lying down does not count)."""
     study_dir = Path(study_dir)
     table = study_dir / "study.csv"
     if not table.exists():
@@ -325,7 +327,8 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
                    "other_survived": bool(o.get("survived", False)) if "skipped" not in o else None,
                    "other_verdict": bool(o.get(verdict, o.get("survived", False))) if "skipped" not in o else None,
                    "robust": a["verdict"] == "robust"}
-            row["sendable"] = bool(row["nominal_verdict"] and row["other_survived"] and a["survival_rate"] >= ROBUST_SURVIVAL)
+            row["stays_up"] = bool(row["nominal_verdict"] and row["other_survived"] and a["survival_rate"] >= ROBUST_SURVIVAL)
+            row["sendable"] = bool(row["nominal_verdict"] and row["other_verdict"] and row["success_rate"] >= ROBUST_SURVIVAL)
             out_rows.append(row)
         if bar is not None:
             bar.update(1)
@@ -377,13 +380,15 @@ def study_robustness_markdown(rows: list[dict], *, worlds: int, seed: int) -> st
     lines = [f"Each run's best, replayed open loop in {worlds} perturbed worlds (seed {seed}, sizes spread over the "
              "ranges of docs/robustness.md) and in the other engine (`python -m evohum.robustness --study DIR`).",
              "", "| variant | task | algorithm | seeds | verdict held (nominal) | survival, median [IQR] | robust (>= 90 %) "
-             "| other engine: stays up | verdict and >= 90 % and other engine up |", "|---|---|---|---|---|---|---|---|---|"]
+             "| other engine: stays up | verdict, then stays up in >= 90 % and the other engine "
+             "| **sendable**: the verdict in >= 90 % and in the other engine |", "|---|---|---|---|---|---|---|---|---|---|"]
     for (variant, task, alg), rs in sorted(groups.items()):
         surv = np.array([r["survival_rate"] for r in rs])
         q = np.percentile(surv, [25, 50, 75])
         lines.append(f"| {variant} | {task} | {alg} | {len(rs)} | {rate([r['nominal_verdict'] for r in rs])} | "
                      f"{100 * q[1]:.0f} [{100 * q[0]:.0f}, {100 * q[2]:.0f}] % | {rate([r['robust'] for r in rs])} | "
-                     f"{rate([r['other_survived'] for r in rs])} | {rate([r['sendable'] for r in rs])} |")
+                     f"{rate([r['other_survived'] for r in rs])} | {rate([r['stays_up'] for r in rs])} | "
+                     f"{rate([r['sendable'] for r in rs])} |")
     return "\n".join(lines) + "\n"
 
 
