@@ -39,3 +39,17 @@ def test_the_claims_report_covers_every_claim_of_a_study(tmp_path):
     text = markdown(json.loads(json.dumps(report, default=float)))
     for claim in ("C1", "C2", "C3", "C4", "C5", "C6"):
         assert f"| {claim}" in text, claim
+
+
+def test_c1_s_course_reads_the_knees_of_the_shipped_handstand_while_its_legs_rise():
+    from pathlib import Path
+
+    from evohum.claims import KNEE_BEND_DEG, KNEE_STRETCH_SHARE, _knee_course
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json"
+    c = _knee_course(example, "ga")
+    t0, t1 = c["rise_s"]
+    assert 0.0 < t0 < t1 < 25.0  # the legs go up within the motion
+    assert c["knee_bend_during_rise_deg"] >= KNEE_BEND_DEG  # this handstand bends its knees to raise its legs
+    assert c["bend_then_stretch"] == (c["knee_bend_final_deg"] <= KNEE_STRETCH_SHARE * c["knee_bend_during_rise_deg"])
+    assert c["knee_bend_final_deg"] > 0.0

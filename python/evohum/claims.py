@@ -5,7 +5,11 @@ algorithms ran, and writes ``claims.md`` and ``claims.json`` beside its summary:
 each variant and task the evidence for each claim of the paper (sections 4-5, Fig. 3-5),
 over the seeds, with intervals.
 
-- C1 (handstand): the GA evolves a handstand: its success rate (Wilson interval).
+- C1 (handstand): the GA evolves a handstand: its success rate (Wilson interval); and
+  the course the paper describes, "the knees bend while the legs rise and then
+  stretch": in each GA handstand (re-simulated), the knees' largest bend while the
+  ankles rise and their bend at the end. (Its arms "open wide, then close" is not
+  checked: the v2 joint set evolves shoulder pitch, not shoulder roll.)
 - C2 (limbo): the GA reaches a limbo posture (leaning back, under the bar, held).
 - C3 (handstand): hill climbing improves only up to about generation 3 and ends in a
   stable but premature posture: the generation of hill climbing's last improvement
@@ -92,6 +96,47 @@ def _trunk_pitch_course(best_path: Path, algorithm: str) -> dict | None:
             "forward_then_back": bool(pitch[i_min] < -5.0 and final > 5.0 and i_min < len(pitch) - 1)}
 
 
+#: C1's course: a knee "bends" when flexed at least this much while the legs rise, and
+#: "stretches" when it ends at most this share of that bend.
+KNEE_BEND_DEG = 20.0
+KNEE_STRETCH_SHARE = 0.5
+
+
+def _knee_course(best_path: Path, algorithm: str) -> dict | None:
+    """Knee flexion (deg, mean of both knees) while the ankles rise and at the end, in one
+    best genome's re-simulated motion. The rise is where the ankles' mean altitude goes
+    from 20 % to 80 % of its way from the start to the end of the motion."""
+    from .experiment import genome_from_best
+    from .model import load_model
+    from .replay import physics_of
+    from .sim import Simulator
+    from .tasks import get_task
+
+    best = json.loads(best_path.read_text())
+    cls = get_task(best["task"])
+    task = cls(best.get("task_options"))
+    physics = physics_of(best, cls)
+    model = load_model()
+    genome = genome_from_best(best["algorithms"][algorithm], best["episode"]["groups"])
+    with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+        every = max(1, int(round(0.05 / physics.dt)))
+        rec = sim.run_genomes(genome[None], record_every=every).recordings[0]
+    knees = [model.joint_names.index(j) for j in ("right_knee", "left_knee")]
+    flexion = np.degrees(np.abs(rec["q"][:, knees]).mean(axis=1))
+    ankles = [list(task.points).index(p) for p in ("right_ankle", "left_ankle")]
+    z = rec["points"][:, ankles, 2].mean(axis=1)
+    rise = z[-1] - z[0]
+    if rise <= 0.05:  # m: the legs did not go up
+        return None
+    i0 = int(np.argmax(z >= z[0] + 0.2 * rise))
+    i1 = int(np.argmax(z >= z[0] + 0.8 * rise))
+    during = float(flexion[i0:i1 + 1].max())
+    final = float(flexion[-1])
+    return {"rise_s": [float(rec["time"][i0]), float(rec["time"][i1])], "knee_bend_during_rise_deg": during,
+            "knee_bend_final_deg": final,
+            "bend_then_stretch": bool(during >= KNEE_BEND_DEG and final <= KNEE_STRETCH_SHARE * during)}
+
+
 def analyse(study: str | Path, *, course: bool = True) -> dict:
     """The claims' evidence per (variant, task) of a study directory."""
     study = Path(study)
@@ -123,6 +168,10 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
             last = [_last_improvement(h["best_so_far"]) for h in h_hc]
             entry["C3_hillclimb"] = {"last_improvement_generation": last, "median": float(np.median(last)),
                                      "best_stable": _rate([not b["fell"] for b in hc])}
+            if course:
+                entry["C1_course"] = [c for c in (_knee_course(r.run.out / "best.json", "ga")
+                                                  for r in runs if r.best["ga"]["metrics"].get("handstand")
+                                                  and not r.best["ga"]["fell"]) if c]
         if name == "limbo":
             n = min(len(h["best_so_far"]) for h in h_ga + h_hc)
             at = min(20, n - 1)
@@ -159,6 +208,14 @@ def markdown(report: dict) -> str:
                 lines.append(f"| {'C1' if g['task'].startswith('handstand') else 'C2'} ({alg}) | {s['verdict']}: "
                              f"{r['k']}/{r['n']} seeds, Wilson 95 % [{r['wilson95'][0]:.2f}, {r['wilson95'][1]:.2f}] | "
                              f"{'reproduced' if r['wilson95'][0] >= 0.5 else 'not reproduced' if r['wilson95'][1] < 0.5 else 'inconclusive'} |")
+        if g.get("C1_course"):
+            cs = g["C1_course"]
+            k = sum(c["bend_then_stretch"] for c in cs)
+            lines.append(f"| C1 (course) | GA handstands whose knees bend (>= {KNEE_BEND_DEG:.0f}°) while the legs rise "
+                         f"and end at most {100 * KNEE_STRETCH_SHARE:.0f} % of that bend: {k}/{len(cs)}; bend during "
+                         f"the rise median {np.median([c['knee_bend_during_rise_deg'] for c in cs]):.0f}°, at the end "
+                         f"{np.median([c['knee_bend_final_deg'] for c in cs]):.0f}° | "
+                         f"{'observed' if k * 2 > len(cs) else 'not observed'} in most seeds |")
         if "C3_hillclimb" in g:
             c = g["C3_hillclimb"]
             lines.append(f"| C3 | hill climbing's last improvement at generation {c['median']:.0f} (median; "
