@@ -200,6 +200,9 @@ def test_a_study_with_finished_interrupted_and_unstarted_runs_resumes_to_the_sam
     assert main(["--resume", str(c), "--seeds", "0-1", "--dry-run"]) == 0
     grid = capsys.readouterr().out
     assert "interrupted" in grid and " new " in grid and "finished" in grid
+    line = next(x for x in grid.splitlines() if RUNS[1] in x)
+    # The interrupted run's progress, from its checkpoint: one GA generation of two.
+    assert "ga 4/" in line and "hillclimb 0/" in line and " best " in line
     assert main(["--resume", str(c), "--seeds", "0-1", "--jobs", "2", "--no-progress"]) == 0
     assert without_wall_seconds((c / "study.csv").read_text()) == without_wall_seconds((a / "study.csv").read_text())
     for name in ("summary.json", "summary.md", *OUTPUTS[-2:], *(f"{r}/history.csv" for r in RUNS),

@@ -361,6 +361,9 @@ class PlannedRun:
     episode_seconds: float  # simulated seconds of one episode
     status: str = "new"  # "new", "interrupted" or "finished"
     done_evaluations: int = 0
+    # algorithm -> {"evaluations", "best" (best so far, or None), "verdict" (the task's first
+    # verdict of that best, or None)}, from the checkpoint
+    progress: dict = dataclasses.field(default_factory=dict)
 
     @property
     def variant(self) -> str:
@@ -412,15 +415,25 @@ def _status(run: PlannedRun, expected_config: dict) -> None:
             raise ValueError(f"{d} holds a run of another configuration than the spec asks for (was the spec or "
                              f"evohum changed?); move it away, or start the study in a new directory")
     checkpoint = d / "checkpoint.json"
+    tracks = {}
+    if checkpoint.exists():
+        try:
+            tracks = json.loads(checkpoint.read_text())["tracks"]
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+            tracks = {}
+    verdict = run.verdicts[0] if run.verdicts else None
+    for name, t in tracks.items() if isinstance(tracks, dict) else ():
+        try:
+            best = t.get("best") or {}
+            run.progress[name] = {"evaluations": int(t["evaluations"]), "best": t.get("best_so_far"),
+                                  "verdict": (best.get("metrics") or {}).get(verdict) if verdict and best else None}
+        except (AttributeError, KeyError, TypeError, ValueError):
+            continue
     if (d / "best.json").exists() and checkpoint.exists() and _history_complete(d, run.budgets):
         run.status, run.done_evaluations = "finished", run.episodes
     elif checkpoint.exists():
         run.status = "interrupted"
-        try:
-            tracks = json.loads(checkpoint.read_text())["tracks"]
-            run.done_evaluations = sum(int(t["evaluations"]) for t in tracks.values())
-        except (json.JSONDecodeError, KeyError, TypeError, ValueError):
-            run.done_evaluations = 0
+        run.done_evaluations = sum(p["evaluations"] for p in run.progress.values())
     else:
         run.status, run.done_evaluations = "new", 0
 
@@ -1074,6 +1087,20 @@ def _describe_variant(spec: StudySpec, name: str) -> str:
     return text
 
 
+def _progress_text(run: PlannedRun) -> str:
+    """"ga 5100/5100 best 176.17 (limbo_posture), hillclimb 1610/5100 best 164.03"."""
+    parts = []
+    for name, p in run.progress.items():
+        pop, gens = run.budgets.get(name, (0, 0))
+        text = f"{name} {p['evaluations']}/{pop * (gens + 1)}"
+        if p["best"] is not None:
+            text += f" best {p['best']:.2f}"
+            if p["verdict"] and run.verdicts:
+                text += f" ({run.verdicts[0]})"
+        parts.append(text)
+    return ", ".join(parts)
+
+
 def print_plan(spec: StudySpec, planned: list[PlannedRun], out: Path) -> None:
     n_tasks = len(spec.tasks)
     print(f"study {spec.name!r} in {out}: {len(spec.variants)} variant(s), {n_tasks} task(s), {len(spec.seeds)} seed(s):"
@@ -1084,9 +1111,11 @@ def print_plan(spec: StudySpec, planned: list[PlannedRun], out: Path) -> None:
     for name in spec.variants:
         print(f"  {name}: {_describe_variant(spec, name)}")
     width = max(len(r.variant) for r in planned)
-    print(f"\n  {'variant':<{width}}  {'task':<14} {'seed':>5}  {'status':<11} {'episodes':>8}  run directory")
+    print(f"\n  {'variant':<{width}}  {'task':<14} {'seed':>5}  {'status':<11} {'episodes':>8}  {'run directory':<24}"
+          f"  progress (evaluations done, best so far)")
     for r in planned:
-        print(f"  {r.variant:<{width}}  {r.task_id:<14} {r.seed:>5}  {r.status:<11} {r.episodes:>8}  {r.rel_dir}")
+        print(f"  {r.variant:<{width}}  {r.task_id:<14} {r.seed:>5}  {r.status:<11} {r.episodes:>8}  {r.rel_dir:<24}"
+              f"  {_progress_text(r)}")
     todo = [r for r in planned if r.status != "finished"]
     episodes = sum(max(0, r.episodes - r.done_evaluations) for r in todo)
     seconds = sum(max(0, r.episodes - r.done_evaluations) * r.episode_seconds for r in todo)
