@@ -74,6 +74,45 @@ def test_perturbed_episodes_are_identical_for_one_and_two_workers(model):
     assert len({tuple(p.ravel()) for p in out[0].final_points}) == 4  # four different worlds
 
 
+def test_contact_softness_is_an_extra_kind_that_leaves_the_default_kinds_alone(model):
+    spec = LimboV2().episode_spec(0.001)
+    physics = PhysicsConfig.from_dict(LimboV2.physics_defaults)
+    default = perturb.draw([9, 4], model, spec, physics)
+    both = perturb.draw([9, 4], model, spec, physics, perturb.ALL_KINDS)
+    assert "contact" not in default.kinds and default.contact_cfm_scale is None
+    assert default.apply_physics(physics) is physics
+    # The default kinds hold the same values with the extra kind drawn too.
+    assert both.mass_scale == default.mass_scale and both.timing == default.timing and both.mu == default.mu
+    full = perturb.draw([9, 4], model, spec, physics, ["contact"], full_range=True)
+    assert full.kinds == ("contact",) and 0.1 <= full.contact_cfm_scale <= 10.0
+    assert 0.5 <= full.contact_erp_scale <= 1.5
+    changed = full.apply_physics(physics)
+    assert changed.contact_cfm == physics.contact_cfm * full.contact_cfm_scale
+    assert changed.contact_erp == min(1.0, physics.contact_erp * full.contact_erp_scale)
+    assert {k: v for k, v in changed.to_dict().items() if k not in ("contact_cfm", "contact_erp")} == {
+        k: v for k, v in physics.to_dict().items() if k not in ("contact_cfm", "contact_erp")}
+
+
+def test_a_contact_world_reaches_the_engine(model):
+    # Only the contact softness differs, so a different episode shows that the world's
+    # physics, not the nominal one, built its engine.
+    task = HandstandV2({"duration": 1.0, "hold_seconds": 0.2})
+    spec = task.episode_spec(HIGH_GAIN.dt)
+    genome = evohum.genome.random_genome(np.random.default_rng(3), 3, 4, spec.n_slots)
+    world = perturb.draw([2], model, spec, HIGH_GAIN, ["contact"], full_range=True)
+    with Simulator(model, spec, HIGH_GAIN, workers=1, points=task.points) as sim:
+        out = sim.run_genomes(np.stack([genome] * 2), worlds=[None, world])
+    assert not np.array_equal(out.final_links[0], out.final_links[1])
+
+
+def test_robust_perturb_is_checked_and_left_out_at_its_default():
+    assert "robust_perturb" not in HandstandV2({"robust": 2}).options.to_dict()
+    options = LimboV2({"robust": 2, "robust_perturb": ["mass", "contact"]}).options
+    assert options.robust_perturb == ("mass", "contact") and options.to_dict()["robust_perturb"] == ["mass", "contact"]
+    with pytest.raises(ValueError, match="'robust_perturb'.*contact"):
+        HandstandV2({"robust_perturb": ["contakt"]})
+
+
 # -- robust = K ---------------------------------------------------------------------------
 
 

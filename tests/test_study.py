@@ -330,3 +330,11 @@ def test_docstring_examples():
 
     result = doctest.testmod(evohum.study, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 0
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[1] / "studies").glob("*.toml")),
+                         ids=lambda p: p.stem)
+def test_every_shipped_study_spec_checks(path, tmp_path, capsys):
+    # --dry-run checks every variant's configuration, as a study would before its first run.
+    assert main([str(path), "--out", str(tmp_path / path.stem), "--dry-run"]) == 0
+    assert "run(s) to do" in capsys.readouterr().out

@@ -21,6 +21,16 @@ The kinds, with their full ranges (:data:`RANGES`):
     start     each joint's standby angle, and its references, + U(-1, 1) deg
     timing    each slot boundary of the references moved by U(-10 %, 10 %) of a slot
 
+and one kind outside the default set (:data:`EXTRA_KINDS`), asked for by name:
+
+    contact   ODE's contact softness: CFM x 10^U(-1, 1), ERP x U(1 - 50 %, 1 + 50 %)
+              (the ODE engine's physics; MuJoCo's contacts have no such setting)
+
+A contact change reproduces how some evolved bests fail in MuJoCo, whose contacts are
+soft (docs/robustness.md), so a robust run may train against it
+(``robust_perturb``) and keep MuJoCo as the held-out check. It is drawn after every
+default kind, so the default kinds' values of a seed are the same with or without it.
+
 A world has a *size* per kind, u in [0, 1], drawn uniformly (``full_range=False``) or
 1 (``full_range=True``): that kind's values are drawn within u times the full range,
 so the report can plot fitness against each perturbation's size. Friction has no
@@ -48,9 +58,14 @@ if TYPE_CHECKING:
     from .sim import EpisodeSpec, PhysicsConfig, Simulator
     from .tasks import Scores, Task
 
-__all__ = ["KINDS", "RANGES", "UNITS", "World", "draw", "genome_seed", "robust_worlds", "evaluate"]
+__all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "World", "draw", "genome_seed", "robust_worlds",
+           "evaluate"]
 
+#: The kinds a report and a robust run perturb unless told otherwise.
 KINDS = ("mass", "com", "friction", "gains", "start", "timing")
+#: Kinds only used when named (``--perturb``, ``robust_perturb``).
+EXTRA_KINDS = ("contact",)
+ALL_KINDS = KINDS + EXTRA_KINDS
 
 #: The full range of every kind (docs/robustness.md).
 RANGES = {
@@ -60,7 +75,9 @@ RANGES = {
     "gains": 0.30,              # relative change of each joint's kp and kd (pd servos)
     "start": math.radians(1.0),  # rad, each joint's start pose (and zero) offset
     "timing": 0.10,             # slots, each slot boundary of the references
+    "contact": 1.0,             # decades of ODE's contact CFM (ERP: +- 50 % of it at full range)
 }
+CONTACT_ERP_RANGE = 0.5  # relative change of the contact ERP at the full range
 
 #: How the report shows each kind's size: (label, unit, factor from the world's size).
 UNITS = {
@@ -70,6 +87,7 @@ UNITS = {
     "gains": ("servo gains", "± %", 100 * RANGES["gains"]),
     "start": ("start pose", "± deg", 1.0),
     "timing": ("reference timing", "± % of a slot", 100 * RANGES["timing"]),
+    "contact": ("contact softness", "± decades of CFM", RANGES["contact"]),
 }
 
 
@@ -81,7 +99,8 @@ class World:
     its values were drawn within (friction: the coefficient). mass_scale: per link.
     com_shift: per link, (dx, dy, dz) m in the link's inertial frame. mu: the floor's
     friction. kp_scale, kd_scale: per joint. start_offset: per joint, rad.
-    timing: per inner slot boundary (n_slots - 1 of them), its shift in s."""
+    timing: per inner slot boundary (n_slots - 1 of them), its shift in s.
+    contact_cfm_scale, contact_erp_scale: factors on the physics' contact CFM and ERP."""
 
     seed: tuple[int, ...]
     size: tuple[tuple[str, float], ...]
@@ -92,6 +111,8 @@ class World:
     kd_scale: tuple[float, ...] | None = None
     start_offset: tuple[float, ...] | None = None
     timing: tuple[float, ...] | None = None
+    contact_cfm_scale: float | None = None
+    contact_erp_scale: float | None = None
 
     @property
     def kinds(self) -> tuple[str, ...]:
@@ -128,6 +149,19 @@ class World:
     def _offset(self, q: np.ndarray, model: Model) -> np.ndarray:
         """Angles ``(..., n_joints)`` plus the start offset, kept in the joints' ranges."""
         return np.clip(q + np.asarray(self.start_offset), model.lower, model.upper)
+
+    # -- the physics ---------------------------------------------------------------------
+    def apply_physics(self, physics: "PhysicsConfig") -> "PhysicsConfig":
+        """The physics of this world: the contact softness changed (the nominal physics
+        when it is not perturbed)."""
+        if self.contact_cfm_scale is None:
+            return physics
+        from .sim import PhysicsConfig
+
+        changed = physics.to_dict()
+        changed["contact_cfm"] = float(physics.contact_cfm * self.contact_cfm_scale)
+        changed["contact_erp"] = float(min(1.0, physics.contact_erp * self.contact_erp_scale))
+        return PhysicsConfig.from_dict(changed)
 
     # -- the references ------------------------------------------------------------------
     def apply_references(self, refs: np.ndarray, model: Model, spec: "EpisodeSpec", dt: float) -> np.ndarray:
@@ -194,13 +228,13 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
     """The world of ``seed`` (a list of non-negative integers) for this model and episode
     layout. ``kinds``: the kinds it perturbs (the others hold their nominal values; gains
     only with pd servos). ``full_range``: every kind at its full range (size 1)."""
-    unknown = [k for k in kinds if k not in KINDS]
+    unknown = [k for k in kinds if k not in ALL_KINDS]
     if unknown:
         import difflib
 
-        close = difflib.get_close_matches(unknown[0], KINDS, n=1)
+        close = difflib.get_close_matches(unknown[0], ALL_KINDS, n=1)
         raise ValueError(f"unknown perturbation {unknown[0]!r}" + (f"; did you mean {close[0]!r}?" if close
-                                                                  else f"; known: {', '.join(KINDS)}"))
+                                                                  else f"; known: {', '.join(ALL_KINDS)}"))
     seed = tuple(int(s) for s in seed)
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     n_links, n_joints = len(model.link_names), len(model.joint_names)
@@ -215,7 +249,12 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
         "start": u["start"] * RANGES["start"] * rng.uniform(-1, 1, n_joints),
         "timing": u["timing"] * RANGES["timing"] * spec.steps_per_slot * physics.dt * rng.uniform(-1, 1, n_bounds),
     }
-    use = [k for k in KINDS if k in kinds and not (k == "gains" and physics.servo != "pd")]
+    # The extra kinds draw after every default one: a default kind's values do not
+    # depend on whether an extra kind is asked for.
+    u["contact"] = 1.0 if full_range else float(rng.random())
+    values["contact"] = (10.0 ** (u["contact"] * RANGES["contact"] * rng.uniform(-1, 1)),
+                         1.0 + u["contact"] * CONTACT_ERP_RANGE * rng.uniform(-1, 1))
+    use = [k for k in ALL_KINDS if k in kinds and not (k == "gains" and physics.servo != "pd")]
     size = tuple((k, float(values["friction"]) if k == "friction" else float(u[k])) for k in use)
 
     def tup(a):
@@ -230,6 +269,8 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
         kd_scale=tup(values["gains"][1]) if "gains" in use else None,
         start_offset=tup(values["start"]) if "start" in use else None,
         timing=tup(values["timing"]) if "timing" in use else None,
+        contact_cfm_scale=float(values["contact"][0]) if "contact" in use else None,
+        contact_erp_scale=float(values["contact"][1]) if "contact" in use else None,
     )
 
 
@@ -240,12 +281,12 @@ def genome_seed(genome) -> list[int]:
 
 
 def robust_worlds(run_seed: int, genome, count: int, model: Model, spec: "EpisodeSpec",
-                  physics: "PhysicsConfig") -> list[World]:
+                  physics: "PhysicsConfig", kinds: Sequence[str] = KINDS) -> list[World]:
     """The ``count`` worlds a robust run scores a genome in: drawn from the run's seed
     and the genome alone, so a genome meets the same worlds in any batch, worker or
-    resumed run."""
+    resumed run. ``kinds``: what they perturb (the task option ``robust_perturb``)."""
     base = [int(run_seed) & 0xFFFFFFFF, *genome_seed(genome)]
-    return [draw(base + [k], model, spec, physics) for k in range(count)]
+    return [draw(base + [k], model, spec, physics, kinds) for k in range(count)]
 
 
 def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.ndarray], *,
@@ -258,6 +299,7 @@ def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.
     from .tasks import Scores
 
     K = int(getattr(task.options, "robust", 0))
+    kinds = tuple(getattr(task.options, "robust_perturb", KINDS))
     genomes = [np.asarray(g) for g in genomes]
     if K == 0:
         result = sim.run_genomes(np.stack(genomes))
@@ -265,7 +307,7 @@ def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.
     worlds: list[World | None] = []
     batch = []
     for g in genomes:
-        worlds += [None, *robust_worlds(seed, g, K, model, sim.spec, sim.physics)]
+        worlds += [None, *robust_worlds(seed, g, K, model, sim.spec, sim.physics, kinds)]
         batch += [g] * (K + 1)
     scores = task.evaluate(sim.run_genomes(np.stack(batch), worlds=worlds), model)
     fitness = scores.fitness.reshape(len(genomes), K + 1)

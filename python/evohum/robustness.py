@@ -37,7 +37,7 @@ import numpy as np
 
 from .engines import EngineUnavailable, other_engine
 from .model import Model, load_model
-from .perturb import KINDS, RANGES, UNITS, World, draw
+from .perturb import EXTRA_KINDS, KINDS, RANGES, UNITS, World, draw
 from .replay import physics_of, task_of
 from .results import genome_from_best, versions_json
 from .runio import atomic_write_json, atomic_write_text, load_best
@@ -402,7 +402,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--worlds", type=int, default=20, help="perturbed worlds per genome (default 20)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbed worlds (default 0)")
     p.add_argument("--perturb", default=",".join(KINDS),
-                   help=f"what to perturb, comma-separated (default all: {','.join(KINDS)}; gains only with pd servos)")
+                   help=f"what to perturb, comma-separated (default: {','.join(KINDS)}; gains only with pd servos; "
+                        f"also {','.join(EXTRA_KINDS)}, ODE's contact softness, when named)")
     p.add_argument("--full-range", action="store_true",
                    help="every world at the full range of every perturbation (default: sizes spread over the ranges)")
     p.add_argument("--hold", type=float, default=5.0,

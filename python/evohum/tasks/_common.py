@@ -6,6 +6,8 @@ import numpy as np
 
 from ..geometry import box_world_vertices
 from ..model import Model
+from ..perturb import ALL_KINDS
+from ..perturb import KINDS as ROBUST_KINDS  # the robust_perturb default
 from ..sim import BatchResult, JointGroup
 
 CM = 100.0  # the paper's fitness is in centimetres
@@ -73,12 +75,16 @@ def trunk_pitch_deg(result: BatchResult, model: Model) -> np.ndarray:
 
 
 def check_v2_options(options, task: str) -> None:
-    """The checks every v2 task's options share: ``hold_seconds``, ``robust`` and
-    ``groups``."""
+    """The checks every v2 task's options share: ``hold_seconds``, ``robust``,
+    ``robust_perturb`` and ``groups``."""
     if not options.hold_seconds >= 0:
         options._fail("hold_seconds", ">= 0")
     if options.robust < 0:
         options._fail("robust", ">= 0 (perturbed worlds per genome)")
+    kinds = tuple(options.robust_perturb)
+    bad = [k for k in kinds if k not in ALL_KINDS]
+    if not kinds or bad or len(set(kinds)) != len(kinds):
+        options._fail("robust_perturb", f"distinct perturbation kinds from {', '.join(ALL_KINDS)}")
     select_groups(options.groups, task)
 
 

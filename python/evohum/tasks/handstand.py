@@ -28,7 +28,7 @@ import numpy as np
 from ..config import Options  # noqa: F401  (re-exported for task authors copying this file)
 from ..model import Model
 from ..sim import BatchResult, JointGroup
-from ._common import CM, V2Task, check_v2_options, floor_contacts, geom_names
+from ._common import CM, ROBUST_KINDS, V2Task, check_v2_options, floor_contacts, geom_names
 from .base import Scores, Task, TaskOptions, mirrored
 
 _SUPPORT = ("right_forearm", "left_forearm", "torso/head")
@@ -107,14 +107,16 @@ class HandstandV2Options(HandstandOptions):
     episode survived) or ``"continue"`` (eq. (1)-(2) alone, as the paper writes them:
     the episode runs on after a fall, which is only reported; a fallen robot is never
     a handstand). ``robust`` (K, default 0): score each genome in K perturbed worlds
-    besides the nominal one (docs/robustness.md)."""
+    besides the nominal one (docs/robustness.md); ``robust_perturb``: what those
+    worlds perturb (default the six kinds of the report; ``"contact"`` may be added)."""
 
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust",)
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("arm", "waist", "knee")
     fall_handling: Literal["stop_scaled", "continue"] = "stop_scaled"
     robust: int = 0
+    robust_perturb: tuple[str, ...] = ROBUST_KINDS
 
     def check(self) -> None:
         super().check()

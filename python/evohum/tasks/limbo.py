@@ -22,7 +22,8 @@ import numpy as np
 
 from ..model import Model
 from ..sim import BatchResult, JointGroup
-from ._common import CM, V2Task, check_v2_options, floor_contacts, geom_names, highest_point, trunk_pitch_deg
+from ._common import (CM, ROBUST_KINDS, V2Task, check_v2_options, floor_contacts, geom_names, highest_point,
+                      trunk_pitch_deg)
 from .base import Scores, Task, TaskOptions, mirrored
 
 
@@ -102,7 +103,8 @@ class LimboV2Options(LimboOptions):
     handstand-v2), ``groups`` (the evolved joint groups), ``min_lean_deg``: how far
     the trunk must lean back for a limbo posture (a forward bow does not count), and
     ``robust`` (K, default 0): score each genome in K perturbed worlds besides the
-    nominal one (docs/robustness.md).
+    nominal one (docs/robustness.md); ``robust_perturb``: what those worlds perturb
+    (default the six kinds of the report; ``"contact"`` may be added).
 
     ``reward``: what a stable robot earns besides ``k1 - distance``.
     ``"limbo"`` (the default, a deviation chosen by study R2, docs/reproduction.md):
@@ -117,12 +119,13 @@ class LimboV2Options(LimboOptions):
     # reward is always written out: it changed default before limbo-v2 was first
     # shipped, and a configuration without it is refused on resume rather than read
     # with the new default.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust",)
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("knee", "ankle", "waist")
     min_lean_deg: float = 20.0
     robust: int = 0
+    robust_perturb: tuple[str, ...] = ROBUST_KINDS
     reward: Literal["paper", "limbo"] = "limbo"
     standing_top: float = 0.47  # m: the settled standby pose's highest point
 
