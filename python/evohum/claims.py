@@ -70,8 +70,9 @@ def _mean_fall_rate(h: dict) -> float:
     return float(np.sum(h["fall_rate"] * w) / np.sum(w))
 
 
-def _trunk_pitch_course(best_path: Path, algorithm: str) -> dict | None:
-    """Trunk pitch (deg, + = back) over the motion of one best genome, re-simulated."""
+def _recorded(best_path: Path, algorithm: str, every_s: float = 0.05):
+    """(model, task, recording) of one best genome re-simulated, a frame every ``every_s``
+    seconds (the recording's time, q, points, links and torque)."""
     from .experiment import genome_from_best
     from .model import load_model
     from .replay import physics_of
@@ -85,8 +86,14 @@ def _trunk_pitch_course(best_path: Path, algorithm: str) -> dict | None:
     model = load_model()
     genome = genome_from_best(best["algorithms"][algorithm], best["episode"]["groups"])
     with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
-        every = max(1, int(round(0.05 / physics.dt)))
+        every = max(1, int(round(every_s / physics.dt)))
         rec = sim.run_genomes(genome[None], record_every=every).recordings[0]
+    return model, task, rec
+
+
+def _trunk_pitch_course(best_path: Path, algorithm: str) -> dict | None:
+    """Trunk pitch (deg, + = back) over the motion of one best genome, re-simulated."""
+    model, _, rec = _recorded(best_path, algorithm)
     q = rec["links"][:, model.link_names.index("torso"), 3:]
     w, x, y, z = q.T
     pitch = np.degrees(np.arctan2(-(2 * (x * z + w * y)), 1 - 2 * (x * x + y * y)))
@@ -106,21 +113,7 @@ def _knee_course(best_path: Path, algorithm: str) -> dict | None:
     """Knee flexion (deg, mean of both knees) while the ankles rise and at the end, in one
     best genome's re-simulated motion. The rise is where the ankles' mean altitude goes
     from 20 % to 80 % of its way from the start to the end of the motion."""
-    from .experiment import genome_from_best
-    from .model import load_model
-    from .replay import physics_of
-    from .sim import Simulator
-    from .tasks import get_task
-
-    best = json.loads(best_path.read_text())
-    cls = get_task(best["task"])
-    task = cls(best.get("task_options"))
-    physics = physics_of(best, cls)
-    model = load_model()
-    genome = genome_from_best(best["algorithms"][algorithm], best["episode"]["groups"])
-    with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
-        every = max(1, int(round(0.05 / physics.dt)))
-        rec = sim.run_genomes(genome[None], record_every=every).recordings[0]
+    model, task, rec = _recorded(best_path, algorithm)
     knees = [model.joint_names.index(j) for j in ("right_knee", "left_knee")]
     flexion = np.degrees(np.abs(rec["q"][:, knees]).mean(axis=1))
     ankles = [list(task.points).index(p) for p in ("right_ankle", "left_ankle")]
