@@ -24,7 +24,7 @@ def test_the_report_calls_a_pose_caught_mid_fall_fragile(tmp_path, capsys):
     # The hill climber's best limbo is stable at 20 s under its v1 physics but falling.
     report = robustness(EXAMPLES / "limbo.json", worlds=3, algorithms=["hillclimb"], workers=2)
     a = report["algorithms"]["hillclimb"]
-    assert a["verdict"] == "fragile"
+    assert a["verdict"] == "fragile" and not a["sendable"]
     assert not a["nominal"]["fell"] and not a["nominal"]["survived"]  # scored stable, but does not hold
     assert a["nominal"]["fitness"] == a["stored_fitness"]
     assert len(a["worlds"]) == 3 and set(a["success_rates"]) == {"clears_bar"}
@@ -52,10 +52,22 @@ def test_the_report_calls_a_standing_still_genome_robust_and_writes_its_files(tm
     report = json.loads((out / "robustness.json").read_text())
     a = report["algorithms"]["reference"]
     assert a["verdict"] == "robust" and a["survival_rate"] == 1.0 and a["nominal"]["survived"]
+    # Robust, but standing is not the limbo's behaviour (it does not clear the bar): not sendable.
+    assert not a["nominal"]["clears_bar"] and not a["sendable"] and "sendable" in text
     assert report["full_range"] and all(w["sizes"]["mass"] == 10.0 for w in a["worlds"])
     assert (out / "robustness.png").stat().st_size > 10_000
     if importlib.util.find_spec("mujoco") is not None:
         assert a["other_engine"]["survived"]
+
+
+def test_sendable_asks_that_the_behaviour_itself_survive_everywhere():
+    from evohum.robustness import sendable
+
+    assert sendable(True, True, 0.9) and sendable(True, True, 1.0)
+    assert not sendable(True, True, 0.85)   # lost in too many perturbed worlds
+    assert not sendable(True, False, 1.0)   # lost in the other engine
+    assert not sendable(True, None, 1.0)    # the other engine not replayed: not shown
+    assert not sendable(False, True, 1.0)   # never had it
 
 
 # -- a whole study -------------------------------------------------------------------------

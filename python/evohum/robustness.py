@@ -43,7 +43,7 @@ from .results import genome_from_best, versions_json
 from .runio import atomic_write_json, atomic_write_text, load_best
 from .sim import Simulator
 
-__all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "format_report", "plot_report", "study_robustness",
+__all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_robustness",
            "study_robustness_markdown", "main"]
 
 FORMAT = "evohum-robustness-1"
@@ -142,6 +142,7 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS
         except EngineUnavailable as e:
             for name in genomes:
                 runs[name]["other"] = {"engine": other_physics.engine, "skipped": str(e)}
+    primary = task.verdicts[0] if task.verdicts else "survived"
     for name, run in runs.items():
         nominal, perturbed = run["worlds"][0], run["worlds"][1:]
         fitness = np.array([w["fitness"] for w in perturbed])
@@ -159,7 +160,20 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS
             "verdict": "robust" if nominal["survived"] and survival >= ROBUST_SURVIVAL else "fragile",
             "worlds": [{**w, **d.to_json()} for w, d in zip(perturbed, drawn)],
         }
+        a = report["algorithms"][name]
+        other = a["other_engine"]
+        a["sendable"] = sendable(bool(nominal.get(primary, nominal["survived"])),
+                                 None if other is None or "skipped" in other else bool(other.get(primary, other["survived"])),
+                                 float(np.mean([w.get(primary, w["survived"]) for w in perturbed])))
     return report
+
+
+def sendable(nominal_verdict: bool, other_verdict: bool | None, success_rate: float) -> bool:
+    """The robustness issue's target for one genome: its behaviour (the task's first
+    verdict, or staying up for a task without one) holds nominally, in the other engine
+    and in at least 90 % of the perturbed worlds. Without the other engine's replay
+    (``other_verdict`` None) it is not shown, so not sendable."""
+    return bool(nominal_verdict and other_verdict and success_rate >= ROBUST_SURVIVAL)
 
 
 def _describe_kinds(report: dict) -> str:
@@ -187,6 +201,7 @@ def format_report(report: dict) -> str:
     head = ["algorithm", "verdict", "nominal", "survival"] + verdicts + ["fitness median [min, max]", "worst world"]
     if other is not None:
         head.append(f"in {other['engine']}")
+    head.append("sendable")
     rows = [head]
     for name, a in report["algorithms"].items():
         n, f, w = a["nominal"], a["fitness"], a["worst"]
@@ -198,7 +213,9 @@ def format_report(report: dict) -> str:
         o = a["other_engine"]
         if o is not None:
             row.append("skipped" if "skipped" in o else
-                       f"{o['fitness']:.2f} {'stays up' if o['survived'] else ('fell' if o['fell'] else 'not held')}")
+                       f"{o['fitness']:.2f} {'stays up' if o['survived'] else ('fell' if o['fell'] else 'not held')}"
+                       + (f", {verdicts[0]}" if verdicts and "skipped" not in o and o.get(verdicts[0]) else ""))
+        row.append("yes" if a.get("sendable") else "no")
         rows.append(row)
     widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
     lines += ["  ".join(c.ljust(wd) for c, wd in zip(r, widths)).rstrip() for r in rows]
@@ -328,7 +345,7 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
                    "other_verdict": bool(o.get(verdict, o.get("survived", False))) if "skipped" not in o else None,
                    "robust": a["verdict"] == "robust"}
             row["stays_up"] = bool(row["nominal_verdict"] and row["other_survived"] and a["survival_rate"] >= ROBUST_SURVIVAL)
-            row["sendable"] = bool(row["nominal_verdict"] and row["other_verdict"] and row["success_rate"] >= ROBUST_SURVIVAL)
+            row["sendable"] = sendable(row["nominal_verdict"], row["other_verdict"], row["success_rate"])
             out_rows.append(row)
         if bar is not None:
             bar.update(1)
