@@ -44,12 +44,15 @@ def test_the_claims_report_covers_every_claim_of_a_study(tmp_path):
 def test_c1_s_course_reads_the_knees_of_the_shipped_handstand_while_its_legs_rise():
     from pathlib import Path
 
-    from evohum.claims import KNEE_BEND_DEG, KNEE_STRETCH_SHARE, _knee_course
+    from evohum.claims import KNEE_MARGIN_DEG, _knee_course
 
     example = Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json"
     c = _knee_course(example, "ga")
     t0, t1 = c["rise_s"]
     assert 0.0 < t0 < t1 < 25.0  # the legs go up within the motion
-    assert c["knee_bend_during_rise_deg"] >= KNEE_BEND_DEG  # this handstand bends its knees to raise its legs
-    assert c["bend_then_stretch"] == (c["knee_bend_final_deg"] <= KNEE_STRETCH_SHARE * c["knee_bend_during_rise_deg"])
-    assert c["knee_bend_final_deg"] > 0.0
+    assert abs(c["knee_start_deg"] - 40.0) < 0.01  # HOAP-1's standby knee
+    assert c["bends"] == (c["knee_bend_during_rise_deg"] > c["knee_start_deg"] + KNEE_MARGIN_DEG)
+    assert c["stretches"] == (c["knee_bend_final_deg"] < c["knee_bend_during_rise_deg"] - KNEE_MARGIN_DEG)
+    # This handstand ends with its knees straighter (21°) than in the rise (37°), which
+    # never bends them beyond standby: it stretches, it does not bend.
+    assert c["stretches"] and not c["bends"] and not c["bend_then_stretch"]

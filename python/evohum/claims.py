@@ -7,9 +7,10 @@ over the seeds, with intervals.
 
 - C1 (handstand): the GA evolves a handstand: its success rate (Wilson interval); and
   the course the paper describes, "the knees bend while the legs rise and then
-  stretch": in each GA handstand (re-simulated), the knees' largest bend while the
-  ankles rise and their bend at the end. (Its arms "open wide, then close" is not
-  checked: the v2 joint set evolves shoulder pitch, not shoulder roll.)
+  stretch": in each GA handstand (re-simulated), whether the knees flex beyond their
+  standby angle while the ankles rise, and end straighter than that largest bend
+  (:data:`KNEE_MARGIN_DEG`). (Its arms "open wide, then close" is not checked: the v2
+  joint set evolves shoulder pitch, not shoulder roll.)
 - C2 (limbo): the GA reaches a limbo posture (leaning back, under the bar, held).
 - C3 (handstand): hill climbing improves only up to about generation 3 and ends in a
   stable but premature posture: the generation of hill climbing's last improvement
@@ -103,10 +104,11 @@ def _trunk_pitch_course(best_path: Path, algorithm: str) -> dict | None:
             "forward_then_back": bool(pitch[i_min] < -5.0 and final > 5.0 and i_min < len(pitch) - 1)}
 
 
-#: C1's course: a knee "bends" when flexed at least this much while the legs rise, and
-#: "stretches" when it ends at most this share of that bend.
-KNEE_BEND_DEG = 20.0
-KNEE_STRETCH_SHARE = 0.5
+#: C1's course, in the paper's words "the robot bends its knees while raising its legs
+#: ... and then finally stretches its knees": the knees bend when, while the legs rise,
+#: they flex more than this beyond their start (standby) angle, and stretch when they
+#: end more than this straighter than their largest bend in the rise (deg).
+KNEE_MARGIN_DEG = 5.0
 
 
 def _knee_course(best_path: Path, algorithm: str) -> dict | None:
@@ -116,6 +118,7 @@ def _knee_course(best_path: Path, algorithm: str) -> dict | None:
     model, task, rec = _recorded(best_path, algorithm)
     knees = [model.joint_names.index(j) for j in ("right_knee", "left_knee")]
     flexion = np.degrees(np.abs(rec["q"][:, knees]).mean(axis=1))
+    start = float(np.degrees(np.abs(model.standby[knees]).mean()))
     ankles = [list(task.points).index(p) for p in ("right_ankle", "left_ankle")]
     z = rec["points"][:, ankles, 2].mean(axis=1)
     rise = z[-1] - z[0]
@@ -125,9 +128,11 @@ def _knee_course(best_path: Path, algorithm: str) -> dict | None:
     i1 = int(np.argmax(z >= z[0] + 0.8 * rise))
     during = float(flexion[i0:i1 + 1].max())
     final = float(flexion[-1])
-    return {"rise_s": [float(rec["time"][i0]), float(rec["time"][i1])], "knee_bend_during_rise_deg": during,
-            "knee_bend_final_deg": final,
-            "bend_then_stretch": bool(during >= KNEE_BEND_DEG and final <= KNEE_STRETCH_SHARE * during)}
+    bends = during > start + KNEE_MARGIN_DEG
+    stretches = final < during - KNEE_MARGIN_DEG
+    return {"rise_s": [float(rec["time"][i0]), float(rec["time"][i1])], "knee_start_deg": start,
+            "knee_bend_during_rise_deg": during, "knee_bend_final_deg": final, "bends": bool(bends),
+            "stretches": bool(stretches), "bend_then_stretch": bool(bends and stretches)}
 
 
 def analyse(study: str | Path, *, course: bool = True) -> dict:
@@ -204,9 +209,11 @@ def markdown(report: dict) -> str:
         if g.get("C1_course"):
             cs = g["C1_course"]
             k = sum(c["bend_then_stretch"] for c in cs)
-            lines.append(f"| C1 (course) | GA handstands whose knees bend (>= {KNEE_BEND_DEG:.0f}°) while the legs rise "
-                         f"and end at most {100 * KNEE_STRETCH_SHARE:.0f} % of that bend: {k}/{len(cs)}; bend during "
-                         f"the rise median {np.median([c['knee_bend_during_rise_deg'] for c in cs]):.0f}°, at the end "
+            lines.append(f"| C1 (course) | GA handstands whose knees bend while the legs rise (beyond their start "
+                         f"angle {cs[0]['knee_start_deg']:.0f}° by > {KNEE_MARGIN_DEG:.0f}°: "
+                         f"{sum(c['bends'] for c in cs)}/{len(cs)}) and then stretch (end > {KNEE_MARGIN_DEG:.0f}° "
+                         f"straighter: {sum(c['stretches'] for c in cs)}/{len(cs)}), both: {k}/{len(cs)}; largest bend "
+                         f"in the rise median {np.median([c['knee_bend_during_rise_deg'] for c in cs]):.0f}°, at the end "
                          f"{np.median([c['knee_bend_final_deg'] for c in cs]):.0f}° | "
                          f"{'observed' if k * 2 > len(cs) else 'not observed'} in most seeds |")
         if "C3_hillclimb" in g:
