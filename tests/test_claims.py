@@ -56,3 +56,13 @@ def test_c1_s_course_reads_the_knees_of_the_shipped_handstand_while_its_legs_ris
     # This handstand ends with its knees straighter (21°) than in the rise (37°), which
     # never bends them beyond standby: it stretches, it does not bend.
     assert c["stretches"] and not c["bends"] and not c["bend_then_stretch"]
+
+
+def test_a_direction_needs_both_the_interval_and_the_test():
+    from evohum.claims import _v
+
+    one_pair = {"effect": 8.8, "ci95": [8.8, 8.8], "p": 1.0}  # a single seed: a zero-width interval
+    assert _v(one_pair, "GA leads", "HC leads") == "inconclusive"
+    assert _v({"effect": 3.0, "ci95": [1.0, 5.0], "p": 0.004}, "GA leads", "HC leads") == "GA leads"
+    assert _v({"effect": -3.0, "ci95": [-5.0, -1.0], "p": 0.004}, "GA leads", "HC leads") == "HC leads"
+    assert _v({"effect": 1.0, "ci95": [-1.0, 3.0], "p": 0.01}, "GA leads", "HC leads") == "inconclusive"

@@ -186,7 +186,12 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
 
 
 def _v(p: dict, positive_means: str, negative_means: str) -> str:
+    """A direction only where both the bootstrap interval excludes 0 and the paired
+    test rejects no difference at the 5 % level (with few seeds the bootstrap interval
+    collapses: one pair gives a zero-width interval, never evidence)."""
     lo, hi = p["ci95"]
+    if p.get("p") is None or not p["p"] < 0.05:
+        return "inconclusive"
     if lo > 0:
         return positive_means
     if hi < 0:
