@@ -46,7 +46,7 @@ from __future__ import annotations
 import hashlib
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
@@ -156,12 +156,8 @@ class World:
         when it is not perturbed)."""
         if self.contact_cfm_scale is None:
             return physics
-        from .sim import PhysicsConfig
-
-        changed = physics.to_dict()
-        changed["contact_cfm"] = float(physics.contact_cfm * self.contact_cfm_scale)
-        changed["contact_erp"] = float(min(1.0, physics.contact_erp * self.contact_erp_scale))
-        return PhysicsConfig.from_dict(changed)
+        return replace(physics, contact_cfm=float(physics.contact_cfm * self.contact_cfm_scale),
+                       contact_erp=float(min(1.0, physics.contact_erp * self.contact_erp_scale)))
 
     # -- the references ------------------------------------------------------------------
     def apply_references(self, refs: np.ndarray, model: Model, spec: "EpisodeSpec", dt: float) -> np.ndarray:

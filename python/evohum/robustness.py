@@ -161,11 +161,18 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS
             "worlds": [{**w, **d.to_json()} for w, d in zip(perturbed, drawn)],
         }
         a = report["algorithms"][name]
-        other = a["other_engine"]
-        a["sendable"] = sendable(bool(nominal.get(primary, nominal["survived"])),
-                                 None if other is None or "skipped" in other else bool(other.get(primary, other["survived"])),
-                                 float(np.mean([w.get(primary, w["survived"]) for w in perturbed])))
+        a["sendable"] = sendable(*_behaviour(a, primary))
     return report
+
+
+def _behaviour(entry: dict, verdict: str) -> tuple[bool, bool | None, float]:
+    """Whether one genome's behaviour (``verdict``, or ``"survived"``) holds: in the
+    nominal world, in the other engine (None when it was not replayed), and the share
+    of the perturbed worlds in which it does."""
+    nominal, other = entry["nominal"], entry.get("other_engine")
+    in_other = None if other is None or "skipped" in other else bool(other.get(verdict, other.get("survived", False)))
+    return (bool(nominal.get(verdict, nominal["survived"])), in_other,
+            entry["success_rates"].get(verdict, entry["survival_rate"]))
 
 
 def sendable(nominal_verdict: bool, other_verdict: bool | None, success_rate: float) -> bool:
@@ -334,18 +341,19 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
         for name in run["algorithms"]:
             a = report["algorithms"][name]
             o = a.get("other_engine") or {"skipped": "not asked for"}
+            held, held_other, success = _behaviour(a, verdict)
             row = {"variant": run["variant"], "task": run["task"], "algorithm": name, "seed": run["seed"],
                    "nominal_fitness": a["nominal"]["fitness"],
-                   "nominal_verdict": bool(a["nominal"].get(verdict, a["nominal"]["survived"])),
+                   "nominal_verdict": held,
                    "nominal_survived": bool(a["nominal"]["survived"]),
                    "survival_rate": a["survival_rate"],
-                   "success_rate": a["success_rates"].get(verdict, a["survival_rate"]),
+                   "success_rate": success,
                    "other_engine": o.get("engine", "") if "skipped" not in o else "",
                    "other_survived": bool(o.get("survived", False)) if "skipped" not in o else None,
-                   "other_verdict": bool(o.get(verdict, o.get("survived", False))) if "skipped" not in o else None,
+                   "other_verdict": held_other,
                    "robust": a["verdict"] == "robust"}
             row["stays_up"] = bool(row["nominal_verdict"] and row["other_survived"] and a["survival_rate"] >= ROBUST_SURVIVAL)
-            row["sendable"] = sendable(row["nominal_verdict"], row["other_verdict"], row["success_rate"])
+            row["sendable"] = sendable(held, held_other, success)
             out_rows.append(row)
         if bar is not None:
             bar.update(1)
