@@ -335,6 +335,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main_prefix_cache(args) -> int:
+    from .config import HillClimbOptions
     from .decoding import GenomeDecoder
     from .engines import make_engine
     from .experiment import genome_from_best
@@ -354,7 +355,8 @@ def _main_prefix_cache(args) -> int:
     model = load_model()
     algorithm = "ga" if "ga" in best["algorithms"] else next(iter(best["algorithms"]))
     genome = genome_from_best(best["algorithms"][algorithm], best["episode"]["groups"])
-    moves = neighbour_moves(genome, spec.n_slots, -5, 5)
+    bounds = HillClimbOptions()  # the hill climber's own neighbourhood
+    moves = neighbour_moves(genome, spec.n_slots, bounds.mutation_lower, bounds.mutation_upper)
     rng = np.random.default_rng(0)
     block = [apply_move(genome, m, spec.n_slots) for m in moves[rng.permutation(len(moves))[:args.batch]]]
     decoder = GenomeDecoder(model, spec, physics.dt)
