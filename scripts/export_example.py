@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 from pathlib import Path
 
 from evohum.replay import replay
+from evohum.runio import atomic_write_text
 
 
 def _best_of(path: Path) -> dict:
@@ -75,9 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: replays to {r['fitness']:.3f} (stored {best['algorithms'][name]['fitness']:.3f}), "
               f"{'falls' if r['fell'] else 'stable'}, holds: {r['holds_final_pose']['stays_up']}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    partial = args.out.with_name(args.out.name + ".partial")
-    partial.write_text(text)
-    os.replace(partial, args.out)
+    atomic_write_text(args.out, text)
     print(f"wrote {args.out}")
     return 0
 
