@@ -147,3 +147,18 @@ def test_a_hill_climbing_run_is_byte_identical_with_the_cache_off(tmp_path, monk
         outs.append(out)
     for name in ("history.csv", "best.json"):
         assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
+
+
+def test_the_prefix_cache_bench_reports_identical_results_and_names_a_bad_file(tmp_path, capsys):
+    """``python -m evohum.bench --prefix-cache FILE``: the incumbent and two neighbours,
+    off then on; a missing file is an error that names it (exit 2)."""
+    from evohum.bench import main as bench_main
+
+    out = tmp_path / "cache.json"
+    assert bench_main(["--prefix-cache", str(EXAMPLE.with_name("limbo-v2-ga.json")), "--batch", "2", "--repeats", "1",
+                       "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert report["task"] == "limbo-v2" and report["episodes"] == 3 and report["identical"] is True
+    assert report["stats"]["resumed"] >= 1  # the neighbours share the incumbent's early rebuilds
+    assert bench_main(["--prefix-cache", str(tmp_path / "nowhere.json")]) == 2
+    assert "nowhere.json" in capsys.readouterr().err

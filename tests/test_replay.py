@@ -10,7 +10,7 @@ import pytest
 
 import evohum
 from evohum.experiment import main as run_main
-from evohum.replay import ReplayDifference, ReplayMismatch, replay
+from evohum.replay import ReplayDifference, ReplayMismatch, open_best, replay
 from evohum.replay import main as replay_main
 from evohum.results import file_sha256
 
@@ -59,6 +59,21 @@ def test_a_task_from_a_file_replays_from_the_recorded_path_or_beside_the_file(ta
         replay(moved / "best.json", tmp_path / "c", progress=False)
     report = replay(moved / "best.json", tmp_path / "d", progress=False, task_file=task_file)
     assert report["ga"]["fitness"] == stored
+
+
+def test_open_best_rebuilds_a_task_file_run_and_names_a_missing_algorithm(task_run):
+    """claims, robustness and the bench open a best.json through open_best, so a run of
+    a task file is read with that file's task, not looked up among the built-in ones."""
+    task_file, best_path = task_run
+    opened = open_best(best_path)
+    assert opened.task.id == "reach-up-v1" and opened.task_path == task_file
+    assert opened.task.options.duration == 1.0
+    assert opened.physics == evohum.PhysicsConfig()
+    assert opened.algorithms == ["ga"]
+    groups = json.loads(best_path.read_text())["episode"]["groups"]
+    assert opened.genome("ga").shape == (len(groups), 4, 2)
+    with pytest.raises(ValueError, match="no genome of algorithm 'hillclimb'.*it has ga"):
+        open_best(best_path, algorithms=["hillclimb"])
 
 
 def test_a_changed_task_file_is_named(task_run, tmp_path):

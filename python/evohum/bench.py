@@ -338,23 +338,19 @@ def _main_prefix_cache(args) -> int:
     from .config import HillClimbOptions
     from .decoding import GenomeDecoder
     from .engines import make_engine
-    from .experiment import genome_from_best
     from .hillclimb import apply_move, neighbour_moves
-    from .replay import physics_of
-    from .tasks import get_task
+    from .replay import open_best
 
     path = Path(args.prefix_cache)
-    if not path.exists():
-        print(f"error: {path}: no such best.json or examples/ file", file=sys.stderr)
+    try:
+        opened = open_best(path)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
         return 2
-    best = json.loads(path.read_text())
-    cls = get_task(best["task"])
-    task = cls(best.get("task_options"))
-    physics = physics_of(best, cls)
+    best, task, physics = opened.best, opened.task, opened.physics
     spec = task.episode_spec(physics.dt)
     model = load_model()
-    algorithm = "ga" if "ga" in best["algorithms"] else next(iter(best["algorithms"]))
-    genome = genome_from_best(best["algorithms"][algorithm], best["episode"]["groups"])
+    genome = opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])
     bounds = HillClimbOptions()  # the hill climber's own neighbourhood
     moves = neighbour_moves(genome, spec.n_slots, bounds.mutation_lower, bounds.mutation_upper)
     rng = np.random.default_rng(0)

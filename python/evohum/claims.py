@@ -74,18 +74,13 @@ def _mean_fall_rate(h: dict) -> float:
 def _recorded(best_path: Path, algorithm: str, every_s: float = 0.05):
     """(model, task, recording) of one best genome re-simulated, a frame every ``every_s``
     seconds (the recording's time, q, points, links and torque)."""
-    from .experiment import genome_from_best
     from .model import load_model
-    from .replay import physics_of
+    from .replay import open_best
     from .sim import Simulator
-    from .tasks import get_task
 
-    best = json.loads(best_path.read_text())
-    cls = get_task(best["task"])
-    task = cls(best.get("task_options"))
-    physics = physics_of(best, cls)
+    opened = open_best(best_path, algorithms=[algorithm])
+    task, physics, genome = opened.task, opened.physics, opened.genome(algorithm)
     model = load_model()
-    genome = genome_from_best(best["algorithms"][algorithm], best["episode"]["groups"])
     with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
         every = max(1, int(round(every_s / physics.dt)))
         rec = sim.run_genomes(genome[None], record_every=every).recordings[0]

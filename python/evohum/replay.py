@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -38,8 +39,8 @@ from .runio import load_best
 from .sim import PhysicsConfig, Simulator
 from .tasks import Task, get_task, load_task_file
 
-__all__ = ["replay", "main", "hold_check", "physics_of", "task_of", "differences", "ReplayMismatch",
-           "ReplayDifference"]
+__all__ = ["replay", "main", "hold_check", "open_best", "OpenedBest", "physics_of", "task_of", "differences",
+           "ReplayMismatch", "ReplayDifference"]
 
 
 class ReplayMismatch(ValueError):
@@ -130,6 +131,46 @@ def differences(best: dict, *, task: Task, task_file: Path | None, physics: Phys
     return out
 
 
+@dataclass(frozen=True)
+class OpenedBest:
+    """A best.json (or examples/ file) with what its genomes were evolved with rebuilt:
+    the task (class, instance with the stored options, and the task file if it came from
+    one) and the physics. :meth:`genome` gives one algorithm's genome."""
+
+    path: Path
+    best: dict
+    task_cls: type[Task]
+    task_path: Path | None
+    task: Task
+    physics: PhysicsConfig
+
+    @property
+    def algorithms(self) -> list[str]:
+        """The algorithms the file holds a genome of, in file order."""
+        return list(self.best["algorithms"])
+
+    def genome(self, algorithm: str) -> np.ndarray:
+        """The genome (n_groups, L, 2) of ``algorithm``; a clear error if the file has none."""
+        if algorithm not in self.best["algorithms"]:
+            raise ValueError(f"{self.path}: has no genome of algorithm {algorithm!r} "
+                             f"(it has {', '.join(self.best['algorithms'])})")
+        return genome_from_best(self.best["algorithms"][algorithm], self.best["episode"]["groups"])
+
+
+def open_best(path: str | Path, task_file: str | Path | None = None,
+              algorithms: list[str] | None = None) -> OpenedBest:
+    """Read a best.json and rebuild its task and physics (:func:`task_of`,
+    :func:`physics_of`). ``algorithms``: those that must be in the file (a clear error
+    names a missing one)."""
+    best = load_best(path)
+    task_cls, task_path = task_of(best, path, task_file)
+    opened = OpenedBest(Path(path), best, task_cls, task_path, task_cls(best.get("task_options")),
+                        physics_of(best, task_cls))
+    for name in algorithms or ():
+        opened.genome(name)  # raises on a missing algorithm
+    return opened
+
+
 def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = None, html: str | Path | None = None,
            video: str | Path | None = None, video_fps: float = 25, video_size: tuple[int, int] = (640, 480),
            motion_hz: float = 100.0, hold_seconds: float = 5.0, progress: bool = True,
@@ -144,16 +185,11 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
     Each :func:`differences` is warned as a :class:`ReplayDifference`. A replayed
     fitness or fall that differs from the stored one raises :class:`ReplayMismatch`
     before anything is written, unless ``allow_mismatch``."""
-    best = load_best(path)
-    task_cls, task_path = task_of(best, path, task_file)
-    task = task_cls(best.get("task_options"))
+    opened = open_best(path, task_file, algorithms)
+    best, task_path, task, physics = opened.best, opened.task_path, opened.task, opened.physics
     model = model if isinstance(model, Model) else load_model(model)
-    algorithms = algorithms or list(best["algorithms"])
-    for name in algorithms:
-        if name not in best["algorithms"]:
-            raise ValueError(f"{path}: has no genome of algorithm {name!r} (it has {', '.join(best['algorithms'])})")
+    algorithms = algorithms or opened.algorithms
     chosen = {**best, "algorithms": {k: best["algorithms"][k] for k in algorithms}}
-    physics = physics_of(best, task_cls)
     spec = task.episode_spec(physics.dt)
     found = differences(best, task=task, task_file=task_path, physics=physics, model=model)
     for text in found:
@@ -162,7 +198,7 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
         report = {}
         for name, entry in chosen["algorithms"].items():
             # A robust run's fitness is its genome's over the same perturbed worlds.
-            scores = evaluate(task, model, sim, [genome_from_best(entry, best["episode"]["groups"])],
+            scores = evaluate(task, model, sim, [opened.genome(name)],
                               seed=int((best.get("robust") or {}).get("seed", 0)))
             report[name] = {"fitness": float(scores.fitness[0]), "stored": entry.get("fitness"), "fell": bool(scores.fell[0]),
                             "metrics": scores.metrics[0], "physics": physics.to_dict()}
@@ -175,8 +211,8 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
             why = ("; what differs: " + "; ".join(found)) if found else "; nothing recorded differs"
             raise ReplayMismatch(f"{path}: the replay does not reproduce the stored result: " + "; ".join(mismatched)
                                  + why + " (--allow-mismatch to replay anyway)")
-        for name, entry in chosen["algorithms"].items():
-            report[name]["holds_final_pose"] = hold_check(sim, genome_from_best(entry, best["episode"]["groups"]), hold_seconds)
+        for name in chosen["algorithms"]:
+            report[name]["holds_final_pose"] = hold_check(sim, opened.genome(name), hold_seconds)
         motions = replay_best(chosen, model, sim, motion_hz)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -38,9 +38,9 @@ import numpy as np
 from .engines import EngineUnavailable, other_engine
 from .model import Model, load_model
 from .perturb import EXTRA_KINDS, KINDS, RANGES, UNITS, World, draw
-from .replay import physics_of, task_of
-from .results import genome_from_best, versions_json
-from .runio import atomic_write_json, atomic_write_text, load_best
+from .replay import open_best
+from .results import versions_json
+from .runio import atomic_write_json, atomic_write_text
 from .sim import Simulator
 
 __all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_robustness",
@@ -103,17 +103,12 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS
         raise ValueError(f"worlds should be >= 1, got {worlds}")
     if hold_seconds < 0:
         raise ValueError(f"hold_seconds should be >= 0, got {hold_seconds}")
-    best = load_best(path)
-    task_cls, _ = task_of(best, path, task_file)
-    task = task_cls(best.get("task_options"))
+    opened = open_best(path, task_file, algorithms)
+    task, physics = opened.task, opened.physics
     model = model if isinstance(model, Model) else load_model(model)
-    physics = physics_of(best, task_cls)
     spec = task.episode_spec(physics.dt)
     extra = max(0, int(round((hold_seconds - task.hold_seconds()) / physics.dt)))
-    names = algorithms or list(best["algorithms"])
-    for name in names:
-        if name not in best["algorithms"]:
-            raise ValueError(f"{path}: has no genome of algorithm {name!r} (it has {', '.join(best['algorithms'])})")
+    names = algorithms or opened.algorithms
     drawn = [draw([seed, k], model, spec, physics, kinds, full_range=full_range) for k in range(worlds)]
     used = list(drawn[0].kinds)
     report = {
@@ -123,7 +118,7 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS
         "ranges": {k: RANGES[k] for k in used}, "hold_seconds": hold_seconds,
         "robust_survival": ROBUST_SURVIVAL, "algorithms": {},
     }
-    genomes = {name: genome_from_best(best["algorithms"][name], best["episode"]["groups"]) for name in names}
+    genomes = {name: opened.genome(name) for name in names}
     runs: dict[str, dict] = {}
     hold_spec = replace(spec, stop_at_fall=True)
     with Simulator(model, spec, physics, workers=workers, points=task.points) as sim, \
@@ -150,7 +145,7 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS
         worst = int(np.argmin(fitness))
         survival = float(survived.mean())
         report["algorithms"][name] = {
-            "stored_fitness": _stored_nominal(best, name),
+            "stored_fitness": _stored_nominal(opened.best, name),
             "nominal": nominal,
             "survival_rate": survival,
             "success_rates": {v: float(np.mean([w[v] for w in perturbed])) for v in task.verdicts},
