@@ -66,3 +66,19 @@ def test_a_direction_needs_both_the_interval_and_the_test():
     assert _v({"effect": 3.0, "ci95": [1.0, 5.0], "p": 0.004}, "GA leads", "HC leads") == "GA leads"
     assert _v({"effect": -3.0, "ci95": [-5.0, -1.0], "p": 0.004}, "GA leads", "HC leads") == "HC leads"
     assert _v({"effect": 1.0, "ci95": [-1.0, 3.0], "p": 0.01}, "GA leads", "HC leads") == "inconclusive"
+
+
+def test_success_rates_are_compared_by_their_difference_and_the_sign_test():
+    """GA 8/10 against hill climbing 2/10, the GA succeeding wherever hill climbing does:
+    6 seeds differ, all for the GA, so the exact sign test gives 2 / 2**6."""
+    from evohum.claims import _paired, _v
+
+    ga = [1, 1, 1, 1, 1, 1, 1, 1, 0, 0]
+    hc = [1, 1, 0, 0, 0, 0, 0, 0, 0, 0]
+    d = _paired(ga, hc, successes=True)
+    assert d["effect"] == 0.6 and d["n"] == 10 and "sign" in d["test"].lower()
+    assert d["p"] == 2 / 2 ** 6
+    assert _v(d, "reproduced", "reversed") == "reproduced"
+    assert _v(_paired(hc, ga, successes=True), "reproduced", "reversed") == "reversed"
+    # Two seeds apart is no evidence (p = 0.5).
+    assert _v(_paired([1, 1, 0], [0, 0, 0], successes=True), "reproduced", "reversed") == "inconclusive"

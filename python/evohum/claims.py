@@ -13,8 +13,9 @@ over the seeds, with intervals.
   joint set evolves shoulder pitch, not shoulder roll.)
 - C2 (limbo): the GA reaches a limbo posture (leaning back, under the bar, held).
 - C3 (handstand): hill climbing improves only up to about generation 3 and ends in a
-  stable but premature posture: the generation of hill climbing's last improvement
-  (median over seeds), whether its best is stable, and its success rate against the GA's.
+  stable but premature posture: its success rate against the GA's (paired over seeds:
+  the difference of the rates, the sign test), the generation of its last improvement
+  (median over seeds), and whether its best is stable.
 - C4 (limbo): hill climbing leads until about generation 20, then the GA leads by about
   5 cm: paired GA - hill climbing best-so-far differences at generation 20 and at the
   end, with bootstrap intervals and Wilcoxon tests.
@@ -61,8 +62,12 @@ def _rate(flags: list[bool]) -> dict:
     return {"k": k, "n": n, "rate": k / n if n else float("nan"), "wilson95": [lo, hi]}
 
 
-def _paired(a, b) -> dict:
-    c = paired_comparison(np.asarray(a, float), np.asarray(b, float), statistic="median")
+def _paired(a, b, *, successes: bool = False) -> dict:
+    """Paired GA - hill climbing comparison over seeds: the median difference and the
+    Wilcoxon signed-rank test, or for 0/1 ``successes`` the difference of the success
+    rates and the sign test (the exact McNemar test on the seeds where they differ)."""
+    c = paired_comparison(np.asarray(a, float), np.asarray(b, float), statistic="mean" if successes else "median",
+                          test="sign" if successes else "wilcoxon")
     return {"effect": c.effect, "ci95": list(c.ci), "test": c.test, "p": c.p_value, "n": c.n}
 
 
@@ -150,7 +155,7 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
             ga_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in ga]
             hc_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in hc]
             entry["success"] = {"verdict": verdict, "ga": _rate(ga_ok), "hillclimb": _rate(hc_ok),
-                                "paired": _paired(np.array(ga_ok, float), np.array(hc_ok, float))}
+                                "paired": _paired(ga_ok, hc_ok, successes=True)}
         h_ga = [r.history["ga"] for r in runs]
         h_hc = [r.history["hillclimb"] for r in runs]
         entry["C5_fall_rate"] = {"ga_mean": float(np.mean([_mean_fall_rate(h) for h in h_ga])),
@@ -218,9 +223,19 @@ def markdown(report: dict) -> str:
                          f"{'observed' if k * 2 > len(cs) else 'not observed'} in most seeds |")
         if "C3_hillclimb" in g:
             c = g["C3_hillclimb"]
-            lines.append(f"| C3 | hill climbing's last improvement at generation {c['median']:.0f} (median; "
+            fewer = ""
+            if "success" in g:
+                s, d = g["success"], g["success"]["paired"]
+                fewer = (f"handstand GA {s['ga']['k']}/{s['ga']['n']}, HC {s['hillclimb']['k']}/{s['hillclimb']['n']}; "
+                         f"GA - HC success rate {100 * d['effect']:.0f} points [{100 * d['ci95'][0]:.0f}, "
+                         f"{100 * d['ci95'][1]:.0f}], sign test p = {d['p']:.3g}; ")
+                fewer_verdict = f"HC succeeds less often: {_v(d, 'reproduced', 'reversed')}; "
+            else:
+                fewer_verdict = ""
+            lines.append(f"| C3 | {fewer}hill climbing's last improvement at generation {c['median']:.0f} (median; "
                          f"{c['last_improvement_generation']}); its best stable in {c['best_stable']['k']}/"
-                         f"{c['best_stable']['n']} | {'reproduced' if c['median'] <= 5 else 'not reproduced'} (stalls early: <= 5) |")
+                         f"{c['best_stable']['n']} | {fewer_verdict}stalls early (<= generation 5): "
+                         f"{'reproduced' if c['median'] <= 5 else 'not reproduced'} |")
         if "C4_ga_minus_hc" in g:
             c = g["C4_ga_minus_hc"]
             a, e = c["at_generation"], c["at_end"]
