@@ -113,6 +113,14 @@ def test_limbo_v2_s_limbo_reward_pays_k2_by_the_limbo_posture_reached(model):
     # g: the mean of the lean's share of min_lean_deg and the drop's share, each capped at 1.
     g = limbo.limbo_progress(np.array([10.0, 40.0, 40.0, -30.0]), np.array([0.47, 0.40, 0.30, 0.30]))
     assert g == pytest.approx([0.25, 1.0, 1.0, 0.5])
+    # H14's progress = "min": the smaller share, so a bow under the bar (no lean) earns
+    # nothing over standing; the default is omitted from the recorded options.
+    strict = get_task("limbo-v2")({"progress": "min"})
+    g = strict.limbo_progress(np.array([10.0, 40.0, 40.0, -30.0]), np.array([0.47, 0.40, 0.30, 0.30]))
+    assert g == pytest.approx([0.0, 1.0, 1.0, 0.0])
+    assert "progress" not in limbo.to_dict() and strict.to_dict()["progress"] == "min"
+    with pytest.raises(ValueError, match="progress"):
+        get_task("limbo-v2")({"progress": "max"})
     fallen = dataclasses.replace(r, fell=np.array([True]), elapsed=np.array([3.5]))
     assert limbo.evaluate(fallen, model).fitness[0] == pytest.approx(3.5)  # a fall scores eq. (5) alone
     with pytest.raises(ValueError, match="k2"):

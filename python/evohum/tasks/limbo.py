@@ -114,12 +114,14 @@ class LimboV2Options(LimboOptions):
     earns the paper's k2; standing still earns k2 / 2, still above any fall
     (k2 / 2 > (duration + hold) * k3 is checked). ``"paper"``: ``k2``, eq. (4) as
     written, for any stable pose (with a target behind the robot it rewards a forward
-    bow)."""
+    bow). ``progress``: how g combines the two shares, ``"mean"`` (the default) or
+    ``"min"`` (H14, docs/reproduction.md: a bow that drops without leaning back earns
+    no progress, so nothing over standing)."""
 
     # reward is always written out: it changed default before limbo-v2 was first
     # shipped, and a configuration without it is refused on resume rather than read
     # with the new default.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "progress")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("knee", "ankle", "waist")
@@ -127,6 +129,7 @@ class LimboV2Options(LimboOptions):
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
     reward: Literal["paper", "limbo"] = "limbo"
+    progress: Literal["mean", "min"] = "mean"
     standing_top: float = 0.47  # m: the settled standby pose's highest point
 
     def check(self) -> None:
@@ -153,13 +156,14 @@ class LimboV2(V2Task, Limbo):
     search_defaults = {"ga": {"initial_change_prob": 0.02}, "hillclimb": {"initial_change_prob": 0.02}}
 
     def limbo_progress(self, lean_deg: np.ndarray, top_m: np.ndarray) -> np.ndarray:
-        """(E,) g in [0, 1]: the mean of the lean back's share of ``min_lean_deg`` and of
-        the highest point's drop from ``standing_top`` towards ``bar_height``, each
-        capped at 1 (1: a limbo posture's lean, at or under the bar)."""
+        """(E,) g in [0, 1]: the mean (``progress = "min"``: the smaller) of the lean
+        back's share of ``min_lean_deg`` and of the highest point's drop from
+        ``standing_top`` towards ``bar_height``, each capped at 1 (1: a limbo posture's
+        lean, at or under the bar)."""
         o = self.options
         lean = np.clip(lean_deg / o.min_lean_deg, 0.0, 1.0)
         drop = np.clip((o.standing_top - top_m) / (o.standing_top - o.bar_height), 0.0, 1.0)
-        return 0.5 * (lean + drop)
+        return np.minimum(lean, drop) if o.progress == "min" else 0.5 * (lean + drop)
 
     def score(self, result: BatchResult, model: Model) -> Scores:
         scores = super().score(result, model)
