@@ -56,7 +56,7 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
   const auto B = static_cast<py::ssize_t>(sim.model().links().size());
   const auto D = static_cast<py::ssize_t>(sim.model().n_dof());
   const auto G = static_cast<py::ssize_t>(sim.n_geoms());
-  py::array_t<int64_t> steps(E), fall_step(E);
+  py::array_t<int64_t> steps(E), fall_step(E), flight(E);
   py::array_t<double> elapsed(E), tilt(E), wall(E);
   py::array_t<bool> fell(E), unstable(E);
   py::array_t<double> final_points({E, P, py::ssize_t(3)}), min_z({E, P}), max_z({E, P});
@@ -69,6 +69,7 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
     const auto& r = results[static_cast<size_t>(e)];
     steps.mutable_at(e) = r.steps;
     fall_step.mutable_at(e) = r.fall_step;
+    flight.mutable_at(e) = r.longest_flight_steps;
     elapsed.mutable_at(e) = r.elapsed;
     wall.mutable_at(e) = r.wall_seconds;
     tilt.mutable_at(e) = r.max_torso_tilt;
@@ -101,7 +102,7 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
   out["unstable"] = unstable; out["unstable_reason"] = reasons; out["max_torso_tilt"] = tilt; out["wall_seconds"] = wall;
   out["final_points"] = final_points; out["min_point_z"] = min_z; out["max_point_z"] = max_z;
   out["final_links"] = final_links; out["final_q"] = final_q; out["final_ground_contact"] = contact;
-  out["peak_torque"] = peak_torque; out["over_effort_steps"] = over_effort;
+  out["peak_torque"] = peak_torque; out["over_effort_steps"] = over_effort; out["longest_flight_steps"] = flight;
   out["recordings"] = recordings;
   return out;
 }

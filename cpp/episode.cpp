@@ -464,12 +464,17 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
       r.peak_torque[k] = std::max(r.peak_torque[k], std::fabs(w->joint_torque(j)));
       if (std::fabs(w->joint_torque_demand(j)) > effort[k]) ++r.over_effort_steps[k];
     }
+    const auto& contact = w->ground_contact();
+    if (std::any_of(contact.begin(), contact.end(), [](char c) { return c != 0; })) {
+      r.flight_steps = 0;
+    } else {
+      r.longest_flight_steps = std::max(r.longest_flight_steps, ++r.flight_steps);
+    }
     const double tilt = observe_points();
     if (recording && r.steps % s.record_every == 0) record_frame(static_cast<double>(r.steps) * physics_.dt);
     w->snapshot(last_sane);
     if (!r.fell) {
       bool fell = tilt > s.max_torso_tilt;
-      const auto& contact = w->ground_contact();
       for (size_t g = 0; !fell && g < s.fall_geoms.size(); ++g) fell = s.fall_geoms[g] && contact[g];
       if (fell) {
         r.fell = true;

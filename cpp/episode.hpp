@@ -70,6 +70,11 @@ struct EpisodeResult {
   std::vector<char> final_ground_contact;  // n_geoms
   std::vector<double> peak_torque;         // n_dof, max |torque| over the steps, N m
   std::vector<int64_t> over_effort_steps;  // n_dof, steps whose torque demand exceeded the joint's effort
+  // Flight: steps after which no geom touched the floor. The high-gain servos' torques are
+  // unbounded, so rigid joints driven against the floor can throw the robot into the
+  // air, a jump the real robot's servos cannot make; tasks read the longest flight.
+  int64_t longest_flight_steps = 0;  // the longest run of such steps
+  int64_t flight_steps = 0;          // the run in progress at the last step (the prefix cache resumes it)
   Recording recording;
 };
 

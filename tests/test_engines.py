@@ -83,6 +83,7 @@ def test_a_free_fall_is_the_same_in_both_engines(model, servo):
     for r in (ode, mj):
         assert not r.fell[0] and not r.final_ground_contact.any()
         assert np.max(np.abs(r.final_q[0] - model.standby)) < 1e-9  # nothing loads the joints in free fall
+        assert r.longest_flight_steps[0] == 250  # no geom on the floor after any step
 
 
 @needs_mujoco
@@ -96,6 +97,7 @@ def test_standing_is_the_same_in_both_engines(model, servo):
         assert not r.fell[0] and not r.unstable[0] and r.steps[0] == 4000
         assert {names[g] for g in np.flatnonzero(r.final_ground_contact[0])} == feet
         assert r.max_torso_tilt[0] < np.radians(1.0)
+        assert r.longest_flight_steps[0] == 0  # the feet never leave the floor
     assert np.max(np.abs(ode.final_links[0, 0, :3] - mj.final_links[0, 0, :3])) < 5e-3    # root, m
     assert np.max(np.abs(ode.final_points - mj.final_points)) < 5e-3                     # reference points, m
     assert np.max(np.abs(ode.final_q - mj.final_q)) < 2e-3                               # joints, rad

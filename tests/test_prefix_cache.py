@@ -18,7 +18,8 @@ from evohum.tasks import HandstandV2
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json"
 # Every field of a BatchResult but the wall-clock time.
 FIELDS = ("steps", "elapsed", "fell", "fall_step", "unstable", "max_torso_tilt", "final_points", "min_point_z",
-          "max_point_z", "final_links", "final_q", "final_ground_contact", "peak_torque", "over_effort_steps")
+          "max_point_z", "final_links", "final_q", "final_ground_contact", "peak_torque", "over_effort_steps",
+          "longest_flight_steps")
 
 
 def _bits(x: np.ndarray) -> np.ndarray:

@@ -263,3 +263,19 @@ def test_a_worker_refuses_a_model_that_does_not_match_its_hash(model, arm_spec):
     with evohum.Simulator(changed, arm_spec, workers=2) as sim:
         with pytest.raises(ValueError, match="does not match its hash"):
             sim.run_genomes(random_genomes(np.random.default_rng(0), 4))
+
+
+def test_a_dropped_robot_flies_until_it_lands(model):
+    """The longest flight (steps with no geom on the floor): a robot dropped from 0.1 m
+    flies sqrt(2 h / g) = 0.143 s, then stands on the floor and flies no more."""
+    from dataclasses import replace
+
+    from evohum.tasks import Handstand
+
+    task = Handstand({"duration": 1.0})
+    spec = replace(task.episode_spec(0.001), stop_at_fall=False)
+    physics = evohum.PhysicsConfig(settle_time=0.0, drop_height=0.1)
+    with evohum.Simulator(model, spec, physics, workers=1, points=task.points) as sim:
+        r = sim.run_references(np.tile(model.standby, (600, 1)))
+    assert abs(int(r.longest_flight_steps[0]) - 143) <= 3
+    assert r.final_ground_contact[0].any()

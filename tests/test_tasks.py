@@ -127,3 +127,28 @@ def test_limbo_v2_s_limbo_reward_pays_k2_by_the_limbo_posture_reached(model):
         get_task("limbo-v2")({"reward": "limbo", "k2": 40.0})
     with pytest.raises(ValueError, match="reward"):
         get_task("limbo-v2")({"reward": "limb"})
+
+
+def test_a_v2_success_reached_by_a_jump_is_no_success_and_keeps_its_fitness(model):
+    """v2 reports the longest flight; beyond max_flight_seconds (a jump the real robot's
+    servos cannot make) no verdict holds, and the fitness is what it was."""
+    import json
+    from pathlib import Path
+
+    from evohum.replay import open_best
+
+    opened = open_best(Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json")
+    task, physics = opened.task, opened.physics
+    with evohum.Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+        r = sim.run_genomes(opened.genome("ga")[None])
+    s = task.evaluate(r, model)
+    m = s.metrics[0]
+    assert m["handstand"] and not m["jumped"] and 0 <= m["longest_flight_s"] <= task.max_flight_seconds
+    assert s.fitness[0] == json.loads(opened.path.read_text())["algorithms"]["ga"]["fitness"]
+    n_jump = int(round(0.5 / physics.dt))  # half a second in the air
+    jumped = task.evaluate(dataclasses.replace(r, longest_flight_steps=np.array([n_jump])), model)
+    assert jumped.metrics[0]["jumped"] and jumped.metrics[0]["longest_flight_s"] == pytest.approx(0.5)
+    assert not jumped.metrics[0]["handstand"] and jumped.fitness[0] == s.fitness[0]
+    # v1 neither reports nor checks flights (its results stay as they were).
+    assert Handstand.max_flight_seconds is None
+    assert "longest_flight_s" not in Handstand().evaluate(standing_result(Handstand(), model), model).metrics[0]

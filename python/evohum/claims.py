@@ -165,7 +165,8 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
         if name == "handstand":
             last = [_last_improvement(h["best_so_far"]) for h in h_hc]
             entry["C3_hillclimb"] = {"last_improvement_generation": last, "median": float(np.median(last)),
-                                     "best_stable": _rate([not b["fell"] for b in hc])}
+                                     "best_stable": _rate([not b["fell"] for b in hc]),
+                                     "best_jumped": _rate([bool(b["metrics"].get("jumped")) for b in hc])}
             if course:
                 entry["C1_course"] = [c for c in (_knee_course(r.run.out / "best.json", "ga")
                                                   for r in runs if r.best["ga"]["metrics"].get("handstand")
@@ -197,6 +198,11 @@ def _v(p: dict, positive_means: str, negative_means: str) -> str:
     if hi < 0:
         return negative_means
     return "inconclusive"
+
+
+def _jumps(c3: dict) -> str:
+    j = c3.get("best_jumped")
+    return f", reached by a jump (a flight beyond the task's limit) in {j['k']}/{j['n']}" if j and j["k"] else ""
 
 
 def markdown(report: dict) -> str:
@@ -234,7 +240,7 @@ def markdown(report: dict) -> str:
                 fewer_verdict = ""
             lines.append(f"| C3 | {fewer}hill climbing's last improvement at generation {c['median']:.0f} (median; "
                          f"{c['last_improvement_generation']}); its best stable in {c['best_stable']['k']}/"
-                         f"{c['best_stable']['n']} | {fewer_verdict}stalls early (<= generation 5): "
+                         f"{c['best_stable']['n']}{_jumps(c)} | {fewer_verdict}stalls early (<= generation 5): "
                          f"{'reproduced' if c['median'] <= 5 else 'not reproduced'} |")
         if "C4_ga_minus_hc" in g:
             c = g["C4_ga_minus_hc"]

@@ -39,7 +39,7 @@ from .runio import load_best
 from .sim import PhysicsConfig, Simulator
 from .tasks import Task, get_task, load_task_file
 
-__all__ = ["replay", "main", "hold_check", "open_best", "OpenedBest", "physics_of", "task_of", "differences",
+__all__ = ["replay", "main", "hold_check", "open_best", "OpenedBest", "current_metrics", "physics_of", "task_of", "differences",
            "ReplayMismatch", "ReplayDifference"]
 
 
@@ -171,6 +171,33 @@ def open_best(path: str | Path, task_file: str | Path | None = None,
     return opened
 
 
+def current_metrics(path: str | Path, model: Model | None = None) -> dict:
+    """The ``algorithms`` table of a best.json with each genome's metrics as this
+    evohum's task reads them. A file whose metrics predate one its task now needs (the
+    longest flight, which a v2 verdict now checks) has its genomes re-simulated; their
+    fitness must be the stored one bit for bit (a :class:`ReplayDifference` warning
+    otherwise, and the stored metrics are kept). Other files are returned as stored."""
+    opened = open_best(path)
+    table = opened.best["algorithms"]
+    needed = [] if opened.task.max_flight_seconds is None else ["longest_flight_s"]
+    if all(k in entry.get("metrics", {}) for entry in table.values() for k in needed):
+        return table
+    model = model or load_model()
+    out = {}
+    with Simulator(model, opened.task.episode_spec(opened.physics.dt), opened.physics, workers=1,
+                   points=opened.task.points) as sim:
+        for name, entry in table.items():
+            scores = evaluate(opened.task, model, sim, [opened.genome(name)],
+                              seed=int((opened.best.get("robust") or {}).get("seed", 0)))
+            if float(scores.fitness[0]) != entry.get("fitness"):
+                warnings.warn(f"{path}: {name}'s genome replays to {float(scores.fitness[0])!r}, not the stored "
+                              f"{entry.get('fitness')!r}; its stored metrics are kept", ReplayDifference, stacklevel=2)
+                out[name] = entry
+            else:
+                out[name] = {**entry, "metrics": scores.metrics[0]}
+    return out
+
+
 def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = None, html: str | Path | None = None,
            video: str | Path | None = None, video_fps: float = 25, video_size: tuple[int, int] = (640, 480),
            motion_hz: float = 100.0, hold_seconds: float = 5.0, progress: bool = True,
@@ -293,6 +320,9 @@ def main(argv: list[str] | None = None) -> int:
                  f"stays up when its final pose is held {hold['hold_seconds']:g} s more" if hold["stays_up"] else
                  f"but falls at {hold['fall_time_s']:.2f} s when its final pose is held: caught mid-fall at the end")
         print(f"{name}: fitness {r['fitness']:.6g}{same}, {'fell' if r['fell'] else 'stable'}; {after}")
+        if r["metrics"].get("jumped"):
+            print(f"  jumps: {r['metrics']['longest_flight_s']:.2f} s with nothing on the floor, thrown by servo torques "
+                  f"the real robot does not have; no success verdict holds")
         print(f"  torques ({r['physics']['servo']} servos, dt {r['physics']['dt'] * 1e3:g} ms): " + _torque_line(r["metrics"]["torque"]))
     print(f"wrote {out}/trajectory.csv, motion.csv, filmstrip.png, replay.html" + (f", {args.html}" if args.html else "")
           + (f", {args.video}" if args.video else ""))

@@ -243,6 +243,7 @@ class BatchResult:
     wall_seconds: np.ndarray     # (E,) wall-clock s per episode (timing only, not a result)
     peak_torque: np.ndarray      # (E, n) max |torque| each joint applied over the episode, N m
     over_effort_steps: np.ndarray  # (E, n) int, steps whose torque demand exceeded the joint's effort
+    longest_flight_steps: np.ndarray  # (E,) int, the longest run of steps with no geom touching the floor
     recordings: list = field(default_factory=list)  # per episode: dict(time, q, points, links, torque) or None
 
     def __len__(self) -> int:

@@ -76,7 +76,7 @@ SUMMARY_FORMAT = "evohum-study-summary-1"
 SPEC_KEYS = ("name", "description", "tasks", "algorithms", "seeds", "population", "generations", "base", "variants")
 VARIANT_KEYS = (*SECTIONS, "tasks")
 #: boolean metrics that are not success verdicts (when a task names no ``verdicts``)
-NOT_VERDICTS = frozenset({"fell", "unstable", "waist_penalty"})
+NOT_VERDICTS = frozenset({"fell", "unstable", "waist_penalty", "jumped"})
 CSV_FIELDS = ("variant", "task", "algorithm", "seed", "best_fitness", "fell")
 CSV_TAIL = ("evaluations", "fall_rate", "wall_seconds", "run_dir")
 LABELS = {"ga": "genetic algorithm", "hillclimb": "next-ascent hill climbing"}
@@ -685,7 +685,9 @@ def _load_result(run: PlannedRun) -> RunResult | None:
     d = run.out
     if not ((d / "best.json").exists() and _history_complete(d, run.budgets)):
         return None
-    best = json.loads((d / "best.json").read_text())["algorithms"]
+    from .replay import current_metrics  # replay imports the study's neighbours; import late
+
+    best = current_metrics(d / "best.json")  # a verdict added since the run is read as it is now
     history = read_history(d / "history.csv")
     seconds = {}
     try:

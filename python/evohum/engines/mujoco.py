@@ -274,6 +274,7 @@ class MujocoEngine:
         max_tilt = _tilt(sens0[self.up_adr][None])[0]
         peak = np.zeros(D)
         over = np.zeros(D, dtype=np.int64)
+        flight = longest_flight = 0  # steps with no geom on the floor: the run in progress, the longest
         contact = np.zeros(len(self.geom_names), dtype=bool)
         steps, fell, fall_step, unstable, reason = 0, False, -1, False, ""
         rec: dict[str, list] = {"time": [], "q": [], "points": [], "links": [], "torque": []}
@@ -341,6 +342,7 @@ class MujocoEngine:
             min_z = np.minimum(min_z, pts[..., 2].min(axis=0))
             max_z = np.maximum(max_z, pts[..., 2].max(axis=0))
             max_tilt = max(max_tilt, float(tilt.max()))
+            flight, longest_flight = _flight(~touch.any(axis=1), flight, longest_flight)
             if every:
                 for k in range(c):
                     if (steps + k + 1) % every == 0:
@@ -360,8 +362,23 @@ class MujocoEngine:
             min_point_z=min_z[None], max_point_z=max_z[None], final_links=self._link_poses(state)[None],
             final_q=state[self.qpos0 + self.qadr][None].copy(), final_ground_contact=contact[None].copy(),
             wall_seconds=np.array([time.perf_counter() - wall]), peak_torque=peak[None], over_effort_steps=over[None],
-            recordings=[recording],
+            longest_flight_steps=np.array([longest_flight]), recordings=[recording],
         )
+
+
+def _flight(airborne: np.ndarray, run: int, longest: int) -> tuple[int, int]:
+    """Carry the flight run over one chunk of steps: ``airborne`` (c,) bool, no geom
+    touching the floor after the step; ``run``: the run in progress before the chunk.
+    Returns (the run in progress after it, the longest run so far)."""
+    touching = np.flatnonzero(~airborne)
+    if touching.size == 0:
+        run += len(airborne)
+        return run, max(longest, run)
+    longest = max(longest, run + int(touching[0]))
+    if touching.size > 1:
+        longest = max(longest, int(np.max(np.diff(touching))) - 1)
+    run = len(airborne) - 1 - int(touching[-1])
+    return run, max(longest, run)
 
 
 def _tilt(up: np.ndarray) -> np.ndarray:

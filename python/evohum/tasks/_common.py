@@ -90,13 +90,18 @@ def check_v2_options(options, task: str) -> None:
 
 class V2Task:
     """What the v2 tasks share (mix in before the v1 class): OpenHRP's high-gain
-    physics, a physics failure scored 0, a robot thrown above 1 m counted as one, and
-    the joint groups chosen by the ``groups`` option."""
+    physics, a physics failure scored 0, a robot thrown above 1 m counted as one, no
+    success reached by a jump (a flight over 0.1 s), and the joint groups chosen by the
+    ``groups`` option."""
 
     version = 2
     physics_defaults = V2_PHYSICS
     unstable_fitness = 0.0
     max_height = 1.0  # m: twice the robot's height
+    # s: a flight this long is a hop of g t^2 / 8 = 1.2 cm. Evolved handstands dive onto
+    # their forearms with flights of 30-50 ms; the launches the hill climber found on
+    # handstand-v2 (study C) flew 0.5-0.7 s and up to 0.8 m.
+    max_flight_seconds = 0.1
 
     def groups(self) -> tuple[JointGroup, ...]:
         return select_groups(self.options.groups, self.id)

@@ -76,6 +76,11 @@ class Task:
     unstable_fitness: ClassVar[float | None] = None
     #: a body above this (m) is a robot thrown into the air: the episode is unstable
     max_height: ClassVar[float] = float("inf")
+    #: the longest flight (s, no geom touching the floor) a success may include; longer
+    #: is a jump, which the high-gain servos' unbounded torques allow and the real robot's
+    #: servos cannot make, so no verdict holds (the fitness is unchanged). None: not
+    #: checked and not reported (v1)
+    max_flight_seconds: ClassVar[float | None] = None
 
     def __init__(self, options: TaskOptions | dict | None = None):
         self.options = self.Options.coerce(options)
@@ -149,7 +154,15 @@ class Task:
             if unstable:
                 m["unstable_reason"] = reason
             m["torque"] = torque_metrics(result, model, e)
-            if unstable:  # a physics failure is no success, whatever its last sane state shows
+            jumped = False
+            if self.max_flight_seconds is not None:
+                steps = int(result.steps[e])  # elapsed = steps * dt
+                flight = float(result.longest_flight_steps[e]) * float(result.elapsed[e]) / steps if steps else 0.0
+                m["longest_flight_s"] = round(flight, 6)
+                jumped = m["jumped"] = bool(flight > self.max_flight_seconds)
+            # A physics failure is no success, whatever its last sane state shows; nor is a
+            # behaviour reached by a jump that the real robot's servos cannot make.
+            if unstable or jumped:
                 for v in self.verdicts:
                     if v in m:
                         m[v] = False
