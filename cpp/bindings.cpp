@@ -253,7 +253,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("record_every", &EpisodeSettings::record_every)
       .def_readwrite("max_speed", &EpisodeSettings::max_speed)
       .def_readwrite("max_height", &EpisodeSettings::max_height)
-      .def_readwrite("max_angular_speed", &EpisodeSettings::max_angular_speed);
+      .def_readwrite("max_angular_speed", &EpisodeSettings::max_angular_speed)
+      .def_readwrite("max_flight_steps", &EpisodeSettings::max_flight_steps);
 
   py::class_<Simulator>(m, "Simulator")
       .def(py::init<RobotModel, PhysicsParams, std::vector<double>, std::vector<double>, std::vector<double>, double,

@@ -268,6 +268,7 @@ uint64_t settings_hash(const EpisodeSettings& s, int64_t n_steps, uint64_t h) {
   add(bits_of(s.max_speed));
   add(bits_of(s.max_height));
   add(bits_of(s.max_angular_speed));
+  add(static_cast<uint64_t>(s.max_flight_steps));
   return h;
 }
 
@@ -453,6 +454,13 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
                             " (a physics failure: rigid joints driven against the floor)";
       }
     }
+    const auto& contact = w->ground_contact();
+    const bool airborne = std::none_of(contact.begin(), contact.end(), [](char c) { return c != 0; });
+    if (!r.unstable && airborne && s.max_flight_steps >= 0 && r.flight_steps + 1 > s.max_flight_steps) {
+      r.unstable = true;
+      r.unstable_reason = "the robot flew " + std::to_string(r.flight_steps + 1) + " steps with nothing on the floor at step " +
+                          std::to_string(i) + " (a jump that only the servos' unbounded torques allow)";
+    }
     if (r.unstable) {
       w->restore(last_sane);  // report the last sane state: never a NaN
       observe_points();
@@ -464,11 +472,10 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
       r.peak_torque[k] = std::max(r.peak_torque[k], std::fabs(w->joint_torque(j)));
       if (std::fabs(w->joint_torque_demand(j)) > effort[k]) ++r.over_effort_steps[k];
     }
-    const auto& contact = w->ground_contact();
-    if (std::any_of(contact.begin(), contact.end(), [](char c) { return c != 0; })) {
-      r.flight_steps = 0;
-    } else {
+    if (airborne) {
       r.longest_flight_steps = std::max(r.longest_flight_steps, ++r.flight_steps);
+    } else {
+      r.flight_steps = 0;
     }
     const double tilt = observe_points();
     if (recording && r.steps % s.record_every == 0) record_frame(static_cast<double>(r.steps) * physics_.dt);

@@ -42,6 +42,10 @@ struct EpisodeSettings {
   // physics failure does (rigid joints driven against the floor); beyond = unstable
   double max_height = std::numeric_limits<double>::infinity();
   double max_angular_speed = 500.0;  // rad/s; beyond = unstable
+  // steps: a flight (no geom on the floor) longer than this is a jump that only the
+  // servos' unbounded torques allow, and ends the episode as unstable (-1: flights are
+  // only reported)
+  int64_t max_flight_steps = -1;
 };
 
 struct Recording {

@@ -229,3 +229,19 @@ def test_a_robot_thrown_into_the_air_is_unstable_at_the_same_step_in_both_engine
     for r in out:
         assert r.unstable[0] and "thrown" in r.unstable_reason[0] and 100 < r.steps[0] < 400
     assert abs(int(out[0].steps[0]) - int(out[1].steps[0])) <= 1
+
+
+@needs_mujoco
+def test_a_flight_longer_than_the_limit_is_unstable_at_the_same_step_in_both_engines(model):
+    # Gravity pointing up lifts the robot off the floor: with max_flight_seconds 0.05 s
+    # the episode ends unstable at the 51st step with nothing on the floor.
+    spec = replace(SPEC, max_flight_seconds=0.05)
+    out = []
+    for engine in ("ode", "mujoco"):
+        with Simulator(model, spec, physics(engine, "pd", gravity=-9.81, settle_time=0.0), workers=1,
+                       points=TASK.points) as sim:
+            out.append(sim.run_references(np.tile(model.standby, (400, 1))))
+    for r in out:
+        assert r.unstable[0] and "flew" in r.unstable_reason[0] and 50 <= r.steps[0] < 400
+        assert r.longest_flight_steps[0] == 50  # the steps up to the limit; the next one ends it
+    assert abs(int(out[0].steps[0]) - int(out[1].steps[0])) <= 1

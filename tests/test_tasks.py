@@ -152,3 +152,46 @@ def test_a_v2_success_reached_by_a_jump_is_no_success_and_keeps_its_fitness(mode
     # v1 neither reports nor checks flights (its results stay as they were).
     assert Handstand.max_flight_seconds is None
     assert "longest_flight_s" not in Handstand().evaluate(standing_result(Handstand(), model), model).metrics[0]
+
+
+def test_v2_option_jump_failure_ends_a_long_flight_as_a_physics_failure(model):
+    """H15's option: ``jump = "failure"`` gives the episode spec the task's flight limit;
+    the default only reports flights (and is left out of the recorded options)."""
+    import math
+
+    for task_id in ("handstand-v2", "limbo-v2"):
+        default, strict = get_task(task_id)(), get_task(task_id)({"jump": "failure"})
+        assert math.isinf(default.episode_spec(0.001).max_flight_seconds) and "jump" not in default.to_dict()
+        assert strict.episode_spec(0.001).max_flight_seconds == strict.max_flight_seconds == 0.1
+        assert strict.episode_spec(0.001).max_flight_steps(0.001) == 100
+        with pytest.raises(ValueError, match="jump"):
+            get_task(task_id)({"jump": "hop"})
+    assert math.isinf(Handstand().episode_spec(0.001).max_flight_seconds)  # v1: never
+
+
+def test_the_hill_climbers_launch_into_a_handstand_is_a_jump_and_with_jump_failure_a_failure(model):
+    """Study C's seed-5 hill-climbing best (tests/data/jump-handstand-v2.json) flies
+    0.68 s and lands in the handstand pose: v2 denies it the verdict, keeps its
+    fitness, and with ``jump = "failure"`` (H15) the episode ends mid-air as a physics
+    failure, scored 0 (scored as a fall there, its height in the air would pay)."""
+    import json
+    from pathlib import Path
+
+    from evohum.replay import open_best
+
+    opened = open_best(Path(__file__).parent / "data" / "jump-handstand-v2.json")
+    task, physics, genome = opened.task, opened.physics, opened.genome("hillclimb")
+    stored = json.loads(opened.path.read_text())["algorithms"]["hillclimb"]["fitness"]
+    strict = task.with_options(jump="failure")
+    out = []
+    for t in (task, strict):
+        with evohum.Simulator(model, t.episode_spec(physics.dt), physics, workers=1, points=t.points) as sim:
+            out.append(t.evaluate(sim.run_genomes(genome[None]), model))
+    verdict, fall = out
+    m = verdict.metrics[0]
+    assert verdict.fitness[0] == stored and not verdict.fell[0]
+    assert m["jumped"] and m["longest_flight_s"] > 0.5 and not m["handstand"]
+    assert m["ankle_alt_cm"] > m["waist_alt_cm"]  # the pose it lands in would otherwise pass
+    assert fall.fell[0] and fall.fitness[0] == 0.0 and fall.metrics[0]["unstable"]
+    assert "flew" in fall.metrics[0]["unstable_reason"] and not fall.metrics[0]["handstand"]
+    assert 18.0 < fall.metrics[0]["elapsed_s"] < 19.0  # it takes off at about 18.4 s

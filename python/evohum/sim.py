@@ -204,6 +204,9 @@ class EpisodeSpec:
         (a task that scores a held final pose); ``n_steps`` counts them.
     max_height: a body's centre of mass above this (m) makes the episode unstable: a
         robot thrown into the air is a physics failure, not a behaviour.
+    max_flight_seconds: a flight (no geom on the floor) longer than this (s) ends the
+        episode as unstable, a jump that only unbounded servo torques allow; infinite:
+        flights are only reported (``BatchResult.longest_flight_steps``).
     """
 
     groups: tuple[JointGroup, ...]
@@ -215,10 +218,17 @@ class EpisodeSpec:
     stop_at_fall: bool = False
     hold_steps: int = 0
     max_height: float = math.inf
+    max_flight_seconds: float = math.inf
 
     @property
     def n_steps(self) -> int:
         return self.n_slots * self.steps_per_slot + self.hold_steps
+
+    def max_flight_steps(self, dt: float) -> int | None:
+        """The longest flight that is not a fall, in steps of ``dt`` (None: no limit)."""
+        if not math.isfinite(self.max_flight_seconds):
+            return None
+        return int(math.floor(self.max_flight_seconds / dt + 1e-9))
 
 
 @dataclass

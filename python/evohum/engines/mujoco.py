@@ -275,6 +275,7 @@ class MujocoEngine:
         peak = np.zeros(D)
         over = np.zeros(D, dtype=np.int64)
         flight = longest_flight = 0  # steps with no geom on the floor: the run in progress, the longest
+        max_flight = self.spec.max_flight_steps(dt)
         contact = np.zeros(len(self.geom_names), dtype=bool)
         steps, fell, fall_step, unstable, reason = 0, False, -1, False, ""
         rec: dict[str, list] = {"time": [], "q": [], "points": [], "links": [], "torque": []}
@@ -310,6 +311,11 @@ class MujocoEngine:
                 if thrown.any() and (sane.all() or np.argmax(thrown) < np.argmin(sane)):
                     reason_of = f"the robot was thrown {top[np.argmax(thrown)]:.3f} m into the air"
                 sane &= ~thrown
+            if max_flight is not None:  # a jump: unstable at the first step beyond the limit
+                jumped = sane & (_flight_run(~(sens[:, self.contact_adr] > 0).any(axis=1), flight) > max_flight)
+                if jumped.any() and (sane.all() or np.argmax(jumped) < np.argmin(sane)):
+                    reason_of = "the robot flew beyond the flight limit with nothing on the floor (a jump that only the servos' unbounded torques allow)"
+                sane &= ~jumped
             if not sane.all():
                 bad = int(np.argmin(sane))
                 unstable = True
@@ -364,6 +370,14 @@ class MujocoEngine:
             wall_seconds=np.array([time.perf_counter() - wall]), peak_torque=peak[None], over_effort_steps=over[None],
             longest_flight_steps=np.array([longest_flight]), recordings=[recording],
         )
+
+
+def _flight_run(airborne: np.ndarray, run: int) -> np.ndarray:
+    """(c,) the flight run after each step of a chunk (0 where a geom touches the floor),
+    ``run`` the run in progress before the chunk."""
+    k = np.arange(len(airborne))
+    last_touch = np.maximum.accumulate(np.where(airborne, -1, k))
+    return np.where(last_touch < 0, run + k + 1, k - last_touch)
 
 
 def _flight(airborne: np.ndarray, run: int, longest: int) -> tuple[int, int]:

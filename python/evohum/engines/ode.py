@@ -37,6 +37,7 @@ class OdeEngine:
 
     def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
         self.model, self.spec, self.point_names = model, spec, point_names
+        self.max_flight_steps = spec.max_flight_steps(physics.dt)
         self.core = _core.Simulator(
             model.core, physics.to_core(model.mu), model.kp.tolist(), model.kd.tolist(),
             model.standby.tolist(), physics.settle_time, physics.seed, physics.drop_height,
@@ -56,6 +57,8 @@ class OdeEngine:
         s.record_every = int(record_every)
         if math.isfinite(self.spec.max_height):
             s.max_height = float(self.spec.max_height)
+        if self.max_flight_steps is not None:
+            s.max_flight_steps = self.max_flight_steps
         return s
 
     def run_references(self, refs: np.ndarray, record_every: int = 0) -> BatchResult:

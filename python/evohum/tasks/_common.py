@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..geometry import box_world_vertices
@@ -102,6 +104,12 @@ class V2Task:
     # their forearms with flights of 30-50 ms; the launches the hill climber found on
     # handstand-v2 (study C) flew 0.5-0.7 s and up to 0.8 m.
     max_flight_seconds = 0.1
+
+    def flight_is_fall_after(self) -> float:
+        """Option ``jump = "failure"`` (H15): a flight over ``max_flight_seconds`` ends the
+        episode as a physics failure (scored 0, a fall); ``"verdict"`` (the default): it
+        only denies the verdicts."""
+        return self.max_flight_seconds if self.options.jump == "failure" else math.inf
 
     def groups(self) -> tuple[JointGroup, ...]:
         return select_groups(self.options.groups, self.id)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -136,7 +137,12 @@ class Task:
             stop_at_fall=self.stop_at_fall,
             hold_steps=int(round(hold)),
             max_height=float(self.max_height),
+            max_flight_seconds=float(self.flight_is_fall_after()),
         )
+
+    def flight_is_fall_after(self) -> float:
+        """Seconds of flight after which the episode ends as a physics failure (inf: never)."""
+        return math.inf
 
     def evaluate(self, result: BatchResult, model: Model) -> Scores:
         """:meth:`score`, with the guarantees the search relies on: an episode that

@@ -108,15 +108,19 @@ class HandstandV2Options(HandstandOptions):
     the episode runs on after a fall, which is only reported; a fallen robot is never
     a handstand). ``robust`` (K, default 0): score each genome in K perturbed worlds
     besides the nominal one (docs/robustness.md); ``robust_perturb``: what those
-    worlds perturb (default the six kinds of the report; ``"contact"`` may be added)."""
+    worlds perturb (default the six kinds of the report; ``"contact"`` may be added).
+    ``jump``: what a flight over ``max_flight_seconds`` (a jump) does: ``"verdict"``
+    (the default) denies the handstand verdict only; ``"failure"`` (H15) ends the
+    episode there as a physics failure, scored 0 like one."""
 
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "jump")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("arm", "waist", "knee")
     fall_handling: Literal["stop_scaled", "continue"] = "stop_scaled"
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
+    jump: Literal["verdict", "failure"] = "verdict"
 
     def check(self) -> None:
         super().check()

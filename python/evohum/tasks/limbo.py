@@ -116,18 +116,19 @@ class LimboV2Options(LimboOptions):
     written, for any stable pose (with a target behind the robot it rewards a forward
     bow). ``progress``: how g combines the two shares, ``"mean"`` (the default) or
     ``"min"`` (H14, docs/reproduction.md: a bow that drops without leaning back earns
-    no progress, so nothing over standing)."""
+    no progress, so nothing over standing). ``jump``: as handstand-v2's."""
 
     # reward is always written out: it changed default before limbo-v2 was first
     # shipped, and a configuration without it is refused on resume rather than read
     # with the new default.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "progress")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "jump", "progress")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("knee", "ankle", "waist")
     min_lean_deg: float = 20.0
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
+    jump: Literal["verdict", "failure"] = "verdict"
     reward: Literal["paper", "limbo"] = "limbo"
     progress: Literal["mean", "min"] = "mean"
     standing_top: float = 0.47  # m: the settled standby pose's highest point
