@@ -10,8 +10,8 @@ For each study directory (finished or not; only finished runs count):
 2. those summaries copied into ``docs/studies/<study name>/`` (never the runs);
 3. the GA best of the median seed (by GA best fitness, the lower median) exported to
    ``examples/<task>-ga.json`` with its provenance and replay-checked
-   (``scripts/export_example.py``), its filmstrip into the docs folder and its GIF into
-   ``docs/media/<task>.gif``;
+   (``scripts/export_example.py``), its filmstrip into the docs folder and
+   ``docs/media/<task>-filmstrip.png``, its GIF into ``docs/media/<task>.gif``;
 4. a markdown table of the claims, printed for docs/results.md.
 
 Run it from the repository root with evohum installed (the GIF needs the [video] extra).
@@ -84,6 +84,7 @@ def report(study: Path, robustness: bool) -> dict:
     _run("-m", "evohum.replay", str(example), "--out", str(replay_dir), "--video",
          str(ROOT / "docs" / "media" / f"{task}.gif"), "--fps", "8", "--size", "400x300")
     shutil.copy2(replay_dir / "filmstrip.png", docs / f"filmstrip-ga-seed{median_seed}-median.png")
+    shutil.copy2(replay_dir / "filmstrip.png", ROOT / "docs" / "media" / f"{task}-filmstrip.png")  # the README's
     return {"study": spec.name, "task": task, "seeds": [s for s, _, _ in runs], "median_seed": median_seed,
             "ga_best_median": float(np.median(fitness)), "claims": json.loads((study / "claims.json").read_text())}
 
