@@ -6,7 +6,8 @@ For each study directory (finished or not; only finished runs count):
 
 1. the study's own outputs from its finished runs (study.csv, fig5-*.png, summary.*),
    then ``python -m evohum.claims`` (claims.md, claims.json) and, unless
-   ``--no-robustness``, ``python -m evohum.robustness --study`` (robustness.csv, .md);
+   ``--no-robustness``, ``python -m evohum.robustness --study --algorithm ga`` on the
+   GA's bests (robustness.csv, .md);
 2. those summaries copied into ``docs/studies/<study name>/`` (never the runs);
 3. the GA best of the median seed (by GA best fitness, the lower median) exported to
    ``examples/<task>-ga.json`` with its provenance and replay-checked
@@ -58,8 +59,8 @@ def report(study: Path, robustness: bool) -> dict:
         raise SystemExit(f"{study}: no finished run yet")
     write_outputs(study, spec, planned)
     _run("-m", "evohum.claims", str(study))
-    if robustness:
-        _run("-m", "evohum.robustness", "--study", str(study))
+    if robustness:  # the GA's bests: what a user would send to the robot
+        _run("-m", "evohum.robustness", "--study", str(study), "--algorithm", "ga")
     docs = ROOT / "docs" / "studies" / spec.name
     docs.mkdir(parents=True, exist_ok=True)
     for name in SUMMARIES:
