@@ -66,6 +66,9 @@ def report(study: Path, robustness: bool) -> dict:
     for name in SUMMARIES:
         if (study / name).exists():
             shutil.copy2(study / name, docs / name)
+            if name.endswith((".md", ".json")):  # name the study as the docs' commands make it
+                text = (docs / name).read_text().replace(str(study), f"runs/{spec.name}")
+                (docs / name).write_text(text)
     for fig in study.glob("fig5-*.png"):
         shutil.copy2(fig, docs / fig.name)
 

@@ -193,7 +193,7 @@ def test_paper_scale_run(tmp_path, task):
     assert main([task, "--out", str(out), "--no-progress"]) == 0
     best = json.loads((out / "best.json").read_text())["algorithms"]
     ga = best["ga"]["metrics"]
-    assert not best["ga"]["fell"] and not ga["unstable"]
+    assert not best["ga"]["fell"] and not ga["unstable"] and not ga["jumped"]
     if task == "handstand":
         assert ga["handstand"] and ga["ankle_alt_cm"] > ga["waist_alt_cm"]
     else:  # stable, leaning back (the bar itself is study C's to measure over seeds)
