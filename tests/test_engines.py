@@ -40,6 +40,17 @@ def both(model, servo, refs, **changes):
     return out
 
 
+def lifted_by_upward_gravity(model, spec):
+    """400 steps standing in standby with gravity pointing up, pd servos, no settling:
+    the robot leaves the floor at once. The episode of ``spec`` in ODE and in MuJoCo."""
+    out = []
+    for engine in ("ode", "mujoco"):
+        with Simulator(model, spec, physics(engine, "pd", gravity=-9.81, settle_time=0.0), workers=1,
+                       points=TASK.points) as sim:
+            out.append(sim.run_references(np.tile(model.standby, (400, 1))))
+    return out
+
+
 # -- the engine choice ------------------------------------------------------------------
 
 
@@ -220,12 +231,7 @@ def test_a_mujoco_episode_that_breaks_its_speed_bounds_reports_its_last_sane_sta
 def test_a_robot_thrown_into_the_air_is_unstable_at_the_same_step_in_both_engines(model):
     # Gravity pointing up lifts the robot off the floor; the v2 tasks' max_height (here
     # 0.5 m for a centre of mass) then ends the episode at its last sane state.
-    spec = replace(SPEC, max_height=0.5)
-    out = []
-    for engine in ("ode", "mujoco"):
-        with Simulator(model, spec, physics(engine, "pd", gravity=-9.81, settle_time=0.0), workers=1,
-                       points=TASK.points) as sim:
-            out.append(sim.run_references(np.tile(model.standby, (400, 1))))
+    out = lifted_by_upward_gravity(model, replace(SPEC, max_height=0.5))
     for r in out:
         assert r.unstable[0] and "thrown" in r.unstable_reason[0] and 100 < r.steps[0] < 400
     assert abs(int(out[0].steps[0]) - int(out[1].steps[0])) <= 1
@@ -235,12 +241,7 @@ def test_a_robot_thrown_into_the_air_is_unstable_at_the_same_step_in_both_engine
 def test_a_flight_longer_than_the_limit_is_unstable_at_the_same_step_in_both_engines(model):
     # Gravity pointing up lifts the robot off the floor: with max_flight_seconds 0.05 s
     # the episode ends unstable at the 51st step with nothing on the floor.
-    spec = replace(SPEC, max_flight_seconds=0.05)
-    out = []
-    for engine in ("ode", "mujoco"):
-        with Simulator(model, spec, physics(engine, "pd", gravity=-9.81, settle_time=0.0), workers=1,
-                       points=TASK.points) as sim:
-            out.append(sim.run_references(np.tile(model.standby, (400, 1))))
+    out = lifted_by_upward_gravity(model, replace(SPEC, max_flight_seconds=0.05))
     for r in out:
         assert r.unstable[0] and "flew" in r.unstable_reason[0] and 50 <= r.steps[0] < 400
         assert r.longest_flight_steps[0] == 50  # the steps up to the limit; the next one ends it
