@@ -198,3 +198,16 @@ def test_paper_scale_run(tmp_path, task):
         assert ga["handstand"] and ga["ankle_alt_cm"] > ga["waist_alt_cm"]
     else:  # stable, leaning back (the bar itself is study C's to measure over seeds)
         assert ga["trunk_lean_back_deg"] >= 20 and ga["limbo_progress"] > 0.9
+
+
+def test_the_end_of_run_summary_names_each_verdict_and_a_jump(capsys):
+    from evohum.experiment import _print_summary
+
+    _print_summary({"task": "handstand-v2", "out": "runs/x", "files": ["best.json"], "algorithms": {
+        "ga": {"best_fitness": 83.0, "fell": False, "evaluations": 5100, "wall_seconds": 1.0,
+               "verdicts": {"handstand": True}},
+        "hillclimb": {"best_fitness": 81.85, "fell": False, "evaluations": 5100, "wall_seconds": 1.0,
+                      "verdicts": {"handstand": False, "jumped": 0.684}}}})
+    out = capsys.readouterr().out
+    assert "83.000 (stable; handstand: yes)" in out
+    assert "81.850 (stable; handstand: no; jumped: 0.68 s in the air, so no success)" in out

@@ -405,6 +405,14 @@ class Experiment:
                          {name: t.best for name, t in self.tracks.items() if t.best is not None},
                          task_file=self.task_file, seed=self.config["run"].seed)
 
+    def _verdicts(self, best: dict | None) -> dict:
+        """The task's success verdicts of a best (and ``jumped``, s of flight, when it jumped)."""
+        metrics = (best or {}).get("metrics", {})
+        out = {v: bool(metrics[v]) for v in self.task.verdicts if v in metrics}
+        if metrics.get("jumped"):
+            out["jumped"] = float(metrics["longest_flight_s"])
+        return out
+
     def write_results(self, sim: Simulator) -> dict:
         best = self.best_json()
         write_best_json(self.out / "best.json", best)
@@ -415,7 +423,8 @@ class Experiment:
         summary = {
             "task": self.task.id, "out": str(self.out),
             "algorithms": {name: {"best_fitness": t.best_so_far, "fell": t.best["fell"] if t.best else None,
-                                  "evaluations": t.evaluations, "wall_seconds": round(t.seconds, 1)}
+                                  "evaluations": t.evaluations, "wall_seconds": round(t.seconds, 1),
+                                  "verdicts": self._verdicts(t.best)}
                            for name, t in self.tracks.items()},
             "files": ["config.json", "history.csv", "best.json", *written],
         }
@@ -463,8 +472,14 @@ def _parser() -> argparse.ArgumentParser:
 def _print_summary(summary: dict) -> None:
     print(f"\n{summary['task']} finished: {summary['out']}")
     for name, s in summary["algorithms"].items():
-        fell = "fell" if s["fell"] else "stable"
-        print(f"  {name:<10} best fitness {s['best_fitness']:.3f} ({fell}), {s['evaluations']} evaluations, {s['wall_seconds']} s")
+        state = ["fell" if s["fell"] else "stable"]
+        verdicts = dict(s.get("verdicts", {}))
+        jumped = verdicts.pop("jumped", None)
+        state += [f"{v.replace('_', ' ')}: {'yes' if ok else 'no'}" for v, ok in verdicts.items()]
+        if jumped is not None:  # the high-gain servos' unbounded torques threw it into the air
+            state.append(f"jumped: {jumped:.2f} s in the air, so no success")
+        print(f"  {name:<10} best fitness {s['best_fitness']:.3f} ({'; '.join(state)}), {s['evaluations']} evaluations, "
+              f"{s['wall_seconds']} s")
     print("  wrote: " + ", ".join(summary["files"]))
 
 
