@@ -137,3 +137,26 @@ def test_a_task_file_changed_since_the_run_began_is_not_resumed(tmp_path, capsys
     task_file.write_text(task_file.read_text() + "\n# changed\n")
     assert run_main(["--resume", str(tmp_path / "run"), "--no-progress"]) == 2
     assert "changed since the run began" in capsys.readouterr().err
+
+
+def test_current_metrics_re_derives_a_missing_flight_once_and_keeps_the_fitness(tmp_path, model, monkeypatch):
+    """A v2 best.json written before the flight metric is re-simulated to get it (its
+    fitness unchanged), once per file version; a file that has it is read as stored."""
+    import evohum.replay as replay_module
+    from evohum.replay import current_metrics
+
+    example = REPO / "examples" / "handstand-v2-ga.json"
+    data = json.loads(example.read_text())
+    for entry in data["algorithms"].values():
+        entry["metrics"].pop("longest_flight_s", None)
+        entry["metrics"].pop("jumped", None)
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(data))
+    table = current_metrics(old, model)
+    assert table["ga"]["fitness"] == data["algorithms"]["ga"]["fitness"]
+    assert 0 <= table["ga"]["metrics"]["longest_flight_s"] <= 0.1 and not table["ga"]["metrics"]["jumped"]
+    monkeypatch.setattr(replay_module, "Simulator", None)  # a second read must not simulate
+    assert current_metrics(old, model) == table
+    fresh = tmp_path / "fresh.json"
+    fresh.write_text(json.dumps({**data, "algorithms": table}))
+    assert current_metrics(fresh, model) == table

@@ -156,6 +156,12 @@ class OpenedBest:
                              f"(it has {', '.join(self.best['algorithms'])})")
         return genome_from_best(self.best["algorithms"][algorithm], self.best["episode"]["groups"])
 
+    def score(self, model: Model, sim: Simulator, algorithm: str):
+        """The :class:`~evohum.tasks.Scores` of ``algorithm``'s genome simulated again in
+        ``sim`` (a robust run's over the same perturbed worlds, from its recorded seed)."""
+        return evaluate(self.task, model, sim, [self.genome(algorithm)],
+                        seed=int((self.best.get("robust") or {}).get("seed", 0)))
+
 
 def open_best(path: str | Path, task_file: str | Path | None = None,
               algorithms: list[str] | None = None) -> OpenedBest:
@@ -171,30 +177,41 @@ def open_best(path: str | Path, task_file: str | Path | None = None,
     return opened
 
 
+#: current_metrics of re-simulated files, by (path, modification time, size, model hash):
+#: a study reads every run on each summary it writes, and a file's re-simulation need
+#: not repeat
+_RESCORED: dict[tuple[str, int, int, str], dict] = {}
+
+
 def current_metrics(path: str | Path, model: Model | None = None) -> dict:
     """The ``algorithms`` table of a best.json with each genome's metrics as this
     evohum's task reads them. A file whose metrics predate one its task now needs (the
-    longest flight, which a v2 verdict now checks) has its genomes re-simulated; their
-    fitness must be the stored one bit for bit (a :class:`ReplayDifference` warning
-    otherwise, and the stored metrics are kept). Other files are returned as stored."""
+    longest flight, which a v2 verdict now checks) has its genomes re-simulated, once
+    per process and file version; their fitness must be the stored one bit for bit (a
+    :class:`ReplayDifference` warning otherwise, and the stored metrics are kept).
+    Other files are returned as stored."""
     opened = open_best(path)
     table = opened.best["algorithms"]
     needed = [] if opened.task.max_flight_seconds is None else ["longest_flight_s"]
     if all(k in entry.get("metrics", {}) for entry in table.values() for k in needed):
         return table
     model = model or load_model()
+    stat = Path(path).stat()
+    key = (str(Path(path).resolve()), stat.st_mtime_ns, stat.st_size, model.sha256)
+    if key in _RESCORED:
+        return _RESCORED[key]
     out = {}
     with Simulator(model, opened.task.episode_spec(opened.physics.dt), opened.physics, workers=1,
                    points=opened.task.points) as sim:
         for name, entry in table.items():
-            scores = evaluate(opened.task, model, sim, [opened.genome(name)],
-                              seed=int((opened.best.get("robust") or {}).get("seed", 0)))
+            scores = opened.score(model, sim, name)
             if float(scores.fitness[0]) != entry.get("fitness"):
                 warnings.warn(f"{path}: {name}'s genome replays to {float(scores.fitness[0])!r}, not the stored "
                               f"{entry.get('fitness')!r}; its stored metrics are kept", ReplayDifference, stacklevel=2)
                 out[name] = entry
             else:
                 out[name] = {**entry, "metrics": scores.metrics[0]}
+    _RESCORED[key] = out
     return out
 
 
@@ -224,9 +241,7 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
     with Simulator(model, spec, physics, workers=1, points=task.points) as sim:
         report = {}
         for name, entry in chosen["algorithms"].items():
-            # A robust run's fitness is its genome's over the same perturbed worlds.
-            scores = evaluate(task, model, sim, [opened.genome(name)],
-                              seed=int((best.get("robust") or {}).get("seed", 0)))
+            scores = opened.score(model, sim, name)
             report[name] = {"fitness": float(scores.fitness[0]), "stored": entry.get("fitness"), "fell": bool(scores.fell[0]),
                             "metrics": scores.metrics[0], "physics": physics.to_dict()}
         mismatched = [f"{name}: fitness {r['fitness']!r}{' (fell)' if r['fell'] else ''}, the file holds "

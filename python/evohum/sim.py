@@ -225,7 +225,7 @@ class EpisodeSpec:
         return self.n_slots * self.steps_per_slot + self.hold_steps
 
     def max_flight_steps(self, dt: float) -> int | None:
-        """The longest flight that is not a fall, in steps of ``dt`` (None: no limit)."""
+        """The longest flight that does not end the episode, in steps of ``dt`` (None: no limit)."""
         if not math.isfinite(self.max_flight_seconds):
             return None
         return int(math.floor(self.max_flight_seconds / dt + 1e-9))

@@ -311,8 +311,10 @@ class MujocoEngine:
                 if thrown.any() and (sane.all() or np.argmax(thrown) < np.argmin(sane)):
                     reason_of = f"the robot was thrown {top[np.argmax(thrown)]:.3f} m into the air"
                 sane &= ~thrown
+            # The flight run after each step (0 when a geom touches the floor).
+            runs = _flight_run(~(sens[:, self.contact_adr] > 0).any(axis=1), flight)
             if max_flight is not None:  # a jump: unstable at the first step beyond the limit
-                jumped = sane & (_flight_run(~(sens[:, self.contact_adr] > 0).any(axis=1), flight) > max_flight)
+                jumped = sane & (runs > max_flight)
                 if jumped.any() and (sane.all() or np.argmax(jumped) < np.argmin(sane)):
                     reason_of = "the robot flew beyond the flight limit with nothing on the floor (a jump that only the servos' unbounded torques allow)"
                 sane &= ~jumped
@@ -342,13 +344,14 @@ class MujocoEngine:
                 fell, fall_step = True, steps + k + 1
                 if self.spec.stop_at_fall:
                     c = k + 1
-            states, pts, tilt, touch, demand, applied = (a[:c] for a in (states, pts, tilt, touch, demand, applied))
+            states, pts, tilt, touch, demand, applied, runs = (a[:c] for a in (states, pts, tilt, touch, demand, applied,
+                                                                              runs))
             peak = np.maximum(peak, np.abs(applied).max(axis=0))
             over += np.sum(np.abs(demand) > self.effort, axis=0)
             min_z = np.minimum(min_z, pts[..., 2].min(axis=0))
             max_z = np.maximum(max_z, pts[..., 2].max(axis=0))
             max_tilt = max(max_tilt, float(tilt.max()))
-            flight, longest_flight = _flight(~touch.any(axis=1), flight, longest_flight)
+            flight, longest_flight = int(runs[-1]), max(longest_flight, int(runs.max()))
             if every:
                 for k in range(c):
                     if (steps + k + 1) % every == 0:
@@ -378,21 +381,6 @@ def _flight_run(airborne: np.ndarray, run: int) -> np.ndarray:
     k = np.arange(len(airborne))
     last_touch = np.maximum.accumulate(np.where(airborne, -1, k))
     return np.where(last_touch < 0, run + k + 1, k - last_touch)
-
-
-def _flight(airborne: np.ndarray, run: int, longest: int) -> tuple[int, int]:
-    """Carry the flight run over one chunk of steps: ``airborne`` (c,) bool, no geom
-    touching the floor after the step; ``run``: the run in progress before the chunk.
-    Returns (the run in progress after it, the longest run so far)."""
-    touching = np.flatnonzero(~airborne)
-    if touching.size == 0:
-        run += len(airborne)
-        return run, max(longest, run)
-    longest = max(longest, run + int(touching[0]))
-    if touching.size > 1:
-        longest = max(longest, int(np.max(np.diff(touching))) - 1)
-    run = len(airborne) - 1 - int(touching[-1])
-    return run, max(longest, run)
 
 
 def _tilt(up: np.ndarray) -> np.ndarray:

@@ -105,7 +105,7 @@ class V2Task:
     # handstand-v2 (study C) flew 0.5-0.7 s and up to 0.8 m.
     max_flight_seconds = 0.1
 
-    def flight_is_fall_after(self) -> float:
+    def flight_failure_after(self) -> float:
         """Option ``jump = "failure"`` (H15): a flight over ``max_flight_seconds`` ends the
         episode as a physics failure (scored 0, a fall); ``"verdict"`` (the default): it
         only denies the verdicts."""

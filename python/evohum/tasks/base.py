@@ -137,10 +137,10 @@ class Task:
             stop_at_fall=self.stop_at_fall,
             hold_steps=int(round(hold)),
             max_height=float(self.max_height),
-            max_flight_seconds=float(self.flight_is_fall_after()),
+            max_flight_seconds=float(self.flight_failure_after()),
         )
 
-    def flight_is_fall_after(self) -> float:
+    def flight_failure_after(self) -> float:
         """Seconds of flight after which the episode ends as a physics failure (inf: never)."""
         return math.inf
 
