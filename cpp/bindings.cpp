@@ -254,7 +254,9 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("max_speed", &EpisodeSettings::max_speed)
       .def_readwrite("max_height", &EpisodeSettings::max_height)
       .def_readwrite("max_angular_speed", &EpisodeSettings::max_angular_speed)
-      .def_readwrite("max_flight_steps", &EpisodeSettings::max_flight_steps);
+      .def_readwrite("max_flight_steps", &EpisodeSettings::max_flight_steps)
+      .def_readwrite("fall_clearance", &EpisodeSettings::fall_clearance,
+                     "m: a fall geom this close to the floor counts as touching it (0: contact only)");
 
   py::class_<Simulator>(m, "Simulator")
       .def(py::init<RobotModel, PhysicsParams, std::vector<double>, std::vector<double>, std::vector<double>, double,

@@ -101,6 +101,8 @@ void Simulator::validate_settings(const EpisodeSettings& s) const {
                                 std::to_string(s.fall_geoms.size()));
   if (s.record_every < 0) throw std::invalid_argument("record_every must be >= 0");
   if (!(s.max_height > 0)) throw std::invalid_argument("max_height must be > 0");
+  if (!(s.fall_clearance >= 0 && std::isfinite(s.fall_clearance)))
+    throw std::invalid_argument("fall_clearance must be finite and >= 0 (m)");
 }
 
 int64_t genome_to_reference(const RobotModel& model, const std::vector<double>& standby, const int64_t* genome,
@@ -269,6 +271,7 @@ uint64_t settings_hash(const EpisodeSettings& s, int64_t n_steps, uint64_t h) {
   add(bits_of(s.max_height));
   add(bits_of(s.max_angular_speed));
   add(static_cast<uint64_t>(s.max_flight_steps));
+  add(bits_of(s.fall_clearance));
   return h;
 }
 
@@ -482,7 +485,9 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
     w->snapshot(last_sane);
     if (!r.fell) {
       bool fell = tilt > s.max_torso_tilt;
-      for (size_t g = 0; !fell && g < s.fall_geoms.size(); ++g) fell = s.fall_geoms[g] && contact[g];
+      for (size_t g = 0; !fell && g < s.fall_geoms.size(); ++g)
+        fell = s.fall_geoms[g] &&
+               (contact[g] || (s.fall_clearance > 0 && w->geom_lowest_z(static_cast<int>(g)) < s.fall_clearance));
       if (fell) {
         r.fell = true;
         r.fall_step = r.steps;

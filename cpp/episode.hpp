@@ -46,6 +46,10 @@ struct EpisodeSettings {
   // servos' unbounded torques allow, and ends the episode as unstable (-1: flights are
   // only reported)
   int64_t max_flight_steps = -1;
+  // m: a fall geom whose lowest point comes this close to the floor counts as touching
+  // it (0: only an actual contact does). A margin: a trunk that skims the floor in ODE
+  // touches it under a softer contact, in MuJoCo or on the real robot.
+  double fall_clearance = 0.0;
 };
 
 struct Recording {

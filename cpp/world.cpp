@@ -179,6 +179,7 @@ void World::build_one_body_per_link() {
       to_ode(box.origin.linear(), gr);
       dGeomSetOffsetRotation(g, gr);
       geom_link_.push_back(static_cast<int>(i));
+      geoms_.push_back(g);
       dGeomSetData(g, reinterpret_cast<void*>(static_cast<uintptr_t>(geom_link_.size())));
     }
   }
@@ -278,6 +279,7 @@ void World::build_welded(const std::vector<char>& welded, const std::vector<doub
       to_ode(in_body.linear(), gr);
       dGeomSetOffsetRotation(g, gr);
       geom_link_.push_back(static_cast<int>(l));
+      geoms_.push_back(g);
       dGeomSetData(g, reinterpret_cast<void*>(static_cast<uintptr_t>(geom_link_.size())));
     }
   for (size_t ji = 0; ji < joints.size(); ++ji) {
@@ -594,6 +596,16 @@ double World::highest_body() const {
   double top = -std::numeric_limits<double>::infinity();
   for (dBodyID body : bodies_) top = std::max(top, static_cast<double>(dBodyGetPosition(body)[2]));
   return top;
+}
+
+double World::geom_lowest_z(int g) const {
+  const dGeomID geom = geoms_.at(static_cast<size_t>(g));
+  const dReal* p = dGeomGetPosition(geom);
+  const dReal* r = dGeomGetRotation(geom);  // 3x4, row major: row 2 maps local axes to world z
+  dVector3 lengths;
+  dGeomBoxGetLengths(geom, lengths);
+  const double reach = 0.5 * (std::fabs(r[8]) * lengths[0] + std::fabs(r[9]) * lengths[1] + std::fabs(r[10]) * lengths[2]);
+  return static_cast<double>(p[2]) - reach;
 }
 
 bool World::state_is_sane(double max_speed, double max_angular_speed) const {

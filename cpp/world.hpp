@@ -112,6 +112,9 @@ class World {
   // False if any body's state is non-finite or moves faster than the bounds.
   bool state_is_sane(double max_speed, double max_angular_speed) const;
   double highest_body() const;  // m, the highest ODE body's centre of mass
+  // m: the height of geom g's lowest point above the floor plane (z = 0; negative when
+  // it penetrates): a box's centre height less its half extents along the world z axis.
+  double geom_lowest_z(int g) const;
   const RobotModel& model() const { return model_; }
 
  private:
@@ -162,6 +165,7 @@ class World {
   void link_motion(size_t l, Eigen::Vector3d& x, Eigen::Vector3d& v, Eigen::Vector3d& w) const;
   std::vector<std::vector<int>> subtree_;       // per joint: the links it carries
   std::vector<int> geom_link_;
+  std::vector<dGeomID> geoms_;  // per geom, in geom_link_'s order
   std::vector<char> ground_contact_;
   std::vector<char> link_pairs_collide_;  // n_links x n_links
   std::vector<dContact> contact_buffer_;

@@ -3,6 +3,7 @@ files, byte-identical results for any worker count and after a killed-and-resume
 run, and the errors for bad configurations."""
 
 import csv
+import io
 import json
 import os
 import signal
@@ -211,3 +212,41 @@ def test_the_end_of_run_summary_names_each_verdict_and_a_jump(capsys):
     out = capsys.readouterr().out
     assert "83.000 (stable; handstand: yes)" in out
     assert "81.850 (stable; handstand: no; jumped: 0.68 s in the air, so no success)" in out
+
+
+def test_start_from_warm_starts_the_ga_from_another_runs_best(tmp_path, capsys):
+    """``run.start_from``: the GA's generation 0 holds the stored best, so the warm run's
+    generation-0 best is at least the start's fitness; config.json names the file and
+    its hash, and a changed file refuses --resume. Hill climbing, a missing file and a
+    genome of other joint groups are clear errors."""
+    code, first = run_cli(tmp_path, "first", "limbo", "--algorithm", "ga", "--population", "4", "--generations", "1",
+                          "--workers", "1", "--seed", "3")
+    assert code == 0
+    start = json.loads((first / "best.json").read_text())["algorithms"]["ga"]
+    warm_config = {**TINY, "run": {"start_from": str(first / "best.json")}}
+    code, warm = run_cli(tmp_path, "warm", "limbo", "--algorithm", "ga", "--population", "4", "--generations", "1",
+                         "--workers", "1", "--seed", "9", config=warm_config)
+    assert code == 0
+    rows = list(csv.DictReader(io.StringIO((warm / "history.csv").read_text())))
+    assert float(rows[0]["best_fitness"]) >= start["fitness"]  # the start is among them (a mutant may beat it)
+    recorded = json.loads((warm / "config.json").read_text())
+    assert recorded["start"]["path"] == str(first / "best.json") and recorded["start"]["fitness"] == start["fitness"]
+    assert recorded["config"]["run"]["start_from"] == str(first / "best.json")
+    plain = json.loads((first / "config.json").read_text())["config"]["run"]
+    assert "start_from" not in plain and "start_algorithm" not in plain  # omitted at the default
+    best = json.loads((first / "best.json").read_text())
+    best["algorithms"]["ga"]["fitness"] += 1.0
+    (first / "best.json").write_text(json.dumps(best))
+    assert main(["--resume", str(warm), "--no-progress"]) == 2
+    assert "start_from file" in capsys.readouterr().err
+
+    assert run_cli(tmp_path, "hc", "limbo", "--algorithm", "both", "--population", "4", "--generations", "1",
+                   "--workers", "1", config=warm_config)[0] == 2
+    assert "seeds the GA" in capsys.readouterr().err
+    missing = {**TINY, "run": {"start_from": str(tmp_path / "nope.json")}}
+    assert run_cli(tmp_path, "m", "limbo", "--algorithm", "ga", "--population", "4", "--generations", "1",
+                   "--workers", "1", config=missing)[0] == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert run_cli(tmp_path, "h", "handstand", "--algorithm", "ga", "--population", "4", "--generations", "1",
+                   "--workers", "1", config=warm_config)[0] == 2
+    assert "joint groups" in capsys.readouterr().err

@@ -246,3 +246,28 @@ def test_no_global_random_state_is_used():
     assert random.getstate() == py_state
     assert all(np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y
                for x, y in zip(np_state, after))
+
+
+def test_a_warm_start_is_generation_0_with_the_start_genome_and_its_mutants():
+    """``start``: generation 0 is the start genome, unchanged, then ``population - 1``
+    mutants of it (the GA's range mutation), the same for the same generator; a start
+    of the wrong shape or with times outside the slots is refused."""
+    from evohum.ga import GeneticAlgorithm
+
+    opts = {"population": 8, "generations": 1, "chromosome_length": 20}
+    start = GeneticAlgorithm(opts, n_groups=2, n_slots=40, rng=np.random.default_rng(1)).ask()[0]
+    pops = [GeneticAlgorithm(opts, 2, 40, np.random.default_rng(7), start=start).ask() for _ in range(2)]
+    first = pops[0]
+    assert np.array_equal(first[0], start)
+    assert all(g.shape == start.shape for g in first)
+    # mutants: with p_mut 0.1 over 40 genes, a copy is left unchanged with probability 1.5 %
+    assert sum(not np.array_equal(g, start) for g in first[1:]) >= 6
+    assert all(np.array_equal(a, b) for a, b in zip(*pops))
+    for g in first[1:]:
+        validate_genome(g, 40)  # valid genomes, as any child is
+    with pytest.raises(ValueError, match="shape"):
+        GeneticAlgorithm(opts, 2, 40, np.random.default_rng(0), start=start[:, :3])
+    bad = start.copy()
+    bad[0, 0, 0] = 40
+    with pytest.raises(ValueError, match=r"\[0, 40\)"):
+        GeneticAlgorithm(opts, 2, 40, np.random.default_rng(0), start=bad)

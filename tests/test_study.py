@@ -334,7 +334,37 @@ def test_docstring_examples():
 
 @pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[1] / "studies").glob("*.toml")),
                          ids=lambda p: p.stem)
-def test_every_shipped_study_spec_checks(path, tmp_path, capsys):
+def test_every_shipped_study_spec_checks(path, tmp_path, capsys, monkeypatch):
     # --dry-run checks every variant's configuration, as a study would before its first run.
+    spec = load_spec(path)
+    start = spec.base.get("run", {}).get("start_from")
+    if start:  # a warm-started study: give it the start files it names (the shipped examples)
+        examples = Path(__file__).resolve().parents[1] / "examples"
+        monkeypatch.chdir(tmp_path)
+        for task in spec.tasks:
+            for seed in spec.seeds:
+                target = tmp_path / start.format(task=task, seed=seed)
+                target.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy(examples / f"{task}-ga.json", target)
     assert main([str(path), "--out", str(tmp_path / path.stem), "--dry-run"]) == 0
     assert "run(s) to do" in capsys.readouterr().out
+
+
+def test_start_from_may_name_the_task_and_seed_of_each_cell(tmp_path, capsys):
+    """A warm-started study: ``run.start_from`` is filled in per cell ({task}, {seed});
+    a placeholder other than those, or a missing start file, fails before any run."""
+    from evohum.study import cell_config
+
+    config = {"task": {"robust": 3}, "run": {"start_from": "runs/c-{task}/runs/v2/{task}-seed{seed}/best.json"}}
+    cell = cell_config(config, "limbo-v2", 4)
+    assert cell["run"]["start_from"] == "runs/c-limbo-v2/runs/v2/limbo-v2-seed4/best.json"
+    assert config["run"]["start_from"].endswith("{seed}/best.json") and cell["task"] == {"robust": 3}
+    assert cell_config({"task": {}}, "limbo-v2", 4) == {"task": {}}
+    with pytest.raises(ValueError, match=r"only \{task\} and \{seed\}"):
+        cell_config({"run": {"start_from": "runs/{variant}/best.json"}}, "limbo-v2", 4)
+    spec = tmp_path / "warm.toml"
+    spec.write_text('name = "warm"\ntasks = ["limbo-v2"]\nalgorithms = ["ga"]\nseeds = "0-1"\npopulation = 4\n'
+                    'generations = 1\n[base.run]\nstart_from = "' + str(tmp_path) + '/none-seed{seed}.json"\n'
+                    '[variants.a]\n')
+    assert main([str(spec), "--out", str(tmp_path / "warm"), "--dry-run"]) == 2
+    assert "none-seed0.json does not exist" in capsys.readouterr().err

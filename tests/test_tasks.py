@@ -195,3 +195,38 @@ def test_the_hill_climbers_launch_into_a_handstand_is_a_jump_and_with_jump_failu
     assert fall.fell[0] and fall.fitness[0] == 0.0 and fall.metrics[0]["unstable"]
     assert "flew" in fall.metrics[0]["unstable_reason"] and not fall.metrics[0]["handstand"]
     assert 18.0 < fall.metrics[0]["elapsed_s"] < 19.0  # it takes off at about 18.4 s
+
+
+def test_trunk_clearance_counts_a_trunk_near_the_floor_as_a_fall_and_is_judged_without(model):
+    """handstand-v2's ``trunk_clearance`` (H16): the shipped handstand (study C seed 9)
+    dives with its chest 6 mm above the floor, so a 1 cm margin makes its dive a fall,
+    and a 5 mm one does not. The option is search-only: left out of the recorded
+    options at 0, and :meth:`Task.judged` (the robustness report's rule) resets it."""
+    from evohum.replay import open_best
+
+    opened = open_best(REPO / "examples" / "handstand-v2-ga.json")
+    physics, genome = opened.physics, opened.genome("ga")
+    out = {}
+    for clearance in (0.0, 0.005, 0.01):
+        task = opened.task.with_options(trunk_clearance=clearance)
+        assert task.episode_spec(physics.dt).fall_clearance == clearance
+        with evohum.Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+            out[clearance] = task.evaluate(sim.run_genomes(genome[None]), model)
+    assert not out[0.0].fell[0] and out[0.0].metrics[0]["handstand"]
+    assert out[0.005].fitness[0] == out[0.0].fitness[0]  # the margin changes nothing it does not cross
+    fell = out[0.01]
+    assert fell.fell[0] and not fell.metrics[0]["handstand"]
+    assert 1.5 < fell.metrics[0]["elapsed_s"] < 2.0  # at the dive onto the forearms
+    assert fell.fitness[0] < 5  # scored as a fall there: the share of the episode survived
+
+    strict = get_task("handstand-v2")({"trunk_clearance": 0.01, "robust": 2})
+    assert "trunk_clearance" not in get_task("handstand-v2")().to_dict()
+    judged = strict.judged()
+    assert judged.options.trunk_clearance == 0.0 and judged.options.robust == 0
+    assert judged.episode_spec(0.001).fall_clearance == 0.0
+    plain = get_task("handstand-v2")()
+    assert plain.judged() is plain
+    with pytest.raises(ValueError, match="trunk_clearance"):
+        get_task("handstand-v2")({"trunk_clearance": -0.01})
+    with pytest.raises(ValueError, match="trunk_clearance"):
+        get_task("limbo-v2")({"trunk_clearance": 0.01})  # a handstand-v2 option only

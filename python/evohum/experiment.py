@@ -53,7 +53,7 @@ from .results import (  # noqa: F401  (genome_from_best: also imported from here
     write_figures,
     write_motion_files,
 )
-from .runio import atomic_write_json, write_history
+from .runio import atomic_write_json, load_best, write_history
 from .sim import (ClusterError, ExecutorUnavailable, PhysicsConfig, Simulator, add_executor_arguments, check_executor,
                   limit_blas_threads, ode_info)
 from .tasks import Task, get_task, load_task_file, parse_task_id, task_ids, task_names
@@ -68,13 +68,20 @@ SECTIONS = ("task", "ga", "hillclimb", "physics", "run")
 @dataclass(frozen=True)
 class RunOptions(Options):
     """seed: the run's random seed (each algorithm draws from its own stream of it).
-    algorithm: ga, hillclimb or both. motion_hz: sampling rate of motion.csv."""
+    algorithm: ga, hillclimb or both. motion_hz: sampling rate of motion.csv.
+    start_from: a best.json (or examples/ file) whose ``start_algorithm`` genome (default
+    the GA's) the GA starts from, a warm start: generation 0 is that genome and
+    ``population - 1`` mutants of it (for instance, refining a run's best under robust
+    evaluation, docs/robustness.md). GA only."""
 
     section: ClassVar[str] = "run"
+    omit_at_default: ClassVar[tuple[str, ...]] = ("start_from", "start_algorithm")
 
     seed: int = 0
     algorithm: Literal["ga", "hillclimb", "both"] = "both"
     motion_hz: float = 100.0
+    start_from: str | None = None
+    start_algorithm: Literal["ga", "hillclimb"] = "ga"
 
     @property
     def algorithms(self) -> tuple[str, ...]:
@@ -257,15 +264,42 @@ class Experiment:
         seeds = np.random.SeedSequence(self.config["run"].seed).spawn(len(ALGORITHMS))
         rngs = dict(zip(ALGORITHMS, (np.random.default_rng(s) for s in seeds)))
         n_groups = len(self.spec.groups)
+        self.start = self._start_genome()
         self.tracks: dict[str, _Track] = {}
         for name in self.config["run"].algorithms:
             if name == "ga":
-                search = GeneticAlgorithm(self.config["ga"], n_groups, self.spec.n_slots, rngs["ga"])
+                search = GeneticAlgorithm(self.config["ga"], n_groups, self.spec.n_slots, rngs["ga"],
+                                          start=None if self.start is None else self.start[0])
                 population = self.config["ga"].population
             else:
                 search = NextAscentHillClimber(self.config["hillclimb"], n_groups, self.spec.n_slots, rngs["hillclimb"])
                 population = self.config["hillclimb"].population
             self.tracks[name] = _Track(name, search, population)
+
+    def _start_genome(self) -> tuple[np.ndarray, dict] | None:
+        """The warm start of ``run.start_from``: (genome, provenance), or None."""
+        run = self.config["run"]
+        if run.start_from is None:
+            return None
+        if run.algorithms != ("ga",):
+            raise ValueError(f"run option start_from seeds the GA's generation 0; this run's algorithm is "
+                             f"{run.algorithm!r} (set algorithm = 'ga')")
+        path = Path(run.start_from)
+        if not path.exists():
+            raise FileNotFoundError(f"run option start_from: {path} does not exist")
+        best = load_best(path)
+        entry = best["algorithms"].get(run.start_algorithm)
+        if entry is None:
+            raise ValueError(f"run option start_from: {path} has no genome of {run.start_algorithm!r} "
+                             f"(it has {', '.join(best['algorithms'])}); set start_algorithm")
+        here, there = self.episode_json(), best["episode"]
+        for key, what in (("groups", "joint groups"), ("n_slots", "transition-time slots")):
+            if here[key] != there[key]:
+                raise ValueError(f"run option start_from: {path}'s genome has the {what} {there[key]}, "
+                                 f"this run's task has {here[key]}")
+        genome = genome_from_best(entry, best["episode"]["groups"])
+        return genome, {"path": str(path), "sha256": file_sha256(path), "task": best["task"],
+                        "algorithm": run.start_algorithm, "fitness": entry.get("fitness")}
 
     # -- provenance ----------------------------------------------------------------------
     def fingerprint(self) -> dict:
@@ -276,6 +310,8 @@ class Experiment:
         fingerprint.update({f"{name}_version": v for name, v in engine_versions(self.physics).items()})
         if self.task_file is not None:
             fingerprint["task_file_sha256"] = file_sha256(self.task_file)
+        if self.start is not None:
+            fingerprint["start_sha256"] = self.start[1]["sha256"]
         return fingerprint
 
     def episode_json(self) -> dict:
@@ -294,6 +330,7 @@ class Experiment:
             "model": {"name": self.model.name, "urdf": str(self.model.urdf_path), "sha256": self.model.sha256},
             "workers": self.workers,
             "executor": self.executor,
+            **({} if self.start is None else {"start": self.start[1]}),
         }
 
     # -- checkpoints ---------------------------------------------------------------------
@@ -332,6 +369,9 @@ class Experiment:
         if saved.get("mujoco_version") != now.get("mujoco_version"):
             raise ValueError(f"cannot resume {self.out}: it was made with MuJoCo {saved.get('mujoco_version')}, "
                              f"this one is {now.get('mujoco_version')}")
+        if saved.get("start_sha256") != now.get("start_sha256"):
+            raise ValueError(f"cannot resume {self.out}: its start_from file {self.config['run'].start_from} "
+                             f"changed since the run began")
         if "task_file_sha256" in saved and saved["task_file_sha256"] != now.get("task_file_sha256"):
             raise ValueError(f"cannot resume {self.out}: its task file {self.task_file} changed since the run began")
         self.history = [tuple(r) for r in state["history"]]

@@ -53,6 +53,10 @@ class GeneticAlgorithm(SearchRecord):
         The only source of randomness.  The GA owns it: :meth:`state_dict` saves
         and :meth:`load_state_dict` restores its state, so give each algorithm
         its own generator.
+    start : int array ``(n_groups, L, 2)`` or None
+        A genome to start from (a warm start, e.g. another run's best): generation 0
+        is then this genome and ``population - 1`` mutants of it (the GA's own
+        mutation), instead of random genomes.
 
     Generation 0 is ``population`` random genomes (quiet ones with the
     ``initial_change_prob`` option).  Each later generation is the
@@ -66,8 +70,19 @@ class GeneticAlgorithm(SearchRecord):
     algorithm = "ga"
 
     def __init__(self, options: GAOptions | Mapping[str, Any] | None, n_groups: int,
-                 n_slots: int, rng: np.random.Generator) -> None:
+                 n_slots: int, rng: np.random.Generator, start: np.ndarray | None = None) -> None:
         self._setup(GAOptions, options, n_groups, n_slots, rng)
+        shape = (self.n_groups, self.options.chromosome_length, 2)
+        if start is not None:
+            start = np.asarray(start, dtype=np.int64)
+            if start.shape != shape:
+                raise ValueError(f"the start genome should have shape {shape} (groups, chromosome_length, 2), "
+                                 f"got {start.shape}")
+            times = start[..., 0]
+            if times.min() < 0 or times.max() >= n_slots:
+                raise ValueError(f"the start genome's transition times should lie in [0, {n_slots}), "
+                                 f"got [{times.min()}, {times.max()}]")
+        self.start = start
         #: index of the generation the next ask() returns
         self.generation = 0
         self.evaluations = 0
@@ -93,10 +108,13 @@ class GeneticAlgorithm(SearchRecord):
             raise RuntimeError("the GA is done: all generations have been told")
         if self._population is None:
             o = self.options
-            self._population = [
-                initial_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots, o.initial_change_prob)
-                for _ in range(o.population)
-            ]
+            if self.start is not None:  # the warm start and its mutants
+                self._population = [self.start.copy()] + [self._mutate(self.start) for _ in range(o.population - 1)]
+            else:
+                self._population = [
+                    initial_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots, o.initial_change_prob)
+                    for _ in range(o.population)
+                ]
         return [g.copy() for g in self._population]
 
     def tell(self, fitness, fell) -> Summary:

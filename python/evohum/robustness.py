@@ -104,7 +104,8 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS
     if hold_seconds < 0:
         raise ValueError(f"hold_seconds should be >= 0, got {hold_seconds}")
     opened = open_best(path, task_file, algorithms)
-    task, physics = opened.task, opened.physics
+    # judged by the task's own rule, without the search's margins (Task.judged)
+    task, physics = opened.task.judged(), opened.physics
     model = model if isinstance(model, Model) else load_model(model)
     spec = task.episode_spec(physics.dt)
     extra = max(0, int(round((hold_seconds - task.hold_seconds()) / physics.dt)))

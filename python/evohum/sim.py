@@ -207,6 +207,9 @@ class EpisodeSpec:
     max_flight_seconds: a flight (no geom on the floor) longer than this (s) ends the
         episode as unstable, a jump that only unbounded servo torques allow; infinite:
         flights are only reported (``BatchResult.longest_flight_steps``).
+    fall_clearance: a ``fall_on_contact`` geom whose lowest point comes within this
+        distance (m) of the floor counts as touching it (0: only a contact does). ODE
+        only.
     """
 
     groups: tuple[JointGroup, ...]
@@ -219,6 +222,7 @@ class EpisodeSpec:
     hold_steps: int = 0
     max_height: float = math.inf
     max_flight_seconds: float = math.inf
+    fall_clearance: float = 0.0
 
     @property
     def n_steps(self) -> int:

@@ -438,6 +438,20 @@ def _status(run: PlannedRun, expected_config: dict) -> None:
         run.status, run.done_evaluations = "new", 0
 
 
+def cell_config(config: dict, task_id: str, seed: int) -> dict:
+    """A variant's config for one cell of the grid: ``run.start_from`` (a warm start,
+    a path that differs per run) may name ``{task}`` (the task id) and ``{seed}``, e.g.
+    ``"runs/confirm-limbo-v2/runs/v2/{task}-seed{seed}/best.json"``."""
+    start = config.get("run", {}).get("start_from")
+    if not isinstance(start, str):
+        return config
+    try:
+        path = start.format(task=task_id, seed=seed)
+    except (KeyError, IndexError, ValueError) as e:
+        raise ValueError(f"run.start_from {start!r}: only {{task}} and {{seed}} may be filled in ({e})") from None
+    return {**config, "run": {**config["run"], "start_from": path}}
+
+
 def plan_study(spec: StudySpec, out: str | Path, model=None) -> list[PlannedRun]:
     """Every run of the grid, in grid order (variant, task, seed), with its status.
 
@@ -460,11 +474,12 @@ def plan_study(spec: StudySpec, out: str | Path, model=None) -> list[PlannedRun]
             task_id = f"{cls.name}-v{cls.version}"
             for seed in spec.seeds:
                 rel = f"runs/{variant}/{task_id}-seed{seed}"
-                job = RunJob(variant=variant, task=ref, seed=seed, config=config, out=str((out / rel).absolute()),
+                job = RunJob(variant=variant, task=ref, seed=seed, config=cell_config(config, task_id, seed),
+                             out=str((out / rel).absolute()),
                              algorithm=spec.algorithm, population=spec.population, generations=spec.generations)
                 try:
                     exp = job.experiment(model)
-                except (ValueError, TypeError) as e:
+                except (ValueError, TypeError, FileNotFoundError) as e:
                     raise type(e)(f"variant {variant!r}, task {task_id}: {e}") from None
                 resolved = json.loads(json.dumps({k: v.to_dict() for k, v in exp.config.items()}))
                 budgets = {a: (exp.config[a].population, exp.config[a].generations) for a in spec.algorithms}

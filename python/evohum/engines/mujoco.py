@@ -174,6 +174,9 @@ class MujocoEngine:
     max_angular_speed = 500.0
 
     def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
+        if spec.fall_clearance > 0:
+            raise ValueError(f"the MuJoCo engine does not implement the fall clearance ({spec.fall_clearance} m, "
+                             f"a handstand-v2 option trunk_clearance): evolve with engine = 'ode'")
         mj = import_mujoco(physics.servo)
         self.mj = mj
         self.model, self.spec, self.physics, self.point_names = model, spec, physics, list(point_names)

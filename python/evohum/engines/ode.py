@@ -59,6 +59,7 @@ class OdeEngine:
             s.max_height = float(self.spec.max_height)
         if self.max_flight_steps is not None:
             s.max_flight_steps = self.max_flight_steps
+        s.fall_clearance = float(self.spec.fall_clearance)
         return s
 
     def run_references(self, refs: np.ndarray, record_every: int = 0) -> BatchResult:

@@ -101,6 +101,24 @@ class Task:
     def max_torso_tilt(self) -> float:
         return float("inf")
 
+    def fall_clearance(self) -> float:
+        """m: a ``fall_on_contact`` geom this close to the floor counts as a fall (0: a
+        contact only). See handstand-v2's ``trunk_clearance``."""
+        return 0.0
+
+    #: options that shape the search only (a training margin, robust evaluation), not
+    #: what the behaviour must do: :meth:`judged` resets them for the robustness report
+    search_only_options: ClassVar[tuple[str, ...]] = ()
+
+    def judged(self) -> "Task":
+        """This task with its :attr:`search_only_options` at their defaults: the rule a
+        behaviour is judged by outside the search (the robustness report's worlds and
+        the other engine). ``self`` when there are none, or all are at their defaults."""
+        defaults = self.Options()
+        changed = {k: getattr(defaults, k) for k in self.search_only_options
+                   if getattr(self.options, k) != getattr(defaults, k)}
+        return self if not changed else type(self)(dataclasses.replace(self.options, **changed))
+
     def score(self, result: BatchResult, model: Model) -> Scores:
         raise NotImplementedError
 
@@ -138,6 +156,7 @@ class Task:
             hold_steps=int(round(hold)),
             max_height=float(self.max_height),
             max_flight_seconds=float(self.flight_failure_after()),
+            fall_clearance=float(self.fall_clearance()),
         )
 
     def flight_failure_after(self) -> float:

@@ -111,9 +111,14 @@ class HandstandV2Options(HandstandOptions):
     worlds perturb (default the six kinds of the report; ``"contact"`` may be added).
     ``jump``: what a flight over ``max_flight_seconds`` (a jump) does: ``"verdict"``
     (the default) denies the handstand verdict only; ``"failure"`` (H15) ends the
-    episode there as a physics failure, scored 0 like one."""
+    episode there as a physics failure, scored 0 like one. ``trunk_clearance`` (m,
+    default 0; H16, docs/robustness.md): the trunk (the torso's body box and backpack)
+    coming this close to the floor is a fall, a margin for the search: a handstand
+    whose chest skims the floor in ODE's nearly rigid contacts touches it under a
+    softer one (MuJoCo's head contact sinks 4-9 mm deeper at the dive). The
+    robustness report judges without it (:meth:`Task.judged`)."""
 
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "jump")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "jump", "trunk_clearance")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("arm", "waist", "knee")
@@ -121,10 +126,13 @@ class HandstandV2Options(HandstandOptions):
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
     jump: Literal["verdict", "failure"] = "verdict"
+    trunk_clearance: float = 0.0
 
     def check(self) -> None:
         super().check()
         check_v2_options(self, "handstand-v2")
+        if not 0 <= self.trunk_clearance < 0.1:
+            self._fail("trunk_clearance", "in [0, 0.1) m")
 
 
 class HandstandV2(V2Task, Handstand):
@@ -132,6 +140,10 @@ class HandstandV2(V2Task, Handstand):
     pose (docs/tasks.md lists every difference from v1 and from the paper)."""
 
     Options = HandstandV2Options
+    search_only_options = ("robust", "robust_perturb", "trunk_clearance")
+
+    def fall_clearance(self) -> float:
+        return float(self.options.trunk_clearance)
 
     @property
     def stop_at_fall(self) -> bool:  # type: ignore[override]

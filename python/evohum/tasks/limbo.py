@@ -153,6 +153,7 @@ class LimboV2(V2Task, Limbo):
     joints almost every random genome falls within a second)."""
 
     Options = LimboV2Options
+    search_only_options = ("robust", "robust_perturb")
     verdicts = ("limbo_posture", "clears_bar")
     search_defaults = {"ga": {"initial_change_prob": 0.02}, "hillclimb": {"initial_change_prob": 0.02}}
 
