@@ -16,7 +16,6 @@ import argparse
 from dataclasses import replace
 
 import numpy as np
-
 from evohum.geometry import box_world_vertices
 from evohum.model import load_model
 from evohum.replay import open_best

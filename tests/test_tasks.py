@@ -230,3 +230,24 @@ def test_trunk_clearance_counts_a_trunk_near_the_floor_as_a_fall_and_is_judged_w
         get_task("handstand-v2")({"trunk_clearance": -0.01})
     with pytest.raises(ValueError, match="trunk_clearance"):
         get_task("limbo-v2")({"trunk_clearance": 0.01})  # a handstand-v2 option only
+
+
+def test_limbo_search_margins_move_the_progress_target_and_are_judged_without():
+    """limbo-v2's ``bar_margin`` and ``lean_margin_deg`` (H17): the progress's drop
+    share reaches 1 only ``bar_margin`` under the bar, its lean share only
+    ``lean_margin_deg`` past ``min_lean_deg``; the verdict's bar and lean do not move,
+    and :meth:`Task.judged` resets both."""
+    plain = get_task("limbo-v2")()
+    strict = get_task("limbo-v2")({"bar_margin": 0.02, "lean_margin_deg": 5.0})
+    lean, top = np.array([20.0, 25.0, 25.0]), np.array([0.40, 0.40, 0.38])
+    assert np.allclose(plain.limbo_progress(lean, top), [1.0, 1.0, 1.0])
+    # 20 of 25 degrees, and a drop of 7 of 9 cm; then the full lean with 7 of 9; then both
+    assert np.allclose(strict.limbo_progress(lean, top), [0.5 * (20 / 25 + 7 / 9), 0.5 * (1 + 7 / 9), 1.0])
+    assert "bar_margin" not in plain.to_dict() and "lean_margin_deg" not in plain.to_dict()
+    judged = strict.judged()
+    assert judged.options.bar_margin == 0.0 and judged.options.lean_margin_deg == 0.0
+    assert np.allclose(judged.limbo_progress(lean, top), [1.0, 1.0, 1.0])
+    with pytest.raises(ValueError, match="bar_margin"):
+        get_task("limbo-v2")({"bar_margin": 0.5})
+    with pytest.raises(ValueError, match="lean_margin_deg"):
+        get_task("limbo-v2")({"lean_margin_deg": -1.0})

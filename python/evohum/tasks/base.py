@@ -110,7 +110,7 @@ class Task:
     #: what the behaviour must do: :meth:`judged` resets them for the robustness report
     search_only_options: ClassVar[tuple[str, ...]] = ()
 
-    def judged(self) -> "Task":
+    def judged(self) -> Task:
         """This task with its :attr:`search_only_options` at their defaults: the rule a
         behaviour is judged by outside the search (the robustness report's worlds and
         the other engine). ``self`` when there are none, or all are at their defaults."""

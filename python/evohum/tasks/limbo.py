@@ -116,12 +116,19 @@ class LimboV2Options(LimboOptions):
     written, for any stable pose (with a target behind the robot it rewards a forward
     bow). ``progress``: how g combines the two shares, ``"mean"`` (the default) or
     ``"min"`` (H14, docs/reproduction.md: a bow that drops without leaning back earns
-    no progress, so nothing over standing). ``jump``: as handstand-v2's."""
+    no progress, so nothing over standing). ``jump``: as handstand-v2's.
+    ``bar_margin`` (m) and ``lean_margin_deg`` (default 0; H17, docs/robustness.md):
+    margins for the search: the progress counts the drop towards ``bar_height -
+    bar_margin`` and the lean towards ``min_lean_deg + lean_margin_deg``, so the search
+    keeps paying for a posture until it clears the verdict's bar and lean by these
+    margins (a posture 2 mm under the bar is under it in few perturbed worlds). The
+    verdict, and the robustness report (:meth:`Task.judged`), use neither."""
 
     # reward is always written out: it changed default before limbo-v2 was first
     # shipped, and a configuration without it is refused on resume rather than read
     # with the new default.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "jump", "progress")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "jump", "progress", "bar_margin",
+                                                  "lean_margin_deg")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("knee", "ankle", "waist")
@@ -132,6 +139,8 @@ class LimboV2Options(LimboOptions):
     reward: Literal["paper", "limbo"] = "limbo"
     progress: Literal["mean", "min"] = "mean"
     standing_top: float = 0.47  # m: the settled standby pose's highest point
+    bar_margin: float = 0.0
+    lean_margin_deg: float = 0.0
 
     def check(self) -> None:
         super().check()
@@ -143,6 +152,10 @@ class LimboV2Options(LimboOptions):
             self._fail("k2", f"> 2 * (duration + hold_seconds) * k3 = {2 * survived} with reward = 'limbo'")
         if not self.standing_top > self.bar_height:
             self._fail("standing_top", f"> bar_height = {self.bar_height} m")
+        if not 0 <= self.bar_margin < self.bar_height:
+            self._fail("bar_margin", f"in [0, bar_height = {self.bar_height}) m")
+        if not 0 <= self.lean_margin_deg < 90 - self.min_lean_deg:
+            self._fail("lean_margin_deg", f"in [0, 90 - min_lean_deg = {90 - self.min_lean_deg}) degrees")
 
 
 class LimboV2(V2Task, Limbo):
@@ -153,7 +166,7 @@ class LimboV2(V2Task, Limbo):
     joints almost every random genome falls within a second)."""
 
     Options = LimboV2Options
-    search_only_options = ("robust", "robust_perturb")
+    search_only_options = ("robust", "robust_perturb", "bar_margin", "lean_margin_deg")
     verdicts = ("limbo_posture", "clears_bar")
     search_defaults = {"ga": {"initial_change_prob": 0.02}, "hillclimb": {"initial_change_prob": 0.02}}
 
@@ -161,10 +174,10 @@ class LimboV2(V2Task, Limbo):
         """(E,) g in [0, 1]: the mean (``progress = "min"``: the smaller) of the lean
         back's share of ``min_lean_deg`` and of the highest point's drop from
         ``standing_top`` towards ``bar_height``, each capped at 1 (1: a limbo posture's
-        lean, at or under the bar)."""
+        lean, at or under the bar; with the search margins, that far past them)."""
         o = self.options
-        lean = np.clip(lean_deg / o.min_lean_deg, 0.0, 1.0)
-        drop = np.clip((o.standing_top - top_m) / (o.standing_top - o.bar_height), 0.0, 1.0)
+        lean = np.clip(lean_deg / (o.min_lean_deg + o.lean_margin_deg), 0.0, 1.0)
+        drop = np.clip((o.standing_top - top_m) / (o.standing_top - (o.bar_height - o.bar_margin)), 0.0, 1.0)
         return np.minimum(lean, drop) if o.progress == "min" else 0.5 * (lean + drop)
 
     def score(self, result: BatchResult, model: Model) -> Scores:
