@@ -173,3 +173,30 @@ def test_a_robust_run_is_byte_identical_with_one_and_two_workers_and_after_resum
     # The replay scores the genomes in the same worlds: the stored fitness, bit for bit.
     report = replay(tmp_path / "w1" / "best.json", tmp_path / "replay", progress=False)
     assert all(r["fitness"] == best["algorithms"][k]["fitness"] for k, r in report.items())
+
+
+def test_common_worlds_are_the_same_for_every_genome_and_never_the_reports(model):
+    """``robust_draw = "run"`` (H18): every genome of a run meets the same worlds, drawn
+    from the run seed alone; other seeds draw others, and none is a world of the
+    robustness report (drawn from ``[seed, k]``). The default draws per genome."""
+    task = HandstandV2({"duration": 1.0, "hold_seconds": 0.2, "robust": 3, "robust_draw": "run"})
+    spec = task.episode_spec(HIGH_GAIN.dt)
+    a, b = (evohum.genome.random_genome(np.random.default_rng(i), 3, 4, spec.n_slots) for i in range(2))
+
+    def worlds(seed, genome, common):
+        return [w.to_json() for w in perturb.robust_worlds(seed, genome, 3, model, spec, HIGH_GAIN, common=common)]
+
+    assert worlds(4, a, True) == worlds(4, b, True)
+    assert worlds(4, a, True) != worlds(5, a, True)
+    assert worlds(4, a, False) != worlds(4, b, False)
+    report = [perturb.draw([4, k], model, spec, HIGH_GAIN).to_json() for k in range(3)]
+    assert all(w not in report for w in worlds(4, a, True))
+    assert "robust_draw" not in HandstandV2({"robust": 2}).options.to_dict()
+    assert task.options.to_dict()["robust_draw"] == "run" and task.judged().options.robust_draw == "genome"
+    with Simulator(model, spec, HIGH_GAIN, workers=1, points=task.points) as sim:
+        scores = perturb.evaluate(task, model, sim, [a, b], seed=4)
+        common = [None, *perturb.robust_worlds(4, b, 3, model, spec, HIGH_GAIN, common=True)]
+        each = task.evaluate(sim.run_genomes(np.stack([b] * 4), worlds=common), model)
+    assert scores.fitness[1] == each.fitness.mean()
+    with pytest.raises(ValueError, match="robust_draw"):
+        HandstandV2({"robust_draw": "batch"})

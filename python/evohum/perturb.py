@@ -276,12 +276,20 @@ def genome_seed(genome) -> list[int]:
     return [int.from_bytes(digest[i:i + 4], "little") for i in range(0, 16, 4)]
 
 
+#: the second word of a run's common worlds (``robust_draw = "run"``): it keeps them
+#: apart from the robustness report's worlds, drawn from ``[seed, k]``
+RUN_WORLDS_TAG = 0x52554E  # "RUN"
+
+
 def robust_worlds(run_seed: int, genome, count: int, model: Model, spec: "EpisodeSpec",
-                  physics: "PhysicsConfig", kinds: Sequence[str] = KINDS) -> list[World]:
+                  physics: "PhysicsConfig", kinds: Sequence[str] = KINDS, common: bool = False) -> list[World]:
     """The ``count`` worlds a robust run scores a genome in: drawn from the run's seed
     and the genome alone, so a genome meets the same worlds in any batch, worker or
-    resumed run. ``kinds``: what they perturb (the task option ``robust_perturb``)."""
-    base = [int(run_seed) & 0xFFFFFFFF, *genome_seed(genome)]
+    resumed run. ``kinds``: what they perturb (the task option ``robust_perturb``).
+    ``common`` (``robust_draw = "run"``): the same worlds for every genome of the run,
+    drawn from the run's seed alone (common random numbers: a genome cannot win by
+    meeting easy worlds; the report's worlds are never among them)."""
+    base = [int(run_seed) & 0xFFFFFFFF, RUN_WORLDS_TAG] if common else [int(run_seed) & 0xFFFFFFFF, *genome_seed(genome)]
     return [draw(base + [k], model, spec, physics, kinds) for k in range(count)]
 
 
@@ -296,6 +304,7 @@ def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.
 
     K = int(getattr(task.options, "robust", 0))
     kinds = tuple(getattr(task.options, "robust_perturb", KINDS))
+    common = getattr(task.options, "robust_draw", "genome") == "run"
     genomes = [np.asarray(g) for g in genomes]
     if K == 0:
         result = sim.run_genomes(np.stack(genomes))
@@ -303,7 +312,7 @@ def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.
     worlds: list[World | None] = []
     batch = []
     for g in genomes:
-        worlds += [None, *robust_worlds(seed, g, K, model, sim.spec, sim.physics, kinds)]
+        worlds += [None, *robust_worlds(seed, g, K, model, sim.spec, sim.physics, kinds, common)]
         batch += [g] * (K + 1)
     scores = task.evaluate(sim.run_genomes(np.stack(batch), worlds=worlds), model)
     fitness = scores.fitness.reshape(len(genomes), K + 1)

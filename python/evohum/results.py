@@ -87,6 +87,8 @@ def best_json(task: Task, spec: EpisodeSpec, physics: PhysicsConfig, model: Mode
     robust = int(getattr(task.options, "robust", 0))
     if robust:
         best["robust"] = {"worlds": robust, "seed": int(seed), "aggregate": "mean"}
+        if getattr(task.options, "robust_draw", "genome") != "genome":
+            best["robust"]["draw"] = task.options.robust_draw
     return best
 
 

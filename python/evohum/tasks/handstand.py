@@ -108,7 +108,9 @@ class HandstandV2Options(HandstandOptions):
     the episode runs on after a fall, which is only reported; a fallen robot is never
     a handstand). ``robust`` (K, default 0): score each genome in K perturbed worlds
     besides the nominal one (docs/robustness.md); ``robust_perturb``: what those
-    worlds perturb (default the six kinds of the report; ``"contact"`` may be added).
+    worlds perturb (default the six kinds of the report; ``"contact"`` may be added);
+    ``robust_draw``: ``"genome"`` (each genome its own worlds, drawn from the run seed
+    and the genome) or ``"run"`` (the same worlds for every genome of the run, H18).
     ``jump``: what a flight over ``max_flight_seconds`` (a jump) does: ``"verdict"``
     (the default) denies the handstand verdict only; ``"failure"`` (H15) ends the
     episode there as a physics failure, scored 0 like one. ``trunk_clearance`` (m,
@@ -118,13 +120,15 @@ class HandstandV2Options(HandstandOptions):
     softer one (MuJoCo's head contact sinks 4-9 mm deeper at the dive). The
     robustness report judges without it (:meth:`Task.judged`)."""
 
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "jump", "trunk_clearance")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "jump",
+                                                  "trunk_clearance")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("arm", "waist", "knee")
     fall_handling: Literal["stop_scaled", "continue"] = "stop_scaled"
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
+    robust_draw: Literal["genome", "run"] = "genome"
     jump: Literal["verdict", "failure"] = "verdict"
     trunk_clearance: float = 0.0
 
@@ -140,7 +144,7 @@ class HandstandV2(V2Task, Handstand):
     pose (docs/tasks.md lists every difference from v1 and from the paper)."""
 
     Options = HandstandV2Options
-    search_only_options = ("robust", "robust_perturb", "trunk_clearance")
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "trunk_clearance")
 
     def fall_clearance(self) -> float:
         return float(self.options.trunk_clearance)

@@ -104,7 +104,9 @@ class LimboV2Options(LimboOptions):
     the trunk must lean back for a limbo posture (a forward bow does not count), and
     ``robust`` (K, default 0): score each genome in K perturbed worlds besides the
     nominal one (docs/robustness.md); ``robust_perturb``: what those worlds perturb
-    (default the six kinds of the report; ``"contact"`` may be added).
+    (default the six kinds of the report; ``"contact"`` may be added);
+    ``robust_draw``: ``"genome"`` (each genome its own worlds, drawn from the run seed
+    and the genome) or ``"run"`` (the same worlds for every genome of the run, H18).
 
     ``reward``: what a stable robot earns besides ``k1 - distance``.
     ``"limbo"`` (the default, a deviation chosen by study R2, docs/reproduction.md):
@@ -127,14 +129,15 @@ class LimboV2Options(LimboOptions):
     # reward is always written out: it changed default before limbo-v2 was first
     # shipped, and a configuration without it is refused on resume rather than read
     # with the new default.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "jump", "progress", "bar_margin",
-                                                  "lean_margin_deg")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "jump", "progress",
+                                                  "bar_margin", "lean_margin_deg")
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("knee", "ankle", "waist")
     min_lean_deg: float = 20.0
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
+    robust_draw: Literal["genome", "run"] = "genome"
     jump: Literal["verdict", "failure"] = "verdict"
     reward: Literal["paper", "limbo"] = "limbo"
     progress: Literal["mean", "min"] = "mean"
@@ -166,7 +169,7 @@ class LimboV2(V2Task, Limbo):
     joints almost every random genome falls within a second)."""
 
     Options = LimboV2Options
-    search_only_options = ("robust", "robust_perturb", "bar_margin", "lean_margin_deg")
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "bar_margin", "lean_margin_deg")
     verdicts = ("limbo_posture", "clears_bar")
     search_defaults = {"ga": {"initial_change_prob": 0.02}, "hillclimb": {"initial_change_prob": 0.02}}
 
