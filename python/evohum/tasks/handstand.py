@@ -117,7 +117,7 @@ class HandstandV2Options(HandstandOptions):
     default 0; H16, docs/robustness.md): the trunk (the torso's body box and backpack)
     coming this close to the floor is a fall, a margin for the search: a handstand
     whose chest skims the floor in ODE's nearly rigid contacts touches it under a
-    softer one (MuJoCo's head contact sinks 4-9 mm deeper at the dive). The
+    softer one (MuJoCo's head contact sinks 4-11 mm deeper at the dive). The
     robustness report judges without it (:meth:`Task.judged`)."""
 
     omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "jump",
