@@ -25,18 +25,29 @@ def _read_mp4(path):
     """(meta, frame count, first frame, last frame) via imageio's ffmpeg reader.
 
     Frames are counted by ffmpeg (count_frames) instead of iterating to the end: the
-    reader leaks its pipes when it reaches EOF (imageio-ffmpeg 0.6-0.8), which the
-    warnings-as-errors setting turns into a test error.
+    reader leaks its pipes when it reaches EOF (imageio-ffmpeg 0.6-0.8), and seeking to
+    the last frame can leak those of the ffmpeg process it replaces, which the
+    warnings-as-errors setting turns into a test error whenever the garbage collector
+    happens to finalise them during a test. The reader is closed and collected here,
+    with its ResourceWarnings ignored: the leak is the test helper's reader, not the
+    writer under test.
     """
+    import gc
+    import warnings
+
     import imageio.v2 as iio
 
-    reader = iio.get_reader(path, format="FFMPEG")
-    try:
-        meta = reader.get_meta_data()
-        n = reader.count_frames()
-        first, last = np.asarray(reader.get_data(0)), np.asarray(reader.get_data(n - 1))
-    finally:
-        reader.close()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResourceWarning)
+        reader = iio.get_reader(path, format="FFMPEG")
+        try:
+            meta = reader.get_meta_data()
+            n = reader.count_frames()
+            first, last = np.asarray(reader.get_data(0)), np.asarray(reader.get_data(n - 1))
+        finally:
+            reader.close()
+        del reader
+        gc.collect()
     return meta, n, first, last
 
 
