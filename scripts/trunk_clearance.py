@@ -19,7 +19,7 @@ import numpy as np
 from evohum.geometry import box_world_vertices
 from evohum.model import load_model
 from evohum.replay import open_best
-from evohum.sim import Simulator
+from evohum.sim import Simulator, _resolve_geoms
 
 
 def lowest_points(path: str, algorithm: str, engines=("ode", "mujoco")) -> dict:
@@ -29,8 +29,7 @@ def lowest_points(path: str, algorithm: str, engines=("ode", "mujoco")) -> dict:
     task = opened.task.judged()
     spec = replace(task.episode_spec(opened.physics.dt), stop_at_fall=False)
     geoms = [f"{b.link}/{b.name}" for b in model.boxes]
-    watched = [i for i, name in enumerate(geoms) if name in task.fall_on_contact()
-               or name.split("/")[0] in task.fall_on_contact()]
+    watched = np.flatnonzero(_resolve_geoms(task.fall_on_contact(), geoms))  # the engines' own rule
     out = {}
     for engine in engines:
         physics = replace(opened.physics, engine=engine)

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from .config import GAOptions
-from .genome import from_json, initial_genome, to_json
+from .genome import from_json, initial_genome, to_json, validate_genome
 from .operators import (
     crossover,
     flip_mutation,
@@ -78,10 +78,10 @@ class GeneticAlgorithm(SearchRecord):
             if start.shape != shape:
                 raise ValueError(f"the start genome should have shape {shape} (groups, chromosome_length, 2), "
                                  f"got {start.shape}")
-            times = start[..., 0]
-            if times.min() < 0 or times.max() >= n_slots:
-                raise ValueError(f"the start genome's transition times should lie in [0, {n_slots}), "
-                                 f"got [{times.min()}, {times.max()}]")
+            try:
+                validate_genome(start, n_slots)  # the decoding contract: times, types, order
+            except ValueError as e:
+                raise ValueError(f"the start genome breaks the genome contract: {e}") from None
         self.start = start
         #: index of the generation the next ask() returns
         self.generation = 0

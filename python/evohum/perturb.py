@@ -289,7 +289,8 @@ def robust_worlds(run_seed: int, genome, count: int, model: Model, spec: "Episod
     ``common`` (``robust_draw = "run"``): the same worlds for every genome of the run,
     drawn from the run's seed alone (common random numbers: a genome cannot win by
     meeting easy worlds; the report's worlds are never among them)."""
-    base = [int(run_seed) & 0xFFFFFFFF, RUN_WORLDS_TAG] if common else [int(run_seed) & 0xFFFFFFFF, *genome_seed(genome)]
+    seed = int(run_seed) & 0xFFFFFFFF
+    base = [seed, RUN_WORLDS_TAG] if common else [seed, *genome_seed(genome)]
     return [draw(base + [k], model, spec, physics, kinds) for k in range(count)]
 
 

@@ -117,7 +117,7 @@ class Task:
         defaults = self.Options()
         changed = {k: getattr(defaults, k) for k in self.search_only_options
                    if getattr(self.options, k) != getattr(defaults, k)}
-        return self if not changed else type(self)(dataclasses.replace(self.options, **changed))
+        return self.with_options(**changed) if changed else self
 
     def score(self, result: BatchResult, model: Model) -> Scores:
         raise NotImplementedError
