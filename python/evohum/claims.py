@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from .runio import atomic_write_json, atomic_write_text
-from .stats import paired_comparison, wilson_interval
+from .stats import paired_comparison, success_rate
 from .tasks import parse_task_id
 
 __all__ = ["analyse", "main"]
@@ -54,12 +54,6 @@ def _last_improvement(best_so_far: np.ndarray) -> int:
     """The last generation whose best-so-far rose (0 if it never did)."""
     rises = np.flatnonzero(np.diff(best_so_far) > 1e-12)
     return int(rises[-1] + 1) if len(rises) else 0
-
-
-def _rate(flags: list[bool]) -> dict:
-    k, n = int(sum(flags)), len(flags)
-    lo, hi = wilson_interval(k, n) if n else (float("nan"), float("nan"))
-    return {"k": k, "n": n, "rate": k / n if n else float("nan"), "wilson95": [lo, hi]}
 
 
 def _paired(a, b, *, successes: bool = False) -> dict:
@@ -154,7 +148,7 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
         if verdict:
             ga_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in ga]
             hc_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in hc]
-            entry["success"] = {"verdict": verdict, "ga": _rate(ga_ok), "hillclimb": _rate(hc_ok),
+            entry["success"] = {"verdict": verdict, "ga": success_rate(ga_ok), "hillclimb": success_rate(hc_ok),
                                 "paired": _paired(ga_ok, hc_ok, successes=True)}
         h_ga = [r.history["ga"] for r in runs]
         h_hc = [r.history["hillclimb"] for r in runs]
@@ -165,8 +159,8 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
         if name == "handstand":
             last = [_last_improvement(h["best_so_far"]) for h in h_hc]
             entry["C3_hillclimb"] = {"last_improvement_generation": last, "median": float(np.median(last)),
-                                     "best_stable": _rate([not b["fell"] for b in hc]),
-                                     "best_jumped": _rate([bool(b["metrics"].get("jumped")) for b in hc])}
+                                     "best_stable": success_rate([not b["fell"] for b in hc]),
+                                     "best_jumped": success_rate([bool(b["metrics"].get("jumped")) for b in hc])}
             if course:
                 entry["C1_course"] = [c for c in (_knee_course(r.run.out / "best.json", "ga")
                                                   for r in runs if r.best["ga"]["metrics"].get("handstand")
