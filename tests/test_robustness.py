@@ -131,3 +131,23 @@ def test_the_study_report_covers_every_run_and_reuses_its_reports(tmp_path, caps
         assert {r["other_engine"] for r in rows} == {"mujoco"} and all(r["other_survived"] in ("0", "1") for r in rows)
     assert report_main(["--study", str(tmp_path / "nothing")]) == 2
     assert "study.csv" in capsys.readouterr().err
+
+
+def test_the_report_judges_a_stored_file_without_its_search_only_options(tmp_path):
+    """A best.json evolved with search-only options (here handstand-v2's 1 cm
+    ``trunk_clearance`` and ``robust = 3``) is judged by the task's own rule: its report
+    equals the report of the same genome stored without them. With the clearance, the
+    shipped handstand's dive would be a fall (tests/test_tasks.py)."""
+    stored = json.loads((EXAMPLES / "handstand-v2-ga.json").read_text())
+    searched = json.loads(json.dumps(stored))
+    searched["task_options"].update(trunk_clearance=0.01, robust=3, robust_draw="run")
+    paths = {}
+    for name, content in (("plain", stored), ("searched", searched)):
+        paths[name] = tmp_path / f"{name}.json"
+        paths[name].write_text(json.dumps(content))
+    reports = {name: robustness(path, worlds=2, other=False, workers=1)["algorithms"]["ga"]
+               for name, path in paths.items()}
+    plain, searched_report = reports["plain"], reports["searched"]
+    assert plain["nominal"]["handstand"] and not plain["nominal"]["fell"]
+    assert searched_report["nominal"] == plain["nominal"]
+    assert searched_report["worlds"] == plain["worlds"]
