@@ -6,6 +6,7 @@ import csv
 import io
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -18,6 +19,7 @@ import pytest
 import evohum
 from evohum.experiment import main
 from evohum.motion import read_motion_csv
+from evohum.results import genome_from_best
 
 TINY = {"task": {"duration": 2.0}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 3}}
 FILES = ["config.json", "history.csv", "best.json", "trajectory.csv", "motion.csv", "fitness.png",
@@ -127,6 +129,44 @@ def test_a_killed_run_resumes_to_the_same_bytes_as_an_uninterrupted_one(tmp_path
     assert main(["--resume", str(out), "--no-progress"]) == 0
     for name in ("history.csv", "best.json"):
         assert (out / name).read_bytes() == (whole / name).read_bytes(), name
+
+
+def test_a_warm_run_resumes_without_its_start_file(tmp_path, monkeypatch):
+    """config.json records the start genome, so a warm run interrupted after generation
+    0 resumes, with its start_from file gone, to the bytes of the uninterrupted run."""
+    import evohum.experiment as experiment
+
+    code, first = run_cli(tmp_path, "first", "limbo", "--algorithm", "ga", "--population", "4", "--generations", "1",
+                          "--workers", "1", "--seed", "3")
+    assert code == 0
+    start = tmp_path / "start.json"
+    shutil.copy(first / "best.json", start)
+    warm_config = {**TINY, "run": {"start_from": str(start)}}
+    args = ["limbo", "--algorithm", "ga", "--population", "4", "--generations", "3", "--workers", "1", "--seed", "9"]
+    whole = run_cli(tmp_path, "whole", *args, config=warm_config)[1]
+    recorded = json.loads((whole / "config.json").read_text())["start"]
+    stored = json.loads(start.read_text())
+    assert recorded["genome"] == genome_from_best(stored["algorithms"]["ga"], stored["episode"]["groups"]).tolist()
+
+    calls = {"n": 0}
+    evaluate = experiment._Evaluator.__call__
+
+    def interrupted_after_two_generations(self, genomes):
+        calls["n"] += 1
+        if calls["n"] > 2:
+            raise KeyboardInterrupt
+        return evaluate(self, genomes)
+
+    monkeypatch.setattr(experiment._Evaluator, "__call__", interrupted_after_two_generations)
+    code, cut = run_cli(tmp_path, "cut", *args, config=warm_config)
+    assert code == 130 and len((cut / "history.csv").read_text().splitlines()) == 3  # header, generations 0 and 1
+    monkeypatch.setattr(experiment._Evaluator, "__call__", evaluate)
+    start.unlink()
+    assert main(["--resume", str(cut), "--no-progress"]) == 0
+    for name in ("history.csv", "best.json"):
+        assert (cut / name).read_bytes() == (whole / name).read_bytes(), name
+    # A new run still needs the file: the record only stands in for it on resume.
+    assert run_cli(tmp_path, "again", *args, config=warm_config)[0] == 2
 
 
 def test_resume_refuses_another_configuration_or_task_version(tmp_path, capsys):

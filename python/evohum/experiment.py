@@ -72,7 +72,8 @@ class RunOptions(Options):
     start_from: a best.json (or examples/ file) whose ``start_algorithm`` genome (default
     the GA's) the GA starts from, a warm start: generation 0 is that genome and
     ``population - 1`` mutants of it (for instance, refining a run's best under robust
-    evaluation, docs/robustness.md). GA only."""
+    evaluation, docs/robustness.md). GA only. config.json records the start genome, so
+    a run resumes without the file."""
 
     section: ClassVar[str] = "run"
     omit_at_default: ClassVar[tuple[str, ...]] = ("start_from", "start_algorithm")
@@ -286,6 +287,9 @@ class Experiment:
                              f"{run.algorithm!r} (set algorithm = 'ga')")
         path = Path(run.start_from)
         if not path.exists():
+            recorded = self._recorded_start(run.start_from)
+            if recorded is not None:
+                return recorded
             raise FileNotFoundError(f"run option start_from: {path} does not exist")
         best = load_best(path)
         entry = best["algorithms"].get(run.start_algorithm)
@@ -299,7 +303,21 @@ class Experiment:
                                  f"this run's task has {here[key]}")
         genome = genome_from_best(entry, best["episode"]["groups"])
         return genome, {"path": str(path), "sha256": file_sha256(path), "task": best["task"],
-                        "algorithm": run.start_algorithm, "fitness": entry.get("fitness")}
+                        "algorithm": run.start_algorithm, "fitness": entry.get("fitness"),
+                        "genome": to_json(genome)}
+
+    def _recorded_start(self, start_from: str) -> tuple[np.ndarray, dict] | None:
+        """The warm start as this run's config.json recorded it, for resuming a run whose
+        start_from file has gone (moved with the run directory, say): the run began
+        from the recorded genome, and its checkpoint was made with the recorded hash.
+        None unless ``self.out`` holds a resumable run that recorded this start."""
+        config_path = self.out / "config.json"
+        if not (self.checkpoint_path.exists() and config_path.exists()):
+            return None
+        recorded = json.loads(config_path.read_text()).get("start")
+        if not recorded or recorded.get("path") != start_from or "genome" not in recorded:
+            return None  # another start, or a run recorded before config.json kept the genome
+        return np.asarray(recorded["genome"], dtype=np.int64), recorded
 
     # -- provenance ----------------------------------------------------------------------
     def fingerprint(self) -> dict:
