@@ -5,18 +5,15 @@ run, and the errors for bad configurations."""
 import csv
 import io
 import json
-import os
 import shutil
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import evohum
 from evohum.experiment import main
 from evohum.motion import read_motion_csv
 from evohum.results import genome_from_best
