@@ -1,0 +1,79 @@
+"""The limbo bests of several studies side by side, seed by seed: limbo posture, forward
+bow or neither, from each run's stored best (no simulation).
+
+    python scripts/limbo_bests.py runs/confirm-limbo-v2 runs/h14-limbo-v2 --algorithm ga
+
+For every study directory (each variant of it a column) and seed, prints a markdown
+table row: the best's fitness, its trunk lean (degrees, back positive), its highest
+point (cm) and what it is: "posture" (the task's limbo_posture verdict), "bow" (under
+the bar with the trunk leaning forward, the local optimum of docs/reproduction.md,
+H14), "fell", or "standing" (anything else). Then the count of each over the seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import Counter
+from pathlib import Path
+
+
+def classify(metrics: dict, fell: bool) -> str:
+    """What a limbo-v2 best is, from its stored metrics."""
+    if fell:
+        return "fell"
+    if metrics.get("limbo_posture"):
+        return "posture"
+    if metrics.get("clears_bar") and metrics.get("trunk_lean_back_deg", 0.0) < 0:
+        return "bow"
+    return "standing"
+
+
+def bests(study: Path, algorithm: str) -> dict[str, dict[int, dict]]:
+    """{variant: {seed: the algorithm's best entry of best.json}} of one study."""
+    out: dict[str, dict[int, dict]] = {}
+    for path in sorted(study.glob("runs/*/*-seed*/best.json")):
+        variant, seed = path.parent.parent.name, int(path.parent.name.rsplit("-seed", 1)[1])
+        entry = json.loads(path.read_text())["algorithms"].get(algorithm)
+        if entry is not None:
+            out.setdefault(variant, {})[seed] = entry
+    return out
+
+
+def table(studies: list[Path], algorithm: str) -> str:
+    columns = [(f"{s.name}/{v}", runs) for s in studies for v, runs in bests(s, algorithm).items()]
+    if not columns:
+        raise SystemExit(f"no {algorithm} best.json under {', '.join(map(str, studies))}")
+    seeds = sorted({seed for _, runs in columns for seed in runs})
+    lines = ["| seed | " + " | ".join(name for name, _ in columns) + " |",
+             "|---|" + "---|" * len(columns)]
+    counts = [Counter() for _ in columns]
+    for seed in seeds:
+        cells = []
+        for (_, runs), count in zip(columns, counts):
+            entry = runs.get(seed)
+            if entry is None:
+                cells.append("–")
+                continue
+            m = entry["metrics"]
+            kind = classify(m, bool(entry["fell"]))
+            count[kind] += 1
+            cells.append(f"{kind}: F {entry['fitness']:.1f}, lean {m.get('trunk_lean_back_deg', float('nan')):.0f}°, "
+                         f"top {m.get('highest_point_cm', float('nan')):.1f} cm")
+        lines.append(f"| {seed} | " + " | ".join(cells) + " |")
+    lines.append("| **count** | " + " | ".join(", ".join(f"{k} {n}" for k, n in sorted(c.items())) for c in counts)
+                 + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("studies", nargs="+", type=Path, help="study directories (python -m evohum.study --out)")
+    p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
+    args = p.parse_args(argv)
+    print(table(args.studies, args.algorithm))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
