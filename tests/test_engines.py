@@ -248,32 +248,29 @@ def test_a_flight_longer_than_the_limit_is_unstable_at_the_same_step_in_both_eng
     assert abs(int(out[0].steps[0]) - int(out[1].steps[0])) <= 1
 
 
-def test_fall_clearance_is_a_fall_within_that_distance_of_the_floor_and_ode_only(model):
-    """The core's fall clearance: standing in standby, the torso's body box rests about
-    20 cm above the floor (its lowest corner, from the settled link poses), so a
-    clearance above that height is a fall at the first step, one below it none. A
-    negative clearance is refused; the MuJoCo engine refuses any (it is ODE's)."""
+@pytest.mark.parametrize("engine", ["ode", pytest.param("mujoco", marks=needs_mujoco)])
+def test_fall_clearance_is_a_fall_within_that_distance_of_the_floor(model, engine):
+    """The fall clearance, in both engines: standing in standby, the torso's body box
+    rests about 20 cm above the floor (its lowest corner, from the settled link poses),
+    so a clearance above that height is a fall at the first step, one below it none.
+    A negative clearance is refused."""
     from evohum.geometry import box_world_vertices
 
     spec = replace(SPEC, fall_on_contact=("torso/body",), stop_at_fall=True)
-    with Simulator(model, spec, physics("ode", "pd"), workers=1, points=TASK.points) as sim:
+    with Simulator(model, spec, physics(engine, "pd"), workers=1, points=TASK.points) as sim:
         poses = sim.initial_link_poses()
     body = [b for b in model.boxes if (b.link, b.name) == ("torso", "body")]
     lowest = float(box_world_vertices(poses[None], model.link_names, body)[..., 2].min())
     assert 0.15 < lowest < 0.3
     refs = np.tile(model.standby, (200, 1))
     for clearance, falls in ((lowest - 0.01, False), (lowest + 0.01, True)):
-        with Simulator(model, replace(spec, fall_clearance=clearance), physics("ode", "pd"), workers=1,
+        with Simulator(model, replace(spec, fall_clearance=clearance), physics(engine, "pd"), workers=1,
                        points=TASK.points) as sim:
             r = sim.run_references(refs)
         assert bool(r.fell[0]) is falls, clearance
         if falls:
             assert r.fall_step[0] == 1 and r.steps[0] == 1
     with pytest.raises(ValueError, match="fall_clearance"):
-        with Simulator(model, replace(spec, fall_clearance=-0.01), physics("ode", "pd"), workers=1,
+        with Simulator(model, replace(spec, fall_clearance=-0.01), physics(engine, "pd"), workers=1,
                        points=TASK.points) as sim:
             sim.run_references(refs)
-    if importlib.util.find_spec("mujoco") is not None:
-        with pytest.raises(ValueError, match="does not implement the fall clearance"):
-            Simulator(model, replace(spec, fall_clearance=0.01), physics("mujoco", "pd"), workers=1,
-                      points=TASK.points)

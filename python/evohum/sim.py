@@ -208,8 +208,8 @@ class EpisodeSpec:
         episode as unstable, a jump that only unbounded servo torques allow; infinite:
         flights are only reported (``BatchResult.longest_flight_steps``).
     fall_clearance: a ``fall_on_contact`` geom whose lowest point comes within this
-        distance (m) of the floor counts as touching it (0: only a contact does). ODE
-        only.
+        distance (m) of the floor counts as touching it (0: only a contact does),
+        checked from the geom's pose after each step, in both engines.
     """
 
     groups: tuple[JointGroup, ...]

@@ -75,13 +75,15 @@ def _tree_hops(model: Model) -> np.ndarray:
     return hops
 
 
-def mujoco_model(model: Model, physics: PhysicsConfig, points=None):
+def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_geoms=()):
     """The model in MuJoCo, as the module's docstring describes: ``(MjModel, MjSpec)``.
 
     Geoms are named ``link/box`` as evohum names them. With ``points`` (a list of
     :class:`~evohum.model.ReferencePoint`) the model also carries the sensors the
     engine reads every step: each point's world position, the torso's z axis, and per
-    geom the contacts it has with the floor."""
+    geom the contacts it has with the floor. ``clearance_geoms`` (geom names): for each,
+    its position and its three axes in the world frame, from which the engine computes
+    the geom's lowest point (the fall clearance)."""
     mj = import_mujoco(physics.servo)
     spec = mj.MjSpec.from_string(model.urdf_text)
     spec.option.timestep = physics.dt
@@ -142,6 +144,10 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None):
             spec.add_sensor(name=f"floor/{b.link}/{b.name}", type=mj.mjtSensor.mjSENS_CONTACT,
                             objtype=mj.mjtObj.mjOBJ_GEOM, objname=f"{b.link}/{b.name}",
                             reftype=mj.mjtObj.mjOBJ_GEOM, refname=FLOOR, intprm=[found, 0, 1])
+    for name in clearance_geoms:
+        for kind, sensor in (("pos", mj.mjtSensor.mjSENS_FRAMEPOS), ("xaxis", mj.mjtSensor.mjSENS_FRAMEXAXIS),
+                             ("yaxis", mj.mjtSensor.mjSENS_FRAMEYAXIS), ("zaxis", mj.mjtSensor.mjSENS_FRAMEZAXIS)):
+            spec.add_sensor(name=f"{kind}/{name}", type=sensor, objtype=mj.mjtObj.mjOBJ_GEOM, objname=name)
     return spec.compile(), spec
 
 
@@ -157,6 +163,8 @@ class MujocoEngine:
     - the torso tilt: the torso's z axis after every step;
     - ground contacts: per geom, the floor contacts of the step (found by that step's
       collision detection, as ODE's);
+    - the fall clearance (``spec.fall_clearance`` > 0): each fall geom's lowest point
+      after every step, from framepos and frame-axis sensors and its half sizes;
     - torques: ``pd``, the servo's force from the state at the step's start, clamped
       to the effort (the demand before clamping counts the over-effort steps);
       ``high_gain``, the force the implicit actuator applied over the step,
@@ -174,18 +182,20 @@ class MujocoEngine:
     max_angular_speed = 500.0
 
     def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
-        if spec.fall_clearance > 0:
-            raise ValueError(f"the MuJoCo engine does not implement the fall clearance ({spec.fall_clearance} m, "
-                             f"a handstand-v2 option trunk_clearance): evolve with engine = 'ode'")
+        if not (spec.fall_clearance >= 0 and np.isfinite(spec.fall_clearance)):
+            raise ValueError(f"fall_clearance must be finite and >= 0 (m), got {spec.fall_clearance}")
         mj = import_mujoco(physics.servo)
         self.mj = mj
         self.model, self.spec, self.physics, self.point_names = model, spec, physics, list(point_names)
-        self.m, _ = mujoco_model(model, physics, [model.reference_points[p] for p in self.point_names])
+        self.geom_names = [f"{b.link}/{b.name}" for b in model.boxes]
+        self.fall_geoms = np.asarray(_resolve_geoms(spec.fall_on_contact, self.geom_names), dtype=bool)
+        # the fall clearance's geoms: the fall geoms, each watched for its lowest point
+        clearance_geoms = [g for g, f in zip(self.geom_names, self.fall_geoms) if f] if spec.fall_clearance > 0 else []
+        self.m, _ = mujoco_model(model, physics, [model.reference_points[p] for p in self.point_names],
+                                 clearance_geoms)
         m = self.m
         self.d = mj.MjData(m)
         self.scratch = mj.MjData(m)
-        self.geom_names = [f"{b.link}/{b.name}" for b in model.boxes]
-        self.fall_geoms = np.asarray(_resolve_geoms(spec.fall_on_contact, self.geom_names), dtype=bool)
         self.body = np.array([m.body(name).id for name in model.link_names])
         joints = [m.joint(name).id for name in model.joint_names]
         self.qadr = np.array([m.jnt_qposadr[j] for j in joints])
@@ -200,6 +210,11 @@ class MujocoEngine:
         self.up_adr = adr["torso_up"] + np.arange(3)
         self.com_z_adr = np.array([adr[f"com/{link}"] + 2 for link in model.link_names])
         self.contact_adr = np.array([adr[f"floor/{g}"] for g in self.geom_names])
+        # per clearance geom: its centre's z, the z components of its x, y and z axes
+        # (the third row of its rotation), and its half sizes
+        self.clearance_adr = np.array([[adr[f"pos/{g}"] + 2, adr[f"xaxis/{g}"] + 2, adr[f"yaxis/{g}"] + 2,
+                                        adr[f"zaxis/{g}"] + 2] for g in clearance_geoms], dtype=int).reshape(-1, 4)
+        self.clearance_half = np.array([m.geom_size[m.geom(g).id] for g in clearance_geoms]).reshape(-1, 3)
         self.kp, self.kd, self.effort = (np.asarray(a, dtype=float) for a in (model.kp, model.kd, model.effort))
         self.high_gain = physics.servo == "high_gain"
         self.initial_state, self.initial_warmstart = self._settle()
@@ -342,6 +357,10 @@ class MujocoEngine:
                           - self.kd * before[:, self.qvel0 + self.vadr])
                 applied = np.clip(demand, -self.effort, self.effort)
             falls = (tilt > self.spec.max_torso_tilt) | np.any(touch & self.fall_geoms, axis=1)
+            if len(self.clearance_adr):  # a fall geom's lowest point, after the step, within the clearance
+                z = after[:, self.clearance_adr]                 # (c, G, 4)
+                lowest = z[..., 0] - np.sum(np.abs(z[..., 1:]) * self.clearance_half, axis=2)
+                falls |= np.any(lowest < self.spec.fall_clearance, axis=1)
             if not fell and falls.any():
                 k = int(np.argmax(falls))
                 fell, fall_step = True, steps + k + 1
