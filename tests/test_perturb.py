@@ -200,3 +200,38 @@ def test_common_worlds_are_the_same_for_every_genome_and_never_the_reports(model
     assert scores.fitness[1] == each.fitness.mean()
     with pytest.raises(ValueError, match="robust_draw"):
         HandstandV2({"robust_draw": "batch"})
+
+
+def test_stratified_worlds_cover_each_range_one_world_per_stratum(model):
+    """``robust_draw = "stratified"`` (H21): common worlds whose sizes and friction are
+    Latin-hypercube strata. Over K worlds each kind's size, and the friction's place in
+    its range, falls once in each of K equal strata; the rest of a world is the common
+    world's (the per-link draws scaled to the new size); the strata are the run seed's."""
+    task = LimboV2({"duration": 1.0, "hold_seconds": 0.2, "robust": 5, "robust_draw": "stratified"})
+    spec = task.episode_spec(HIGH_GAIN.dt)
+    a, b = (evohum.genome.random_genome(np.random.default_rng(i), 3, 4, spec.n_slots) for i in range(2))
+    K = 5
+    layers = perturb.strata(7, K)
+    assert layers == perturb.strata(7, K) and layers != perturb.strata(8, K)
+    for kind in perturb.ALL_KINDS:
+        assert sorted(int(layer[kind] * K) for layer in layers) == list(range(K)), kind
+    stratified = perturb.robust_worlds(7, a, K, model, spec, HIGH_GAIN, stratified=True)
+    assert [w.to_json() for w in stratified] == [
+        w.to_json() for w in perturb.robust_worlds(7, b, K, model, spec, HIGH_GAIN, stratified=True)]
+    common = perturb.robust_worlds(7, a, K, model, spec, HIGH_GAIN, common=True)
+    lo, hi = perturb.RANGES["friction"]
+    assert sorted(int((w.mu - lo) / (hi - lo) * K) for w in stratified) == list(range(K))
+    for s, c, layer in zip(stratified, common, layers):
+        u_common = dict(c.size)["mass"]
+        assert dict(s.size)["mass"] == layer["mass"]
+        assert np.allclose(np.array(s.mass_scale) - 1, (np.array(c.mass_scale) - 1) * layer["mass"] / u_common)
+        assert s.seed == c.seed
+    with Simulator(model, spec, HIGH_GAIN, workers=1, points=task.points) as sim:
+        scores = perturb.evaluate(task, model, sim, [a], seed=7)
+        each = task.evaluate(sim.run_genomes(np.stack([a] * (K + 1)), worlds=[None, *stratified]), model)
+    assert scores.fitness[0] == each.fitness.mean()
+    assert task.judged().options.robust_draw == "genome"
+    with pytest.raises(ValueError, match="quantiles"):
+        perturb.draw([0], model, spec, HIGH_GAIN, strata={"mass": 1.0})
+    with pytest.raises(ValueError, match="not both"):
+        perturb.draw([0], model, spec, HIGH_GAIN, full_range=True, strata={"mass": 0.5})

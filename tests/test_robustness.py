@@ -123,6 +123,12 @@ def test_the_study_report_covers_every_run_and_reuses_its_reports(tmp_path, caps
     assert report_main(args) == 0 and per_run.stat().st_mtime_ns == mtime
     assert report_main(["--study", str(out), "--worlds", "3", "--no-other-engine", "--workers", "1"]) == 0
     assert per_run.stat().st_mtime_ns != mtime
+    # Worlds of another seed (a second held-out set) are kept beside the default's.
+    mtime, table = per_run.stat().st_mtime_ns, (out / "robustness.csv").read_text()
+    assert report_main(["--study", str(out), "--worlds", "3", "--seed", "1", "--no-other-engine", "--workers", "1"]) == 0
+    assert per_run.stat().st_mtime_ns == mtime and (out / "robustness.csv").read_text() == table
+    second = json.loads((out / "robustness-seed1" / "default" / "handstand-v1-seed0.json").read_text())
+    assert second["seed"] == 1 and (out / "robustness-seed1.csv").exists() and (out / "robustness-seed1.md").exists()
     if importlib.util.find_spec("mujoco") is not None:  # asking for the other engine now redoes the reports
         mtime = per_run.stat().st_mtime_ns
         assert report_main(["--study", str(out), "--worlds", "3", "--workers", "1"]) == 0

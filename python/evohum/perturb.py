@@ -58,8 +58,8 @@ if TYPE_CHECKING:
     from .sim import EpisodeSpec, PhysicsConfig, Simulator
     from .tasks import Scores, Task
 
-__all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "World", "draw", "genome_seed", "robust_worlds",
-           "evaluate"]
+__all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "DRAWS", "World", "draw", "genome_seed", "strata",
+           "robust_worlds", "evaluate"]
 
 #: The kinds a report and a robust run perturb unless told otherwise.
 KINDS = ("mass", "com", "friction", "gains", "start", "timing")
@@ -220,10 +220,16 @@ def _warp(refs: np.ndarray, shifts: Sequence[float], spec: "EpisodeSpec", dt: fl
 
 
 def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "PhysicsConfig",
-         kinds: Sequence[str] = KINDS, *, full_range: bool = False) -> World:
+         kinds: Sequence[str] = KINDS, *, full_range: bool = False,
+         strata: dict[str, float] | None = None) -> World:
     """The world of ``seed`` (a list of non-negative integers) for this model and episode
     layout. ``kinds``: the kinds it perturbs (the others hold their nominal values; gains
-    only with pd servos). ``full_range``: every kind at its full range (size 1)."""
+    only with pd servos). ``full_range``: every kind at its full range (size 1).
+    ``strata``: per kind, a quantile in [0, 1) that sets its size instead of the seed's
+    draw (friction: the coefficient's place in its range), as stratified worlds do
+    (:func:`robust_worlds`); every other value is the seed's, as without it."""
+    if full_range and strata is not None:
+        raise ValueError("a world is drawn either at the full range or from strata, not both")
     unknown = [k for k in kinds if k not in ALL_KINDS]
     if unknown:
         import difflib
@@ -237,6 +243,11 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
     n_bounds = max(0, spec.n_slots - 1)
     sizes = rng.random(len(KINDS))  # drawn in every case, so that the values below do not depend on full_range
     u = dict(zip(KINDS, np.ones(len(KINDS)) if full_range else sizes))
+    strata = dict(strata or {})
+    bad = {k: q for k, q in strata.items() if k not in ALL_KINDS or not 0.0 <= q < 1.0}
+    if bad:
+        raise ValueError(f"strata should map perturbation kinds to quantiles in [0, 1), got {bad}")
+    u.update({k: float(q) for k, q in strata.items() if k in KINDS and k != "friction"})
     values = {
         "mass": 1.0 + u["mass"] * RANGES["mass"] * rng.uniform(-1, 1, n_links),
         "com": u["com"] * RANGES["com"] * rng.uniform(-1, 1, (n_links, 3)),
@@ -247,7 +258,11 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
     }
     # The extra kinds draw after every default one: a default kind's values do not
     # depend on whether an extra kind is asked for.
+    if "friction" in strata:  # its place in the range, instead of the seed's draw above
+        lo, hi = RANGES["friction"]
+        values["friction"] = lo + strata["friction"] * (hi - lo)
     u["contact"] = 1.0 if full_range else float(rng.random())
+    u["contact"] = strata.get("contact", u["contact"])
     values["contact"] = (10.0 ** (u["contact"] * RANGES["contact"] * rng.uniform(-1, 1)),
                          1.0 + u["contact"] * CONTACT_ERP_RANGE * rng.uniform(-1, 1))
     use = [k for k in ALL_KINDS if k in kinds and not (k == "gains" and physics.servo != "pd")]
@@ -279,19 +294,39 @@ def genome_seed(genome) -> list[int]:
 #: the second word of a run's common worlds (``robust_draw = "run"``): it keeps them
 #: apart from the robustness report's worlds, drawn from ``[seed, k]``
 RUN_WORLDS_TAG = 0x52554E  # "RUN"
+#: the second word of the strata of stratified common worlds (``robust_draw = "stratified"``)
+STRATA_TAG = 0x535452  # "STR"
+
+#: the task option ``robust_draw``'s values
+DRAWS = ("genome", "run", "stratified")
+
+
+def strata(run_seed: int, count: int) -> list[dict[str, float]]:
+    """Per world, per kind, the quantile of stratified worlds (Latin hypercube
+    sampling): for each kind, the ``count`` worlds fall one in each of ``count`` equal
+    strata of its size (friction: of its range), in an order and at a place within the
+    stratum drawn from the run's seed, so that a few worlds still cover each range."""
+    rng = np.random.default_rng(np.random.SeedSequence([int(run_seed) & 0xFFFFFFFF, STRATA_TAG]))
+    columns = {k: (rng.permutation(count) + rng.random(count)) / count for k in ALL_KINDS}
+    return [{k: float(min(q[i], np.nextafter(1.0, 0.0))) for k, q in columns.items()} for i in range(count)]
 
 
 def robust_worlds(run_seed: int, genome, count: int, model: Model, spec: "EpisodeSpec",
-                  physics: "PhysicsConfig", kinds: Sequence[str] = KINDS, common: bool = False) -> list[World]:
+                  physics: "PhysicsConfig", kinds: Sequence[str] = KINDS, common: bool = False,
+                  stratified: bool = False) -> list[World]:
     """The ``count`` worlds a robust run scores a genome in: drawn from the run's seed
     and the genome alone, so a genome meets the same worlds in any batch, worker or
     resumed run. ``kinds``: what they perturb (the task option ``robust_perturb``).
     ``common`` (``robust_draw = "run"``): the same worlds for every genome of the run,
     drawn from the run's seed alone (common random numbers: a genome cannot win by
-    meeting easy worlds; the report's worlds are never among them)."""
+    meeting easy worlds; the report's worlds are never among them). ``stratified``
+    (``robust_draw = "stratified"``): common worlds whose sizes and friction are
+    stratified (:func:`strata`); their other values are the common worlds'."""
     seed = int(run_seed) & 0xFFFFFFFF
+    common = common or stratified
     base = [seed, RUN_WORLDS_TAG] if common else [seed, *genome_seed(genome)]
-    return [draw(base + [k], model, spec, physics, kinds) for k in range(count)]
+    layers = strata(seed, count) if stratified else [None] * count
+    return [draw(base + [k], model, spec, physics, kinds, strata=layers[k]) for k in range(count)]
 
 
 def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.ndarray], *,
@@ -305,7 +340,7 @@ def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.
 
     K = int(getattr(task.options, "robust", 0))
     kinds = tuple(getattr(task.options, "robust_perturb", KINDS))
-    common = getattr(task.options, "robust_draw", "genome") == "run"
+    how = getattr(task.options, "robust_draw", "genome")
     genomes = [np.asarray(g) for g in genomes]
     if K == 0:
         result = sim.run_genomes(np.stack(genomes))
@@ -313,7 +348,8 @@ def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.
     worlds: list[World | None] = []
     batch = []
     for g in genomes:
-        worlds += [None, *robust_worlds(seed, g, K, model, sim.spec, sim.physics, kinds, common)]
+        worlds += [None, *robust_worlds(seed, g, K, model, sim.spec, sim.physics, kinds, common=how == "run",
+                                        stratified=how == "stratified")]
         batch += [g] * (K + 1)
     scores = task.evaluate(sim.run_genomes(np.stack(batch), worlds=worlds), model)
     fitness = scores.fitness.reshape(len(genomes), K + 1)

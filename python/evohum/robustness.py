@@ -43,8 +43,8 @@ from .results import versions_json
 from .runio import atomic_write_json, atomic_write_text
 from .sim import Simulator
 
-__all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_robustness",
-           "study_robustness_markdown", "main"]
+__all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
+           "study_robustness", "study_robustness_markdown", "main"]
 
 FORMAT = "evohum-robustness-1"
 #: The survival rate a genome needs (with the nominal world) to be called robust: the
@@ -280,10 +280,18 @@ STUDY_COLUMNS = ("variant", "task", "algorithm", "seed", "nominal_fitness", "nom
                  "stays_up", "sendable")
 
 
+def study_report_name(seed: int) -> str:
+    """The stem of a study's robustness files for worlds of ``seed``: ``robustness``
+    (the report's default worlds, seed 0) or ``robustness-seed<seed>``, so that a
+    second held-out set of worlds is kept beside the first."""
+    return "robustness" if seed == 0 else f"robustness-seed{seed}"
+
+
 def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, algorithms: list[str] | None = None,
                      other: bool = True, workers: int | None = None, progress: bool = True) -> list[dict]:
     """The robustness report of every finished run of a study (``study.csv``'s rows),
-    one ``robustness/<variant>/<task>-seed<s>.json`` per run, kept and reused when
+    one ``robustness/<variant>/<task>-seed<s>.json`` per run (``robustness-seed<seed>/``
+    for worlds of another seed than 0: :func:`study_report_name`), kept and reused when
     it was made with the same worlds, seed and engines (so an interrupted pass
     resumes). Returns one row per run and algorithm (:data:`STUDY_COLUMNS`):
 
@@ -317,7 +325,7 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
 
         bar = tqdm(total=len(todo), desc="robustness", unit="run")
     for run_dir, run in todo:
-        target = study_dir / "robustness" / run["variant"] / f"{run['task']}-seed{run['seed']}.json"
+        target = study_dir / study_report_name(seed) / run["variant"] / f"{run['task']}-seed{run['seed']}.json"
         report = None
         if target.exists():
             old = json.loads(target.read_text())
@@ -419,7 +427,8 @@ def main(argv: list[str] | None = None) -> int:
                                 epilog="Example: python -m evohum.robustness examples/limbo.json --worlds 20")
     p.add_argument("file", nargs="?", help="best.json of a run, or a genome file from examples/")
     p.add_argument("--study", metavar="DIR", help="report on every run's best of the study in DIR instead (writes "
-                   "DIR/robustness.csv, DIR/robustness.md and one report per run in DIR/robustness/; resumable)")
+                   "DIR/robustness.csv, DIR/robustness.md and one report per run in DIR/robustness/; with --seed S "
+                        "other than 0, DIR/robustness-seedS.*; resumable)")
     p.add_argument("--worlds", type=int, default=20, help="perturbed worlds per genome (default 20)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbed worlds (default 0)")
     p.add_argument("--perturb", default=",".join(KINDS),
@@ -449,12 +458,12 @@ def main(argv: list[str] | None = None) -> int:
         except (ValueError, FileNotFoundError, EngineUnavailable) as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
-        study = Path(args.study)
-        atomic_write_text(study / "robustness.csv", study_robustness_csv(rows))
+        study, stem = Path(args.study), study_report_name(args.seed)
+        atomic_write_text(study / f"{stem}.csv", study_robustness_csv(rows))
         md = study_robustness_markdown(rows, worlds=args.worlds, seed=args.seed)
-        atomic_write_text(study / "robustness.md", md)
+        atomic_write_text(study / f"{stem}.md", md)
         print(md)
-        print(f"wrote {study}/robustness.csv, robustness.md")
+        print(f"wrote {study}/{stem}.csv, {stem}.md")
         return 0
     try:
         report = robustness(args.file, worlds=args.worlds, seed=args.seed, kinds=kinds, full_range=args.full_range,

@@ -110,7 +110,9 @@ class HandstandV2Options(HandstandOptions):
     besides the nominal one (docs/robustness.md); ``robust_perturb``: what those
     worlds perturb (default the six kinds of the report; ``"contact"`` may be added);
     ``robust_draw``: ``"genome"`` (each genome its own worlds, drawn from the run seed
-    and the genome) or ``"run"`` (the same worlds for every genome of the run, H18).
+    and the genome) or ``"run"`` (the same worlds for every genome of the run, H18) or
+    ``"stratified"`` (common worlds whose sizes and friction cover their ranges, one
+    world per stratum: Latin hypercube sampling, H21).
     ``jump``: what a flight over ``max_flight_seconds`` (a jump) does: ``"verdict"``
     (the default) denies the handstand verdict only; ``"failure"`` (H15) ends the
     episode there as a physics failure, scored 0 like one. ``trunk_clearance`` (m,
@@ -128,7 +130,7 @@ class HandstandV2Options(HandstandOptions):
     fall_handling: Literal["stop_scaled", "continue"] = "stop_scaled"
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
-    robust_draw: Literal["genome", "run"] = "genome"
+    robust_draw: Literal["genome", "run", "stratified"] = "genome"
     jump: Literal["verdict", "failure"] = "verdict"
     trunk_clearance: float = 0.0
 

@@ -106,7 +106,9 @@ class LimboV2Options(LimboOptions):
     nominal one (docs/robustness.md); ``robust_perturb``: what those worlds perturb
     (default the six kinds of the report; ``"contact"`` may be added);
     ``robust_draw``: ``"genome"`` (each genome its own worlds, drawn from the run seed
-    and the genome) or ``"run"`` (the same worlds for every genome of the run, H18).
+    and the genome) or ``"run"`` (the same worlds for every genome of the run, H18) or
+    ``"stratified"`` (common worlds whose sizes and friction cover their ranges, one
+    world per stratum: Latin hypercube sampling, H21).
 
     ``reward``: what a stable robot earns besides ``k1 - distance``.
     ``"limbo"`` (the default, a deviation chosen by study R2, docs/reproduction.md):
@@ -137,7 +139,7 @@ class LimboV2Options(LimboOptions):
     min_lean_deg: float = 20.0
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
-    robust_draw: Literal["genome", "run"] = "genome"
+    robust_draw: Literal["genome", "run", "stratified"] = "genome"
     jump: Literal["verdict", "failure"] = "verdict"
     reward: Literal["paper", "limbo"] = "limbo"
     progress: Literal["mean", "min"] = "mean"
