@@ -58,7 +58,7 @@ if TYPE_CHECKING:
     from .sim import EpisodeSpec, PhysicsConfig, Simulator
     from .tasks import Scores, Task
 
-__all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "DRAWS", "World", "draw", "genome_seed", "strata",
+__all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "World", "draw", "genome_seed", "strata",
            "robust_worlds", "evaluate"]
 
 #: The kinds a report and a robust run perturb unless told otherwise.
@@ -256,11 +256,11 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
         "start": u["start"] * RANGES["start"] * rng.uniform(-1, 1, n_joints),
         "timing": u["timing"] * RANGES["timing"] * spec.steps_per_slot * physics.dt * rng.uniform(-1, 1, n_bounds),
     }
-    # The extra kinds draw after every default one: a default kind's values do not
-    # depend on whether an extra kind is asked for.
     if "friction" in strata:  # its place in the range, instead of the seed's draw above
         lo, hi = RANGES["friction"]
         values["friction"] = lo + strata["friction"] * (hi - lo)
+    # The extra kinds draw after every default one: a default kind's values do not
+    # depend on whether an extra kind is asked for.
     u["contact"] = 1.0 if full_range else float(rng.random())
     u["contact"] = strata.get("contact", u["contact"])
     values["contact"] = (10.0 ** (u["contact"] * RANGES["contact"] * rng.uniform(-1, 1)),
@@ -296,9 +296,6 @@ def genome_seed(genome) -> list[int]:
 RUN_WORLDS_TAG = 0x52554E  # "RUN"
 #: the second word of the strata of stratified common worlds (``robust_draw = "stratified"``)
 STRATA_TAG = 0x535452  # "STR"
-
-#: the task option ``robust_draw``'s values
-DRAWS = ("genome", "run", "stratified")
 
 
 def strata(run_seed: int, count: int) -> list[dict[str, float]]:

@@ -428,7 +428,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("file", nargs="?", help="best.json of a run, or a genome file from examples/")
     p.add_argument("--study", metavar="DIR", help="report on every run's best of the study in DIR instead (writes "
                    "DIR/robustness.csv, DIR/robustness.md and one report per run in DIR/robustness/; with --seed S "
-                        "other than 0, DIR/robustness-seedS.*; resumable)")
+                   "other than 0, DIR/robustness-seedS.*; resumable)")
     p.add_argument("--worlds", type=int, default=20, help="perturbed worlds per genome (default 20)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbed worlds (default 0)")
     p.add_argument("--perturb", default=",".join(KINDS),
