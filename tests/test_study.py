@@ -263,6 +263,27 @@ def test_bad_specs_fail_before_any_run_starts(tmp_path, capsys, change, message)
     assert not (out / "runs").exists()
 
 
+def test_dry_run_counts_a_robust_runs_perturbed_episodes(tmp_path, capsys):
+    """With ``robust = K`` an evaluation costs up to K + 1 episodes (the nominal world and
+    K perturbed ones): a GA run of 4 x 2 evaluations with K = 2 is 24 episodes."""
+    spec = write_spec(tmp_path, """\
+tasks = ["limbo-v2"]
+algorithms = ["ga"]
+seeds = "0"
+population = 4
+generations = 1
+
+[variants.plain]
+
+[variants.robust2]
+task = {robust = 2}
+""")
+    assert main([str(spec), "--out", str(tmp_path / "dry"), "--dry-run"]) == 0
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()
+            if line.strip().startswith(("plain ", "robust2 "))}
+    assert rows["plain"][4] == "8" and rows["robust2"][4] == "24"
+
+
 def test_dry_run_prints_the_grid_and_writes_nothing(tmp_path, capsys):
     spec = write_spec(tmp_path)
     out = tmp_path / "dry"

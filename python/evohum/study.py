@@ -359,6 +359,7 @@ class PlannedRun:
     verdicts: tuple[str, ...] | None  # the task class's own success metrics, if it names them
     episode_steps: int  # physics steps of one episode (the hold included)
     episode_seconds: float  # simulated seconds of one episode
+    worlds: int = 1  # episodes per evaluation: the nominal world, and a robust task's K perturbed ones
     status: str = "new"  # "new", "interrupted" or "finished"
     done_evaluations: int = 0
     # algorithm -> {"evaluations", "best" (best so far, or None), "verdict" (the task's first
@@ -378,13 +379,22 @@ class PlannedRun:
         return Path(self.job.out)
 
     @property
-    def episodes(self) -> int:
+    def evaluations(self) -> int:
         return sum(p * (g + 1) for p, g in self.budgets.values())
+
+    @property
+    def episodes(self) -> int:
+        """Episodes of the whole run, an upper bound (a genome seen before costs none)."""
+        return self.evaluations * self.worlds
+
+    @property
+    def remaining_episodes(self) -> int:
+        return max(0, self.evaluations - self.done_evaluations) * self.worlds
 
     @property
     def remaining_cost(self) -> float:
         """Physics steps still to simulate (an upper bound: falls end episodes early)."""
-        return float(max(0, self.episodes - self.done_evaluations) * self.episode_steps)
+        return float(self.remaining_episodes * self.episode_steps)
 
 
 def _history_complete(run_dir: Path, budgets: dict) -> bool:
@@ -430,7 +440,7 @@ def _status(run: PlannedRun, expected_config: dict) -> None:
         except (AttributeError, KeyError, TypeError, ValueError):
             continue
     if (d / "best.json").exists() and checkpoint.exists() and _history_complete(d, run.budgets):
-        run.status, run.done_evaluations = "finished", run.episodes
+        run.status, run.done_evaluations = "finished", run.evaluations
     elif checkpoint.exists():
         run.status = "interrupted"
         run.done_evaluations = sum(p["evaluations"] for p in run.progress.values())
@@ -487,7 +497,8 @@ def plan_study(spec: StudySpec, out: str | Path, model=None) -> list[PlannedRun]
                 run = PlannedRun(job=job, task_id=exp.task.id, rel_dir=rel,
                                  algorithms=spec.algorithms, budgets=budgets,
                                  verdicts=tuple(verdicts) if verdicts else None,
-                                 episode_steps=exp.spec.n_steps, episode_seconds=exp.spec.n_steps * exp.physics.dt)
+                                 episode_steps=exp.spec.n_steps, episode_seconds=exp.spec.n_steps * exp.physics.dt,
+                                 worlds=1 + int(getattr(exp.task.options, "robust", 0)))
                 _status(run, resolved)
                 runs.append(run)
     return runs
@@ -1134,8 +1145,8 @@ def print_plan(spec: StudySpec, planned: list[PlannedRun], out: Path) -> None:
         print(f"  {r.variant:<{width}}  {r.task_id:<14} {r.seed:>5}  {r.status:<11} {r.episodes:>8}  {r.rel_dir:<24}"
               f"  {_progress_text(r)}")
     todo = [r for r in planned if r.status != "finished"]
-    episodes = sum(max(0, r.episodes - r.done_evaluations) for r in todo)
-    seconds = sum(max(0, r.episodes - r.done_evaluations) * r.episode_seconds for r in todo)
+    episodes = sum(r.remaining_episodes for r in todo)
+    seconds = sum(r.remaining_episodes * r.episode_seconds for r in todo)
     print(f"\n{len(todo)} run(s) to do ({len(planned) - len(todo)} finished): {episodes} episodes, at most "
           f"{seconds / 3600:.1f} simulated hours (an episode ends early at a fall)")
 
