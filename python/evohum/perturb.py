@@ -261,8 +261,7 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
         values["friction"] = lo + strata["friction"] * (hi - lo)
     # The extra kinds draw after every default one: a default kind's values do not
     # depend on whether an extra kind is asked for.
-    u["contact"] = 1.0 if full_range else float(rng.random())
-    u["contact"] = strata.get("contact", u["contact"])
+    u["contact"] = 1.0 if full_range else strata.get("contact", float(rng.random()))
     values["contact"] = (10.0 ** (u["contact"] * RANGES["contact"] * rng.uniform(-1, 1)),
                          1.0 + u["contact"] * CONTACT_ERP_RANGE * rng.uniform(-1, 1))
     use = [k for k in ALL_KINDS if k in kinds and not (k == "gains" and physics.servo != "pd")]
