@@ -235,3 +235,11 @@ def test_stratified_worlds_cover_each_range_one_world_per_stratum(model):
         perturb.draw([0], model, spec, HIGH_GAIN, strata={"mass": 1.0})
     with pytest.raises(ValueError, match="not both"):
         perturb.draw([0], model, spec, HIGH_GAIN, full_range=True, strata={"mass": 0.5})
+
+
+def test_worlds_per_genome_counts_the_nominal_world_and_the_robust_ones():
+    from evohum.perturb import worlds_per_genome
+    from evohum.tasks import get_task
+
+    assert worlds_per_genome(get_task("limbo-v2")()) == 1
+    assert worlds_per_genome(get_task("limbo-v2")({"robust": 12})) == 13

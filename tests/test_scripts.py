@@ -30,3 +30,61 @@ def test_limbo_bests_tells_a_posture_from_a_bow_seed_by_seed(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "| 1 | bow: F 171.0, lean -70°, top 39.0 cm |" in text
     assert "bow 1, fell 1, posture 1, standing 1" in text
+
+
+def _study_with_reports(root, name, reports):
+    """A study directory with one variant ("v") and robustness CSVs: ``reports`` is
+    {worlds seed: {run seed: (nominal_verdict, success_rate, survival_rate, other_verdict)}}."""
+    from evohum.robustness import STUDY_COLUMNS, study_report_name, study_robustness_csv
+
+    study = root / name
+    study.mkdir()
+    seeds = sorted({s for runs in reports.values() for s in runs})
+    (study / "study.csv").write_text("variant,task,algorithm,seed,run_dir\n" + "".join(
+        f"v,limbo-v2,ga,{s},runs/v/limbo-v2-seed{s}\n" for s in seeds))
+    for worlds_seed, runs in reports.items():
+        rows = []
+        for s, (held, success, survival, other) in runs.items():
+            row = dict.fromkeys(STUDY_COLUMNS, 0)
+            row.update(variant="v", task="limbo-v2", algorithm="ga", seed=s, nominal_verdict=held, success_rate=success,
+                       survival_rate=survival, other_engine="mujoco", other_verdict=other,
+                       sendable=held and other and success >= 0.9)
+            rows.append(row)
+        (study / f"{study_report_name(worlds_seed)}.csv").write_text(study_robustness_csv(rows))
+    return study
+
+
+def test_select_by_validation_chooses_on_the_validation_worlds_only_and_reports_the_test(tmp_path, capsys):
+    select = _load("select_by_validation")
+    # Validation (seed 2) per run seed: (held nominally, success, survival, other engine held).
+    a = _study_with_reports(tmp_path, "a", {
+        2: {0: (True, 0.85, 0.9, True), 1: (True, 0.9, 0.9, True), 2: (True, 1.0, 1.0, True),
+            3: (False, 1.0, 1.0, True), 4: (False, 1.0, 1.0, True), 5: (True, 1.0, 1.0, False)},
+        3: {0: (True, 1.0, 1.0, True), 1: (True, 1.0, 1.0, True), 2: (True, 0.95, 1.0, True),
+            3: (True, 1.0, 1.0, True), 4: (True, 1.0, 1.0, True), 5: (True, 1.0, 1.0, False)}})
+    b = _study_with_reports(tmp_path, "b", {
+        2: {0: (True, 0.95, 1.0, True), 1: (True, 0.9, 1.0, True), 2: (True, 1.0, 1.0, True),
+            3: (True, 0.5, 0.8, True), 4: (False, 1.0, 1.0, True), 5: (True, 0.95, 1.0, True)},
+        3: {0: (True, 0.8, 0.9, True), 1: (True, 0.85, 0.9, True), 2: (True, 1.0, 1.0, True),
+            3: (True, 0.9, 0.9, True), 4: (True, 1.0, 1.0, True), 5: (True, 1.0, 1.0, True)}})
+    rows = {r["seed"]: r for r in select.select([a, b], 2, [3], "ga")}
+    chosen = {s: r["chosen"] for s, r in rows.items()}
+    assert chosen == {0: "b/v",   # higher validation success
+                      1: "b/v",   # tie in success: higher survival
+                      2: "a/v",   # full tie: the study named first
+                      3: "b/v",   # a's 100 % does not count: the posture is not held nominally
+                      4: None,    # neither holds it nominally
+                      5: "a/v"}   # the other engine plays no part in the choice
+    # Judged by the chosen candidate's own report in the test worlds, never the other's.
+    assert [bool(rows[s]["test"][3] and rows[s]["test"][3]["sendable"]) for s in range(6)] == \
+        [False, False, True, True, False, False]
+    assert rows[2]["best"] == str(a / "runs/v/limbo-v2-seed2/best.json")
+    out = tmp_path / "chosen.csv"
+    assert select.main([str(a), str(b), "--validation-seed", "2", "--test-seed", "3", "--out", str(out)]) == 0
+    assert "2/6" in capsys.readouterr().out
+    assert out.read_text().splitlines()[1].startswith("0,b/v,")
+    import pytest
+    with pytest.raises(SystemExit):   # a validation seed is not a test seed
+        select.main([str(a), "--validation-seed", "2", "--test-seed", "2"])
+    with pytest.raises(SystemExit, match="robustness-seed7.csv does not exist"):
+        select.main([str(a), "--validation-seed", "7", "--test-seed", "3"])

@@ -59,7 +59,7 @@ if TYPE_CHECKING:
     from .tasks import Scores, Task
 
 __all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "World", "draw", "genome_seed", "strata",
-           "robust_worlds", "evaluate"]
+           "robust_worlds", "worlds_per_genome", "evaluate"]
 
 #: The kinds a report and a robust run perturb unless told otherwise.
 KINDS = ("mass", "com", "friction", "gains", "start", "timing")
@@ -325,6 +325,12 @@ def robust_worlds(run_seed: int, genome, count: int, model: Model, spec: "Episod
     return [draw(base + [k], model, spec, physics, kinds, strata=layers[k]) for k in range(count)]
 
 
+def worlds_per_genome(task: "Task") -> int:
+    """Episodes one new genome costs under the task's options: the nominal world, and
+    with ``robust = K`` the K perturbed ones (1 + K)."""
+    return 1 + int(getattr(task.options, "robust", 0))
+
+
 def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.ndarray], *,
              seed: int = 0) -> "Scores":
     """Score genomes as the task's options say: each in the nominal world, or, with
@@ -334,7 +340,7 @@ def evaluate(task: "Task", model: Model, sim: "Simulator", genomes: Sequence[np.
     the nominal world's plus a ``robust`` summary."""
     from .tasks import Scores
 
-    K = int(getattr(task.options, "robust", 0))
+    K = worlds_per_genome(task) - 1
     kinds = tuple(getattr(task.options, "robust_perturb", KINDS))
     how = getattr(task.options, "robust_draw", "genome")
     genomes = [np.asarray(g) for g in genomes]

@@ -64,6 +64,7 @@ import numpy as np
 from . import __version__
 from .experiment import ALGORITHMS, SECTIONS, Experiment
 from .runio import atomic_path, atomic_write_json, atomic_write_text, format_float, read_history
+from .perturb import worlds_per_genome
 from .sim import ClusterError, ExecutorUnavailable, add_executor_arguments, check_executor, limit_blas_threads
 from .stats import PairedComparison, bootstrap_band, format_success, paired_comparison, success_rate
 from .tasks import Task, get_task, load_task_file
@@ -498,7 +499,7 @@ def plan_study(spec: StudySpec, out: str | Path, model=None) -> list[PlannedRun]
                                  algorithms=spec.algorithms, budgets=budgets,
                                  verdicts=tuple(verdicts) if verdicts else None,
                                  episode_steps=exp.spec.n_steps, episode_seconds=exp.spec.n_steps * exp.physics.dt,
-                                 worlds=1 + int(getattr(exp.task.options, "robust", 0)))
+                                 worlds=worlds_per_genome(exp.task))
                 _status(run, resolved)
                 runs.append(run)
     return runs

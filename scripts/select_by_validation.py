@@ -1,0 +1,142 @@
+"""One candidate per seed from several studies' bests, chosen on validation worlds and
+judged on test worlds (docs/robustness.md, H22). No simulation: it reads the studies'
+robustness reports (``python -m evohum.robustness --study DIR --seed S``).
+
+    python scripts/select_by_validation.py --validation-seed 2 --test-seed 3 --test-seed 0 \\
+        runs/refine-h14-strat12-limbo-v2 runs/refine-h14-crn12-limbo-v2 runs/refine-crn12-limbo-v2
+
+For each seed, the candidates are the studies' bests of that seed (one per study and
+variant). The one chosen holds the task's verdict in the nominal world and has the
+highest success rate in the validation seed's perturbed worlds (ODE only: the other
+engine takes no part in the choice); ties go to the higher survival rate, then to the
+study named first. Then, for each test seed, the chosen candidate's report in that
+seed's worlds: sendable or not (the verdict nominally, in >= 90 % of the worlds and in
+the other engine), with the count over the seeds and its 95 % Wilson interval.
+
+Prints a markdown table; ``--out FILE`` also writes one CSV row per seed with the chosen
+best.json, so the behaviour can be replayed or sent (``python -m evohum.replay``).
+Run it with evohum installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+from pathlib import Path
+
+from evohum.robustness import study_report_name
+from evohum.stats import format_success, success_rate
+
+
+def _flag(text: str) -> bool | None:
+    return None if text == "" else bool(int(text))
+
+
+def report_rows(study: Path, seed: int, algorithm: str) -> dict[int, dict[str, dict]]:
+    """{seed: {variant: row}} of a study's robustness CSV for worlds of ``seed``, each
+    row with the run's best.json path added (``best``)."""
+    path = study / f"{study_report_name(seed)}.csv"
+    if not path.exists():
+        raise SystemExit(f"{path} does not exist: run python -m evohum.robustness --study {study} --seed {seed}")
+    with (study / "study.csv").open(newline="") as f:
+        run_dirs = {(r["variant"], int(r["seed"])): r["run_dir"] for r in csv.DictReader(f)}
+    out: dict[int, dict[str, dict]] = {}
+    with path.open(newline="") as f:
+        for r in csv.DictReader(f):
+            if r["algorithm"] != algorithm:
+                continue
+            s = int(r["seed"])
+            row = {"success_rate": float(r["success_rate"]), "survival_rate": float(r["survival_rate"]),
+                   "nominal_verdict": bool(_flag(r["nominal_verdict"])), "other_verdict": _flag(r["other_verdict"]),
+                   "sendable": bool(_flag(r["sendable"])),
+                   "best": str(study / run_dirs[(r["variant"], s)] / "best.json")}
+            out.setdefault(s, {})[r["variant"]] = row
+    return out
+
+
+def choose(candidates: list[tuple[str, dict]]) -> str | None:
+    """The name of the chosen candidate among ``(name, validation row)`` pairs, in the
+    order of preference for ties; None when none holds the verdict nominally."""
+    held = [(i, name, row) for i, (name, row) in enumerate(candidates) if row["nominal_verdict"]]
+    if not held:
+        return None
+    return max(held, key=lambda c: (c[2]["success_rate"], c[2]["survival_rate"], -c[0]))[1]
+
+
+def select(studies: list[Path], validation_seed: int, test_seeds: list[int], algorithm: str) -> list[dict]:
+    """One row per seed: the candidates' validation success rates, the chosen one, and
+    its test rows (``test[seed]``, None when no candidate holds the verdict)."""
+    validation = {st: report_rows(st, validation_seed, algorithm) for st in studies}
+    tests = {t: {st: report_rows(st, t, algorithm) for st in studies} for t in test_seeds}
+    seeds = sorted({s for rows in validation.values() for s in rows})
+    out = []
+    for s in seeds:
+        candidates = [(f"{st.name}/{v}", row, st, v) for st in studies for v, row in validation[st].get(s, {}).items()]
+        chosen = choose([(name, row) for name, row, _, _ in candidates])
+        pick = next((c for c in candidates if c[0] == chosen), None)
+        test = {}
+        for t in test_seeds:
+            row = tests[t][pick[2]].get(s, {}).get(pick[3]) if pick else None
+            if pick and row is None:
+                raise SystemExit(f"{pick[2]}: no report of seed {s} in the worlds of seed {t}")
+            test[t] = row
+        out.append({"seed": s, "candidates": {name: row for name, row, _, _ in candidates}, "chosen": chosen,
+                    "best": pick[1]["best"] if pick else "", "test": test})
+    return out
+
+
+def markdown(rows: list[dict], validation_seed: int, test_seeds: list[int]) -> str:
+    names = list(dict.fromkeys(n for r in rows for n in r["candidates"]))
+    lines = ["| seed | " + " | ".join(f"{n}: seed {validation_seed}'s worlds" for n in names) + " | chosen | "
+             + " | ".join(f"sendable, seed {t}'s worlds" for t in test_seeds) + " |",
+             "|---|" + "---|" * (len(names) + 1 + len(test_seeds))]
+    for r in rows:
+        cells = []
+        for n in names:
+            c = r["candidates"].get(n)
+            cells.append("–" if c is None else (f"{100 * c['success_rate']:.0f} %" if c["nominal_verdict"] else "not held"))
+        tests = []
+        for t in test_seeds:
+            row = r["test"][t]
+            tests.append("no (none held)" if row is None else
+                         f"{'**yes**' if row['sendable'] else 'no'} ({100 * row['success_rate']:.0f} %, other engine "
+                         f"{'held' if row['other_verdict'] else 'lost'})")
+        lines.append(f"| {r['seed']} | " + " | ".join(cells) + f" | {r['chosen'] or '–'} | " + " | ".join(tests) + " |")
+    lines.append("| **sendable** | " + " | ".join("" for _ in names) + " | | "
+                 + " | ".join(format_success(success_rate([bool(r["test"][t] and r["test"][t]["sendable"]) for r in rows]))
+                              for t in test_seeds) + " |")
+    return "\n".join(lines)
+
+
+def selection_csv(rows: list[dict], test_seeds: list[int]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["seed", "chosen", "best"] + [f"sendable_seed{t}" for t in test_seeds])
+    for r in rows:
+        w.writerow([r["seed"], r["chosen"] or "", r["best"]]
+                   + [int(bool(r["test"][t] and r["test"][t]["sendable"])) for t in test_seeds])
+    return buf.getvalue()
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                epilog="Ties go to the study named first.")
+    p.add_argument("studies", nargs="+", type=Path, help="study directories with robustness reports")
+    p.add_argument("--validation-seed", type=int, required=True, help="seed of the worlds the choice is made in")
+    p.add_argument("--test-seed", type=int, action="append", required=True,
+                   help="seed of worlds to judge the chosen candidates in (repeatable)")
+    p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
+    p.add_argument("--out", type=Path, help="also write the choice per seed to this CSV")
+    args = p.parse_args(argv)
+    if args.validation_seed in args.test_seed:
+        p.error(f"the validation seed {args.validation_seed} is also a test seed: its worlds chose the candidates")
+    rows = select(args.studies, args.validation_seed, args.test_seed, args.algorithm)
+    print(markdown(rows, args.validation_seed, args.test_seed))
+    if args.out:
+        args.out.write_text(selection_csv(rows, args.test_seed))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
