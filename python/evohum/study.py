@@ -63,8 +63,8 @@ import numpy as np
 
 from . import __version__
 from .experiment import ALGORITHMS, SECTIONS, Experiment
-from .runio import atomic_path, atomic_write_json, atomic_write_text, format_float, read_history
 from .perturb import worlds_per_genome
+from .runio import atomic_path, atomic_write_json, atomic_write_text, format_float, read_history
 from .sim import ClusterError, ExecutorUnavailable, add_executor_arguments, check_executor, limit_blas_threads
 from .stats import PairedComparison, bootstrap_band, format_success, paired_comparison, success_rate
 from .tasks import Task, get_task, load_task_file
