@@ -5,9 +5,11 @@ bow or neither, from each run's stored best (no simulation).
 
 For every study directory (each variant of it a column) and seed, prints a markdown
 table row: the best's fitness, its trunk lean (degrees, back positive), its highest
-point (cm) and what it is: "posture" (the task's limbo_posture verdict), "bow" (under
-the bar with the trunk leaning forward, the local optimum of docs/reproduction.md,
-H14), "fell", or "standing" (anything else). Then the count of each over the seeds.
+point (cm) and what it is in the nominal world: "posture" (the task's limbo_posture
+verdict), "bow" (under the bar with the trunk leaning forward, the local optimum of
+docs/reproduction.md, H14), "fell", or "standing" (anything else). A robust run's best
+also says in how many of its training worlds it falls (its stored ``fell`` is any
+world's). Then the count of each over the seeds.
 """
 
 from __future__ import annotations
@@ -56,10 +58,12 @@ def table(studies: list[Path], algorithm: str) -> str:
                 cells.append("–")
                 continue
             m = entry["metrics"]
-            kind = classify(m, bool(entry["fell"]))
+            kind = classify(m, bool(m.get("fell", entry["fell"])))  # metrics: the nominal world's
             count[kind] += 1
+            robust = m.get("robust")
+            falls = f", falls in {robust['fell_worlds']} of {robust['worlds']} worlds" if robust and robust["fell_worlds"] else ""
             cells.append(f"{kind}: F {entry['fitness']:.1f}, lean {m.get('trunk_lean_back_deg', float('nan')):.0f}°, "
-                         f"top {m.get('highest_point_cm', float('nan')):.1f} cm")
+                         f"top {m.get('highest_point_cm', float('nan')):.1f} cm{falls}")
         lines.append(f"| {seed} | " + " | ".join(cells) + " |")
     lines.append("| **count** | " + " | ".join(", ".join(f"{k} {n}" for k, n in sorted(c.items())) for c in counts)
                  + " |")

@@ -32,6 +32,18 @@ def test_limbo_bests_tells_a_posture_from_a_bow_seed_by_seed(tmp_path, capsys):
     assert "bow 1, fell 1, posture 1, standing 1" in text
 
 
+def test_limbo_bests_reads_a_robust_best_as_the_nominal_world_says(tmp_path, capsys):
+    limbo_bests = _load("limbo_bests")
+    run = tmp_path / "study" / "runs" / "robust" / "limbo-v2-seed0"
+    run.mkdir(parents=True)
+    entry = {"fitness": 160.8, "fell": True,   # any of the 13 worlds
+             "metrics": {"fell": False, "limbo_posture": True, "clears_bar": True, "trunk_lean_back_deg": 62.0,
+                         "highest_point_cm": 38.0, "robust": {"worlds": 13, "fell_worlds": 1}}}
+    (run / "best.json").write_text(json.dumps({"algorithms": {"ga": entry}}))
+    assert limbo_bests.main([str(tmp_path / "study")]) == 0
+    assert "| 0 | posture: F 160.8, lean 62°, top 38.0 cm, falls in 1 of 13 worlds |" in capsys.readouterr().out
+
+
 def _study_with_reports(root, name, reports):
     """A study directory with one variant ("v") and robustness CSVs: ``reports`` is
     {worlds seed: {run seed: (nominal_verdict, success_rate, survival_rate, other_verdict)}}."""
