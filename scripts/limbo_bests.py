@@ -9,7 +9,7 @@ point (cm) and what it is in the nominal world: "posture" (the task's limbo_post
 verdict), "bow" (under the bar with the trunk leaning forward, the local optimum of
 docs/reproduction.md, H14), "fell", or "standing" (anything else). A robust run's best
 also says in how many of its training worlds it falls (its stored ``fell`` is any
-world's). Then the count of each over the seeds.
+world's). Then the count of each over the seeds, and what F, lean and top are.
 """
 
 from __future__ import annotations
@@ -58,7 +58,8 @@ def table(studies: list[Path], algorithm: str) -> str:
                 cells.append("–")
                 continue
             m = entry["metrics"]
-            kind = classify(m, bool(m.get("fell", entry["fell"])))  # metrics: the nominal world's
+            # metrics are the nominal world's; an unstable episode counts as a fall, as in the scores
+            kind = classify(m, bool(m.get("fell", entry["fell"]) or m.get("unstable", False)))
             count[kind] += 1
             robust = m.get("robust")
             falls = f", falls in {robust['fell_worlds']} of {robust['worlds']} worlds" if robust and robust["fell_worlds"] else ""
@@ -67,6 +68,8 @@ def table(studies: list[Path], algorithm: str) -> str:
         lines.append(f"| {seed} | " + " | ".join(cells) + " |")
     lines.append("| **count** | " + " | ".join(", ".join(f"{k} {n}" for k, n in sorted(c.items())) for c in counts)
                  + " |")
+    lines += ["", "F: the best's stored fitness (a robust run's is the mean over its nominal and perturbed worlds); "
+              "lean: the trunk's lean back; top: the robot's highest point, all in the nominal world."]
     return "\n".join(lines)
 
 

@@ -9,7 +9,8 @@ For each seed, the candidates are the studies' bests of that seed (one per study
 variant). The one chosen holds the task's verdict in the nominal world and has the
 highest success rate in the validation seed's perturbed worlds (ODE only: the other
 engine takes no part in the choice); ties go to the higher survival rate, then to the
-study named first. Then, for each test seed, the chosen candidate's report in that
+study named first (and within a study, to the variant first in its robustness CSV).
+Every study's validation report must have the same number of worlds. Then, for each test seed, the chosen candidate's report in that
 seed's worlds: sendable or not (the verdict nominally, in >= 90 % of the worlds and in
 the other engine), with the count over the seeds and its 95 % Wilson interval.
 
@@ -23,6 +24,7 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import re
 from pathlib import Path
 
 from evohum.robustness import study_report_name
@@ -31,6 +33,14 @@ from evohum.stats import format_success, success_rate
 
 def _flag(text: str) -> bool | None:
     return None if text == "" else bool(int(text))
+
+
+def report_worlds(study: Path, seed: int) -> int | None:
+    """The number of perturbed worlds of a study's report for worlds of ``seed``, from
+    the first line of its markdown table (None when that file is missing)."""
+    path = study / f"{study_report_name(seed)}.md"
+    match = re.search(r"in (\d+) perturbed worlds", path.read_text()) if path.exists() else None
+    return int(match.group(1)) if match else None
 
 
 def report_rows(study: Path, seed: int, algorithm: str) -> dict[int, dict[str, dict]]:
@@ -47,42 +57,50 @@ def report_rows(study: Path, seed: int, algorithm: str) -> dict[int, dict[str, d
             if r["algorithm"] != algorithm:
                 continue
             s = int(r["seed"])
+            run_dir = run_dirs.get((r["variant"], s))
+            if run_dir is None:
+                raise SystemExit(f"{path} reports variant {r['variant']!r} seed {s}, which {study / 'study.csv'} "
+                                 "does not list: is the report from another study?")
             row = {"success_rate": float(r["success_rate"]), "survival_rate": float(r["survival_rate"]),
                    "nominal_verdict": bool(_flag(r["nominal_verdict"])), "other_verdict": _flag(r["other_verdict"]),
-                   "sendable": bool(_flag(r["sendable"])),
-                   "best": str(study / run_dirs[(r["variant"], s)] / "best.json")}
+                   "sendable": bool(_flag(r["sendable"])), "best": str(study / run_dir / "best.json")}
             out.setdefault(s, {})[r["variant"]] = row
     return out
 
 
-def choose(candidates: list[tuple[str, dict]]) -> str | None:
-    """The name of the chosen candidate among ``(name, validation row)`` pairs, in the
-    order of preference for ties; None when none holds the verdict nominally."""
-    held = [(i, name, row) for i, (name, row) in enumerate(candidates) if row["nominal_verdict"]]
+def choose(candidates: list[dict]) -> int | None:
+    """The index of the chosen candidate among validation rows, given in the order of
+    preference for ties; None when none holds the verdict nominally."""
+    held = [i for i, row in enumerate(candidates) if row["nominal_verdict"]]
     if not held:
         return None
-    return max(held, key=lambda c: (c[2]["success_rate"], c[2]["survival_rate"], -c[0]))[1]
+    return max(held, key=lambda i: (candidates[i]["success_rate"], candidates[i]["survival_rate"], -i))
 
 
 def select(studies: list[Path], validation_seed: int, test_seeds: list[int], algorithm: str) -> list[dict]:
-    """One row per seed: the candidates' validation success rates, the chosen one, and
-    its test rows (``test[seed]``, None when no candidate holds the verdict)."""
+    """One row per seed: the candidates' validation rows by name (``study/variant``, as
+    the study was named), the chosen one's name and best.json, and its test rows
+    (``test[seed]``, None when no candidate holds the verdict)."""
+    worlds = {st: report_worlds(st, validation_seed) for st in studies}
+    if len({w for w in worlds.values() if w is not None}) > 1:
+        raise SystemExit("the validation reports differ in their number of worlds, so their rates do not compare: "
+                         + ", ".join(f"{st}: {w}" for st, w in worlds.items()))
     validation = {st: report_rows(st, validation_seed, algorithm) for st in studies}
     tests = {t: {st: report_rows(st, t, algorithm) for st in studies} for t in test_seeds}
     seeds = sorted({s for rows in validation.values() for s in rows})
     out = []
     for s in seeds:
-        candidates = [(f"{st.name}/{v}", row, st, v) for st in studies for v, row in validation[st].get(s, {}).items()]
-        chosen = choose([(name, row) for name, row, _, _ in candidates])
-        pick = next((c for c in candidates if c[0] == chosen), None)
+        candidates = [(f"{st}/{v}", row, st, v) for st in studies for v, row in validation[st].get(s, {}).items()]
+        i = choose([row for _, row, _, _ in candidates])
+        pick = candidates[i] if i is not None else None
         test = {}
         for t in test_seeds:
             row = tests[t][pick[2]].get(s, {}).get(pick[3]) if pick else None
             if pick and row is None:
                 raise SystemExit(f"{pick[2]}: no report of seed {s} in the worlds of seed {t}")
             test[t] = row
-        out.append({"seed": s, "candidates": {name: row for name, row, _, _ in candidates}, "chosen": chosen,
-                    "best": pick[1]["best"] if pick else "", "test": test})
+        out.append({"seed": s, "candidates": {name: row for name, row, _, _ in candidates},
+                    "chosen": pick[0] if pick else None, "best": pick[1]["best"] if pick else "", "test": test})
     return out
 
 
@@ -101,7 +119,7 @@ def markdown(rows: list[dict], validation_seed: int, test_seeds: list[int]) -> s
             row = r["test"][t]
             tests.append("no (none held)" if row is None else
                          f"{'**yes**' if row['sendable'] else 'no'} ({100 * row['success_rate']:.0f} %, other engine "
-                         f"{'held' if row['other_verdict'] else 'lost'})")
+                         + {True: "held", False: "lost", None: "not replayed"}[row["other_verdict"]] + ")")
         lines.append(f"| {r['seed']} | " + " | ".join(cells) + f" | {r['chosen'] or '–'} | " + " | ".join(tests) + " |")
     lines.append("| **sendable** | " + " | ".join("" for _ in names) + " | | "
                  + " | ".join(format_success(success_rate([bool(r["test"][t] and r["test"][t]["sendable"]) for r in rows]))
@@ -129,6 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
     p.add_argument("--out", type=Path, help="also write the choice per seed to this CSV")
     args = p.parse_args(argv)
+    args.test_seed = list(dict.fromkeys(args.test_seed))
     if args.validation_seed in args.test_seed:
         p.error(f"the validation seed {args.validation_seed} is also a test seed: its worlds chose the candidates")
     rows = select(args.studies, args.validation_seed, args.test_seed, args.algorithm)

@@ -42,6 +42,11 @@ def test_limbo_bests_reads_a_robust_best_as_the_nominal_world_says(tmp_path, cap
     (run / "best.json").write_text(json.dumps({"algorithms": {"ga": entry}}))
     assert limbo_bests.main([str(tmp_path / "study")]) == 0
     assert "| 0 | posture: F 160.8, lean 62°, top 38.0 cm, falls in 1 of 13 worlds |" in capsys.readouterr().out
+    # An unstable nominal episode is a fall, as the task's scores count it.
+    entry["metrics"].update(unstable=True, limbo_posture=False)
+    (run / "best.json").write_text(json.dumps({"algorithms": {"ga": entry}}))
+    assert limbo_bests.main([str(tmp_path / "study")]) == 0
+    assert "| 0 | fell: F 160.8" in capsys.readouterr().out
 
 
 def _study_with_reports(root, name, reports):
@@ -81,22 +86,49 @@ def test_select_by_validation_chooses_on_the_validation_worlds_only_and_reports_
             3: (True, 0.9, 0.9, True), 4: (True, 1.0, 1.0, True), 5: (True, 1.0, 1.0, True)}})
     rows = {r["seed"]: r for r in select.select([a, b], 2, [3], "ga")}
     chosen = {s: r["chosen"] for s, r in rows.items()}
-    assert chosen == {0: "b/v",   # higher validation success
-                      1: "b/v",   # tie in success: higher survival
-                      2: "a/v",   # full tie: the study named first
-                      3: "b/v",   # a's 100 % does not count: the posture is not held nominally
-                      4: None,    # neither holds it nominally
-                      5: "a/v"}   # the other engine plays no part in the choice
+    A, B = f"{a}/v", f"{b}/v"
+    assert chosen == {0: B,      # higher validation success
+                      1: B,      # tie in success: higher survival
+                      2: A,      # full tie: the study named first
+                      3: B,      # a's 100 % does not count: the posture is not held nominally
+                      4: None,   # neither holds it nominally
+                      5: A}      # the other engine plays no part in the choice
     # Judged by the chosen candidate's own report in the test worlds, never the other's.
     assert [bool(rows[s]["test"][3] and rows[s]["test"][3]["sendable"]) for s in range(6)] == \
         [False, False, True, True, False, False]
     assert rows[2]["best"] == str(a / "runs/v/limbo-v2-seed2/best.json")
     out = tmp_path / "chosen.csv"
-    assert select.main([str(a), str(b), "--validation-seed", "2", "--test-seed", "3", "--out", str(out)]) == 0
-    assert "2/6" in capsys.readouterr().out
-    assert out.read_text().splitlines()[1].startswith("0,b/v,")
+    assert select.main([str(a), str(b), "--validation-seed", "2", "--test-seed", "3", "--test-seed", "3",
+                        "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| 2/6 [" in text and text.count("sendable, seed 3's worlds") == 1   # a repeated test seed counts once
+    assert "| 5 | 100 % | 95 % | " + A + " | no (100 %, other engine lost) |" in text
+    assert out.read_text().splitlines()[1] == f"0,{B},{b / 'runs/v/limbo-v2-seed0/best.json'},0"
     import pytest
     with pytest.raises(SystemExit):   # a validation seed is not a test seed
         select.main([str(a), "--validation-seed", "2", "--test-seed", "2"])
     with pytest.raises(SystemExit, match="robustness-seed7.csv does not exist"):
         select.main([str(a), "--validation-seed", "7", "--test-seed", "3"])
+
+
+def test_select_by_validation_keeps_studies_of_the_same_name_apart_and_refuses_what_does_not_compare(tmp_path):
+    select = _load("select_by_validation")
+    (tmp_path / "x").mkdir()
+    (tmp_path / "y").mkdir()
+    # Two studies both called "s": y's candidate wins, and y's own file and test row are used.
+    x = _study_with_reports(tmp_path / "x", "s", {2: {0: (True, 0.8, 0.9, True)}, 3: {0: (True, 1.0, 1.0, True)}})
+    y = _study_with_reports(tmp_path / "y", "s", {2: {0: (True, 0.9, 0.9, None)}, 3: {0: (True, 1.0, 1.0, None)}})
+    (row,) = select.select([x, y], 2, [3], "ga")
+    assert row["chosen"] == f"{y}/v" and row["best"] == str(y / "runs/v/limbo-v2-seed0/best.json")
+    assert row["test"][3]["other_verdict"] is None and not row["test"][3]["sendable"]
+    assert "other engine not replayed" in select.markdown([row], 2, [3])
+    # Validation reports of different sizes do not compare.
+    (x / "robustness-seed2.md").write_text("Each run's best, replayed open loop in 20 perturbed worlds (seed 2)\n")
+    (y / "robustness-seed2.md").write_text("Each run's best, replayed open loop in 100 perturbed worlds (seed 2)\n")
+    import pytest
+    with pytest.raises(SystemExit, match="differ in their number of worlds"):
+        select.select([x, y], 2, [3], "ga")
+    # A report of a run its study.csv does not list.
+    (x / "study.csv").write_text("variant,task,algorithm,seed,run_dir\n")
+    with pytest.raises(SystemExit, match="does not list"):
+        select.select([x], 2, [3], "ga")
