@@ -237,7 +237,8 @@ PYBIND11_MODULE(_core, m) {
       .def_property("stepper", [](const PhysicsParams& p) { return stepper_name(p.stepper); },
                     [](PhysicsParams& p, const std::string& name) { p.stepper = stepper_from_name(name); })
       .def_readwrite("high_gain_max_torque", &PhysicsParams::high_gain_max_torque)
-      .def_readwrite("weld_held_joints", &PhysicsParams::weld_held_joints);
+      .def_readwrite("weld_held_joints", &PhysicsParams::weld_held_joints)
+      .def_readwrite("high_gain_effort_limit", &PhysicsParams::high_gain_effort_limit);
 
   py::class_<EpisodeSettings>(m, "EpisodeSettings")
       .def(py::init<>())

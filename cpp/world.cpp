@@ -67,6 +67,8 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
   if (any_weld) {
     if (params.servo != Servo::HighGain)
       throw std::invalid_argument("welded joints need the high_gain servo (a PD joint is not rigid)");
+    if (params.high_gain_effort_limit)
+      throw std::invalid_argument("welded joints have no force limit: no welding with high_gain_effort_limit");
     if (static_cast<int>(welded.size()) != n_dof || static_cast<int>(weld_angles.size()) != n_dof)
       throw std::invalid_argument("welded.size and weld_angles.size should be " + std::to_string(n_dof));
   }
@@ -102,7 +104,8 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
     for (int i = 0; i < n_dof; ++i) {
       dJointID j = joints_[static_cast<size_t>(i)];
       if (!j) continue;
-      dJointSetHingeParam(j, dParamFMax, params.high_gain_max_torque);
+      dJointSetHingeParam(j, dParamFMax, params.high_gain_effort_limit ? effort_[static_cast<size_t>(i)]
+                                                                       : params.high_gain_max_torque);
       dJointSetHingeParam(j, dParamVel, 0.0);
       dJointSetFeedback(j, &feedback_[static_cast<size_t>(i)]);
     }

@@ -54,6 +54,10 @@ struct PhysicsParams {
   Servo servo = Servo::Pd;
   Stepper stepper = Stepper::QuickStep;
   double high_gain_max_torque = 1e3;  // N m; the high-gain motors' force cap (never binds)
+  // High-gain: cap each joint's motor at its own effort limit instead (a stiff position
+  // servo that saturates like the robot's motors). Held joints are then not welded: a
+  // weld has no force limit.
+  bool high_gain_effort_limit = false;
   // High-gain: a joint whose reference stays at its start angle for the whole episode is
   // welded (its links merged into one body): the same rigid joint, fewer rows to solve.
   bool weld_held_joints = true;

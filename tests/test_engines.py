@@ -59,6 +59,12 @@ def test_an_unknown_engine_is_a_clear_error_with_the_close_match():
         PhysicsConfig.from_dict({"engine": "mujoko"})
 
 
+@needs_mujoco
+def test_mujoco_refuses_high_gain_motors_capped_at_their_efforts(model):
+    with pytest.raises(EngineUnavailable, match="high_gain_effort_limit is not implemented in the mujoco engine"):
+        Simulator(model, SPEC, physics("mujoco", "high_gain", high_gain_effort_limit=True), workers=1)
+
+
 def test_a_missing_mujoco_says_which_extra_to_install(model, monkeypatch, tmp_path, capsys):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
     with pytest.raises(EngineUnavailable, match=r"pip install 'evohum\[mujoco\]'"):

@@ -195,3 +195,60 @@ def test_a_robot_thrown_into_the_air_is_a_physics_failure_scored_zero(thrown_int
 def test_an_unstable_episode_is_never_a_success(thrown_into_the_air):
     _, scores = thrown_into_the_air
     assert scores.metrics[0]["unstable"] and scores.metrics[0]["handstand"] is False
+
+
+# -- high-gain motors capped at the joints' efforts ----------------------------------------
+
+
+def test_high_gain_effort_limit_is_for_high_gain_servos_and_leaves_older_physics_tables_alone():
+    with pytest.raises(ValueError, match="high_gain_effort_limit applies to servo 'high_gain'"):
+        PhysicsConfig.from_dict({"servo": "pd", "high_gain_effort_limit": True})
+    assert "high_gain_effort_limit" not in PhysicsConfig(servo="high_gain").to_dict()
+    assert PhysicsConfig(servo="high_gain", high_gain_effort_limit=True).to_dict()["high_gain_effort_limit"] is True
+
+
+def test_high_gain_motors_capped_at_their_efforts_lag_a_fast_ramp_and_still_hold_the_pose(model):
+    # Both arms swung forward by 1 rad at 20 rad/s from standing, then held: the start
+    # of the ramp asks ~60 N m of an exact servo, 20 times the shoulders' 3 N m.
+    task = Handstand({"duration": 1.6})
+    spec = task.episode_spec(0.001)
+    n = spec.n_steps
+    arms = [model.joint_index(j) for j in ("right_shoulder_pitch", "left_shoulder_pitch")]
+    refs = np.tile(model.standby, (n, 1))
+    refs[:, arms] = model.standby[arms] - np.clip(0.02 * (np.arange(n)[:, None] - 100), 0.0, 1.0)
+    target = refs[np.minimum(np.arange(n) + 1, n - 1)][:, arms]   # a high-gain joint ends step i at ref i + 1
+    runs = {}
+    for capped in (False, True):
+        physics = PhysicsConfig(servo="high_gain", stepper="dantzig", high_gain_effort_limit=capped)
+        with Simulator(model, spec, physics, workers=1, points=task.points) as sim:
+            runs[capped] = sim.run_references(refs, record_every=1)
+    effort = model.effort[arms]
+    for capped, r in runs.items():
+        q = r.recordings[0]["q"][1:, arms]
+        torque = np.abs(r.recordings[0]["torque"][:, arms])
+        assert not r.fell[0]
+        if capped:
+            assert np.all(torque <= effort * (1 + 1e-9))             # never above the effort
+            assert np.max(np.abs(q - target)) > 0.01                 # so it lags the ramp's start...
+            assert np.max(np.abs(q[-500:] - target[-500:])) < 1e-6   # ...and holds the pose it reaches
+        else:
+            assert np.max(torque) > 10 * np.max(effort)
+            assert np.max(np.abs(q - target)) < 1e-6
+
+
+def test_capped_high_gain_motors_keep_every_joint_within_its_effort_held_joints_too(model):
+    # The shipped sendable handstand: its shoulders need 400 N m of an exact servo. Capped,
+    # no joint exceeds its effort, not even those held still all episode (not welded
+    # then), and the handstand is lost.
+    from dataclasses import replace
+
+    from evohum.perturb import evaluate
+    from evohum.replay import open_best
+
+    opened = open_best(Path(__file__).parents[1] / "examples" / "handstand-v2-sendable.json")
+    physics = replace(opened.physics, high_gain_effort_limit=True)
+    with Simulator(model, opened.task.episode_spec(physics.dt), physics, workers=1, points=opened.task.points) as sim:
+        scores = evaluate(opened.task, model, sim, [opened.genome("ga")])
+    peak = scores.metrics[0]["torque"]["peak_nm"]
+    assert all(peak[j] <= model.effort[model.joint_index(j)] * (1 + 1e-9) for j in peak)
+    assert len(peak) == len(model.joint_names) and not scores.metrics[0]["handstand"]

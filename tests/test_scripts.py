@@ -132,3 +132,14 @@ def test_select_by_validation_keeps_studies_of_the_same_name_apart_and_refuses_w
     (x / "study.csv").write_text("variant,task,algorithm,seed,run_dir\n")
     with pytest.raises(SystemExit, match="does not list"):
         select.select([x], 2, [3], "ga")
+
+
+def test_torque_limited_replays_the_shipped_limbo_within_its_efforts():
+    torque_limited = _load("torque_limited")
+    r = torque_limited.replay_variants(str(SCRIPTS.parent / "examples" / "limbo-v2-ga.json"))
+    assert set(r) == {"as evolved", "capped", "pd"}
+    # Exact servos hold it with 3.7 times the knees' effort; capped ones hold it within
+    # the efforts; the model's soft PD servos lag and it falls as the motion ends.
+    assert r["as evolved"]["verdict"] and r["as evolved"]["peak_over_effort"] > 3
+    assert r["capped"]["verdict"] and r["capped"]["peak_over_effort"] <= 1 + 1e-9
+    assert not r["pd"]["stays_up"] and 15 < r["pd"]["fall_s"] < 20

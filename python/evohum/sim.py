@@ -115,7 +115,10 @@ class PhysicsConfig(Options):
     episode starts from is taken, from ``drop_height`` (m: the lowest box corner above
     the floor; 1 mm), ``seed`` for ODE's process-wide random generator (reset before
     every episode), ``high_gain_max_torque`` (N m), the force cap of the high-gain
-    joint motors, large enough never to bind, and ``contact_max_correcting_vel`` (m/s,
+    joint motors, large enough never to bind, ``high_gain_effort_limit``, which caps
+    each high-gain motor at its joint's effort limit (the model's ``<limit effort>``)
+    instead, a stiff position servo that saturates like the robot's motors (held
+    joints are then not welded; ODE only), and ``contact_max_correcting_vel`` (m/s,
     None: unbounded, ODE's default), the fastest a contact pushes penetrating bodies
     apart.
 
@@ -124,7 +127,7 @@ class PhysicsConfig(Options):
 
     section: ClassVar[str] = "physics"
     # Added later: files written before them keep their physics table and hashes.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit")
 
     engine: Literal["ode", "mujoco"] = "ode"
     servo: Literal["pd", "high_gain"] = "pd"
@@ -141,6 +144,7 @@ class PhysicsConfig(Options):
     settle_time: float = 0.5
     seed: int = 0
     high_gain_max_torque: float = 1000.0
+    high_gain_effort_limit: bool = False
     weld_held_joints: bool = True
     contact_max_correcting_vel: float | None = None
     drop_height: float = 0.001
@@ -154,6 +158,9 @@ class PhysicsConfig(Options):
             self._fail("settle_time", "finite and >= 0")
         if not self.high_gain_max_torque > 0:
             self._fail("high_gain_max_torque", "> 0")
+        if self.high_gain_effort_limit and self.servo != "high_gain":
+            raise ValueError("physics high_gain_effort_limit applies to servo 'high_gain' (pd servos are clamped to "
+                             f"the joint efforts already), got servo {self.servo!r}")
         if self.contact_max_correcting_vel is not None and not self.contact_max_correcting_vel > 0:
             self._fail("contact_max_correcting_vel", "> 0 m/s or None")
         if self.max_contacts < 1:

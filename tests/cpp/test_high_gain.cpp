@@ -294,4 +294,11 @@ TEST(HighGain, BadPhysicsSettingsAreRejectedByName) {
   PhysicsParams pd;
   EXPECT_THROW(World(hoap1().model, pd, hoap1().kp, hoap1().kd, std::vector<char>(20, 1), hoap1().standby),
                std::invalid_argument);
+  // A weld has no force limit: motors capped at the joints' efforts refuse it...
+  PhysicsParams capped = high_gain(0.001);
+  capped.high_gain_effort_limit = true;
+  EXPECT_THROW(World(hoap1().model, capped, hoap1().kp, hoap1().kd, std::vector<char>(20, 1), hoap1().standby),
+               std::invalid_argument);
+  // ...and a simulator with them settles and runs unwelded.
+  EXPECT_NO_THROW(fixture::make_simulator(hoap1(), capped));
 }

@@ -1,0 +1,80 @@
+"""Does a stored behaviour survive the robot's torque limits? Each genome replayed with
+its own physics and again with servos that cannot exceed the joints' efforts.
+
+    python scripts/torque_limited.py examples/handstand-v2-sendable.json examples/limbo-v2-ga.json
+
+A high-gain joint follows its reference exactly, whatever torque that takes (a v2
+task's physics: OpenHRP's high-gain mode), so a behaviour can rest on torques no motor
+has. For each file (its GA genome, or --algorithm), the genome is replayed in the
+nominal world, with the final pose held --hold seconds, three ways:
+
+- ``as evolved``: the file's own physics;
+- ``capped``: high-gain motors capped at each joint's effort limit (the model's
+  ``<limit effort>``; physics option ``high_gain_effort_limit``): a stiff position servo
+  that saturates;
+- ``pd``: the model's PD servos (gains kp, kd), clamped to the same efforts.
+
+For each it prints whether the task's first verdict (``handstand``, ``limbo_posture``)
+holds and the robot stays up through the hold, when it falls, and the largest ratio of a
+joint's peak torque to its effort. Run it with evohum installed (docs/robustness.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+from evohum.model import load_model
+from evohum.perturb import evaluate
+from evohum.replay import hold_check, open_best
+from evohum.sim import PhysicsConfig, Simulator
+
+#: The servo variants replayed, by name: the changes to the file's physics.
+VARIANTS = {"as evolved": {}, "capped": {"servo": "high_gain", "high_gain_effort_limit": True},
+            "pd": {"servo": "pd", "high_gain_effort_limit": False}}
+
+
+def replay_variants(path: str, algorithm: str = "ga", hold: float = 5.0, model=None) -> dict[str, dict]:
+    """{variant: {"verdict": bool, "stays_up": bool, "fall_s": s or None, "peak_over_effort": ratio}}
+    of one file's genome under each of :data:`VARIANTS`."""
+    model = model or load_model()
+    opened = open_best(path, algorithms=[algorithm])
+    task = opened.task.judged()  # its own verdicts, without search-only options
+    verdict = task.verdicts[0] if task.verdicts else None
+    genome = opened.genome(algorithm)
+    out = {}
+    for name, changes in VARIANTS.items():
+        physics = PhysicsConfig.from_dict({**opened.physics.to_dict(), **changes}) if changes else opened.physics
+        if physics.servo == "pd":
+            physics = replace(physics, stepper="quickstep")  # the v1 tasks' pd physics
+        with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+            metrics = evaluate(task, model, sim, [genome]).metrics[0]
+            held = hold_check(sim, genome, hold)
+        peak = metrics["torque"]["peak_nm"]
+        out[name] = {"verdict": bool(metrics.get(verdict, True)) and held["stays_up"],
+                     "stays_up": held["stays_up"], "fall_s": held["fall_time_s"],
+                     "peak_over_effort": max(peak[j] / model.effort[model.joint_index(j)] for j in peak)}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                epilog="docs/robustness.md reports it on the sendable bests of seeds 0-9.")
+    p.add_argument("files", nargs="+", help="best.json or examples/ files")
+    p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
+    p.add_argument("--hold", type=float, default=5.0, help="seconds the final pose must hold (default 5)")
+    args = p.parse_args(argv)
+    model = load_model()
+    print("| file | " + " | ".join(VARIANTS) + " |\n|---|" + "---|" * len(VARIANTS))
+    for path in args.files:
+        cells = []
+        for r in replay_variants(path, args.algorithm, args.hold, model).values():
+            state = "**holds**" if r["verdict"] else ("stays up, verdict lost" if r["stays_up"]
+                                                      else f"falls at {r['fall_s']:.2f} s")
+            cells.append(f"{state}; peak torque {r['peak_over_effort']:.2f} x effort")
+        print(f"| {path} | " + " | ".join(cells) + " |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
