@@ -11,7 +11,9 @@ nominal world, with the final pose held --hold seconds, three ways:
 - ``as evolved``: the file's own physics;
 - ``capped``: high-gain motors capped at each joint's effort limit (the model's
   ``<limit effort>``; physics option ``high_gain_effort_limit``): a stiff position servo
-  that saturates;
+  that saturates. With ``--cap N``, every motor is capped at N N m instead
+  (``high_gain_max_torque``, held joints unwelded), to ask how strong the motors
+  would have to be;
 - ``pd``: the model's PD servos (gains kp, kd), clamped to the same efforts.
 
 For each it prints whether the task's first verdict (``handstand``, ``limbo_posture``)
@@ -34,9 +36,11 @@ VARIANTS = {"as evolved": {}, "capped": {"servo": "high_gain", "high_gain_effort
             "pd": {"servo": "pd", "high_gain_effort_limit": False}}
 
 
-def replay_variants(path: str, algorithm: str = "ga", hold: float = 5.0, model=None) -> dict[str, dict]:
+def replay_variants(path: str, algorithm: str = "ga", hold: float = 5.0, model=None,
+                    cap: float | None = None) -> dict[str, dict]:
     """{variant: {"verdict": bool, "stays_up": bool, "fall_s": s or None, "peak_over_effort": ratio}}
-    of one file's genome under each of :data:`VARIANTS`."""
+    of one file's genome under each of :data:`VARIANTS`; ``cap`` (N m): the ``capped``
+    variant caps every motor at this torque instead of its joint's effort."""
     model = model or load_model()
     opened = open_best(path, algorithms=[algorithm])
     task = opened.task.judged()  # its own verdicts, without search-only options
@@ -44,6 +48,8 @@ def replay_variants(path: str, algorithm: str = "ga", hold: float = 5.0, model=N
     genome = opened.genome(algorithm)
     out = {}
     for name, changes in VARIANTS.items():
+        if name == "capped" and cap is not None:
+            changes = {"servo": "high_gain", "high_gain_max_torque": cap, "weld_held_joints": False}
         physics = PhysicsConfig.from_dict({**opened.physics.to_dict(), **changes}) if changes else opened.physics
         if physics.servo == "pd":
             physics = replace(physics, stepper="quickstep")  # the v1 tasks' pd physics
@@ -63,12 +69,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("files", nargs="+", help="best.json or examples/ files")
     p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
     p.add_argument("--hold", type=float, default=5.0, help="seconds the final pose must hold (default 5)")
+    p.add_argument("--cap", type=float, metavar="N", help="cap every motor at N N m instead of its joint's effort")
     args = p.parse_args(argv)
+    if args.cap is not None and not args.cap > 0:
+        p.error(f"--cap should be > 0 N m, got {args.cap}")
     model = load_model()
-    print("| file | " + " | ".join(VARIANTS) + " |\n|---|" + "---|" * len(VARIANTS))
+    names = [f"capped at {args.cap:g} N m" if n == "capped" and args.cap is not None else n for n in VARIANTS]
+    print("| file | " + " | ".join(names) + " |\n|---|" + "---|" * len(VARIANTS))
     for path in args.files:
         cells = []
-        for r in replay_variants(path, args.algorithm, args.hold, model).values():
+        for r in replay_variants(path, args.algorithm, args.hold, model, args.cap).values():
             state = "**holds**" if r["verdict"] else ("stays up, verdict lost" if r["stays_up"]
                                                       else f"falls at {r['fall_s']:.2f} s")
             cells.append(f"{state}; peak torque {r['peak_over_effort']:.2f} x effort")

@@ -143,3 +143,11 @@ def test_torque_limited_replays_the_shipped_limbo_within_its_efforts():
     assert r["as evolved"]["verdict"] and r["as evolved"]["peak_over_effort"] > 3
     assert r["capped"]["verdict"] and r["capped"]["peak_over_effort"] <= 1 + 1e-9
     assert not r["pd"]["stays_up"] and 15 < r["pd"]["fall_s"] < 20
+
+
+def test_torque_limited_refuses_a_cap_that_is_no_torque():
+    import pytest
+
+    torque_limited = _load("torque_limited")
+    with pytest.raises(SystemExit):
+        torque_limited.main(["--cap", "0", str(SCRIPTS.parent / "examples" / "limbo-v2-ga.json")])
