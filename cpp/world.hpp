@@ -8,7 +8,8 @@
 //  - Servo::HighGain (OpenHRP's HIGH_GAIN_MODE): the joint follows its reference angle.
 //    Each hinge's motor is a velocity constraint, solved with the rest of the body,
 //    whose target closes the whole angle error within the step and whose force cap
-//    (high_gain_max_torque) is large enough never to bind. The free-floating base and
+//    (high_gain_max_torque) is large enough never to bind, unless high_gain_effort_limit
+//    sets it to each joint's effort. The free-floating base and
 //    the contacts stay dynamic. Joint torques are outputs, read back from ODE's joint
 //    feedback.
 #pragma once
@@ -100,7 +101,8 @@ class World {
   // (motor plus any joint stop).
   double joint_torque(int joint) const;
   // The torque joint i asked for in the last step before any clamping (Pd: the
-  // unclamped PD demand; HighGain: joint_torque, since the cap never binds).
+  // unclamped PD demand; HighGain: joint_torque, since the cap never binds; capped at
+  // the efforts, the demand cannot be known and never exceeds the effort).
   double joint_torque_demand(int joint) const;
 
   // High-gain: the torque of every joint (welded ones too) from the Newton-Euler

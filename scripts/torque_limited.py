@@ -32,7 +32,7 @@ from evohum.replay import hold_check, open_best
 from evohum.sim import PhysicsConfig, Simulator
 
 #: The servo variants replayed, by name: the changes to the file's physics.
-VARIANTS = {"as evolved": {}, "capped": {"servo": "high_gain", "high_gain_effort_limit": True},
+VARIANTS = {"as evolved": {}, "capped": {"servo": "high_gain", "stepper": "dantzig", "high_gain_effort_limit": True},
             "pd": {"servo": "pd", "high_gain_effort_limit": False}}
 
 
@@ -49,7 +49,8 @@ def replay_variants(path: str, algorithm: str = "ga", hold: float = 5.0, model=N
     out = {}
     for name, changes in VARIANTS.items():
         if name == "capped" and cap is not None:
-            changes = {"servo": "high_gain", "high_gain_max_torque": cap, "weld_held_joints": False}
+            changes = {"servo": "high_gain", "stepper": "dantzig", "high_gain_effort_limit": False,
+                       "high_gain_max_torque": cap, "weld_held_joints": False}
         physics = PhysicsConfig.from_dict({**opened.physics.to_dict(), **changes}) if changes else opened.physics
         if physics.servo == "pd":
             physics = replace(physics, stepper="quickstep")  # the v1 tasks' pd physics

@@ -61,8 +61,12 @@ def test_an_unknown_engine_is_a_clear_error_with_the_close_match():
 
 @needs_mujoco
 def test_mujoco_refuses_high_gain_motors_capped_at_their_efforts(model):
-    with pytest.raises(EngineUnavailable, match="high_gain_effort_limit is not implemented in the mujoco engine"):
-        Simulator(model, SPEC, physics("mujoco", "high_gain", high_gain_effort_limit=True), workers=1)
+    from evohum.engines.mujoco import mujoco_model
+
+    capped = physics("mujoco", "high_gain", high_gain_effort_limit=True)
+    for build in (lambda: Simulator(model, SPEC, capped, workers=1), lambda: mujoco_model(model, capped)):
+        with pytest.raises(EngineUnavailable, match="high_gain_effort_limit is not implemented in the mujoco engine"):
+            build()
 
 
 def test_a_missing_mujoco_says_which_extra_to_install(model, monkeypatch, tmp_path, capsys):

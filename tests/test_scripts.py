@@ -143,6 +143,10 @@ def test_torque_limited_replays_the_shipped_limbo_within_its_efforts():
     assert r["as evolved"]["verdict"] and r["as evolved"]["peak_over_effort"] > 3
     assert r["capped"]["verdict"] and r["capped"]["peak_over_effort"] <= 1 + 1e-9
     assert not r["pd"]["stays_up"] and 15 < r["pd"]["fall_s"] < 20
+    # --cap N: every motor at N N m instead (here 2 N m, two thirds of the weakest
+    # joints' 3 N m effort), whatever the file's own physics.
+    capped = torque_limited.replay_variants(str(SCRIPTS.parent / "examples" / "limbo-v2-ga.json"), cap=2.0)["capped"]
+    assert capped["peak_over_effort"] <= 2.0 / 3.0 + 1e-9
 
 
 def test_torque_limited_refuses_a_cap_that_is_no_torque():

@@ -85,6 +85,11 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_ge
     its position and its three axes in the world frame, from which the engine computes
     the geom's lowest point (the fall clearance)."""
     mj = import_mujoco(physics.servo)
+    if physics.high_gain_effort_limit:
+        # A force limit on the stiff implicit actuator turns the discrete integrator's
+        # linear stiffness into a clamped one it does not model: the robot blows up.
+        raise EngineUnavailable("physics high_gain_effort_limit is not implemented in the mujoco engine; "
+                                "use engine 'ode'")
     spec = mj.MjSpec.from_string(model.urdf_text)
     spec.option.timestep = physics.dt
     spec.option.gravity = [0.0, 0.0, -physics.gravity]
@@ -185,11 +190,6 @@ class MujocoEngine:
         if not (spec.fall_clearance >= 0 and np.isfinite(spec.fall_clearance)):
             raise ValueError(f"fall_clearance must be finite and >= 0 (m), got {spec.fall_clearance}")
         mj = import_mujoco(physics.servo)
-        if physics.high_gain_effort_limit:
-            # A force limit on the stiff implicit actuator turns the discrete integrator's
-            # linear stiffness into a clamped one it does not model: the robot blows up.
-            raise EngineUnavailable("physics high_gain_effort_limit is not implemented in the mujoco engine; "
-                                    "use engine 'ode'")
         self.mj = mj
         self.model, self.spec, self.physics, self.point_names = model, spec, physics, list(point_names)
         self.geom_names = [f"{b.link}/{b.name}" for b in model.boxes]
