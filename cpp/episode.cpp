@@ -60,7 +60,7 @@ Simulator::Simulator(RobotModel model, PhysicsParams physics, std::vector<double
   if (std::isfinite(lowest)) root.translation().z() = drop_height - lowest;
 
   // High-gain settling holds every joint: one rigid body when welding is on.
-  const bool weld = physics_.servo == Servo::HighGain && physics_.weld_held_joints && !physics_.high_gain_effort_limit;
+  const bool weld = physics_.welds_held_joints();
   World world(model_, physics_, kp_, kd_, weld ? std::vector<char>(n_dof, 1) : std::vector<char>{},
               weld ? standby_ : std::vector<double>{});
   world.set_kinematic_pose(root, standby_);
@@ -311,7 +311,7 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   // still. welded_at(i) says which joints are welded during step i: those still from
   // `margin` steps before it to `margin` steps after it, so a joint that pauses only
   // briefly stays a hinge and the world is rebuilt only when the set really changes.
-  const bool welding = high_gain && physics_.weld_held_joints && !physics_.high_gain_effort_limit;  // a weld has no force limit
+  const bool welding = physics_.welds_held_joints();
   std::vector<int64_t> moving_prefix;  // (n_steps + 1) x n_dof prefix sums of "moves in step i"
   const int64_t margin = std::max<int64_t>(1, std::llround(0.01 / physics_.dt));
   auto start_angle = [&](int64_t i, int j) {  // the joint's angle as step i begins

@@ -62,6 +62,12 @@ struct PhysicsParams {
   // High-gain: a joint whose reference stays at its start angle for the whole episode is
   // welded (its links merged into one body): the same rigid joint, fewer rows to solve.
   bool weld_held_joints = true;
+
+  // Whether held joints are welded: high-gain servos with welding on and no effort cap
+  // (a weld has no force limit).
+  bool welds_held_joints() const {
+    return servo == Servo::HighGain && weld_held_joints && !high_gain_effort_limit;
+  }
 };
 
 // Dynamic state of one body: position (3), quaternion wxyz (4), linear and angular
