@@ -5,8 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from evohum.bench import FALL_RAMP_RATE, MujocoHighGain, _scenarios
-from evohum.sim import PhysicsConfig, Simulator
+from evohum.diagnostics.bench import FALL_RAMP_RATE, MujocoHighGain, scenarios
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.simulator import Simulator
 from evohum.tasks import Handstand
 
 mujoco = pytest.importorskip("mujoco")
@@ -18,7 +19,7 @@ def test_mujoco_high_gain_tracks_the_bench_references_within_1e_3_rad(model, dt)
     spec = replace(Handstand().episode_spec(dt), stop_at_fall=False, fall_on_contact=())
     steps = int(round(0.8 / dt))  # the ramp reaches its tipping angles after 0.57 s
     with Simulator(model, spec, physics, workers=1) as sim:
-        refs = _scenarios(model, sim, np.random.default_rng(0), steps, ramp_rate=FALL_RAMP_RATE)
+        refs = scenarios(model, sim, np.random.default_rng(0), steps, ramp_rate=FALL_RAMP_RATE)
         start = sim.initial_link_poses()
     assert list(refs) == ["standing", "random genome", "falling ramp"]
     assert np.max(np.abs(np.diff(refs["falling ramp"], axis=0))) == pytest.approx(FALL_RAMP_RATE * dt)

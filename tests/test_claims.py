@@ -4,8 +4,8 @@ import json
 
 import numpy as np
 
-from evohum.claims import _last_improvement, analyse, markdown
-from evohum.study import StudySpec, run_study
+from evohum.analysis.claims import last_improvement, analyse, markdown
+from evohum.analysis.study import StudySpec, run_study
 
 SPEC = {
     "name": "tiny-claims", "tasks": ["handstand-v2", "limbo-v2"], "algorithms": "both", "seeds": "0-1",
@@ -17,8 +17,8 @@ SPEC = {
 
 
 def test_last_improvement_is_the_last_generation_whose_best_rose():
-    assert _last_improvement(np.array([1.0, 2.0, 2.0, 3.0, 3.0])) == 3
-    assert _last_improvement(np.array([1.0, 1.0])) == 0
+    assert last_improvement(np.array([1.0, 2.0, 2.0, 3.0, 3.0])) == 3
+    assert last_improvement(np.array([1.0, 1.0])) == 0
 
 
 def test_the_claims_report_covers_every_claim_of_a_study(tmp_path):
@@ -44,10 +44,10 @@ def test_the_claims_report_covers_every_claim_of_a_study(tmp_path):
 def test_c1_s_course_reads_the_knees_of_the_shipped_handstand_while_its_legs_rise():
     from pathlib import Path
 
-    from evohum.claims import KNEE_MARGIN_DEG, _knee_course
+    from evohum.analysis.claims import KNEE_MARGIN_DEG, knee_course
 
     example = Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json"
-    c = _knee_course(example, "ga")
+    c = knee_course(example, "ga")
     t0, t1 = c["rise_s"]
     assert 0.0 < t0 < t1 < 25.0  # the legs go up within the motion
     assert abs(c["knee_start_deg"] - 40.0) < 0.01  # HOAP-1's standby knee
@@ -59,26 +59,26 @@ def test_c1_s_course_reads_the_knees_of_the_shipped_handstand_while_its_legs_ris
 
 
 def test_a_direction_needs_both_the_interval_and_the_test():
-    from evohum.claims import _v
+    from evohum.analysis.claims import direction_verdict
 
     one_pair = {"effect": 8.8, "ci95": [8.8, 8.8], "p": 1.0}  # a single seed: a zero-width interval
-    assert _v(one_pair, "GA leads", "HC leads") == "inconclusive"
-    assert _v({"effect": 3.0, "ci95": [1.0, 5.0], "p": 0.004}, "GA leads", "HC leads") == "GA leads"
-    assert _v({"effect": -3.0, "ci95": [-5.0, -1.0], "p": 0.004}, "GA leads", "HC leads") == "HC leads"
-    assert _v({"effect": 1.0, "ci95": [-1.0, 3.0], "p": 0.01}, "GA leads", "HC leads") == "inconclusive"
+    assert direction_verdict(one_pair, "GA leads", "HC leads") == "inconclusive"
+    assert direction_verdict({"effect": 3.0, "ci95": [1.0, 5.0], "p": 0.004}, "GA leads", "HC leads") == "GA leads"
+    assert direction_verdict({"effect": -3.0, "ci95": [-5.0, -1.0], "p": 0.004}, "GA leads", "HC leads") == "HC leads"
+    assert direction_verdict({"effect": 1.0, "ci95": [-1.0, 3.0], "p": 0.01}, "GA leads", "HC leads") == "inconclusive"
 
 
 def test_success_rates_are_compared_by_their_difference_and_the_sign_test():
     """GA 8/10 against hill climbing 2/10, the GA succeeding wherever hill climbing does:
     6 seeds differ, all for the GA, so the exact sign test gives 2 / 2**6."""
-    from evohum.claims import _paired, _v
+    from evohum.analysis.claims import paired, direction_verdict
 
     ga = [1, 1, 1, 1, 1, 1, 1, 1, 0, 0]
     hc = [1, 1, 0, 0, 0, 0, 0, 0, 0, 0]
-    d = _paired(ga, hc, successes=True)
+    d = paired(ga, hc, successes=True)
     assert d["effect"] == 0.6 and d["n"] == 10 and "sign" in d["test"].lower()
     assert d["p"] == 2 / 2 ** 6
-    assert _v(d, "reproduced", "reversed") == "reproduced"
-    assert _v(_paired(hc, ga, successes=True), "reproduced", "reversed") == "reversed"
+    assert direction_verdict(d, "reproduced", "reversed") == "reproduced"
+    assert direction_verdict(paired(hc, ga, successes=True), "reproduced", "reversed") == "reversed"
     # Two seeds apart is no evidence (p = 0.5).
-    assert _v(_paired([1, 1, 0], [0, 0, 0], successes=True), "reproduced", "reversed") == "inconclusive"
+    assert direction_verdict(paired([1, 1, 0], [0, 0, 0], successes=True), "reproduced", "reversed") == "inconclusive"

@@ -7,8 +7,9 @@ from typing import ClassVar, Literal
 
 import pytest
 
-import evohum.config as config_mod
-from evohum.config import GAOptions, HillClimbOptions, Options
+import evohum.options as config_mod
+from evohum.search.options import GAOptions, HillClimbOptions
+from evohum.options import Options
 
 
 @dataclasses.dataclass(frozen=True)

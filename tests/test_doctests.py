@@ -5,7 +5,8 @@ import importlib
 
 import pytest
 
-MODULES = ["evohum.decoding", "evohum.model", "evohum.sim", "evohum.config", "evohum.ga", "evohum.hillclimb"]
+MODULES = ["evohum.physics.decoding", "evohum.physics.model", "evohum.physics.simulator", "evohum.options",
+           "evohum.search.options", "evohum.search.ga", "evohum.search.hillclimb"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 import evohum
-from evohum.engines import EngineUnavailable
-from evohum.experiment import main
-from evohum.sim import PhysicsConfig, Simulator
+from evohum.physics.engines import EngineUnavailable
+from evohum.cli.run import main
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.simulator import Simulator
 from evohum.tasks import Handstand
 
 needs_mujoco = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None,
@@ -61,7 +62,7 @@ def test_an_unknown_engine_is_a_clear_error_with_the_close_match():
 
 @needs_mujoco
 def test_mujoco_refuses_high_gain_motors_capped_at_their_efforts(model):
-    from evohum.engines.mujoco import mujoco_model
+    from evohum.physics.engines.mujoco import mujoco_model
 
     capped = physics("mujoco", "high_gain", high_gain_effort_limit=True)
     for build in (lambda: Simulator(model, SPEC, capped, workers=1), lambda: mujoco_model(model, capped)):
@@ -113,7 +114,7 @@ def test_standing_is_the_same_in_both_engines(model, servo):
     # 4 s standing in standby (the C++ suite stands 20 s in ODE alone).
     ode, mj = both(model, servo, np.tile(model.standby, (4000, 1)))
     feet = {"right_foot/right_foot_box", "left_foot/left_foot_box"}
-    names = evohum.tasks._common.geom_names(model)
+    names = evohum.tasks.common.geom_names(model)
     for r in (ode, mj):
         assert not r.fell[0] and not r.unstable[0] and r.steps[0] == 4000
         assert {names[g] for g in np.flatnonzero(r.final_ground_contact[0])} == feet
@@ -184,7 +185,7 @@ def test_a_ramp_that_topples_the_robot_falls_the_same_in_both_engines(model, ser
 
 @needs_mujoco
 def test_mujoco_episodes_are_bit_identical_for_any_worker_count_and_chunking(model):
-    from evohum.engines.mujoco import MujocoEngine
+    from evohum.physics.engines.mujoco import MujocoEngine
 
     task = Handstand({"duration": 1.0})
     spec = task.episode_spec(0.001)
@@ -195,7 +196,7 @@ def test_mujoco_episodes_are_bit_identical_for_any_worker_count_and_chunking(mod
             out.append(sim.run_genomes(genomes))
     engine = MujocoEngine(model, spec, physics("mujoco", "pd"), list(task.points))
     engine.CHUNK = 77  # the rollout's chunks carry the solver's warm start: no trace in the result
-    decoder = evohum.decoding.GenomeDecoder(model, spec, 0.001)
+    decoder = evohum.physics.GenomeDecoder(model, spec, 0.001)
     out.append(engine.run_references(np.stack([decoder(g) for g in genomes])))
     for key in ("final_points", "final_links", "final_q", "peak_torque", "over_effort_steps", "steps", "fall_step",
                 "min_point_z", "max_torso_tilt", "final_ground_contact"):
@@ -205,7 +206,7 @@ def test_mujoco_episodes_are_bit_identical_for_any_worker_count_and_chunking(mod
 
 @needs_mujoco
 def test_an_evolution_run_on_mujoco_is_byte_identical_with_one_and_two_workers(tmp_path):
-    from evohum.replay import replay
+    from evohum.run.replay import replay
 
     cfg = tmp_path / "cfg.json"
     cfg.write_text(json.dumps({"task": {"duration": 1.0, "hold_seconds": 0.2}, "physics": {"engine": "mujoco"},
@@ -225,7 +226,7 @@ def test_an_evolution_run_on_mujoco_is_byte_identical_with_one_and_two_workers(t
 
 @needs_mujoco
 def test_a_mujoco_episode_that_breaks_its_speed_bounds_reports_its_last_sane_state(model):
-    from evohum.engines.mujoco import MujocoEngine
+    from evohum.physics.engines.mujoco import MujocoEngine
 
     engine = MujocoEngine(model, SPEC, physics("mujoco", "pd"), list(TASK.points))
     engine.max_angular_speed = 0.5  # rad/s: a joint driven faster breaks it
@@ -264,7 +265,7 @@ def test_fall_clearance_is_a_fall_within_that_distance_of_the_floor(model, engin
     rests about 20 cm above the floor (its lowest corner, from the settled link poses),
     so a clearance above that height is a fall at the first step, one below it none.
     A negative clearance is refused."""
-    from evohum.geometry import box_world_vertices
+    from evohum.physics.geometry import box_world_vertices
 
     spec = replace(SPEC, fall_on_contact=("torso/body",), stop_at_fall=True)
     with Simulator(model, spec, physics(engine, "pd"), workers=1, points=TASK.points) as sim:

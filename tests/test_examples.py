@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 import evohum
-from evohum.replay import replay
+from evohum.run.replay import replay
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.json"))
 

@@ -14,9 +14,9 @@ import time
 import numpy as np
 import pytest
 
-from evohum.experiment import main
-from evohum.motion import read_motion_csv
-from evohum.results import genome_from_best
+from evohum.cli.run import main
+from evohum.physics.motion import read_motion_csv
+from evohum.run.results import genome_from_best
 
 TINY = {"task": {"duration": 2.0}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 3}}
 FILES = ["config.json", "history.csv", "best.json", "trajectory.csv", "motion.csv", "fitness.png",
@@ -131,7 +131,7 @@ def test_a_killed_run_resumes_to_the_same_bytes_as_an_uninterrupted_one(tmp_path
 def test_a_warm_run_resumes_without_its_start_file(tmp_path, monkeypatch):
     """config.json records the start genome, so a warm run interrupted after generation
     0 resumes, with its start_from file gone, to the bytes of the uninterrupted run."""
-    import evohum.experiment as experiment
+    import evohum.run.experiment as experiment
 
     code, first = run_cli(tmp_path, "first", "limbo", "--algorithm", "ga", "--population", "4", "--generations", "1",
                           "--workers", "1", "--seed", "3")
@@ -146,7 +146,7 @@ def test_a_warm_run_resumes_without_its_start_file(tmp_path, monkeypatch):
     assert recorded["genome"] == genome_from_best(stored["algorithms"]["ga"], stored["episode"]["groups"]).tolist()
 
     calls = {"n": 0}
-    evaluate = experiment._Evaluator.__call__
+    evaluate = experiment.Evaluator.__call__
 
     def interrupted_after_two_generations(self, genomes):
         calls["n"] += 1
@@ -154,10 +154,10 @@ def test_a_warm_run_resumes_without_its_start_file(tmp_path, monkeypatch):
             raise KeyboardInterrupt
         return evaluate(self, genomes)
 
-    monkeypatch.setattr(experiment._Evaluator, "__call__", interrupted_after_two_generations)
+    monkeypatch.setattr(experiment.Evaluator, "__call__", interrupted_after_two_generations)
     code, cut = run_cli(tmp_path, "cut", *args, config=warm_config)
     assert code == 130 and len((cut / "history.csv").read_text().splitlines()) == 3  # header, generations 0 and 1
-    monkeypatch.setattr(experiment._Evaluator, "__call__", evaluate)
+    monkeypatch.setattr(experiment.Evaluator, "__call__", evaluate)
     start.unlink()
     assert main(["--resume", str(cut), "--no-progress"]) == 0
     for name in ("history.csv", "best.json"):
@@ -213,7 +213,7 @@ def test_unknown_task_suggests_the_close_one(tmp_path, capsys):
 def test_replay_reproduces_the_stored_fitness(tmp_path):
     code, out = run_cli(tmp_path, "rp", "limbo", "--population", "4", "--generations", "1", "--workers", "1")
     assert code == 0
-    from evohum.replay import replay
+    from evohum.run.replay import replay
 
     report = replay(out / "best.json", tmp_path / "replayed", progress=False)
     best = json.loads((out / "best.json").read_text())
@@ -239,9 +239,9 @@ def test_paper_scale_run(tmp_path, task):
 
 
 def test_the_end_of_run_summary_names_each_verdict_and_a_jump(capsys):
-    from evohum.experiment import _print_summary
+    from evohum.cli.run import print_summary
 
-    _print_summary({"task": "handstand-v2", "out": "runs/x", "files": ["best.json"], "algorithms": {
+    print_summary({"task": "handstand-v2", "out": "runs/x", "files": ["best.json"], "algorithms": {
         "ga": {"best_fitness": 83.0, "fell": False, "evaluations": 5100, "wall_seconds": 1.0,
                "verdicts": {"handstand": True}},
         "hillclimb": {"best_fitness": 81.85, "fell": False, "evaluations": 5100, "wall_seconds": 1.0,

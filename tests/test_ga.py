@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-import evohum.ga as ga_mod
-from evohum.ga import HISTORY_FIELDS, GeneticAlgorithm, Summary
-from evohum.genome import genome_key, random_genome, validate_genome
+import evohum.search.ga as ga_mod
+from evohum.search.ga import HISTORY_FIELDS, GeneticAlgorithm, Summary
+from evohum.search.genome import genome_key, random_genome, validate_genome
 
 N_GROUPS, LENGTH, N_SLOTS = 2, 6, 24
 TARGET = random_genome(np.random.default_rng(12345), N_GROUPS, LENGTH, N_SLOTS)
@@ -252,7 +252,7 @@ def test_a_warm_start_is_generation_0_with_the_start_genome_and_its_mutants():
     """``start``: generation 0 is the start genome, unchanged, then ``population - 1``
     mutants of it (the GA's range mutation), the same for the same generator; a start
     of the wrong shape or with times outside the slots is refused."""
-    from evohum.ga import GeneticAlgorithm
+    from evohum.search.ga import GeneticAlgorithm
 
     opts = {"population": 8, "generations": 1, "chromosome_length": 20}
     start = GeneticAlgorithm(opts, n_groups=2, n_slots=40, rng=np.random.default_rng(1)).ask()[0]

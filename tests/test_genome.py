@@ -8,17 +8,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-import evohum.genome as genome_mod
-from evohum.genome import (
-    from_json,
-    genome_key,
-    initial_genome,
-    postprocess,
-    quiet_genome,
-    random_genome,
-    to_json,
-    validate_genome,
-)
+import evohum.search.genome as genome_mod
+from evohum.search.genome import from_json, genome_key, initial_genome, postprocess, quiet_genome, random_genome, to_json, validate_genome
 
 
 @st.composite

@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import evohum.hillclimb as hc_mod
-from evohum.genome import genome_key, random_genome, validate_genome
-from evohum.hillclimb import NextAscentHillClimber, apply_move, neighbour_moves
+import evohum.search.hillclimb as hc_mod
+from evohum.search.genome import genome_key, random_genome, validate_genome
+from evohum.search.hillclimb import NextAscentHillClimber, apply_move, neighbour_moves
 
 N_GROUPS, LENGTH, N_SLOTS = 2, 5, 20
 

@@ -8,16 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import evohum.operators as ops
-from evohum.genome import random_genome, validate_genome
-from evohum.operators import (
-    crossover,
-    flip_mutation,
-    nonzero_offsets,
-    range_mutation,
-    roulette_select,
-    tournament_select,
-)
+import evohum.search.operators as ops
+from evohum.search.genome import random_genome, validate_genome
+from evohum.search.operators import crossover, flip_mutation, nonzero_offsets, range_mutation, roulette_select, tournament_select
 
 seeds = st.integers(0, 2**32 - 1)
 

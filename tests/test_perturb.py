@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 import evohum
-from evohum import perturb
-from evohum.experiment import Experiment, _Evaluator
-from evohum.sim import PhysicsConfig, Simulator
+from evohum.physics import perturb
+from evohum.run.experiment import Experiment, Evaluator
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.simulator import Simulator
 from evohum.tasks import HandstandV2, Limbo, LimboV2
 
 HIGH_GAIN = PhysicsConfig(servo="high_gain", stepper="dantzig", dt=0.005)
@@ -128,7 +129,7 @@ def test_robust_scores_are_the_mean_over_the_worlds_and_a_seen_genome_costs_noth
     spec = task.episode_spec(HIGH_GAIN.dt)
     genomes = [evohum.genome.random_genome(np.random.default_rng(i), 3, 4, spec.n_slots) for i in range(2)]
     with Simulator(model, spec, HIGH_GAIN, workers=1, points=task.points) as sim:
-        evaluate = _Evaluator(task, model, sim, seed=4)
+        evaluate = Evaluator(task, model, sim, seed=4)
         fitness, fell, metrics = evaluate([genomes[0], genomes[1], genomes[0]])
         assert evaluate.simulated == 2
         evaluate([genomes[1]])
@@ -141,7 +142,7 @@ def test_robust_scores_are_the_mean_over_the_worlds_and_a_seen_genome_costs_noth
 
 
 def test_a_robust_run_is_byte_identical_with_one_and_two_workers_and_after_resume(tmp_path, monkeypatch):
-    from evohum.replay import replay
+    from evohum.run.replay import replay
 
     def run(out, workers, **kw):
         return Experiment("handstand", ROBUST, out=out, workers=workers, population=4, generations=2, **kw)
@@ -238,7 +239,7 @@ def test_stratified_worlds_cover_each_range_one_world_per_stratum(model):
 
 
 def test_worlds_per_genome_counts_the_nominal_world_and_the_robust_ones():
-    from evohum.perturb import worlds_per_genome
+    from evohum.tasks.evaluation import worlds_per_genome
     from evohum.tasks import get_task
 
     assert worlds_per_genome(get_task("limbo-v2")()) == 1

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 import evohum
-from evohum.experiment import Experiment, main
-from evohum.sim import PhysicsConfig, Simulator
+from evohum.run.experiment import Experiment
+from evohum.cli.run import main
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.simulator import Simulator
 from evohum.tasks import Handstand, HandstandV2, Limbo, LimboV2, Task, get_task, parse_task_id, register
 
 GOLDEN = Path(__file__).parent / "data" / "v1-golden"
@@ -109,7 +111,7 @@ def test_the_hold_appends_the_last_reference(model):
 
 
 def test_torques_and_physics_reach_best_json_and_replay(tmp_path):
-    from evohum.replay import replay
+    from evohum.run.replay import replay
 
     out = tmp_path / "run"
     cfg = tmp_path / "cfg.json"
@@ -141,7 +143,7 @@ def test_resume_refuses_other_physics_and_names_the_setting(tmp_path):
 
 def test_limbo_v2_calls_a_forward_bow_no_limbo_posture(model, tmp_path):
     # The GA's forward bow under eq. (4) clears the bar but leans forward: no limbo posture.
-    from evohum.genome import from_json
+    from evohum.search.genome import from_json
 
     data = json.loads((Path(__file__).parents[1] / "examples" / "limbo-v2-bow-ga.json").read_text())
     entry = next(iter(data["algorithms"].values()))
@@ -156,7 +158,7 @@ def test_limbo_v2_calls_a_forward_bow_no_limbo_posture(model, tmp_path):
 
 
 def test_the_accuracy_tool_agrees_with_itself_and_sees_a_changed_step(model):
-    from evohum.accuracy import compare, genome_set
+    from evohum.diagnostics.accuracy import compare, genome_set
 
     task = get_task("handstand-v1")({"duration": 2.0})
     gs = genome_set(task, n_random=3, n_quiet=3, n_mutants=0, length=6)
@@ -173,7 +175,7 @@ def test_the_accuracy_tool_agrees_with_itself_and_sees_a_changed_step(model):
 def thrown_into_the_air(model):
     """(result, scores) of a genome whose rigid high-gain joints, pushing the lying
     robot against the floor at 5 ms, throw it metres up."""
-    from evohum.genome import from_json
+    from evohum.search.genome import from_json
 
     data = json.loads((Path(__file__).parent / "data" / "thrown-into-the-air.json").read_text())
     task = get_task(data["task"])(data["task_options"])
@@ -242,8 +244,8 @@ def test_capped_high_gain_motors_keep_every_joint_within_its_effort_held_joints_
     # then), and the handstand is lost.
     from dataclasses import replace
 
-    from evohum.perturb import evaluate
-    from evohum.replay import open_best
+    from evohum.tasks.evaluation import evaluate
+    from evohum.run.replay import open_best
 
     opened = open_best(Path(__file__).parents[1] / "examples" / "handstand-v2-sendable.json")
     physics = replace(opened.physics, high_gain_effort_limit=True)

@@ -6,13 +6,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from evohum.decoding import GenomeDecoder
-from evohum.engines import make_engine
-from evohum.engines.ode import prefix_cache_entries
-from evohum.experiment import genome_from_best
-from evohum.hillclimb import apply_move, neighbour_moves
-from evohum.operators import crossover
-from evohum.sim import PhysicsConfig
+from evohum.physics.decoding import GenomeDecoder
+from evohum.physics.engines import make_engine
+from evohum.physics.engines.ode import prefix_cache_entries
+from evohum.run.results import genome_from_best
+from evohum.search.hillclimb import apply_move, neighbour_moves
+from evohum.search.operators import crossover
+from evohum.physics.config import PhysicsConfig
 from evohum.tasks import HandstandV2
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json"
@@ -135,7 +135,7 @@ def test_the_environment_sets_the_capacity_and_a_bad_value_is_named(monkeypatch)
 
 
 def test_a_hill_climbing_run_is_byte_identical_with_the_cache_off(tmp_path, monkeypatch):
-    from evohum.experiment import main
+    from evohum.cli.run import main
 
     outs = []
     for entries in ("0", "8192"):
@@ -153,7 +153,7 @@ def test_a_hill_climbing_run_is_byte_identical_with_the_cache_off(tmp_path, monk
 def test_the_prefix_cache_bench_reports_identical_results_and_names_a_bad_file(tmp_path, capsys):
     """``python -m evohum.bench --prefix-cache FILE``: the incumbent and two neighbours,
     off then on; a missing file is an error that names it (exit 2)."""
-    from evohum.bench import main as bench_main
+    from evohum.cli.bench import main as bench_main
 
     out = tmp_path / "cache.json"
     assert bench_main(["--prefix-cache", str(EXAMPLE.with_name("limbo-v2-ga.json")), "--batch", "2", "--repeats", "1",

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 import evohum
-from evohum import experiment, study
+from evohum.run import experiment
+from evohum.analysis import study
 
 # handstand-v1 (pd servos, 1 ms), 3 s episodes, 6 genes: a generation is a fraction of a second.
 TINY = {"task": {"duration": 3.0}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 2}}
@@ -236,7 +237,7 @@ def test_the_ray_executor_without_ray_says_what_to_install(tmp_path, capsys, mon
     spec.write_text(SPEC)
     assert study.main([str(spec), "--out", str(tmp_path / "s"), "--executor", "ray"]) == 2
     assert "pip install 'evohum[ray]'" in capsys.readouterr().err
-    with pytest.raises(evohum.sim.ExecutorUnavailable, match=r"pip install 'evohum\[ray\]'"):
+    with pytest.raises(evohum.parallel.ExecutorUnavailable, match=r"pip install 'evohum\[ray\]'"):
         evohum.Simulator(model, arm_spec, executor="ray")
 
 

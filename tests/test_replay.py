@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 
 import evohum
-from evohum.experiment import main as run_main
-from evohum.replay import ReplayDifference, ReplayMismatch, open_best, replay
-from evohum.replay import main as replay_main
-from evohum.results import file_sha256
+from evohum.cli.run import main as run_main
+from evohum.run.replay import ReplayDifference, ReplayMismatch, open_best, replay
+from evohum.cli.replay import main as replay_main
+from evohum.run.results import file_sha256
 
 REPO = Path(__file__).resolve().parents[1]
 TINY = {"task": {"duration": 1.0}, "ga": {"chromosome_length": 4}}
@@ -142,8 +142,8 @@ def test_a_task_file_changed_since_the_run_began_is_not_resumed(tmp_path, capsys
 def test_current_metrics_re_derives_a_missing_flight_once_and_keeps_the_fitness(tmp_path, model, monkeypatch):
     """A v2 best.json written before the flight metric is re-simulated to get it (its
     fitness unchanged), once per file version; a file that has it is read as stored."""
-    import evohum.replay as replay_module
-    from evohum.replay import current_metrics
+    import evohum.run.replay as replay_module
+    from evohum.run.replay import current_metrics
 
     example = REPO / "examples" / "handstand-v2-ga.json"
     data = json.loads(example.read_text())

@@ -7,11 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-from evohum.genome import to_json
-from evohum.results import best_json
-from evohum.robustness import main as report_main
-from evohum.robustness import robustness
-from evohum.sim import PhysicsConfig, Simulator
+from evohum.search.genome import to_json
+from evohum.run.results import best_json
+from evohum.cli.robustness import main as report_main
+from evohum.analysis.robustness import robustness
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.simulator import Simulator
 from evohum.tasks import Limbo
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -61,7 +62,7 @@ def test_the_report_calls_a_standing_still_genome_robust_and_writes_its_files(tm
 
 
 def test_sendable_asks_that_the_behaviour_itself_survive_everywhere():
-    from evohum.robustness import sendable
+    from evohum.analysis.robustness import sendable
 
     assert sendable(True, True, 0.9) and sendable(True, True, 1.0)
     assert not sendable(True, True, 0.85)   # lost in too many perturbed worlds
@@ -94,7 +95,7 @@ def test_the_study_report_covers_every_run_and_reuses_its_reports(tmp_path, caps
     import csv
     import io
 
-    from evohum.study import main as study_main
+    from evohum.cli.study import main as study_main
 
     spec = tmp_path / "tiny.toml"
     spec.write_text(TINY_STUDY)

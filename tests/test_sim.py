@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import evohum
+import evohum.parallel.local
 from conftest import random_genomes
 
 HOAP_ORDER = [
@@ -213,7 +214,7 @@ def test_a_model_changed_in_memory_gives_the_same_results_with_one_and_two_worke
     changed = _stiffer(model)
     assert changed.sha256 != model.sha256 and changed.kp[0] == 45.0
     # The pool forks a single-threaded parent, else uses a forkserver; the model is sent pickled in both.
-    monkeypatch.setattr(evohum.sim.threading, "active_count", lambda: 1 if start == "fork" else 2)
+    monkeypatch.setattr(evohum.parallel.local.threading, "active_count", lambda: 1 if start == "fork" else 2)
     genomes = random_genomes(np.random.default_rng(4), 6)
     with evohum.Simulator(changed, arm_spec, workers=1) as one, evohum.Simulator(changed, arm_spec, workers=2) as two:
         a = one.run_genomes(genomes)

@@ -8,9 +8,8 @@ import doctest
 import numpy as np
 import pytest
 
-import evohum.stats
-from evohum.stats import (bootstrap_band, bootstrap_ci, paired_comparison, sign_test, wilcoxon_signed_rank,
-                          wilson_interval)
+import evohum.analysis.stats
+from evohum.analysis.stats import bootstrap_band, bootstrap_ci, paired_comparison, sign_test, wilcoxon_signed_rank, wilson_interval
 
 # Newcombe (1998), "Two-sided confidence intervals for the single proportion", Stat. Med. 17,
 # Table I, method 3 (score interval without continuity correction); and the 0/10, 5/10 cases.
@@ -158,5 +157,5 @@ def test_paired_comparison_is_a_small_frozen_result():
 
 
 def test_docstring_examples():
-    result = doctest.testmod(evohum.stats, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    result = doctest.testmod(evohum.analysis.stats, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 0

@@ -19,8 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from evohum.stats import paired_comparison, wilson_interval
-from evohum.study import StudySpec, load_spec, main, parse_seeds, plan_study, run_study
+from evohum.analysis.stats import paired_comparison, wilson_interval
+from evohum.analysis.study import StudySpec, load_spec, parse_seeds, plan_study, run_study
+from evohum.cli.study import main
 
 SPEC = """\
 name = "tiny"
@@ -347,9 +348,9 @@ def test_the_spec_in_docs_is_valid(tmp_path, capsys):
 def test_docstring_examples():
     import doctest
 
-    import evohum.study
+    import evohum.analysis.study.spec
 
-    result = doctest.testmod(evohum.study, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    result = doctest.testmod(evohum.analysis.study.spec, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 0
 
 
@@ -374,7 +375,7 @@ def test_every_shipped_study_spec_checks(path, tmp_path, capsys, monkeypatch):
 def test_start_from_may_name_the_task_and_seed_of_each_cell(tmp_path, capsys):
     """A warm-started study: ``run.start_from`` is filled in per cell ({task}, {seed});
     a placeholder other than those, or a missing start file, fails before any run."""
-    from evohum.study import cell_config
+    from evohum.analysis.study import cell_config
 
     config = {"task": {"robust": 3}, "run": {"start_from": "runs/c-{task}/runs/v2/{task}-seed{seed}/best.json"}}
     cell = cell_config(config, "limbo-v2", 4)

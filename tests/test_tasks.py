@@ -86,7 +86,7 @@ def test_task_names_and_versions():
 def test_the_example_task_file_loads_and_runs(tmp_path):
     cls = load_task_file(REPO / "examples" / "tasks" / "reach_up.py")
     assert cls(None).id == "reach-up-v1"
-    from evohum.experiment import main
+    from evohum.cli.run import main
 
     code = main([str(REPO / "examples" / "tasks" / "reach_up.py"), "--population", "4", "--generations", "1",
                  "--workers", "1", "--out", str(tmp_path / "r"), "--no-progress"])
@@ -135,7 +135,7 @@ def test_a_v2_success_reached_by_a_jump_is_no_success_and_keeps_its_fitness(mode
     import json
     from pathlib import Path
 
-    from evohum.replay import open_best
+    from evohum.run.replay import open_best
 
     opened = open_best(Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json")
     task, physics = opened.task, opened.physics
@@ -177,7 +177,7 @@ def test_the_hill_climbers_launch_into_a_handstand_is_a_jump_and_with_jump_failu
     import json
     from pathlib import Path
 
-    from evohum.replay import open_best
+    from evohum.run.replay import open_best
 
     opened = open_best(Path(__file__).parent / "data" / "jump-handstand-v2.json")
     task, physics, genome = opened.task, opened.physics, opened.genome("hillclimb")
@@ -202,7 +202,7 @@ def test_trunk_clearance_counts_a_trunk_near_the_floor_as_a_fall_and_is_judged_w
     dives with its chest 6 mm above the floor, so a 1 cm margin makes its dive a fall,
     and a 5 mm one does not. The option is search-only: left out of the recorded
     options at 0, and :meth:`Task.judged` (the robustness report's rule) resets it."""
-    from evohum.replay import open_best
+    from evohum.run.replay import open_best
 
     opened = open_best(REPO / "examples" / "handstand-v2-ga.json")
     physics, genome = opened.physics, opened.genome("ga")

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from evohum.motion import read_motion_csv, sample_times, write_motion_csv
-from evohum.video import write_video
+from evohum.physics.motion import read_motion_csv, sample_times, write_motion_csv
+from evohum.viz.video import write_video
 
 # the synthetic 21-box humanoid lives in test_viewer.py; load it by path so this works
 # whether or not tests/ is a package

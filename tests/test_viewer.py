@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from evohum.geometry import Box, quat_to_matrix
-from evohum.motion import Motion, read_motion_csv, sample_times, write_motion_csv
-from evohum.viewer import check_props, three_js_source, write_replay_html
+from evohum.physics.geometry import Box, quat_to_matrix
+from evohum.physics.motion import Motion, read_motion_csv, sample_times, write_motion_csv
+from evohum.viz.viewer import check_props, three_js_source, write_replay_html
 
 JOINTS = [
     f"{side}_{j}"
@@ -170,7 +170,7 @@ def test_html_is_self_contained(tmp_path):
     assert "THREE" in text and "WebGLRenderer" in text
     assert "<title>limbo &lt;GA&gt;</title>" in text
     js, desc = three_js_source()
-    assert desc.startswith("three.js r") and "trimesh" in desc
+    assert desc.startswith("three.js r") and "MIT" in desc
     assert desc.replace("&", "&amp;") in text or desc in text
     assert not list(tmp_path.glob(".*tmp"))  # atomic write left no temp file
 
@@ -474,7 +474,7 @@ def test_browser_unavailable_skips_locally_but_fails_in_ci(monkeypatch):
 def test_the_page_is_built_from_the_package_s_asset_files(tmp_path):
     from importlib import resources
 
-    from evohum.viewer import asset, fill_template
+    from evohum.viz.viewer import asset, fill_template
 
     folder = resources.files("evohum") / "assets"
     for name in ("replay.html", "replay.css", "replay.js"):
@@ -488,3 +488,18 @@ def test_the_page_is_built_from_the_package_s_asset_files(tmp_path):
         fill_template("@@Y@@", {})
     with pytest.raises(ValueError, match="lacks @@X@@"):
         fill_template("none", {"X": "x"})
+
+
+def test_the_shipped_three_js_is_the_pinned_copy_with_its_licence():
+    """The package data carries three.js with its version, checksum and licence, and the
+    script embedded in a page is that file, byte for byte."""
+    import hashlib
+    from importlib import resources
+
+    folder = resources.files("evohum.viz") / "assets" / "three"
+    script = (folder / "three.min.js").read_bytes()
+    version = (folder / "VERSION").read_text()
+    assert "r140" in version and hashlib.sha256(script).hexdigest() in version
+    assert "MIT License" in (folder / "LICENSE").read_text()
+    js, _ = three_js_source()
+    assert js.encode("utf-8") == script and "</script" not in js

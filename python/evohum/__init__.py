@@ -4,6 +4,12 @@ A reproduction and extension of Aydemir & Iba, "Evolutionary Behavior Acquisitio
 Humanoid Robots": a genetic algorithm over chromosomes of (transition time, transition
 type) allele pairs evolves open-loop joint trajectories, simulated with ODE.
 
+The package is layered (docs/architecture.md): ``parallel`` (worker pools, Ray),
+``search`` (genome, operators, GA, hill climbing), ``physics`` (model, decoder,
+engines, simulator), ``tasks``, ``viz``, ``run`` (experiments, run directories,
+replay), ``analysis`` (studies, robustness, claims, statistics), ``diagnostics``
+(bench, accuracy, torques) and ``cli``; each imports only the layers below it.
+
 Public API::
 
     model = evohum.load_model()                    # the packaged HOAP-1
@@ -12,12 +18,15 @@ Public API::
         result = sim.run_genomes(genomes)          # evohum.BatchResult
 """
 
-__version__ = "0.1.0"  # the one place the version is written: pyproject.toml reads it from here
-
-from . import genome, tasks
-from .decoding import decode_chromosome
-from .model import Model, ReferencePoint, load_model
-from .sim import BatchResult, EpisodeSpec, JointGroup, PhysicsConfig, Simulator, WorkerError, ode_info
+from evohum import tasks
+from evohum._version import __version__
+from evohum.parallel import WorkerError
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.decoding import decode_chromosome
+from evohum.physics.model import Model, ReferencePoint, load_model
+from evohum.physics.simulator import Simulator, ode_info
+from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup
+from evohum.search import genome
 
 __all__ = [
     "__version__",

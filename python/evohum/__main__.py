@@ -1,5 +1,5 @@
 """``python -m evohum``: the ``evohum`` command (see :mod:`evohum.cli`)."""
 
-from .cli import main
+from evohum.cli import main
 
 raise SystemExit(main())

@@ -16,9 +16,9 @@ import importlib.util
 import re
 from pathlib import Path
 
-from .base import Scores, Task, TaskOptions
-from .handstand import Handstand, HandstandV2
-from .limbo import Limbo, LimboV2
+from evohum.tasks.base import Scores, Task, TaskOptions
+from evohum.tasks.handstand import Handstand, HandstandV2
+from evohum.tasks.limbo import Limbo, LimboV2
 
 __all__ = ["Task", "TaskOptions", "Scores", "Handstand", "HandstandV2", "Limbo", "LimboV2", "register", "get_task",
            "parse_task_id", "task_names", "task_ids", "load_task_file"]

@@ -9,11 +9,23 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..config import Options
-from ..model import Model
-from ..sim import BatchResult, EpisodeSpec, JointGroup
+from evohum.options import Options
+from evohum.physics.model import Model
+from evohum.physics.perturb import KINDS
+from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup
 
-__all__ = ["Task", "TaskOptions", "Scores", "mirrored", "torque_metrics"]
+__all__ = ["Task", "TaskOptions", "Scores", "RobustScoring", "mirrored", "torque_metrics"]
+
+
+@dataclass(frozen=True)
+class RobustScoring:
+    """How a task scores a genome: in the nominal world only (``worlds`` 0), or also in
+    ``worlds`` perturbed ones perturbing ``kinds``, drawn per genome, per run or
+    stratified (``draw``; docs/guide/robustness.md)."""
+
+    worlds: int = 0
+    kinds: tuple[str, ...] = KINDS
+    draw: str = "genome"
 
 
 @dataclass(frozen=True)
@@ -158,6 +170,10 @@ class Task:
             max_flight_seconds=float(self.flight_failure_after()),
             fall_clearance=float(self.fall_clearance()),
         )
+
+    def robust_scoring(self) -> RobustScoring:
+        """How this task scores a genome (a v1 task: the nominal world only)."""
+        return RobustScoring()
 
     def flight_failure_after(self) -> float:
         """Seconds of flight after which the episode ends as a physics failure (inf: never)."""

@@ -25,11 +25,12 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
-from ..config import Options  # noqa: F401  (re-exported for task authors copying this file)
-from ..model import Model
-from ..sim import BatchResult, JointGroup
-from ._common import CM, ROBUST_KINDS, V2Task, check_v2_options, floor_contacts, geom_names
-from .base import Scores, Task, TaskOptions, mirrored
+from evohum.options import Options  # noqa: F401  (re-exported for task authors copying this file)
+from evohum.physics.model import Model
+from evohum.physics.perturb import KINDS as ROBUST_KINDS  # the robust_perturb default
+from evohum.physics.spec import BatchResult, JointGroup
+from evohum.tasks.base import Scores, Task, TaskOptions, mirrored
+from evohum.tasks.common import CM, V2Task, check_v2_options, floor_contacts, geom_names
 
 _SUPPORT = ("right_forearm", "left_forearm", "torso/head")
 

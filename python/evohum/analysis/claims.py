@@ -1,0 +1,257 @@
+"""The paper's claims C1-C6 tested on a study: ``python -m evohum.claims STUDY_DIR``.
+
+Reads a finished (or partly finished) study of ``python -m evohum.study`` in which both
+algorithms ran, and writes ``claims.md`` and ``claims.json`` beside its summary: for
+each variant and task the evidence for each claim of the paper (sections 4-5, Fig. 3-5),
+over the seeds, with intervals.
+
+- C1 (handstand): the GA evolves a handstand: its success rate (Wilson interval); and
+  the course the paper describes, "the knees bend while the legs rise and then
+  stretch": in each GA handstand (re-simulated), whether the knees flex beyond their
+  standby angle while the ankles rise, and end straighter than that largest bend
+  (:data:`KNEE_MARGIN_DEG`). (Its arms "open wide, then close" is not checked: the v2
+  joint set evolves shoulder pitch, not shoulder roll.)
+- C2 (limbo): the GA reaches a limbo posture (leaning back, under the bar, held).
+- C3 (handstand): hill climbing improves only up to about generation 3 and ends in a
+  stable but premature posture: its success rate against the GA's (paired over seeds:
+  the difference of the rates, the sign test), the generation of its last improvement
+  (median over seeds), and whether its best is stable.
+- C4 (limbo): hill climbing leads until about generation 20, then the GA leads by about
+  5 cm: paired GA - hill climbing best-so-far differences at generation 20 and at the
+  end, with bootstrap intervals and Wilcoxon tests.
+- C5: hill climbing has the lower fall rates: the paired difference of mean fall rates.
+- C6 (limbo): the robot first bends forward, then leans back: in the GA's best of each
+  seed, the trunk's most forward pitch before its final lean back (re-simulated).
+
+A verdict is "reproduced", "not reproduced" or "reversed" only where the numbers say so
+at the 95 % level; otherwise "inconclusive" with the numbers.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from evohum.analysis.stats import paired_comparison, success_rate
+from evohum.tasks import parse_task_id
+
+__all__ = ["analyse", "main"]
+
+
+def _runs(study: Path):
+    from evohum.analysis.study import collect, load_study, plan_study
+
+    spec = load_study(study)
+    planned = plan_study(spec, study)
+    return spec, collect(planned)
+
+
+def last_improvement(best_so_far: np.ndarray) -> int:
+    """The last generation whose best-so-far rose (0 if it never did)."""
+    rises = np.flatnonzero(np.diff(best_so_far) > 1e-12)
+    return int(rises[-1] + 1) if len(rises) else 0
+
+
+def paired(a, b, *, successes: bool = False) -> dict:
+    """Paired GA - hill climbing comparison over seeds: the median difference and the
+    Wilcoxon signed-rank test, or for 0/1 ``successes`` the difference of the success
+    rates and the sign test (the exact McNemar test on the seeds where they differ)."""
+    c = paired_comparison(np.asarray(a, float), np.asarray(b, float), statistic="mean" if successes else "median",
+                          test="sign" if successes else "wilcoxon")
+    return {"effect": c.effect, "ci95": list(c.ci), "test": c.test, "p": c.p_value, "n": c.n}
+
+
+def _mean_fall_rate(h: dict) -> float:
+    w = np.diff(h["evaluations"], prepend=0.0)
+    return float(np.sum(h["fall_rate"] * w) / np.sum(w))
+
+
+def _recorded(best_path: Path, algorithm: str, every_s: float = 0.05):
+    """(model, task, recording) of one best genome re-simulated, a frame every ``every_s``
+    seconds (the recording's time, q, points, links and torque)."""
+    from evohum.physics.model import load_model
+    from evohum.physics.simulator import Simulator
+    from evohum.run.replay import open_best
+
+    opened = open_best(best_path, algorithms=[algorithm])
+    task, physics, genome = opened.task, opened.physics, opened.genome(algorithm)
+    model = load_model()
+    with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+        every = max(1, int(round(every_s / physics.dt)))
+        rec = sim.run_genomes(genome[None], record_every=every).recordings[0]
+    return model, task, rec
+
+
+def _trunk_pitch_course(best_path: Path, algorithm: str) -> dict | None:
+    """Trunk pitch (deg, + = back) over the motion of one best genome, re-simulated."""
+    model, _, rec = _recorded(best_path, algorithm)
+    q = rec["links"][:, model.link_names.index("torso"), 3:]
+    w, x, y, z = q.T
+    pitch = np.degrees(np.arctan2(-(2 * (x * z + w * y)), 1 - 2 * (x * x + y * y)))
+    final = float(pitch[-1])
+    i_min = int(np.argmin(pitch))
+    return {"most_forward_deg": float(pitch[i_min]), "at_s": float(rec["time"][i_min]), "final_deg": final,
+            "forward_then_back": bool(pitch[i_min] < -5.0 and final > 5.0 and i_min < len(pitch) - 1)}
+
+
+#: C1's course, in the paper's words "the robot bends its knees while raising its legs
+#: ... and then finally stretches its knees": the knees bend when, while the legs rise,
+#: they flex more than this beyond their start (standby) angle, and stretch when they
+#: end more than this straighter than their largest bend in the rise (deg).
+KNEE_MARGIN_DEG = 5.0
+
+
+def knee_course(best_path: Path, algorithm: str) -> dict | None:
+    """Knee flexion (deg, mean of both knees) while the ankles rise and at the end, in one
+    best genome's re-simulated motion. The rise is where the ankles' mean altitude goes
+    from 20 % to 80 % of its way from the start to the end of the motion."""
+    model, task, rec = _recorded(best_path, algorithm)
+    knees = [model.joint_names.index(j) for j in ("right_knee", "left_knee")]
+    flexion = np.degrees(np.abs(rec["q"][:, knees]).mean(axis=1))
+    start = float(np.degrees(np.abs(model.standby[knees]).mean()))
+    ankles = [list(task.points).index(p) for p in ("right_ankle", "left_ankle")]
+    z = rec["points"][:, ankles, 2].mean(axis=1)
+    rise = z[-1] - z[0]
+    if rise <= 0.05:  # m: the legs did not go up
+        return None
+    i0 = int(np.argmax(z >= z[0] + 0.2 * rise))
+    i1 = int(np.argmax(z >= z[0] + 0.8 * rise))
+    during = float(flexion[i0:i1 + 1].max())
+    final = float(flexion[-1])
+    bends = during > start + KNEE_MARGIN_DEG
+    stretches = final < during - KNEE_MARGIN_DEG
+    return {"rise_s": [float(rec["time"][i0]), float(rec["time"][i1])], "knee_start_deg": start,
+            "knee_bend_during_rise_deg": during, "knee_bend_final_deg": final, "bends": bool(bends),
+            "stretches": bool(stretches), "bend_then_stretch": bool(bends and stretches)}
+
+
+def analyse(study: str | Path, *, course: bool = True) -> dict:
+    """The claims' evidence per (variant, task) of a study directory."""
+    study = Path(study)
+    spec, results = _runs(study)
+    groups: dict[tuple[str, str], list] = {}
+    for r in results:
+        if set(r.best) >= {"ga", "hillclimb"}:
+            groups.setdefault((r.run.job.variant, r.run.task_id), []).append(r)
+    out = []
+    for (variant, task_id), runs in groups.items():
+        runs.sort(key=lambda r: r.run.job.seed)
+        name = parse_task_id(task_id)[0]
+        ga = [r.best["ga"] for r in runs]
+        hc = [r.best["hillclimb"] for r in runs]
+        entry = {"variant": variant, "task": task_id, "seeds": [r.run.job.seed for r in runs]}
+        verdict = "handstand" if name == "handstand" else "limbo_posture" if name == "limbo" else None
+        if verdict:
+            ga_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in ga]
+            hc_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in hc]
+            entry["success"] = {"verdict": verdict, "ga": success_rate(ga_ok), "hillclimb": success_rate(hc_ok),
+                                "paired": paired(ga_ok, hc_ok, successes=True)}
+        h_ga = [r.history["ga"] for r in runs]
+        h_hc = [r.history["hillclimb"] for r in runs]
+        entry["C5_fall_rate"] = {"ga_mean": float(np.mean([_mean_fall_rate(h) for h in h_ga])),
+                                 "hillclimb_mean": float(np.mean([_mean_fall_rate(h) for h in h_hc])),
+                                 "paired_ga_minus_hc": paired([_mean_fall_rate(h) for h in h_ga],
+                                                               [_mean_fall_rate(h) for h in h_hc])}
+        if name == "handstand":
+            last = [last_improvement(h["best_so_far"]) for h in h_hc]
+            entry["C3_hillclimb"] = {"last_improvement_generation": last, "median": float(np.median(last)),
+                                     "best_stable": success_rate([not b["fell"] for b in hc]),
+                                     "best_jumped": success_rate([bool(b["metrics"].get("jumped")) for b in hc])}
+            if course:
+                entry["C1_course"] = [c for c in (knee_course(r.run.out / "best.json", "ga")
+                                                  for r in runs if r.best["ga"]["metrics"].get("handstand")
+                                                  and not r.best["ga"]["fell"]) if c]
+        if name == "limbo":
+            n = min(len(h["best_so_far"]) for h in h_ga + h_hc)
+            at = min(20, n - 1)
+            d_at = [g["best_so_far"][at] - c["best_so_far"][at] for g, c in zip(h_ga, h_hc)]
+            d_end = [g["best_so_far"][n - 1] - c["best_so_far"][n - 1] for g, c in zip(h_ga, h_hc)]
+            entry["C4_ga_minus_hc"] = {"generation": at, "at_generation": paired(d_at, np.zeros(len(d_at))),
+                                       "at_end": paired(d_end, np.zeros(len(d_end)))}
+            if course:  # only a limbo that stays up says anything about its course
+                entry["C6_course"] = [c for c in (_trunk_pitch_course(r.run.out / "best.json", "ga")
+                                                  for r in runs if not r.best["ga"]["fell"]) if c]
+                entry["C6_stable_bests"] = sum(not r.best["ga"]["fell"] for r in runs)
+        out.append(entry)
+    return {"study": str(study), "groups": out}
+
+
+def direction_verdict(p: dict, positive_means: str, negative_means: str) -> str:
+    """A direction only where both the bootstrap interval excludes 0 and the paired
+    test rejects no difference at the 5 % level (with few seeds the bootstrap interval
+    collapses: one pair gives a zero-width interval, never evidence)."""
+    lo, hi = p["ci95"]
+    if p.get("p") is None or not p["p"] < 0.05:
+        return "inconclusive"
+    if lo > 0:
+        return positive_means
+    if hi < 0:
+        return negative_means
+    return "inconclusive"
+
+
+def _jumps(c3: dict) -> str:
+    j = c3.get("best_jumped")
+    return f", reached by a jump (a flight beyond the task's limit) in {j['k']}/{j['n']}" if j and j["k"] else ""
+
+
+def markdown(report: dict) -> str:
+    lines = [f"# Claims of the paper, tested on `{report['study']}`", ""]
+    for g in report["groups"]:
+        lines += [f"## {g['variant']}: {g['task']} (seeds {', '.join(map(str, g['seeds']))})", "",
+                  "| claim | evidence | verdict |", "|---|---|---|"]
+        if "success" in g:
+            s = g["success"]
+            for alg in ("ga", "hillclimb"):
+                r = s[alg]
+                lines.append(f"| {'C1' if g['task'].startswith('handstand') else 'C2'} ({alg}) | {s['verdict']}: "
+                             f"{r['k']}/{r['n']} seeds, Wilson 95 % [{r['wilson95'][0]:.2f}, {r['wilson95'][1]:.2f}] | "
+                             f"{'reproduced' if r['wilson95'][0] >= 0.5 else 'not reproduced' if r['wilson95'][1] < 0.5 else 'inconclusive'} |")
+        if g.get("C1_course"):
+            cs = g["C1_course"]
+            k = sum(c["bend_then_stretch"] for c in cs)
+            lines.append(f"| C1 (course) | GA handstands whose knees bend while the legs rise (beyond their start "
+                         f"angle {cs[0]['knee_start_deg']:.0f}° by > {KNEE_MARGIN_DEG:.0f}°: "
+                         f"{sum(c['bends'] for c in cs)}/{len(cs)}) and then stretch (end > {KNEE_MARGIN_DEG:.0f}° "
+                         f"straighter: {sum(c['stretches'] for c in cs)}/{len(cs)}), both: {k}/{len(cs)}; largest bend "
+                         f"in the rise median {np.median([c['knee_bend_during_rise_deg'] for c in cs]):.0f}°, at the end "
+                         f"{np.median([c['knee_bend_final_deg'] for c in cs]):.0f}° | "
+                         f"{'observed' if k * 2 > len(cs) else 'not observed'} in most seeds |")
+        if "C3_hillclimb" in g:
+            c = g["C3_hillclimb"]
+            fewer = ""
+            if "success" in g:
+                s, d = g["success"], g["success"]["paired"]
+                fewer = (f"handstand GA {s['ga']['k']}/{s['ga']['n']}, HC {s['hillclimb']['k']}/{s['hillclimb']['n']}; "
+                         f"GA - HC success rate {100 * d['effect']:.0f} points [{100 * d['ci95'][0]:.0f}, "
+                         f"{100 * d['ci95'][1]:.0f}], sign test p = {d['p']:.3g}; ")
+                fewer_verdict = f"HC succeeds less often: {direction_verdict(d, 'reproduced', 'reversed')}; "
+            else:
+                fewer_verdict = ""
+            lines.append(f"| C3 | {fewer}hill climbing's last improvement at generation {c['median']:.0f} (median; "
+                         f"{c['last_improvement_generation']}); its best stable in {c['best_stable']['k']}/"
+                         f"{c['best_stable']['n']}{_jumps(c)} | {fewer_verdict}stalls early (<= generation 5): "
+                         f"{'reproduced' if c['median'] <= 5 else 'not reproduced'} |")
+        if "C4_ga_minus_hc" in g:
+            c = g["C4_ga_minus_hc"]
+            a, e = c["at_generation"], c["at_end"]
+            lines.append(f"| C4 | GA - HC best-so-far at generation {c['generation']}: median {a['effect']:.2f} "
+                         f"[{a['ci95'][0]:.2f}, {a['ci95'][1]:.2f}], p = {a['p']:.3g}; at the end {e['effect']:.2f} "
+                         f"[{e['ci95'][0]:.2f}, {e['ci95'][1]:.2f}], p = {e['p']:.3g} | "
+                         f"at gen {c['generation']}: {direction_verdict(a, 'GA leads', 'HC leads')}; end: {direction_verdict(e, 'GA leads', 'HC leads')} |")
+        c5 = g["C5_fall_rate"]
+        p = c5["paired_ga_minus_hc"]
+        lines.append(f"| C5 | mean fall rate GA {100 * c5['ga_mean']:.0f} %, HC {100 * c5['hillclimb_mean']:.0f} %; "
+                     f"GA - HC median {100 * p['effect']:.0f} points [{100 * p['ci95'][0]:.0f}, {100 * p['ci95'][1]:.0f}], "
+                     f"p = {p['p']:.3g} | {direction_verdict(p, 'reproduced (HC falls less)', 'reversed (GA falls less)')} |")
+        if "C6_stable_bests" in g and not g.get("C6_course"):
+            lines.append("| C6 | no GA best stays up, so there is no limbo whose course to look at | not testable |")
+        if g.get("C6_course"):
+            k = sum(c["forward_then_back"] for c in g["C6_course"])
+            lines.append(f"| C6 | GA bests that first bend forward (< -5°) then end leaning back (> 5°): {k}/"
+                         f"{len(g['C6_course'])}; most forward pitch median "
+                         f"{np.median([c['most_forward_deg'] for c in g['C6_course']]):.0f}° | "
+                         f"{'observed' if k * 2 > len(g['C6_course']) else 'not observed'} in most seeds |")
+        lines.append("")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,83 @@
+"""The ``evohum`` command: the command-line tools under one name.
+
+    evohum run handstand --seed 3          python -m evohum.experiment handstand --seed 3
+    evohum run handstand --executor ray --ray-address auto     (on a Ray cluster: docs/ray.md)
+    evohum replay examples/limbo.json      python -m evohum.replay examples/limbo.json
+    evohum robustness examples/limbo.json  python -m evohum.robustness examples/limbo.json
+    evohum study studies/grid.toml         python -m evohum.study studies/grid.toml
+    evohum bench                           python -m evohum.bench
+    evohum accuracy                        python -m evohum.accuracy
+    evohum claims runs/study               python -m evohum.claims runs/study
+    evohum select STUDY... --validation-seed 2 --test-seed 3
+    evohum torques examples/handstand-v2-sendable.json
+    evohum export RUN/best.json examples/NAME.json --algorithm ga --how ... --command ... --budget ...
+    evohum publish runs/confirm-handstand-v2
+
+Each subcommand hands the rest of the command line to its module's ``main(argv)``
+(``evohum.cli.<subcommand>``),
+so its options, help and exit status are the module's; the ``python -m`` forms keep
+working.
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+import sys
+
+__all__ = ["COMMANDS", "main"]
+
+#: subcommand -> (module whose ``main(argv)`` it runs, one line of help).
+COMMANDS: dict[str, tuple[str, str]] = {
+    "run": ("evohum.cli.run", "evolve a behaviour with the GA and/or hill climbing (a run directory)"),
+    "replay": ("evohum.cli.replay", "re-simulate a best.json or an examples/ genome: viewer, video, trajectory"),
+    "robustness": ("evohum.cli.robustness", "replay a best.json's genomes in perturbed worlds and the other engine"),
+    "study": ("evohum.cli.study", "a grid of tasks, seeds and variants on all cores or a Ray cluster, with statistics"),
+    "bench": ("evohum.cli.bench", "simulation speed, and MuJoCo on the same model"),
+    "accuracy": ("evohum.cli.accuracy", "how dt and the other physics settings change results"),
+    "claims": ("evohum.cli.claims", "the paper's claims C1-C6 tested on a study, with intervals"),
+    "select": ("evohum.cli.select", "one candidate per seed from several studies, chosen on validation worlds"),
+    "torques": ("evohum.cli.torques", "replay a behaviour with its motors capped at the joints' torque limits, and PD"),
+    "export": ("evohum.cli.export", "ship a run's best as a replay-checked examples/ file with its provenance"),
+    "publish": ("evohum.cli.publish", "a finished study's summaries into docs/ and its median seed's best into examples/"),
+    "limbo-bests": ("evohum.cli.limbo", "the limbo bests of several studies side by side: posture, bow or fell"),
+}
+
+
+def usage() -> str:
+    from evohum._version import __version__
+
+    width = max(map(len, COMMANDS))
+    lines = [f"usage: evohum COMMAND [ARGS...]   (evohum {__version__})", "",
+             "Evolutionary behaviour acquisition for a simulated HOAP-1 humanoid.", "", "commands:"]
+    lines += [f"  {name:<{width}}  {text}" for name, (_, text) in COMMANDS.items()]
+    lines += ["", "evohum COMMAND --help shows a command's options; "
+                  "evohum run is also python -m evohum.experiment, the others python -m evohum.COMMAND."]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv:
+        print(usage(), file=sys.stderr)
+        return 2
+    if argv[0] in ("-h", "--help", "help"):
+        print(usage())
+        return 0
+    if argv[0] == "--version":
+        from evohum._version import __version__
+
+        print(f"evohum {__version__}")
+        return 0
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        close = difflib.get_close_matches(name, list(COMMANDS), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else f"; commands: {', '.join(COMMANDS)}"
+        print(f"evohum: unknown command {name!r}{hint}", file=sys.stderr)
+        return 2
+    module = importlib.import_module(COMMANDS[name][0])
+    return int(module.main(rest) or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

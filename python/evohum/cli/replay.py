@@ -1,0 +1,83 @@
+"""``evohum replay`` (``python -m evohum.replay``): re-simulate a best.json or an examples/
+file: the viewer, a video, the trajectory, and a check that the fitness is the stored one."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+
+import evohum.run.replay as _LIB
+from evohum.physics.engines import EngineUnavailable
+from evohum.run.replay import ReplayDifference, ReplayMismatch, replay
+
+
+def _torque_line(torque: dict) -> str:
+    """The joints that work hardest, and whether the HOAP-1's effort limits hold."""
+    peak = sorted(torque["peak_nm"].items(), key=lambda kv: -kv[1])[:4]
+    text = "peak " + ", ".join(f"{j} {v:.2f} N m" for j, v in peak)
+    if torque["within_limits"]:
+        return text + "; within the model's effort limits at every step"
+    over = ", ".join(f"{j} {100 * s:.1f} %" for j, s in sorted(torque["over_effort_share"].items(), key=lambda kv: -kv[1]))
+    return text + f"; above the effort limit in {over} of the steps: not feasible as is on the real robot"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m evohum.replay", description=_LIB.__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="Example: python -m evohum.replay examples/handstand.json --html handstand.html --video handstand.mp4")
+    p.add_argument("file", help="best.json of a run, or a genome file from examples/")
+    p.add_argument("--algorithm", choices=("ga", "hillclimb"), action="append",
+                   help="which genome to replay (repeatable; default: all in the file, the first drives trajectory.csv)")
+    p.add_argument("--out", help="folder for trajectory.csv, motion.csv, filmstrip.png, replay.html (default: replay-<file stem>)")
+    p.add_argument("--html", metavar="OUT.html", help="also write the 3D viewer here")
+    p.add_argument("--video", metavar="OUT.mp4", help="also render a video (.mp4 or .gif)")
+    p.add_argument("--fps", type=float, default=25, help="video frame rate (default 25)")
+    p.add_argument("--size", default="640x480", help="video size WIDTHxHEIGHT in pixels (default 640x480)")
+    p.add_argument("--motion-hz", type=float, default=100.0, help="sampling rate of motion.csv (default 100)")
+    p.add_argument("--hold", type=float, default=5.0, help="seconds to hold the final pose in the stay-up check (default 5)")
+    p.add_argument("--model", metavar="FILE", help="robot model file (.json companion or .urdf; default: the packaged HOAP-1)")
+    p.add_argument("--task-file", metavar="FILE", help="the .py file of a task evolved from a file (default: the path it records)")
+    p.add_argument("--allow-mismatch", action="store_true",
+                   help="replay even when the fitness differs from the stored one (otherwise an error, exit status 3)")
+    args = p.parse_args(argv)
+    out = Path(args.out or f"replay-{Path(args.file).stem}")
+    try:
+        width, _, height = args.size.partition("x")
+        size = (int(width), int(height))
+    except ValueError:
+        p.error(f"--size should be WIDTHxHEIGHT, e.g. 640x480, got {args.size!r}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ReplayDifference)
+        try:
+            report = replay(args.file, out, algorithms=args.algorithm, html=args.html, video=args.video,
+                            video_fps=args.fps, video_size=size, motion_hz=args.motion_hz, hold_seconds=args.hold,
+                            model=args.model, task_file=args.task_file, allow_mismatch=args.allow_mismatch)
+            error, code = None, 0
+        except ReplayMismatch as e:
+            error, code = e, 3
+        except (ValueError, FileNotFoundError, EngineUnavailable) as e:
+            error, code = e, 2
+    for w in caught:
+        if issubclass(w.category, ReplayDifference):
+            print(f"differs: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    if error is not None:
+        print(f"error: {error}", file=sys.stderr)
+        return code
+    for name, r in report.items():
+        same = "" if r["stored"] is None else (" = stored" if r["stored"] == r["fitness"] else f" (stored {r['stored']:.6g})")
+        hold = r["holds_final_pose"]
+        after = ("it fell during the episode" if r["fell"] else
+                 f"stays up when its final pose is held {hold['hold_seconds']:g} s more" if hold["stays_up"] else
+                 f"but falls at {hold['fall_time_s']:.2f} s when its final pose is held: caught mid-fall at the end")
+        print(f"{name}: fitness {r['fitness']:.6g}{same}, {'fell' if r['fell'] else 'stable'}; {after}")
+        if r["metrics"].get("jumped"):
+            print(f"  jumps: {r['metrics']['longest_flight_s']:.2f} s with nothing on the floor, thrown by servo torques "
+                  f"the real robot does not have; no success verdict holds")
+        print(f"  torques ({r['physics']['servo']} servos, dt {r['physics']['dt'] * 1e3:g} ms): " + _torque_line(r["metrics"]["torque"]))
+    print(f"wrote {out}/trajectory.csv, motion.csv, filmstrip.png, replay.html" + (f", {args.html}" if args.html else "")
+          + (f", {args.video}" if args.video else ""))
+    return 0

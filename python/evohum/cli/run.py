@@ -1,0 +1,138 @@
+"""``evohum run`` (``python -m evohum.experiment``): evolve a behaviour with the GA and/or
+next-ascent hill climbing into a run directory (docs/guide/run-directory.md)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+from pathlib import Path
+
+from evohum.cli.common import add_executor_arguments
+from evohum.parallel import ClusterError, ExecutorUnavailable, limit_blas_threads
+from evohum.physics.engines import EngineUnavailable
+from evohum.run.experiment import Experiment
+from evohum.run.results import (  # noqa: F401  (genome_from_best: also imported from here by older code)
+    best_json,
+    episode_json,
+    file_sha256,
+    genome_from_best,
+    replay_best,
+    write_best_json,
+    write_figures,
+    write_motion_files,
+)
+from evohum.tasks import get_task, load_task_file, parse_task_id, task_ids, task_names
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m evohum.experiment",
+        description="Evolve a HOAP-1 behaviour with the paper's GA and/or next-ascent hill climbing. "
+                    "Defaults are the paper's Table 3 (population 100, 50 generations, 30 genes, "
+                    "roulette wheel, p_mut 0.1, p_c 0.9, 0.27 rad/s).",
+        epilog="Examples:\n"
+               "  python -m evohum.experiment handstand --out runs/handstand\n"
+               "  python -m evohum.experiment limbo --algorithm ga --generations 10 --seed 3\n"
+               "  python -m evohum.experiment --resume runs/handstand\n"
+               "  python -m evohum.experiment handstand-v1 --seed 0      # the paper's literal reading\n"
+               "  python -m evohum.experiment examples/tasks/reach_up.py --population 20\n"
+               "  python -m evohum.experiment handstand --executor ray --ray-address auto   # on a Ray cluster\n"
+               "Config files are JSON with the sections task, ga, hillclimb, physics and run; "
+               "see docs/configuration.md.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("task", nargs="?", help=f"task to evolve: {', '.join(task_names())} (the newest version), "
+                                           f"or one of {', '.join(task_ids())}, or a .py file defining TASK")
+    p.add_argument("--algorithm", choices=("ga", "hillclimb", "both"), help="search algorithm(s) (default: both)")
+    p.add_argument("--population", type=int, help="population size; hill climbing: evaluations per block (default 100)")
+    p.add_argument("--generations", type=int, help="generations after the initial one (default 50)")
+    p.add_argument("--seed", type=int, help="random seed of the run (default 0)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="simulation processes (default: all cores; with --executor ray: Ray workers, default the "
+                        "cluster's CPUs); results do not depend on it")
+    add_executor_arguments(p, "episodes")
+    p.add_argument("--out", help="run directory (default: runs/<task>-<algorithm>-seed<seed>)")
+    p.add_argument("--config", metavar="FILE", help="JSON configuration file")
+    p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def print_summary(summary: dict) -> None:
+    print(f"\n{summary['task']} finished: {summary['out']}")
+    for name, s in summary["algorithms"].items():
+        state = ["fell" if s["fell"] else "stable"]
+        verdicts = dict(s.get("verdicts", {}))
+        jumped = verdicts.pop("jumped", None)
+        state += [f"{v.replace('_', ' ')}: {'yes' if ok else 'no'}" for v, ok in verdicts.items()]
+        if jumped is not None:  # the high-gain servos' unbounded torques threw it into the air
+            state.append(f"jumped: {jumped:.2f} s in the air, so no success")
+        print(f"  {name:<10} best fitness {s['best_fitness']:.3f} ({'; '.join(state)}), {s['evaluations']} evaluations, "
+              f"{s['wall_seconds']} s")
+    print("  wrote: " + ", ".join(summary["files"]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    limit_blas_threads()
+    placement = {"workers": args.workers, "executor": args.executor, "ray_address": args.ray_address}
+    overrides = {"population": args.population, "generations": args.generations, "seed": args.seed,
+                 "algorithm": args.algorithm}
+
+    def on_term(signum, frame):  # a killed run checkpoints like an interrupted one
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_term)
+    try:
+        if args.resume:
+            out = Path(args.resume)
+            cfg_path = out / "config.json"
+            if not cfg_path.exists():
+                raise FileNotFoundError(f"{out}: no config.json, so no run to resume")
+            saved = json.loads(cfg_path.read_text())
+            if saved.get("task_file"):
+                task_cls = load_task_file(saved["task_file"])
+                if task_cls(None).id != saved["task"]:
+                    raise ValueError(f"cannot resume {out}: it was made with task {saved['task']}, "
+                                     f"its file now defines {task_cls(None).id}")
+            else:
+                task_cls = get_task(saved["task"])  # refuses a version this evohum lacks
+            if args.task and args.task not in (saved["task"], parse_task_id(saved["task"])[0], saved.get("task_file")):
+                raise ValueError(f"cannot resume {out} as {args.task!r}: it is a {saved['task']} run")
+            for name, value in overrides.items():
+                section = "run" if name in ("seed", "algorithm") else "ga"
+                if value is not None and saved["config"][section][name] != value:
+                    raise ValueError(f"cannot resume {out} with --{name} {value}: the run was made with "
+                                     f"{saved['config'][section][name]!r} (a resumed run keeps its configuration)")
+            exp = Experiment(task_cls, saved["config"], out=out, task_file=saved.get("task_file"), **placement)
+            summary = exp.run(resume=True, progress=not args.no_progress)
+        else:
+            if not args.task:
+                _parser().error("a task is required (or --resume DIR)")
+            task_file = args.task if args.task.endswith(".py") else None
+            task_cls = load_task_file(task_file) if task_file else get_task(args.task)
+            config = json.loads(Path(args.config).read_text()) if args.config else {}
+            algorithm = args.algorithm or config.get("run", {}).get("algorithm", "both")
+            seed = args.seed if args.seed is not None else config.get("run", {}).get("seed", 0)
+            out = Path(args.out or f"runs/{task_cls.name}-{algorithm}-seed{seed}")
+            exp = Experiment(task_cls, config, out=out, task_file=task_file, **placement, **overrides)
+            summary = exp.run(progress=not args.no_progress)
+    except KeyboardInterrupt:
+        where = args.resume or (str(out) if "out" in locals() else "the run directory")
+        print(f"\ninterrupted: the last completed generation is checkpointed; continue with\n"
+              f"  python -m evohum.experiment --resume {where}", file=sys.stderr)
+        return 130
+    except ClusterError as e:  # the cluster went away: the checkpoint holds the last generation
+        where = args.resume or (str(out) if "out" in locals() else None)
+        hint = ""
+        if where is not None and (Path(where) / "checkpoint.json").exists():
+            hint = f"\n  continue with: python -m evohum.experiment --resume {where}"
+        print(f"error: {e}{hint}", file=sys.stderr)
+        return 1
+    except (ValueError, FileNotFoundError, FileExistsError, TypeError, EngineUnavailable, ExecutorUnavailable) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print_summary(summary)
+    return 0

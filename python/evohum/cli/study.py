@@ -1,0 +1,134 @@
+"""``evohum study`` (``python -m evohum.study``): plan, run, resume and summarise a grid of
+tasks, seeds and variants (docs/guide/studies.md)."""
+
+
+import argparse
+import os
+import signal
+import sys
+from pathlib import Path
+
+from evohum.analysis.study.execute import Interrupted
+from evohum.analysis.study.plan import plan_study
+from evohum.analysis.study.runner import load_study, print_plan, run_study
+from evohum.analysis.study.spec import SPEC_KEYS, load_spec
+from evohum.cli.common import add_executor_arguments
+from evohum.parallel import (
+    ClusterError,
+    ExecutorUnavailable,
+    check_executor,
+    limit_blas_threads,
+)
+
+# ---------------------------------------------------------------------------------------
+# CLI
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m evohum.study",
+        description="Run a multi-seed study: a grid of tasks x seeds x named configuration variants, GA and/or "
+                    "hill climbing in each run, on all cores; then summarise it with intervals and paired tests "
+                    "(study.csv, fig5-<variant>-<task>.png, summary.md, summary.json).",
+        epilog="Examples:\n"
+               "  python -m evohum.study studies/servo.toml --out runs/servo --dry-run\n"
+               "  python -m evohum.study studies/servo.toml --out runs/servo --jobs 2\n"
+               "  python -m evohum.study --resume runs/servo                # after Ctrl-C or a crash\n"
+               "  python -m evohum.study --resume runs/servo --seeds 0-9     # more seeds for the same study\n"
+               "  python -m evohum.study studies/servo.toml --executor ray --ray-address auto   # on a Ray cluster\n"
+               "The spec (TOML or JSON) holds tasks, algorithms, seeds, population, generations, base and "
+               "variants; see docs/study.md.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("spec", nargs="?", help="study spec file (.toml, or JSON)")
+    p.add_argument("--out", help="study directory (default: runs/study-<spec name>)")
+    p.add_argument("--resume", metavar="DIR", help="continue the study in DIR (finished runs are kept)")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help=f"runs at a time, one process each (default: all cores, here {os.cpu_count()}); "
+                        "results do not depend on it")
+    add_executor_arguments(p, "runs (one Ray task per run)")
+    p.add_argument("--seeds", help="override the spec's seeds, e.g. 0-9 or 0,2,5-7")
+    p.add_argument("--dry-run", action="store_true", help="check the spec and print the grid, run nothing")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    limit_blas_threads()
+
+    def on_term(signum, frame):  # a killed study stops like an interrupted one
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    out: Path | None = None
+    try:
+        if check_executor(args.executor) == "ray":
+            if args.jobs is not None:
+                raise ValueError("--jobs is for the local executor: on Ray, runs fill the cluster's CPUs")
+            if not args.dry_run:
+                from evohum.parallel.ray import import_ray
+
+                import_ray()  # now, before any run directory is made
+        elif args.ray_address is not None:
+            raise ValueError("--ray-address is for --executor ray")
+        if args.resume:
+            if args.out and Path(args.out) != Path(args.resume):
+                raise ValueError("give --resume DIR alone: the study continues in its own directory")
+            out = Path(args.resume)
+            spec = load_study(out)
+            if args.seeds:
+                spec = spec.with_seeds(args.seeds)
+            if args.spec:
+                given = load_spec(args.spec).pinned()
+                if args.seeds:
+                    given = given.with_seeds(args.seeds)
+                a, b = given.to_dict(), spec.to_dict()
+                if a != b:
+                    diff = [k for k in SPEC_KEYS if a.get(k) != b.get(k)]
+                    hint = " (change seeds with --seeds)" if diff == ["seeds"] else ""
+                    raise ValueError(f"{args.spec} differs from the spec {out} was started with ({', '.join(diff)}); "
+                                     f"resume with --resume {out} alone{hint}, or start a new study")
+        else:
+            if not args.spec:
+                parser.error("a study spec is required (or --resume DIR)")
+            spec = load_spec(args.spec)
+            if args.seeds:
+                spec = spec.with_seeds(args.seeds)
+            out = Path(args.out or f"runs/study-{Path(args.spec).stem}")
+        if args.jobs is not None and args.jobs < 1:
+            raise ValueError(f"--jobs should be >= 1, got {args.jobs}")
+        if args.dry_run:
+            if not args.resume and (out / "study.json").exists():
+                print(f"note: {out} already holds a study; it would need --resume {out}")
+            spec = spec.pinned()
+            print_plan(spec, plan_study(spec, out), out)
+            return 0
+        result = run_study(spec, out, resume=bool(args.resume), jobs=args.jobs, progress=not args.no_progress,
+                           executor=args.executor, ray_address=args.ray_address)
+    except (Interrupted, KeyboardInterrupt):
+        where = out if out is not None else "DIR"
+        print(f"\ninterrupted: finished runs are kept and interrupted ones are checkpointed; continue with\n"
+              f"  python -m evohum.study --resume {where}", file=sys.stderr)
+        return 130
+    except ClusterError as e:
+        where = out if out is not None else "DIR"
+        print(f"error: {e}\n  finished runs are kept; continue with: python -m evohum.study --resume {where}",
+              file=sys.stderr)
+        return 1
+    except (ValueError, FileNotFoundError, FileExistsError, TypeError, ExecutorUnavailable) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    print(f"\nstudy {spec.name!r}: {result['finished']} of {result['planned']} runs finished "
+          f"({result['ran']} run now) in {out}")
+    for rel, err in result["failures"].items():
+        print(f"  failed: {rel}: {err}", file=sys.stderr)
+    print("  wrote: " + ", ".join(result["files"]))
+    return 1 if result["failures"] else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,193 @@
+"""Benchmark: ``python -m evohum.bench``.
+
+Times 20 s episodes of the packaged HOAP-1 (standing in standby, a random handstand
+genome, a robot driven to fall over) on one core: µs per physics step and episodes per
+second; then a batch on 1 versus N worker processes, and the share of wall time spent
+outside the C++ simulation. With ``mujoco`` installed (``pip install evohum[mujoco]``)
+the same URDF, gains and reference trajectories run in MuJoCo in the same process, on
+the MuJoCo engine's model (:func:`evohum.engines.mujoco.mujoco_model`).
+
+With ``--servo high_gain`` MuJoCo runs its counterpart of high-gain joints, timed side
+by side with evohum, and both report their worst joint tracking error. The "falling" episode then ramps its references at 2 rad/s instead of
+jumping them at t = 0 (a jump is an impulse for joints that follow their references).
+
+``--ray`` times only the executors instead (``evohum[ray]``): batches of the paper's
+size (100 random handstand-v2 genomes of 30 genes, the task's own episodes, falls
+ending them) through ``Simulator.run_genomes`` on local worker processes and on as
+many Ray actors, in turn in one process so that a shared machine's load weighs on both
+alike; episodes per second, their ratio, and Ray's overhead per batch (also alone, on
+a batch of 10-step episodes). ``--ray-address`` names a cluster; by default a Ray
+instance is started on this machine.
+
+``--prefix-cache [BEST]`` times the prefix cache instead (docs/physics.md): the GA
+genome of BEST (default ``examples/handstand-v2-ga.json``) and ``--batch`` of its
+single-gene neighbours, a hill-climbing block, on one core with the cache off and on in
+turn; the speed-up, the share of steps not simulated again, and whether the results
+are identical. The step costs above are timed with the cache off.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.engines.mujoco import (  # noqa: F401
+    MUJOCO_HIGH_GAIN,
+    MUJOCO_HIGH_GAIN_KP,
+    MujocoHighGain,
+    mujoco_model,
+)
+from evohum.physics.model import Model, load_model
+from evohum.physics.simulator import Simulator
+from evohum.search.genome import random_genome
+
+# The GA handstand of a source checkout (examples/ is not part of the wheel).
+DEFAULT_CACHE_BEST = Path(__file__).resolve().parents[3] / "examples" / "handstand-v2-ga.json"
+FALL_RAMP_RATE = 2.0  # rad/s: the high-gain "falling" episode's references move at this rate
+
+
+def scenarios(model: Model, sim: Simulator, rng: np.random.Generator, steps: int,
+               ramp_rate: float | None = None) -> dict[str, np.ndarray]:
+    """Reference trajectories (steps, n_joints) of the three benchmark episodes.
+
+    ``ramp_rate`` (rad/s): the falling episode's references move from standby to the
+    tipping angles at this rate (label "falling ramp") instead of jumping there at t = 0."""
+    standing = np.tile(model.standby, (steps, 1))
+    genome = random_genome(rng, len(sim.spec.groups), 30, sim.spec.n_slots)
+    random_ref = sim.reference(genome)[:steps]
+    falling = standing.copy()
+    for name, angle in (("right_ankle_pitch", 0.8), ("left_ankle_pitch", 0.8), ("right_hip_pitch", 0.6), ("left_hip_pitch", 0.6)):
+        falling[:, model.joint_index(name)] = angle
+    if ramp_rate is None:
+        return {"standing": standing, "random genome": random_ref, "falling": falling}
+    t = np.arange(steps)[:, None] * sim.physics.dt
+    delta = falling[0] - model.standby
+    ramp = model.standby + np.sign(delta) * np.minimum(np.abs(delta), ramp_rate * t)
+    return {"standing": standing, "random genome": random_ref, "falling ramp": ramp}
+
+
+def best_time(fn, repeats: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def run_mujoco(model: Model, physics: PhysicsConfig, initial_links: np.ndarray, refs: dict[str, np.ndarray], repeats: int) -> dict:
+    import mujoco
+    from mujoco import rollout
+
+    m, _ = mujoco_model(model, physics)
+    d = mujoco.MjData(m)
+    # Start from evohum's settled pose: the root's pose and the standby angles.
+    d.qpos[:7] = initial_links[0]
+    for i, name in enumerate(model.joint_names):
+        d.qpos[m.jnt_qposadr[m.joint(name).id]] = model.standby[i]
+    mujoco.mj_forward(m, d)
+    state_kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    initial = np.empty(mujoco.mj_stateSize(m, state_kind))
+    mujoco.mj_getState(m, d, initial, state_kind)
+    order = [m.actuator(name).id for name in model.joint_names]
+    out = {"version": mujoco.__version__, "integrator": "implicitfast", "solver": "Newton"}
+    for label, ref in refs.items():
+        control = np.zeros((1, len(ref), m.nu))
+        control[0][:, order] = ref
+        seconds = best_time(lambda: rollout.rollout(m, d, initial[None], control), repeats)
+        state, _ = rollout.rollout(m, d, initial[None], control)
+        out[label] = {"us_per_step": seconds / len(ref) * 1e6, "final_root_z": float(state[0, -1, 1 + 2])}
+    return out
+
+
+def evohum_tracking_error(sim: Simulator, ref: np.ndarray) -> float:
+    """The worst |q - q_ref| (rad) of evohum's high-gain joints over an episode."""
+    q = sim.run_references(ref, record_every=1).recordings[0]["q"]  # frame k: after k steps
+    return float(np.max(np.abs(q - ref[np.minimum(np.arange(len(q)), len(ref) - 1)])))
+
+
+def median(values: list[float]) -> float:
+    return float(np.median(values))
+
+
+def bench_executors(model: Model, *, batch: int, workers: int, rounds: int, address: str | None,
+                    seed: int = 0) -> dict:
+    """Local worker processes against Ray actors (as many of each) on batches of
+    ``batch`` random handstand-v2 genomes: per round one batch on each, in turn (the
+    first alternating), after a warm-up batch on each. Returns the figures (seconds of
+    wall time per batch, episodes per second, medians over the rounds, ``ray_over_local``
+    the ratio of Ray's to local's episodes per second, ``overhead_s`` Ray's median extra
+    wall time per batch, ``dispatch_s`` each one's median wall time for a batch of
+    10-step episodes: the cost of moving a batch with no physics in it)."""
+    import ray
+
+    from evohum.parallel.ray import connect
+    from evohum.tasks import HandstandV2
+
+    owns = connect(address)
+    task = HandstandV2()
+    physics = PhysicsConfig.from_dict(HandstandV2.physics_defaults)
+    spec = task.episode_spec(physics.dt)
+    rng = np.random.default_rng(seed)
+    genomes = np.stack([random_genome(rng, len(spec.groups), 30, spec.n_slots) for _ in range(batch)])
+    tiny = replace(spec, n_slots=1, steps_per_slot=10, hold_steps=0)
+    tiny_genomes = np.zeros((batch, len(spec.groups), 1, 2), dtype=np.int64)
+    times: dict[str, list[float]] = {"local": [], "ray": []}
+    dispatch: dict[str, list[float]] = {"local": [], "ray": []}
+    results = {}
+    try:
+        with (Simulator(model, spec, physics, workers=workers) as local,
+              Simulator(model, spec, physics, workers=workers, executor="ray") as on_ray):
+            sims = {"local": local, "ray": on_ray}
+            for name, sim in sims.items():  # warm-up: workers started, code paged in
+                results[name] = sim.run_genomes(genomes[:workers * 2])
+            for r in range(rounds):
+                for name in (("local", "ray") if r % 2 == 0 else ("ray", "local")):
+                    t0 = time.perf_counter()
+                    results[name] = sims[name].run_genomes(genomes)
+                    times[name].append(time.perf_counter() - t0)
+                    print(f"  round {r + 1}: {name:<5} {batch / times[name][-1]:6.2f} episodes/s "
+                          f"({times[name][-1]:.2f} s)", flush=True)
+        # Afterwards, so that only one pool of each lives at a time (one CPU per actor).
+        with (Simulator(model, tiny, physics, workers=workers) as local,
+              Simulator(model, tiny, physics, workers=workers, executor="ray") as on_ray):
+            sims = {"local": local, "ray": on_ray}
+            for name, sim in sims.items():
+                sim.run_genomes(tiny_genomes)
+            for r in range(rounds):
+                for name in (("local", "ray") if r % 2 == 0 else ("ray", "local")):
+                    t0 = time.perf_counter()
+                    sims[name].run_genomes(tiny_genomes)
+                    dispatch[name].append(time.perf_counter() - t0)
+        identical = all(np.array_equal(getattr(results["local"], k), getattr(results["ray"], k))
+                        for k in ("steps", "fell", "final_points", "final_links", "final_q"))
+        steps = int(np.sum(results["local"].steps))
+    finally:
+        if owns:
+            ray.shutdown()
+    out = {"batch": batch, "workers": workers, "rounds": rounds, "task": task.id, "genes": 30,
+           "physics_steps_per_batch": steps, "identical": identical, "ray": ray.__version__}
+    for name in times:
+        out[name] = {"wall_s": times[name], "median_wall_s": median(times[name]),
+                     "episodes_per_s": batch / median(times[name]), "dispatch_s": median(dispatch[name])}
+    out["ray_over_local"] = out["ray"]["episodes_per_s"] / out["local"]["episodes_per_s"]
+    out["overhead_s"] = out["ray"]["median_wall_s"] - out["local"]["median_wall_s"]
+    out["ratios"] = [lw / rw for lw, rw in zip(times["local"], times["ray"])]  # per round: ray's speed / local's
+    out["median_ratio"] = median(out["ratios"])
+    return out
+
+
+def one_episode(path: str | Path, changes: dict | None = None) -> None:
+    """Simulate the GA genome of a best.json or examples/ file once, in this process, with
+    ``changes`` to its physics (for timing a whole process: BENCHMARKS.md)."""
+    from evohum.run.replay import open_best
+
+    opened = open_best(path)
+    physics = PhysicsConfig.from_dict({**opened.physics.to_dict(), **(changes or {})})
+    task = opened.task
+    with Simulator(load_model(), task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+        sim.run_genomes([opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])])

@@ -1,0 +1,12 @@
+"""The physics layer: the robot model (URDF and companion), the chromosome decoder, the
+engines (ODE's C++ core, MuJoCo), perturbed worlds, and the :class:`Simulator` that runs
+batches of episodes on worker processes or a Ray cluster."""
+
+from evohum.physics.config import ENGINES, PhysicsConfig, ode_info
+from evohum.physics.decoding import GenomeDecoder, decode_chromosome
+from evohum.physics.model import Model, ReferencePoint, load_model
+from evohum.physics.simulator import Simulator
+from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup
+
+__all__ = ["ENGINES", "PhysicsConfig", "ode_info", "GenomeDecoder", "decode_chromosome", "Model", "ReferencePoint",
+           "load_model", "Simulator", "BatchResult", "EpisodeSpec", "JointGroup"]

@@ -1,0 +1,96 @@
+"""The chromosome decoder (contract: docs/decoding.md), implemented in the C++ core,
+and the one genome-to-reference function every physics engine's servos are driven by."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from evohum import _core
+
+if TYPE_CHECKING:
+    from evohum.physics.model import Model
+    from evohum.physics.spec import EpisodeSpec
+
+__all__ = ["decode_chromosome", "GenomeDecoder"]
+
+
+def _integer_array(values, name: str) -> np.ndarray:
+    arr = np.asarray(values)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be a 1-D sequence, got shape {arr.shape}")
+    if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
+        if arr.size:
+            raise ValueError(f"{name} must hold integers, got dtype {arr.dtype}")
+    if np.issubdtype(arr.dtype, np.floating):
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be finite integers, got {arr.tolist()}")
+        if not np.all(arr == np.round(arr)):
+            raise ValueError(f"{name} must be integers, got non-integer values {arr[arr != np.round(arr)].tolist()}")
+    return arr.astype(np.int64)
+
+
+def _positive_int(value, name: str) -> int:
+    if isinstance(value, bool) or not float(value).is_integer() or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def decode_chromosome(
+    times,
+    types,
+    *,
+    n_slots: int,
+    steps_per_slot: int,
+    dt: float,
+    speed: float,
+    q0: float = 0.0,
+    lower: float = -math.inf,
+    upper: float = math.inf,
+) -> np.ndarray:
+    """Reference angles (rad) of one joint for one chromosome.
+
+    ``times``, ``types``: the L genes' transition slots (distinct, in [0, n_slots),
+    smallest 0) and types (0/1). Returns a float64 array of ``n_slots *
+    steps_per_slot`` angles, one per physics step of ``dt`` seconds: ``q[0] =
+    clamp(q0)``, ``q[i+1] = clamp(q[i] + speed*dt*d(i // steps_per_slot))`` where the
+    slot direction d is +1, -1 or 0 (still) as docs/decoding.md defines.
+
+    >>> decode_chromosome([0, 3, 6, 9], [1, 0, 1, 0], n_slots=10, steps_per_slot=1, dt=1.0, speed=1.0)
+    array([0., 1., 2., 3., 2., 1., 0., 1., 2., 3.])
+
+    Raises ValueError naming the violation (duplicate or out-of-range times, smallest
+    time not 0, types other than 0/1, mismatched lengths, non-integer slot timing).
+    """
+    t = _integer_array(times, "times")
+    p = _integer_array(types, "types")
+    n_slots = _positive_int(n_slots, "n_slots")
+    steps_per_slot = _positive_int(steps_per_slot, "steps_per_slot")
+    for name, value in (("dt", dt), ("speed", speed), ("q0", q0)):
+        if not math.isfinite(float(value)):
+            raise ValueError(f"{name} must be finite, got {value!r}")
+    return _core.decode_chromosome(t, p, n_slots, steps_per_slot, float(dt), float(speed), float(q0), float(lower), float(upper))
+
+
+class GenomeDecoder:
+    """Genomes to reference trajectories for one model and episode layout: the decoded
+    chromosomes of the joint groups (docs/decoding.md), the other joints holding the
+    model's standby pose, then the last row held for the episode's ``hold_steps``.
+
+    It needs no world, so the ODE and MuJoCo engines (and a perturbed world, which
+    plays the nominal genome's references) share it: ``decoder(genome)`` is the
+    ``(n_steps, n_joints)`` array (rad) a genome ``(n_groups, L, 2)`` drives the servos with.
+    """
+
+    def __init__(self, model: "Model", spec: "EpisodeSpec", dt: float):
+        self.model, self.spec, self.dt = model, spec, float(dt)
+        self.groups = [([model.joint_index(j) for j in g.joints], list(g.signs), list(g.offsets)) for g in spec.groups]
+        self._standby = model.standby.tolist()
+
+    def __call__(self, genome: np.ndarray) -> np.ndarray:
+        s = self.spec
+        return np.asarray(_core.genome_to_reference(
+            self.model.core, self._standby, np.ascontiguousarray(genome, dtype=np.int64), self.groups,
+            int(s.n_slots), int(s.steps_per_slot), self.dt, float(s.speed), int(s.hold_steps)))

@@ -1,0 +1,72 @@
+"""The ODE engine: the C++ core (evohum._core), evohum's default and reference."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from evohum import _core
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.model import Model
+from evohum.physics.spec import BatchResult, EpisodeSpec, resolve_geoms
+
+__all__ = ["OdeEngine", "prefix_cache_entries"]
+
+
+def prefix_cache_entries() -> int:
+    """States each simulator's prefix cache holds: ``EVOHUM_PREFIX_CACHE`` (entries of
+    about 5 kB; 0 turns it off), else the core's default. The cache changes no result
+    (docs/physics.md): it only spares the steps an episode shares with one before it."""
+    raw = os.environ.get("EVOHUM_PREFIX_CACHE")
+    if raw is None or raw.strip() == "":
+        return int(_core.Simulator.default_prefix_cache_entries)
+    try:
+        value = int(raw)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise ValueError(f"EVOHUM_PREFIX_CACHE should be a number of entries >= 0 (0 = off), got {raw!r}")
+    return value
+
+
+class OdeEngine:
+    """One C++ simulator: the model's world in ODE, settled in standby at construction."""
+
+    name = "ode"
+
+    def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
+        self.model, self.spec, self.point_names = model, spec, point_names
+        self.max_flight_steps = spec.max_flight_steps(physics.dt)
+        self.core = _core.Simulator(
+            model.core, physics.to_core(model.mu), model.kp.tolist(), model.kd.tolist(),
+            model.standby.tolist(), physics.settle_time, physics.seed, physics.drop_height,
+        )
+        self.core.prefix_cache_capacity = prefix_cache_entries()
+        self.geom_names = list(self.core.geom_names)
+        self.fall_geoms = resolve_geoms(spec.fall_on_contact, self.geom_names)
+
+    def settings(self, record_every: int) -> "_core.EpisodeSettings":
+        s = _core.EpisodeSettings()
+        for name in self.point_names:
+            p = self.model.reference_points[name]
+            s.add_point(name, self.model.link_names.index(p.link), list(p.xyz))
+        s.fall_geoms = self.fall_geoms
+        s.max_torso_tilt = float(self.spec.max_torso_tilt)
+        s.stop_at_fall = bool(self.spec.stop_at_fall)
+        s.record_every = int(record_every)
+        if math.isfinite(self.spec.max_height):
+            s.max_height = float(self.spec.max_height)
+        if self.max_flight_steps is not None:
+            s.max_flight_steps = self.max_flight_steps
+        s.fall_clearance = float(self.spec.fall_clearance)
+        return s
+
+    def run_references(self, refs: np.ndarray, record_every: int = 0) -> BatchResult:
+        """Episodes of reference trajectories ``(E, steps, n_joints)`` rad."""
+        raw = self.core.run_references(np.ascontiguousarray(refs, dtype=np.float64), self.settings(record_every))
+        return BatchResult(point_names=self.point_names, **raw)
+
+    def initial_link_poses(self) -> np.ndarray:
+        return np.asarray(self.core.initial_link_poses())

@@ -1,0 +1,423 @@
+"""Run the paper's experiments: ``python -m evohum.experiment {handstand,limbo}``.
+
+Evolves a behaviour with the genetic algorithm and/or next-ascent hill climbing at
+equal evaluation budgets, checkpointing after every generation, and writes a run
+directory (docs/run-directory.md):
+
+    config.json      the resolved configuration and the versions that produced it
+    history.csv      one row per algorithm and generation (hill climbing: per block of
+                     `population` evaluations)
+    best.json        each algorithm's best genome, fitness and task metrics
+    trajectory.csv   the best individual's reference angles, one row per physics step
+    motion.csv       its simulated joint angles, reference points and link poses
+    fitness.png, fall_rate.png, filmstrip.png, replay.html
+    checkpoint.json  everything needed to resume (--resume DIR)
+
+The same seed and configuration give byte-identical history.csv and best.json for any
+--workers, on either --executor (local processes or a Ray cluster, docs/ray.md), and
+after --resume of an interrupted run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from evohum._version import __version__
+from evohum.fileio import atomic_write_json, load_best, write_history
+from evohum.parallel import check_executor
+from evohum.physics.engines import engine_versions
+from evohum.physics.model import Model, load_model
+from evohum.physics.simulator import Simulator, ode_info
+from evohum.run.options import ALGORITHMS, config_dict, resolve_config
+from evohum.run.results import (  # noqa: F401  (genome_from_best: also imported from here by older code)
+    best_json,
+    episode_json,
+    file_sha256,
+    genome_from_best,
+    replay_best,
+    write_best_json,
+    write_figures,
+    write_motion_files,
+)
+from evohum.search.ga import HISTORY_FIELDS, GeneticAlgorithm, Summary
+from evohum.search.genome import genome_key, to_json
+from evohum.search.hillclimb import NextAscentHillClimber
+from evohum.tasks import Task, get_task
+from evohum.tasks.evaluation import evaluate
+
+__all__ = ["RunOptions", "Experiment", "resolve_config", "main"]
+
+CHECKPOINT_FORMAT = 1
+
+
+
+
+
+
+
+
+def _sha(obj: Any) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()
+
+
+def _git_commit() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
+                             text=True, timeout=5)
+        return (out.stdout.strip() or None) if out.returncode == 0 else None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+class Evaluator:
+    """Scores genomes, simulating each distinct genome once per run (the simulation is
+    deterministic, so a cached result is exact: elites and unchanged copies are free).
+    A task with ``robust = K`` scores each in K perturbed worlds too, drawn from the
+    run seed and the genome (:func:`evohum.perturb.evaluate`)."""
+
+    def __init__(self, task: Task, model: Model, sim: Simulator, seed: int = 0):
+        self.task, self.model, self.sim, self.seed = task, model, sim, seed
+        self.cache: dict[bytes, tuple[float, bool, dict]] = {}
+        self.simulated = 0
+
+    def __call__(self, genomes: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, list[dict]]:
+        keys = [genome_key(g) for g in genomes]
+        todo: dict[bytes, np.ndarray] = {}
+        for k, g in zip(keys, genomes):
+            if k not in self.cache and k not in todo:
+                todo[k] = g
+        if todo:
+            scores = evaluate(self.task, self.model, self.sim, list(todo.values()), seed=self.seed)
+            for i, k in enumerate(todo):
+                self.cache[k] = (float(scores.fitness[i]), bool(scores.fell[i]), scores.metrics[i])
+            self.simulated += len(todo)
+        hits = [self.cache[k] for k in keys]
+        return (np.array([h[0] for h in hits]), np.array([h[1] for h in hits], dtype=bool), [h[2] for h in hits])
+
+
+class _Track:
+    """Book-keeping of one algorithm in a run: its search object, its best individual,
+    and (hill climbing) the block of `population` evaluations being accumulated."""
+
+    def __init__(self, name: str, search, population: int):
+        self.name = name
+        self.search = search
+        self.population = population
+        self.done = False
+        self.best: dict | None = None
+        self.best_so_far = -np.inf
+        self.block_fitness: list[float] = []
+        self.block_fell: list[bool] = []
+        self.blocks = 0
+        self.evaluations = 0
+        self.seconds = 0.0
+
+    def observe(self, genomes, fitness, fell, metrics) -> list[Summary]:
+        """Record told evaluations; returns the history rows they complete."""
+        rows = []
+        for g, f, fl, m in zip(genomes, fitness, fell, metrics):
+            self.evaluations += 1
+            if f > self.best_so_far:
+                self.best_so_far = float(f)
+                self.best = {"genome": to_json(g), "fitness": float(f), "fell": bool(fl), "metrics": m,
+                             "found_at_evaluation": self.evaluations}
+            if self.name == "hillclimb":
+                self.block_fitness.append(float(f))
+                self.block_fell.append(bool(fl))
+                if len(self.block_fitness) == self.population:
+                    rows.append(self._block_row())
+        return rows
+
+    def _block_row(self) -> Summary:
+        row = Summary.of(self.blocks, self.evaluations, np.array(self.block_fitness), np.array(self.block_fell),
+                         self.best_so_far)
+        self.blocks += 1
+        self.block_fitness, self.block_fell = [], []
+        return row
+
+    def flush(self) -> list[Summary]:
+        """A last, partial hill-climbing block (only when the budget is not a multiple)."""
+        return [self._block_row()] if self.block_fitness else []
+
+    def state(self) -> dict:
+        return {"search": self.search.state_dict(), "done": self.done, "best": self.best,
+                "best_so_far": self.best_so_far if np.isfinite(self.best_so_far) else None,
+                "block_fitness": self.block_fitness, "block_fell": self.block_fell, "blocks": self.blocks,
+                "evaluations": self.evaluations, "seconds": self.seconds}
+
+    def load(self, state: dict) -> None:
+        self.search.load_state_dict(state["search"])
+        self.done, self.best = state["done"], state["best"]
+        self.best_so_far = -np.inf if state["best_so_far"] is None else state["best_so_far"]
+        self.block_fitness, self.block_fell = list(state["block_fitness"]), list(state["block_fell"])
+        self.blocks, self.evaluations, self.seconds = state["blocks"], state["evaluations"], state["seconds"]
+
+
+class Experiment:
+    """One run: a task, its configuration and a run directory.
+
+    >>> exp = Experiment("handstand", {"run": {"algorithm": "ga"}}, out="runs/demo")  # doctest: +SKIP
+    >>> exp.run()                                                                     # doctest: +SKIP
+
+    ``workers``, ``executor`` and ``ray_address`` say where the episodes run, as for
+    :class:`~evohum.sim.Simulator`; they change no result.
+    """
+
+    def __init__(self, task: str | type[Task], config: dict | None = None, *, out: str | Path,
+                 workers: int | None = None, model: Model | None = None, task_file: str | None = None,
+                 executor: str = "local", ray_address: str | None = None, **overrides: Any):
+        self.executor = check_executor(executor)
+        if ray_address is not None and executor != "ray":
+            raise ValueError(f"a Ray address ({ray_address}) is for the ray executor; this run's is {executor!r}")
+        if executor == "ray":  # now, not after the run directory is made
+            from evohum.parallel.ray import import_ray
+
+            import_ray()
+        self.ray_address = ray_address
+        self.task_cls = get_task(task) if isinstance(task, str) else task
+        self.task_file = task_file
+        self.config = resolve_config(self.task_cls, config, **overrides)
+        self.task = self.task_cls(self.config["task"])
+        self.out = Path(out)
+        self.workers = workers
+        self.model = model or load_model()
+        self.physics = self.config["physics"]
+        self.spec = self.task.episode_spec(self.physics.dt)
+        self.history: list[tuple] = []
+        seeds = np.random.SeedSequence(self.config["run"].seed).spawn(len(ALGORITHMS))
+        rngs = dict(zip(ALGORITHMS, (np.random.default_rng(s) for s in seeds)))
+        n_groups = len(self.spec.groups)
+        self.start = self._start_genome()
+        self.tracks: dict[str, _Track] = {}
+        for name in self.config["run"].algorithms:
+            if name == "ga":
+                search = GeneticAlgorithm(self.config["ga"], n_groups, self.spec.n_slots, rngs["ga"],
+                                          start=None if self.start is None else self.start[0])
+                population = self.config["ga"].population
+            else:
+                search = NextAscentHillClimber(self.config["hillclimb"], n_groups, self.spec.n_slots, rngs["hillclimb"])
+                population = self.config["hillclimb"].population
+            self.tracks[name] = _Track(name, search, population)
+
+    def _start_genome(self) -> tuple[np.ndarray, dict] | None:
+        """The warm start of ``run.start_from``: (genome, provenance), or None."""
+        run = self.config["run"]
+        if run.start_from is None:
+            return None
+        if run.algorithms != ("ga",):
+            raise ValueError(f"run option start_from seeds the GA's generation 0; this run's algorithm is "
+                             f"{run.algorithm!r} (set algorithm = 'ga')")
+        path = Path(run.start_from)
+        if not path.exists():
+            recorded = self._recorded_start(run.start_from)
+            if recorded is not None:
+                return recorded
+            raise FileNotFoundError(f"run option start_from: {path} does not exist")
+        best = load_best(path)
+        entry = best["algorithms"].get(run.start_algorithm)
+        if entry is None:
+            raise ValueError(f"run option start_from: {path} has no genome of {run.start_algorithm!r} "
+                             f"(it has {', '.join(best['algorithms'])}); set start_algorithm")
+        here, there = self.episode_json(), best["episode"]
+        for key, what in (("groups", "joint groups"), ("n_slots", "transition-time slots")):
+            if here[key] != there[key]:
+                raise ValueError(f"run option start_from: {path}'s genome has the {what} {there[key]}, "
+                                 f"this run's task has {here[key]}")
+        genome = genome_from_best(entry, best["episode"]["groups"])
+        return genome, {"path": str(path), "sha256": file_sha256(path), "task": best["task"],
+                        "algorithm": run.start_algorithm, "fitness": entry.get("fitness"),
+                        "genome": to_json(genome)}
+
+    def _recorded_start(self, start_from: str) -> tuple[np.ndarray, dict] | None:
+        """The warm start as this run's config.json recorded it, for resuming a run whose
+        start_from file has gone (moved with the run directory, say): the run began
+        from the recorded genome, and its checkpoint was made with the recorded hash.
+        None unless ``self.out`` holds a resumable run that recorded this start."""
+        config_path = self.out / "config.json"
+        if not (self.checkpoint_path.exists() and config_path.exists()):
+            return None
+        recorded = json.loads(config_path.read_text()).get("start")
+        if not recorded or recorded.get("path") != start_from or "genome" not in recorded:
+            return None  # another start, or a run recorded before config.json kept the genome
+        return np.asarray(recorded["genome"], dtype=np.int64), recorded
+
+    # -- provenance ----------------------------------------------------------------------
+    def fingerprint(self) -> dict:
+        """What a checkpoint must match to be resumed by this run."""
+        fingerprint = {"task": self.task.id, "config_sha256": _sha(config_dict(self.config)),
+                       "physics": self.physics.to_dict(),
+                       "model_sha256": self.model.sha256, "ode_configuration": ode_info()["configuration"]}
+        fingerprint.update({f"{name}_version": v for name, v in engine_versions(self.physics).items()})
+        if self.task_file is not None:
+            fingerprint["task_file_sha256"] = file_sha256(self.task_file)
+        if self.start is not None:
+            fingerprint["start_sha256"] = self.start[1]["sha256"]
+        return fingerprint
+
+    def episode_json(self) -> dict:
+        """The episode layout a saved genome needs to be replayed."""
+        return episode_json(self.spec, self.physics)
+
+    def config_json(self) -> dict:
+        return {
+            "task": self.task.id,
+            "task_file": self.task_file,
+            "task_file_sha256": None if self.task_file is None else file_sha256(self.task_file),
+            "config": config_dict(self.config),
+            "episode": self.episode_json(),
+            "versions": {"evohum": __version__, "ode": ode_info(), **engine_versions(self.physics),
+                         "python": platform.python_version(), "numpy": np.__version__, "git_commit": _git_commit()},
+            "model": {"name": self.model.name, "urdf": str(self.model.urdf_path), "sha256": self.model.sha256},
+            "workers": self.workers,
+            "executor": self.executor,
+            **({} if self.start is None else {"start": self.start[1]}),
+        }
+
+    # -- checkpoints ---------------------------------------------------------------------
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.out / "checkpoint.json"
+
+    def save_checkpoint(self) -> None:
+        atomic_write_json(self.checkpoint_path, {
+            "format": CHECKPOINT_FORMAT, "fingerprint": self.fingerprint(),
+            "history": [list(r) for r in self.history],
+            "tracks": {name: t.state() for name, t in self.tracks.items()},
+        })
+
+    def load_checkpoint(self) -> None:
+        if not self.checkpoint_path.exists():
+            raise FileNotFoundError(f"{self.out}: no checkpoint.json to resume from")
+        state = json.loads(self.checkpoint_path.read_text())
+        if state.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError(f"{self.checkpoint_path}: checkpoint format {state.get('format')!r}, this evohum reads {CHECKPOINT_FORMAT}")
+        saved, now = state["fingerprint"], self.fingerprint()
+        if "physics" in saved and saved["physics"] != now["physics"]:
+            keys = sorted(set(saved["physics"]) | set(now["physics"]))
+            diff = [f"{k} = {saved['physics'].get(k)!r} there, {now['physics'].get(k)!r} here"
+                    for k in keys if saved["physics"].get(k) != now["physics"].get(k)]
+            raise ValueError(f"cannot resume {self.out}: its physics differs: " + "; ".join(diff))
+        reasons = {
+            "task": f"it was made with task {saved['task']}, this evohum runs {now['task']}",
+            "config_sha256": "its configuration differs from this run's",
+            "model_sha256": "it was made with another robot model (URDF or companion file changed)",
+            "ode_configuration": f"it was made with another ODE build ({saved.get('ode_configuration')})",
+        }
+        for key, why in reasons.items():
+            if saved.get(key) != now[key]:
+                raise ValueError(f"cannot resume {self.out}: {why}")
+        if saved.get("mujoco_version") != now.get("mujoco_version"):
+            raise ValueError(f"cannot resume {self.out}: it was made with MuJoCo {saved.get('mujoco_version')}, "
+                             f"this one is {now.get('mujoco_version')}")
+        if saved.get("start_sha256") != now.get("start_sha256"):
+            raise ValueError(f"cannot resume {self.out}: its start_from file {self.config['run'].start_from} "
+                             f"changed since the run began")
+        if "task_file_sha256" in saved and saved["task_file_sha256"] != now.get("task_file_sha256"):
+            raise ValueError(f"cannot resume {self.out}: its task file {self.task_file} changed since the run began")
+        self.history = [tuple(r) for r in state["history"]]
+        for name, track in self.tracks.items():
+            track.load(state["tracks"][name])
+
+    # -- the run -------------------------------------------------------------------------
+    def run(self, *, resume: bool = False, progress: bool = True) -> dict:
+        """Evolve, checkpointing after every generation, then write the results.
+        Returns the summary printed at the end."""
+        if self.executor == "ray":  # reach the cluster before a run directory is made
+            from evohum.parallel.ray import connect
+
+            connected = connect(self.ray_address)
+            try:
+                return self._run(resume, progress)
+            finally:
+                if connected:
+                    import ray
+
+                    ray.shutdown()
+        return self._run(resume, progress)
+
+    def _run(self, resume: bool, progress: bool) -> dict:
+        self.out.mkdir(parents=True, exist_ok=True)
+        if resume:
+            self.load_checkpoint()
+        else:
+            if self.checkpoint_path.exists():
+                raise FileExistsError(f"{self.out} already holds a run; resume it with --resume {self.out} or choose another --out")
+            atomic_write_json(self.out / "config.json", self.config_json())
+            self.save_checkpoint()
+        budgets = {name: (self.config[name].population * (self.config[name].generations + 1)) for name in self.tracks}
+        from tqdm import tqdm
+
+        with Simulator(self.model, self.spec, self.physics, workers=self.workers, points=self.task.points,
+                       executor=self.executor, ray_address=self.ray_address) as sim:
+            evaluate = Evaluator(self.task, self.model, sim, self.config["run"].seed)
+            bar = tqdm(total=sum(budgets.values()), initial=sum(t.evaluations for t in self.tracks.values()),
+                       unit="ep", desc=self.task.id, dynamic_ncols=True, disable=not progress)
+            try:
+                for name, track in self.tracks.items():
+                    while not track.done:
+                        t0 = time.perf_counter()
+                        genomes = track.search.ask()
+                        fitness, fell, metrics = evaluate(genomes)
+                        summary = track.search.tell(fitness, fell)
+                        rows = [summary] if name == "ga" else []
+                        rows += track.observe(genomes, fitness, fell, metrics)
+                        track.done = track.search.done
+                        if track.done and name == "hillclimb":
+                            rows += track.flush()
+                        self.history.extend(r.as_row(name) for r in rows)
+                        track.seconds += time.perf_counter() - t0
+                        self.save_checkpoint()
+                        self._write_history()
+                        bar.update(len(genomes))
+                        bar.set_postfix_str(f"{name} gen {summary.generation} best {track.best_so_far:.2f} "
+                                            f"falls {100 * np.mean(fell):.0f}%")
+            finally:
+                bar.close()
+            self._write_history()
+            return self.write_results(sim)
+
+    def _write_history(self) -> None:
+        write_history(self.out / "history.csv", HISTORY_FIELDS, self.history)
+
+    # -- results -------------------------------------------------------------------------
+    def best_json(self) -> dict:
+        return best_json(self.task, self.spec, self.physics, self.model,
+                         {name: t.best for name, t in self.tracks.items() if t.best is not None},
+                         task_file=self.task_file, seed=self.config["run"].seed)
+
+    def _verdicts(self, best: dict | None) -> dict:
+        """The task's success verdicts of a best (and ``jumped``, s of flight, when it jumped)."""
+        metrics = (best or {}).get("metrics", {})
+        out = {v: bool(metrics[v]) for v in self.task.verdicts if v in metrics}
+        if metrics.get("jumped"):
+            out["jumped"] = float(metrics["longest_flight_s"])
+        return out
+
+    def write_results(self, sim: Simulator) -> dict:
+        best = self.best_json()
+        write_best_json(self.out / "best.json", best)
+        motions = replay_best(best, self.model, sim, self.config["run"].motion_hz)
+        primary = "ga" if "ga" in motions else next(iter(motions))
+        written = write_motion_files(self.out, motions, self.model, self.physics.dt, primary)
+        written += write_figures(self.out, self.task, self.model, {k: m for k, (m, _) in motions.items()})
+        summary = {
+            "task": self.task.id, "out": str(self.out),
+            "algorithms": {name: {"best_fitness": t.best_so_far, "fell": t.best["fell"] if t.best else None,
+                                  "evaluations": t.evaluations, "wall_seconds": round(t.seconds, 1),
+                                  "verdicts": self._verdicts(t.best)}
+                           for name, t in self.tracks.items()},
+            "files": ["config.json", "history.csv", "best.json", *written],
+        }
+        return summary
+
+
+# ---------------------------------------------------------------------------------------
+# CLI

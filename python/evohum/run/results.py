@@ -1,0 +1,159 @@
+"""A run's results: ``best.json``, the replay of its genomes, ``trajectory.csv``,
+``motion.csv`` and the figures (``fitness.png``, ``fall_rate.png``, ``filmstrip.png``,
+``replay.html``).
+
+The experiment writes them at the end of a run; ``python -m evohum.replay`` rebuilds
+them from a ``best.json``. A ``best.json`` is self-contained: it records what its
+genomes need to be replayed anywhere (task id, options and file, episode layout,
+physics, the model's hash, the evohum and ODE versions), see :func:`best_json`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from evohum._version import __version__
+from evohum.fileio import atomic_write_json, write_trajectory
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.model import Model
+from evohum.physics.motion import Motion, write_motion_csv
+from evohum.physics.simulator import Simulator, ode_info
+from evohum.physics.spec import EpisodeSpec
+from evohum.search.genome import from_json
+from evohum.tasks import Task
+
+__all__ = ["BEST_FORMAT", "ALGORITHM_LABELS", "episode_json", "file_sha256", "task_file_json", "versions_json",
+           "best_json", "write_best_json", "genome_from_best", "replay_best", "write_motion_files", "write_figures"]
+
+BEST_FORMAT = "evohum-best-1"
+
+#: How the figures and the viewer name the algorithms of a run.
+ALGORITHM_LABELS = {"ga": "genetic algorithm", "hillclimb": "hill climbing"}
+
+
+def episode_json(spec: EpisodeSpec, physics: PhysicsConfig) -> dict:
+    """The episode layout a saved genome needs to be replayed."""
+    return {"n_slots": spec.n_slots, "steps_per_slot": spec.steps_per_slot,
+            "dt": physics.dt, "speed": spec.speed, "hold_steps": spec.hold_steps,
+            "groups": [{"name": g.name, "joints": list(g.joints)} for g in spec.groups],
+            "fall_on_contact": list(spec.fall_on_contact), "stop_at_fall": spec.stop_at_fall}
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def task_file_json(path: str | Path | None) -> dict | None:
+    """``{"path", "sha256"}`` of the file a task was loaded from (None: a built-in task)."""
+    if path is None:
+        return None
+    return {"path": str(path), "sha256": file_sha256(path)}
+
+
+def versions_json(physics: PhysicsConfig | None = None) -> dict:
+    """The versions that decide a result's bits: evohum, ODE's version and build, and
+    with the MuJoCo engine MuJoCo's version."""
+    from evohum.physics.engines import engine_versions
+
+    return {"evohum": __version__, "ode": ode_info(), **({} if physics is None else engine_versions(physics))}
+
+
+def best_json(task: Task, spec: EpisodeSpec, physics: PhysicsConfig, model: Model,
+              algorithms: Mapping[str, dict], *, task_file: str | Path | None = None, seed: int = 0) -> dict:
+    """The content of ``best.json``. ``algorithms``: {name: entry}, each entry holding
+    ``genome`` (one chromosome per joint group, as :func:`evohum.genome.to_json`
+    gives), ``fitness``, ``fell``, ``metrics`` and whatever else the caller records.
+    A task scored in perturbed worlds (``robust = K > 0``) also records ``robust``:
+    the worlds and the run seed they are drawn from (``seed``), so that a replay
+    scores the genomes the same way."""
+    best = {
+        "format": BEST_FORMAT,
+        "task": task.id,
+        "task_options": task.options.to_dict(),
+    }
+    if task_file is not None:
+        best["task_file"] = task_file_json(task_file)
+    best.update({
+        "episode": episode_json(spec, physics),
+        "physics": physics.to_dict(),
+        "model": {"name": model.name, "sha256": model.sha256},
+        "versions": versions_json(physics),
+        "algorithms": {name: {**entry, "genome": {g.name: chrom for g, chrom in zip(spec.groups, entry["genome"])}}
+                       for name, entry in algorithms.items()},
+    })
+    robust = task.robust_scoring()
+    if robust.worlds:
+        best["robust"] = {"worlds": robust.worlds, "seed": int(seed), "aggregate": "mean"}
+        if robust.draw != "genome":
+            best["robust"]["draw"] = robust.draw
+    return best
+
+
+def write_best_json(path: str | Path, best: dict) -> Path:
+    return atomic_write_json(path, best)
+
+
+def genome_from_best(entry: dict, groups: list[dict]) -> np.ndarray:
+    """The genome array (n_groups, L, 2) of one algorithm's entry of best.json."""
+    table = entry["genome"]
+    missing = [g["name"] for g in groups if g["name"] not in table]
+    if missing:
+        raise ValueError(f"the genome has no chromosome for joint group {missing[0]!r}")
+    return from_json([table[g["name"]] for g in groups])
+
+
+def replay_best(best: dict, model: Model, sim: Simulator, motion_hz: float) -> dict[str, tuple[Motion, np.ndarray]]:
+    """Re-simulate every algorithm's best genome of a best.json with recording on.
+    Returns {algorithm: (Motion, reference angles (steps, n_joints))}."""
+    every = max(1, int(round(1.0 / (motion_hz * sim.physics.dt))))
+    out = {}
+    for name, entry in best["algorithms"].items():
+        genome = genome_from_best(entry, best["episode"]["groups"])
+        result = sim.run_genomes(genome[None], record_every=every)
+        rec = result.recordings[0]
+        motion = Motion(time=rec["time"], joint_names=list(model.joint_names), q=rec["q"],
+                        points={p: rec["points"][:, i] for i, p in enumerate(result.point_names)},
+                        link_names=list(model.link_names), link_poses=rec["links"])
+        out[name] = (motion, sim.reference(genome))
+    return out
+
+
+def write_motion_files(out: Path, motions: Mapping[str, tuple[Motion, np.ndarray]], model: Model, dt: float,
+                       primary: str) -> list[str]:
+    """``trajectory.csv`` and ``motion.csv`` of the ``primary`` algorithm's replay."""
+    motion, refs = motions[primary]
+    write_trajectory(out / "trajectory.csv", dt, model.joint_names, refs)
+    write_motion_csv(out / "motion.csv", motion)
+    return ["trajectory.csv", "motion.csv"]
+
+
+def write_figures(out: Path, task: Task, model: Model, motions: Mapping[str, Motion]) -> list[str]:
+    """fitness.png, fall_rate.png (when history.csv exists), filmstrip.png, replay.html."""
+    from evohum.viz import plots
+    from evohum.viz.viewer import write_replay_html
+
+    written = []
+    history_path = out / "history.csv"
+    if history_path.exists():
+        history = plots.read_history(history_path)
+        if history:
+            plots.plot_fitness(history, out / "fitness.png", task.id)
+            plots.plot_fall_rate(history, out / "fall_rate.png", task.id)
+            written += ["fitness.png", "fall_rate.png"]
+    plots.plot_filmstrip(list(motions.items()), model.boxes, out / "filmstrip.png", props=task.props(),
+                         title=f"{task.id}: best individual")
+    written.append("filmstrip.png")
+    write_replay_html(out / "replay.html", labelled(motions), model.boxes, props=task.props(),
+                      title=f"evohum {task.id}")
+    written.append("replay.html")
+    return written
+
+
+def labelled(motions: Mapping[str, Motion]) -> Sequence[tuple[str, Motion]]:
+    """``(label, Motion)`` tracks for the viewer and the video, in the given order."""
+    return [(ALGORITHM_LABELS.get(k, k), m) for k, m in motions.items()]

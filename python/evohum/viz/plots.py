@@ -1,0 +1,122 @@
+"""The run directory's figures: fitness.png and fall_rate.png (the paper's Fig. 5, GA
+and hill climbing together) and filmstrip.png (snapshots as in Fig. 3 and 4)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display needed
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+
+from evohum.fileio import read_history  # noqa: E402,F401  (re-exported: plots.read_history)
+from evohum.physics.geometry import BOX_FACES, Box, box_world_vertices  # noqa: E402
+from evohum.physics.motion import Motion  # noqa: E402
+
+__all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip"]
+
+LABELS = {"ga": "genetic algorithm", "hillclimb": "next-ascent hill climbing"}
+COLORS = {"ga": "#1f5fa8", "hillclimb": "#d0612a"}
+
+
+def _save(fig, path: str | Path) -> Path:
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def plot_fitness(history: dict, path: str | Path, task: str) -> Path:
+    """Best-so-far (solid) and per-generation best and mean fitness against generation."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for alg, h in history.items():
+        c = COLORS.get(alg, None)
+        ax.plot(h["generation"], h["best_so_far"], color=c, lw=2, label=f"{LABELS.get(alg, alg)}: best so far")
+        ax.plot(h["generation"], h["best_fitness"], color=c, lw=0.8, alpha=0.6, label="  best of generation")
+        ax.plot(h["generation"], h["mean_fitness"], color=c, lw=0.8, ls=":", alpha=0.8, label="  mean of generation")
+    ax.set_xlabel("generation (hill climbing: block of population-size evaluations)")
+    ax.set_ylabel("fitness")
+    ax.set_title(f"{task}: best fitness")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    return _save(fig, path)
+
+
+def plot_fall_rate(history: dict, path: str | Path, task: str) -> Path:
+    """Share of each generation's evaluations that fell."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.2))
+    for alg, h in history.items():
+        ax.plot(h["generation"], 100 * h["fall_rate"], color=COLORS.get(alg), lw=1.5, label=LABELS.get(alg, alg))
+    ax.set_ylim(-2, 102)
+    ax.set_xlabel("generation (hill climbing: block of population-size evaluations)")
+    ax.set_ylabel("fall rate (%)")
+    ax.set_title(f"{task}: fall rate")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def _draw_robot(ax, corners: np.ndarray, boxes: Sequence[Box], color: str) -> None:
+    faces = [corners[b][face] for b in range(len(boxes)) for face in BOX_FACES]
+    shade = []
+    for b in range(len(boxes)):
+        base = np.array(matplotlib.colors.to_rgb(color))
+        if boxes[b].link.startswith("left_"):
+            base = 0.65 * base + 0.35
+        for k in range(len(BOX_FACES)):
+            shade.append((*(base * (0.75 + 0.25 * (k % 2))), 1.0))
+    ax.add_collection3d(Poly3DCollection(faces, facecolors=shade, edgecolors=(0, 0, 0, 0.35), linewidths=0.3))
+
+
+def plot_filmstrip(
+    motions: Sequence[tuple[str, Motion]],
+    boxes: Sequence[Box],
+    path: str | Path,
+    times: Sequence[float] | None = None,
+    props: Sequence[dict] = (),
+    title: str = "",
+) -> Path:
+    """Snapshots of each motion (one row per motion) at ``times`` (s; default six evenly
+    spaced over the longest motion: 0, 4, ... 20 s for the paper's 20 s), drawn in 3D."""
+    if times is None:
+        end = max(float(m.time[-1]) for _, m in motions)
+        times = [end * k / 5 for k in range(6)]
+    n_rows, n_cols = len(motions), len(times)
+    fig = plt.figure(figsize=(2.2 * n_cols, 2.6 * n_rows))
+    for r, (label, motion) in enumerate(motions):
+        frames = [int(np.argmin(np.abs(motion.time - t))) for t in times]
+        corners = box_world_vertices(motion.link_poses[frames], motion.link_names, boxes)
+        # One fixed camera per row, framing everywhere the robot goes (as the paper's figures).
+        xy = motion.link_poses[:, :, :2].reshape(-1, 2)
+        centre = 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+        half = max(0.32, 0.5 * float(np.max(xy.max(axis=0) - xy.min(axis=0))) + 0.12)
+        for c, (t, k) in enumerate(zip(times, frames)):
+            ax = fig.add_subplot(n_rows, n_cols, r * n_cols + c + 1, projection="3d")
+            _draw_robot(ax, corners[c], boxes, COLORS.get(label, "#1f5fa8"))
+            for prop in props:
+                if prop.get("kind") == "bar":
+                    ax.plot([prop.get("x", 0.0)] * 2, [-0.3, 0.3], [prop["height"]] * 2, color="#a02020", lw=2)
+                elif prop.get("kind") == "point":
+                    x, y, z = prop["xyz"]
+                    ax.scatter([x], [y], [z], color="#20a040", s=12)
+            ax.set_xlim(centre[0] - half, centre[0] + half)
+            ax.set_ylim(centre[1] - half, centre[1] + half)
+            ax.set_zlim(0, 2 * half)
+            ax.set_box_aspect((1, 1, 1))
+            ax.view_init(elev=12, azim=-70)
+            xx, yy = np.meshgrid(np.linspace(centre[0] - half, centre[0] + half, 2), np.linspace(centre[1] - half, centre[1] + half, 2))
+            ax.plot_surface(xx, yy, np.zeros_like(xx), color="#cccccc", alpha=0.3)
+            ax.set_xticks([]), ax.set_yticks([]), ax.set_zticks([])
+            ax.set_title(f"{motion.time[k]:.0f} s", fontsize=9)
+            if c == 0:
+                ax.text2D(-0.1, 0.5, LABELS.get(label, label), transform=ax.transAxes, rotation=90, va="center", fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.subplots_adjust(wspace=0.0, hspace=0.15)
+    return _save(fig, path)
