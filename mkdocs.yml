@@ -62,8 +62,9 @@ nav:
   - Reference:
       - evohum: reference/index.md
       - evohum.tasks: reference/tasks.md
-      - evohum.genome: reference/genome.md
-      - evohum.ga: reference/ga.md
-      - evohum.hillclimb: reference/hillclimb.md
+      - evohum.search: reference/search.md
+      - evohum.physics: reference/physics.md
+      - evohum.parallel: reference/parallel.md
+      - evohum.run and evohum.analysis: reference/run.md
   - Architecture: architecture.md
   - Changelog: changelog.md

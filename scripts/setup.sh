@@ -34,7 +34,8 @@ fi
 # Ray (evohum[ray], not in [all]) is installed under CI=true, so its tests run there;
 # elsewhere they are skipped unless it is installed (EVOHUM_EXTRAS=all,ray does that).
 EXTRAS=${EVOHUM_EXTRAS:-all}
-if [ "${CI:-}" = "true" ]; then EXTRAS="$EXTRAS,ray"; fi
+# CI also builds the documentation site (evohum[docs]: mkdocs, mkdocs-material, mkdocstrings).
+if [ "${CI:-}" = "true" ]; then EXTRAS="$EXTRAS,ray,docs"; fi
 echo "evohum setup: building and installing evohum[$EXTRAS] into .venv"
 .venv/bin/python -m pip install -q ".[$EXTRAS]"
 

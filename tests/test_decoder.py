@@ -1,4 +1,4 @@
-"""evohum.decode_chromosome against the contract (docs/decoding.md)."""
+"""evohum.decode_chromosome against the contract (docs/guide/decoding.md)."""
 
 import math
 

@@ -5,6 +5,7 @@ run, and the errors for bad configurations."""
 import csv
 import io
 import json
+import os
 import shutil
 import signal
 import subprocess
@@ -33,7 +34,7 @@ def run_cli(tmp_path, name, *args, config=TINY):
 
 @pytest.mark.parametrize("task", ["handstand", "limbo"])
 def test_a_small_run_writes_every_file_with_the_contract_headers(tmp_path, task, model):
-    # v1 (pd servos, 1 ms, no hold): the files of docs/run-directory.md, row for row.
+    # v1 (pd servos, 1 ms, no hold): the files of docs/guide/run-directory.md, row for row.
     code, out = run_cli(tmp_path, task, f"{task}-v1", "--population", "4", "--generations", "1", "--workers", "1")
     assert code == 0
     for name in FILES:
@@ -226,7 +227,7 @@ def test_replay_reproduces_the_stored_fitness(tmp_path):
 @pytest.mark.parametrize("task", ["handstand", "limbo"])
 def test_paper_scale_run(tmp_path, task):
     """The paper's Table 3 settings, GA and hill climbing, seed 0 (an hour or more on 2
-    cores): the GA's best is the behaviour, held (study C's seed 0, docs/results.md)."""
+    cores): the GA's best is the behaviour, held (study C's seed 0, docs/research/results.md)."""
     out = tmp_path / task
     assert main([task, "--out", str(out), "--no-progress"]) == 0
     best = json.loads((out / "best.json").read_text())["algorithms"]
@@ -287,3 +288,51 @@ def test_start_from_warm_starts_the_ga_from_another_runs_best(tmp_path, capsys):
     assert run_cli(tmp_path, "h", "handstand", "--algorithm", "ga", "--population", "4", "--generations", "1",
                    "--workers", "1", config=warm_config)[0] == 2
     assert "joint groups" in capsys.readouterr().err
+
+
+def test_a_config_file_that_is_not_json_names_the_file_and_the_place(tmp_path, capsys):
+    bad = tmp_path / "broken.json"
+    bad.write_text('{"ga": {"population": 4,}}')
+    assert main(["limbo", "--config", str(bad), "--out", str(tmp_path / "r"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: {bad}: not valid JSON") and "line 1, column 25" in err
+    assert len(err.splitlines()) == 1 and not (tmp_path / "r").exists()
+    (tmp_path / "list.json").write_text("[1, 2]")
+    assert main(["limbo", "--config", str(tmp_path / "list.json"), "--no-progress"]) == 2
+    assert "list.json: a configuration file holds a JSON object" in capsys.readouterr().err
+    assert main(["limbo", "--config", str(tmp_path / "missing.json"), "--no-progress"]) == 2
+    assert "missing.json: no such configuration file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("errno_name", ["ENOSPC", "EROFS"])
+def test_a_full_disk_stops_a_run_with_one_line_and_the_run_resumes_to_the_same_bytes(tmp_path, monkeypatch, capsys,
+                                                                                      errno_name):
+    """A write that fails for want of space (or a read-only directory) after generation 1
+    ends the run with one line naming the file and the way on; the checkpoint written
+    before it is intact, and --resume gives the bytes of an uninterrupted run."""
+    import errno
+
+    import evohum.run.experiment as experiment
+
+    args = ["limbo", "--algorithm", "ga", "--population", "4", "--generations", "3", "--workers", "1", "--seed", "4"]
+    whole = run_cli(tmp_path, "whole", *args)[1]
+    write_history = experiment.write_history
+    calls = {"n": 0}
+
+    def disk_fills(path, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 3:  # generation 2's history, after generation 1's checkpoint
+            raise OSError(getattr(errno, errno_name), os.strerror(getattr(errno, errno_name)), str(path))
+        return write_history(path, *a, **k)
+
+    monkeypatch.setattr(experiment, "write_history", disk_fills)
+    code, cut = run_cli(tmp_path, "cut", *args)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1, err
+    assert err[0].startswith(f"error: could not write {cut / 'history.csv'}: ")
+    assert f"--resume {cut}" in err[0]
+    json.loads((cut / "checkpoint.json").read_text())  # intact
+    monkeypatch.setattr(experiment, "write_history", write_history)
+    assert main(["--resume", str(cut), "--no-progress"]) == 0
+    for name in ("history.csv", "best.json"):
+        assert (cut / name).read_bytes() == (whole / name).read_bytes(), name

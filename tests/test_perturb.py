@@ -11,6 +11,7 @@ import pytest
 
 import evohum
 from evohum.physics import perturb
+from evohum.tasks import evaluation
 from evohum.run.experiment import Experiment, Evaluator
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
@@ -195,7 +196,7 @@ def test_common_worlds_are_the_same_for_every_genome_and_never_the_reports(model
     assert "robust_draw" not in HandstandV2({"robust": 2}).options.to_dict()
     assert task.options.to_dict()["robust_draw"] == "run" and task.judged().options.robust_draw == "genome"
     with Simulator(model, spec, HIGH_GAIN, workers=1, points=task.points) as sim:
-        scores = perturb.evaluate(task, model, sim, [a, b], seed=4)
+        scores = evaluation.evaluate(task, model, sim, [a, b], seed=4)
         common = [None, *perturb.robust_worlds(4, b, 3, model, spec, HIGH_GAIN, common=True)]
         each = task.evaluate(sim.run_genomes(np.stack([b] * 4), worlds=common), model)
     assert scores.fitness[1] == each.fitness.mean()
@@ -228,7 +229,7 @@ def test_stratified_worlds_cover_each_range_one_world_per_stratum(model):
         assert np.allclose(np.array(s.mass_scale) - 1, (np.array(c.mass_scale) - 1) * layer["mass"] / u_common)
         assert s.seed == c.seed
     with Simulator(model, spec, HIGH_GAIN, workers=1, points=task.points) as sim:
-        scores = perturb.evaluate(task, model, sim, [a], seed=7)
+        scores = evaluation.evaluate(task, model, sim, [a], seed=7)
         each = task.evaluate(sim.run_genomes(np.stack([a] * (K + 1)), worlds=[None, *stratified]), model)
     assert scores.fitness[0] == each.fitness.mean()
     assert task.judged().options.robust_draw == "genome"

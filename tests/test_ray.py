@@ -1,4 +1,4 @@
-"""Ray as the executor (docs/ray.md), against a real local Ray cluster that this module
+"""Ray as the executor (docs/guide/ray.md), against a real local Ray cluster that this module
 starts (4 logical CPUs, reached at 127.0.0.1) and stops afterwards: a run on Ray is
 the bytes of a local run, a Ray worker killed mid-batch changes nothing, a study of
 tiny runs on Ray, and a cluster that goes away stops a run with a clear error and the
@@ -20,8 +20,9 @@ import numpy as np
 import pytest
 
 import evohum
-from evohum.run import experiment
 from evohum.analysis import study
+from evohum.cli import run as experiment
+from evohum.cli import study as study_cli
 
 # handstand-v1 (pd servos, 1 ms), 3 s episodes, 6 genes: a generation is a fraction of a second.
 TINY = {"task": {"duration": 3.0}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 2}}
@@ -190,8 +191,8 @@ def without_wall_seconds(text: str) -> list[list[str]]:
 def test_a_study_on_ray_runs_each_run_as_a_task_and_matches_a_local_study(cluster, tmp_path):
     spec = tmp_path / "tiny.toml"
     spec.write_text(SPEC)
-    assert study.main([str(spec), "--out", str(tmp_path / "local"), "--jobs", "2", "--no-progress"]) == 0
-    assert study.main([str(spec), "--out", str(tmp_path / "ray"), "--executor", "ray", "--ray-address", cluster,
+    assert study_cli.main([str(spec), "--out", str(tmp_path / "local"), "--jobs", "2", "--no-progress"]) == 0
+    assert study_cli.main([str(spec), "--out", str(tmp_path / "ray"), "--executor", "ray", "--ray-address", cluster,
                        "--no-progress"]) == 0
     for name in ("summary.json", "summary.md"):
         assert (tmp_path / "ray" / name).read_text() == (tmp_path / "local" / name).read_text(), name
@@ -220,7 +221,7 @@ def test_an_unknown_executor_suggests_the_close_one(tmp_path, capsys, model, arm
     assert experiment.main(["handstand-v1", "--executor", "rey", "--out", str(tmp_path / "x"), "--no-progress"]) == 2
     assert "unknown executor 'rey'; did you mean 'ray'?" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
-    assert study.main(["studies/none.toml", "--executor", "locl"]) == 2
+    assert study_cli.main(["studies/none.toml", "--executor", "locl"]) == 2
     assert "did you mean 'local'?" in capsys.readouterr().err
     with pytest.raises(ValueError, match="did you mean 'ray'"):
         evohum.Simulator(model, arm_spec, workers=1, executor="Ray")
@@ -235,7 +236,7 @@ def test_the_ray_executor_without_ray_says_what_to_install(tmp_path, capsys, mon
     assert not (tmp_path / "x").exists()  # refused before a run directory was made
     spec = tmp_path / "tiny.toml"
     spec.write_text(SPEC)
-    assert study.main([str(spec), "--out", str(tmp_path / "s"), "--executor", "ray"]) == 2
+    assert study_cli.main([str(spec), "--out", str(tmp_path / "s"), "--executor", "ray"]) == 2
     assert "pip install 'evohum[ray]'" in capsys.readouterr().err
     with pytest.raises(evohum.parallel.ExecutorUnavailable, match=r"pip install 'evohum\[ray\]'"):
         evohum.Simulator(model, arm_spec, executor="ray")

@@ -476,7 +476,7 @@ def test_the_page_is_built_from_the_package_s_asset_files(tmp_path):
 
     from evohum.viz.viewer import asset, fill_template
 
-    folder = resources.files("evohum") / "assets"
+    folder = resources.files("evohum.viz") / "assets"
     for name in ("replay.html", "replay.css", "replay.js"):
         assert (folder / name).is_file(), name
     m, boxes = stick_humanoid(duration=1.0)

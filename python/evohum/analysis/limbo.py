@@ -1,13 +1,13 @@
 """The limbo bests of several studies side by side, seed by seed: limbo posture, forward
 bow or neither, from each run's stored best (no simulation).
 
-    python scripts/limbo_bests.py runs/confirm-limbo-v2 runs/h14-limbo-v2 --algorithm ga
+    evohum limbo-bests runs/confirm-limbo-v2 runs/h14-limbo-v2 --algorithm ga
 
 For every study directory (each variant of it a column) and seed, prints a markdown
 table row: the best's fitness, its trunk lean (degrees, back positive), its highest
 point (cm) and what it is in the nominal world: "posture" (the task's limbo_posture
 verdict), "bow" (under the bar with the trunk leaning forward, the local optimum of
-docs/reproduction.md, H14), "fell", or "standing" (anything else). A robust run's best
+docs/research/reproduction.md, H14), "fell", or "standing" (anything else). A robust run's best
 also says in how many of its training worlds it falls (its stored ``fell`` is any
 world's). Then the count of each over the seeds, and what F, lean and top are.
 """

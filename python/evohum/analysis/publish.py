@@ -13,7 +13,7 @@ For each study directory (finished or not; only finished runs count):
    ``examples/<task>-ga.json`` with its provenance and replay-checked
    (``evohum export``), its filmstrip into the docs folder and
    ``docs/media/<task>-filmstrip.png``, its GIF into ``docs/media/<task>.gif``;
-4. a markdown table of the claims, printed for docs/results.md.
+4. a markdown table of the claims, printed for docs/research/results.md.
 
 Run it from the repository root with evohum installed (the GIF needs the [video] extra).
 """
@@ -80,7 +80,7 @@ def report(study: Path, robustness: bool, root: Path | None = None) -> dict:
     example = root / "examples" / f"{task}-ga.json"
     seeds = ", ".join(str(s) for s, _, _ in runs)
     _run(root, "-m", "evohum", "export", str(run_dir / "best.json"), str(example), "--algorithm", "ga",
-         "--how", f"evolved by the GA, not by hand: study C (docs/results.md), {task} defaults, seed {median_seed}, "
+         "--how", f"evolved by the GA, not by hand: study C (docs/research/results.md), {task} defaults, seed {median_seed}, "
                   f"the median GA best of seeds {seeds} (F = {median_fitness:.2f})",
          "--command", f"python -m evohum.study studies/{spec.name}.toml --out runs/{spec.name}",
          "--budget", "population 100, 50 generations (5,100 evaluations), the paper's Table 3")

@@ -20,7 +20,7 @@ hold counts), as ``python -m evohum.replay`` checks. The report gives per genome
 
 It prints a table, and writes ``robustness.json`` and ``robustness.png`` (fitness
 against each perturbation's size) into ``--out`` (default ``robustness-<file stem>``).
-docs/robustness.md describes the perturbations and the choices made.
+docs/guide/robustness.md describes the perturbations and the choices made.
 """
 
 from __future__ import annotations
@@ -405,7 +405,7 @@ def study_robustness_markdown(rows: list[dict], *, worlds: int, seed: int) -> st
     for r in rows:
         groups.setdefault((r["variant"], r["task"], r["algorithm"]), []).append(r)
     lines = [f"Each run's best, replayed open loop in {worlds} perturbed worlds (seed {seed}, sizes spread over the "
-             "ranges of docs/robustness.md) and in the other engine (`python -m evohum.robustness --study DIR`).",
+             "ranges of docs/guide/robustness.md) and in the other engine (`python -m evohum.robustness --study DIR`).",
              "", "| variant | task | algorithm | seeds | verdict held (nominal) | survival, median [IQR] | robust (>= 90 %) "
              "| other engine: stays up | verdict, then stays up in >= 90 % and the other engine "
              "| **sendable**: the verdict in >= 90 % and in the other engine |", "|---|---|---|---|---|---|---|---|---|---|"]

@@ -1,8 +1,8 @@
 """One candidate per seed from several studies' bests, chosen on validation worlds and
-judged on test worlds (docs/robustness.md, H22). No simulation: it reads the studies'
+judged on test worlds (docs/guide/robustness.md, H22). No simulation: it reads the studies'
 robustness reports (``python -m evohum.robustness --study DIR --seed S``).
 
-    python scripts/select_by_validation.py --validation-seed 2 --test-seed 3 --test-seed 0 \\
+    evohum select --validation-seed 2 --test-seed 3 --test-seed 0 \\
         runs/refine-h14-strat12-limbo-v2 runs/refine-h14-crn12-limbo-v2 runs/refine-crn12-limbo-v2
 
 For each seed, the candidates are the studies' bests of that seed (one per study and

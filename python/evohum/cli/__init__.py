@@ -1,7 +1,7 @@
 """The ``evohum`` command: the command-line tools under one name.
 
     evohum run handstand --seed 3          python -m evohum.experiment handstand --seed 3
-    evohum run handstand --executor ray --ray-address auto     (on a Ray cluster: docs/ray.md)
+    evohum run handstand --executor ray --ray-address auto     (on a Ray cluster: docs/guide/ray.md)
     evohum replay examples/limbo.json      python -m evohum.replay examples/limbo.json
     evohum robustness examples/limbo.json  python -m evohum.robustness examples/limbo.json
     evohum study studies/grid.toml         python -m evohum.study studies/grid.toml

@@ -4,12 +4,11 @@ next-ascent hill climbing into a run directory (docs/guide/run-directory.md)."""
 from __future__ import annotations
 
 import argparse
-import json
 import signal
 import sys
 from pathlib import Path
 
-from evohum.cli.common import add_executor_arguments
+from evohum.cli.common import add_executor_arguments, read_json_file, write_failure_line
 from evohum.parallel import ClusterError, ExecutorUnavailable, limit_blas_threads
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import Experiment
@@ -40,7 +39,7 @@ def _parser() -> argparse.ArgumentParser:
                "  python -m evohum.experiment examples/tasks/reach_up.py --population 20\n"
                "  python -m evohum.experiment handstand --executor ray --ray-address auto   # on a Ray cluster\n"
                "Config files are JSON with the sections task, ga, hillclimb, physics and run; "
-               "see docs/configuration.md.",
+               "see docs/guide/configuration.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("task", nargs="?", help=f"task to evolve: {', '.join(task_names())} (the newest version), "
@@ -91,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
             cfg_path = out / "config.json"
             if not cfg_path.exists():
                 raise FileNotFoundError(f"{out}: no config.json, so no run to resume")
-            saved = json.loads(cfg_path.read_text())
+            saved = read_json_file(cfg_path, "run configuration")
             if saved.get("task_file"):
                 task_cls = load_task_file(saved["task_file"])
                 if task_cls(None).id != saved["task"]:
@@ -113,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
                 _parser().error("a task is required (or --resume DIR)")
             task_file = args.task if args.task.endswith(".py") else None
             task_cls = load_task_file(task_file) if task_file else get_task(args.task)
-            config = json.loads(Path(args.config).read_text()) if args.config else {}
+            config = read_json_file(args.config) if args.config else {}
             algorithm = args.algorithm or config.get("run", {}).get("algorithm", "both")
             seed = args.seed if args.seed is not None else config.get("run", {}).get("seed", 0)
             out = Path(args.out or f"runs/{task_cls.name}-{algorithm}-seed{seed}")
@@ -134,5 +133,11 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, FileNotFoundError, FileExistsError, TypeError, EngineUnavailable, ExecutorUnavailable) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:  # a full disk or a read-only directory: the checkpoint holds the last generation
+        line = write_failure_line(e, args.resume or (str(out) if "out" in locals() else None))
+        if line is None:
+            raise
+        print(line, file=sys.stderr)
+        return 1
     print_summary(summary)
     return 0

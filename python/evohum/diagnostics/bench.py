@@ -19,7 +19,7 @@ alike; episodes per second, their ratio, and Ray's overhead per batch (also alon
 a batch of 10-step episodes). ``--ray-address`` names a cluster; by default a Ray
 instance is started on this machine.
 
-``--prefix-cache [BEST]`` times the prefix cache instead (docs/physics.md): the GA
+``--prefix-cache [BEST]`` times the prefix cache instead (docs/guide/physics.md): the GA
 genome of BEST (default ``examples/handstand-v2-ga.json``) and ``--batch`` of its
 single-gene neighbours, a hill-climbing block, on one core with the cache off and on in
 turn; the speed-up, the share of steps not simulated again, and whether the results

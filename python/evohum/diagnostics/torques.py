@@ -1,7 +1,7 @@
 """Does a stored behaviour survive the robot's torque limits? Each genome replayed with
 its own physics and again with servos that cannot exceed the joints' efforts.
 
-    python scripts/torque_limited.py examples/handstand-v2-sendable.json examples/limbo-v2-ga.json
+    evohum torques examples/handstand-v2-sendable.json examples/limbo-v2-ga.json
 
 A high-gain joint follows its reference exactly, whatever torque that takes (a v2
 task's physics: OpenHRP's high-gain mode), so a behaviour can rest on torques no motor
@@ -18,7 +18,7 @@ nominal world, with the final pose held --hold seconds, three ways:
 
 For each it prints whether the task's first verdict (``handstand``, ``limbo_posture``)
 holds and the robot stays up through the hold, when it falls, and the largest ratio of a
-joint's peak torque to its effort. Run it with evohum installed (docs/robustness.md).
+joint's peak torque to its effort. Run it with evohum installed (docs/guide/robustness.md).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Ray as the distributed engine: episodes on Ray actors, study runs as Ray tasks.
 
-The optional extra ``evohum[ray]`` (``pip install 'evohum[ray]'``); docs/ray.md says how
+The optional extra ``evohum[ray]`` (``pip install 'evohum[ray]'``); docs/guide/ray.md says how
 to run on a cluster. Two pieces, both chosen with ``--executor ray``:
 
 * :class:`RayActorPool`, behind ``Simulator(executor="ray")``: a pool of Ray actors,

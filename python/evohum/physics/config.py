@@ -26,13 +26,13 @@ class PhysicsConfig(Options):
 
     engine: ``"ode"`` (the C++ core: the default and the reference) or ``"mujoco"``
         (the same URDF, references, servo mode, dt and fall criteria in MuJoCo; needs
-        ``pip install 'evohum[mujoco]'``). See docs/engines.md. The ODE-only settings
+        ``pip install 'evohum[mujoco]'``). See docs/guide/engines.md. The ODE-only settings
         (stepper, iterations, ERP/CFM, contact_max_correcting_vel, contacts per pair,
         high_gain_max_torque, welding) do not apply to MuJoCo.
     servo: ``"pd"`` (explicit PD torques with the model's gains, clamped to the joint
         efforts: OpenHRP's torque mode) or ``"high_gain"`` (every joint follows its
         reference angle exactly, as an implicit constraint; torques are outputs:
-        OpenHRP's high-gain mode). See docs/physics.md.
+        OpenHRP's high-gain mode). See docs/guide/physics.md.
     dt (s): the physics step. iterations: QuickStep solver iterations. gravity (m/s²),
     contact softness, self-collision between links at least ``self_collision_min_hops``
     joints apart, ``settle_time`` (s) standing in standby before the state every

@@ -1,4 +1,4 @@
-"""The chromosome decoder (contract: docs/decoding.md), implemented in the C++ core,
+"""The chromosome decoder (contract: docs/guide/decoding.md), implemented in the C++ core,
 and the one genome-to-reference function every physics engine's servos are driven by."""
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def decode_chromosome(
     smallest 0) and types (0/1). Returns a float64 array of ``n_slots *
     steps_per_slot`` angles, one per physics step of ``dt`` seconds: ``q[0] =
     clamp(q0)``, ``q[i+1] = clamp(q[i] + speed*dt*d(i // steps_per_slot))`` where the
-    slot direction d is +1, -1 or 0 (still) as docs/decoding.md defines.
+    slot direction d is +1, -1 or 0 (still) as docs/guide/decoding.md defines.
 
     >>> decode_chromosome([0, 3, 6, 9], [1, 0, 1, 0], n_slots=10, steps_per_slot=1, dt=1.0, speed=1.0)
     array([0., 1., 2., 3., 2., 1., 0., 1., 2., 3.])
@@ -76,7 +76,7 @@ def decode_chromosome(
 
 class GenomeDecoder:
     """Genomes to reference trajectories for one model and episode layout: the decoded
-    chromosomes of the joint groups (docs/decoding.md), the other joints holding the
+    chromosomes of the joint groups (docs/guide/decoding.md), the other joints holding the
     model's standby pose, then the last row held for the episode's ``hold_steps``.
 
     It needs no world, so the ODE and MuJoCo engines (and a perturbed world, which

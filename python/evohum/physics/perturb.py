@@ -1,5 +1,5 @@
 """Perturbed worlds: the robot and its references changed the way a real HOAP-1 differs
-from the simulated one (docs/robustness.md).
+from the simulated one (docs/guide/robustness.md).
 
 A :class:`World` is drawn from a seed and applied in two parts, both in memory:
 
@@ -27,7 +27,7 @@ and one kind outside the default set (:data:`EXTRA_KINDS`), asked for by name:
               (the ODE engine's physics; MuJoCo's contacts have no such setting)
 
 A contact change reproduces how some evolved bests fail in MuJoCo, whose contacts are
-soft (docs/robustness.md), so a robust run may train against it
+soft (docs/guide/robustness.md), so a robust run may train against it
 (``robust_perturb``) and keep MuJoCo as the held-out check. It is drawn after every
 default kind, so the default kinds' values of a seed are the same with or without it.
 
@@ -67,7 +67,7 @@ KINDS = ("mass", "com", "friction", "gains", "start", "timing")
 EXTRA_KINDS = ("contact",)
 ALL_KINDS = KINDS + EXTRA_KINDS
 
-#: The full range of every kind (docs/robustness.md).
+#: The full range of every kind (docs/guide/robustness.md).
 RANGES = {
     "mass": 0.10,               # relative change of each link's mass (and inertia)
     "com": 0.01,                # m, each axis of each link's centre of mass

@@ -4,7 +4,7 @@ The engine is the physics option ``engine``: ``"ode"`` (the C++ core, the defaul
 the reference) or ``"mujoco"`` (:mod:`evohum.engines.mujoco`, the optional extra
 ``evohum[mujoco]``). Both are driven by the same references: a genome is decoded here,
 by :class:`evohum.decoding.GenomeDecoder` (the C++ decoder), and the engine only
-simulates (docs/engines.md).
+simulates (docs/guide/engines.md).
 
 ODE's QuickStep draws from one random seed per process, so evohum runs one episode at
 a time per process and parallelises with processes. Every episode starts from the same
@@ -22,7 +22,7 @@ changed in memory simulates the same in every worker as in the parent.
 
 The workers are chosen by an *executor*: ``"local"`` (worker processes on this
 machine, the default) or ``"ray"`` (Ray actors on a cluster, one engine each:
-:mod:`evohum.distributed`, the optional extra ``evohum[ray]``, docs/ray.md). Both cut
+:mod:`evohum.distributed`, the optional extra ``evohum[ray]``, docs/guide/ray.md). Both cut
 a batch into the same chunks and put the results back in episode order, so the
 executor changes no result.
 """
@@ -139,10 +139,11 @@ class Simulator:
     ``"ip:port"``; None: the ``RAY_ADDRESS`` environment variable, else a Ray instance
     started on this machine). Every batch goes to the actors, and an actor that dies
     mid-batch has its episodes rerun: the results are those of ``"local"``, bit for bit
-    (:mod:`evohum.distributed`, docs/ray.md).
+    (:mod:`evohum.distributed`, docs/guide/ray.md).
 
     >>> import evohum, numpy as np
     >>> model = evohum.load_model()
+    >>> from evohum.physics import EpisodeSpec, JointGroup
     >>> spec = EpisodeSpec(groups=(JointGroup("knee", ("right_knee", "left_knee")),), n_slots=2, steps_per_slot=50, speed=0.27)
     >>> with Simulator(model, spec, workers=1) as sim:
     ...     result = sim.run_genomes(np.array([[[[0, 1], [1, 0]]]]))

@@ -2,7 +2,7 @@
 
 Evolves a behaviour with the genetic algorithm and/or next-ascent hill climbing at
 equal evaluation budgets, checkpointing after every generation, and writes a run
-directory (docs/run-directory.md):
+directory (docs/guide/run-directory.md):
 
     config.json      the resolved configuration and the versions that produced it
     history.csv      one row per algorithm and generation (hill climbing: per block of
@@ -14,7 +14,7 @@ directory (docs/run-directory.md):
     checkpoint.json  everything needed to resume (--resume DIR)
 
 The same seed and configuration give byte-identical history.csv and best.json for any
---workers, on either --executor (local processes or a Ray cluster, docs/ray.md), and
+--workers, on either --executor (local processes or a Ray cluster, docs/guide/ray.md), and
 after --resume of an interrupted run.
 """
 

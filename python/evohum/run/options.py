@@ -34,7 +34,7 @@ class RunOptions(Options):
     start_from: a best.json (or examples/ file) whose ``start_algorithm`` genome (default
     the GA's) the GA starts from, a warm start: generation 0 is that genome and
     ``population - 1`` mutants of it (for instance, refining a run's best under robust
-    evaluation, docs/robustness.md). GA only. config.json records the start genome, so
+    evaluation, docs/guide/robustness.md). GA only. config.json records the start genome, so
     a run resumes without the file."""
 
     section: ClassVar[str] = "run"

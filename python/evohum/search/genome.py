@@ -3,7 +3,7 @@
 A genome is an ``int64`` array of shape ``(n_groups, L, 2)``.  ``genome[g, k]`` is
 gene ``k`` of joint group ``g``: column 0 (:data:`TIME`) is its transition time ``t``
 in slots, ``0 <= t < n_slots``; column 1 (:data:`TYPE`) is its type ``p`` in {0, 1}.
-Within a chromosome the times are distinct and the smallest is 0 (docs/decoding.md,
+Within a chromosome the times are distinct and the smallest is 0 (docs/guide/decoding.md,
 "A chromosome").  Gene order carries no meaning (paper section 3.1), so two genomes
 that differ only in gene order are the same individual: :func:`genome_key` gives
 them one identity for caching.

@@ -158,7 +158,7 @@ def crossover(
     child 1) whose times it does not already hold, which always suffices.
     Children are returned sorted by time.  Across the cut the decoded direction of
     the first later gene is relative to the new predecessor's type
-    (docs/decoding.md, "Decoding"), so the motion is spliced, not copied, at ``c``.
+    (docs/guide/decoding.md, "Decoding"), so the motion is spliced, not copied, at ``c``.
     """
     a = _chromosome(a, "a")
     b = _chromosome(b, "b")

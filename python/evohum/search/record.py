@@ -15,7 +15,7 @@ from evohum.search.operators import check_fitness
 
 __all__ = ["HISTORY_FIELDS", "STATE_VERSION", "Summary", "SearchRecord", "check_results", "check_state"]
 
-#: Columns of ``history.csv`` (docs/run-directory.md).
+#: Columns of ``history.csv`` (docs/guide/run-directory.md).
 HISTORY_FIELDS = (
     "algorithm",
     "generation",

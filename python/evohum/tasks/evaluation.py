@@ -25,7 +25,7 @@ def evaluate(task: Task, model: Model, sim: Simulator, genomes: Sequence[np.ndar
              seed: int = 0) -> Scores:
     """Score genomes as the task's options say: each in the nominal world, or, with
     ``robust = K > 0``, in the nominal world and K perturbed worlds (:func:`robust_worlds`
-    of the run seed ``seed``), aggregated as docs/robustness.md describes: the fitness is
+    of the run seed ``seed``), aggregated as docs/guide/robustness.md describes: the fitness is
     the mean over the K + 1 worlds, a fall in any world is a fall, and the metrics are
     the nominal world's plus a ``robust`` summary."""
     robust = task.robust_scoring()

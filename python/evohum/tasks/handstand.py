@@ -108,7 +108,7 @@ class HandstandV2Options(HandstandOptions):
     episode survived) or ``"continue"`` (eq. (1)-(2) alone, as the paper writes them:
     the episode runs on after a fall, which is only reported; a fallen robot is never
     a handstand). ``robust`` (K, default 0): score each genome in K perturbed worlds
-    besides the nominal one (docs/robustness.md); ``robust_perturb``: what those
+    besides the nominal one (docs/guide/robustness.md); ``robust_perturb``: what those
     worlds perturb (default the six kinds of the report; ``"contact"`` may be added);
     ``robust_draw``: ``"genome"`` (each genome its own worlds, drawn from the run seed
     and the genome) or ``"run"`` (the same worlds for every genome of the run, H18) or
@@ -117,7 +117,7 @@ class HandstandV2Options(HandstandOptions):
     ``jump``: what a flight over ``max_flight_seconds`` (a jump) does: ``"verdict"``
     (the default) denies the handstand verdict only; ``"failure"`` (H15) ends the
     episode there as a physics failure, scored 0 like one. ``trunk_clearance`` (m,
-    default 0; H16, docs/robustness.md): the trunk (the torso's body box and backpack)
+    default 0; H16, docs/guide/robustness.md): the trunk (the torso's body box and backpack)
     coming this close to the floor is a fall, a margin for the search: a handstand
     whose chest skims the floor in ODE's nearly rigid contacts touches it under a
     softer one (MuJoCo's head contact sinks 4-11 mm deeper at the dive). The
@@ -144,7 +144,7 @@ class HandstandV2Options(HandstandOptions):
 
 class HandstandV2(V2Task, Handstand):
     """handstand-v2: OpenHRP's high-gain joints, and a handstand must hold its final
-    pose (docs/tasks.md lists every difference from v1 and from the paper)."""
+    pose (docs/guide/tasks.md lists every difference from v1 and from the paper)."""
 
     Options = HandstandV2Options
     search_only_options = ("robust", "robust_perturb", "robust_draw", "trunk_clearance")

@@ -111,7 +111,7 @@ class LimboV2Options(LimboOptions):
     handstand-v2), ``groups`` (the evolved joint groups), ``min_lean_deg``: how far
     the trunk must lean back for a limbo posture (a forward bow does not count), and
     ``robust`` (K, default 0): score each genome in K perturbed worlds besides the
-    nominal one (docs/robustness.md); ``robust_perturb``: what those worlds perturb
+    nominal one (docs/guide/robustness.md); ``robust_perturb``: what those worlds perturb
     (default the six kinds of the report; ``"contact"`` may be added);
     ``robust_draw``: ``"genome"`` (each genome its own worlds, drawn from the run seed
     and the genome) or ``"run"`` (the same worlds for every genome of the run, H18) or
@@ -119,7 +119,7 @@ class LimboV2Options(LimboOptions):
     world per stratum: Latin hypercube sampling, H21).
 
     ``reward``: what a stable robot earns besides ``k1 - distance``.
-    ``"limbo"`` (the default, a deviation chosen by study R2, docs/reproduction.md):
+    ``"limbo"`` (the default, a deviation chosen by study R2, docs/research/reproduction.md):
     ``k2 * (1 + g) / 2``, where g in [0, 1] is the progress towards the limbo posture,
     the mean of ``lean / min_lean_deg`` and of the drop of the highest point from
     ``standing_top`` (m) towards ``bar_height``, each capped at 1. A limbo posture
@@ -127,9 +127,9 @@ class LimboV2Options(LimboOptions):
     (k2 / 2 > (duration + hold) * k3 is checked). ``"paper"``: ``k2``, eq. (4) as
     written, for any stable pose (with a target behind the robot it rewards a forward
     bow). ``progress``: how g combines the two shares, ``"mean"`` (the default) or
-    ``"min"`` (H14, docs/reproduction.md: a bow that drops without leaning back earns
+    ``"min"`` (H14, docs/research/reproduction.md: a bow that drops without leaning back earns
     no progress, so nothing over standing). ``jump``: as handstand-v2's.
-    ``bar_margin`` (m) and ``lean_margin_deg`` (default 0; H17, docs/robustness.md):
+    ``bar_margin`` (m) and ``lean_margin_deg`` (default 0; H17, docs/guide/robustness.md):
     margins for the search: the progress counts the drop towards ``bar_height -
     bar_margin`` and the lean towards ``min_lean_deg + lean_margin_deg``, so the search
     keeps paying for a posture until it clears the verdict's bar and lean by these
@@ -174,7 +174,7 @@ class LimboV2Options(LimboOptions):
 class LimboV2(V2Task, Limbo):
     """limbo-v2: OpenHRP's high-gain joints, a held final pose, and a limbo posture
     verdict: stable, the trunk leaning back at least ``min_lean_deg``, under the bar.
-    Two deviations from the paper, chosen by study R2 (docs/reproduction.md): the
+    Two deviations from the paper, chosen by study R2 (docs/research/reproduction.md): the
     ``"limbo"`` reward, and quiet initial genomes for both searches (with high-gain
     joints almost every random genome falls within a second)."""
 

@@ -5,7 +5,7 @@ ordinary run directory (GA and hill climbing together when both are asked), on a
 cores, and summarises it with intervals (docs/study.md):
 
     DIR/study.json                     the spec the study was started with (for --resume)
-    DIR/runs/<variant>/<task id>-seed<s>/  one run directory per cell (docs/run-directory.md)
+    DIR/runs/<variant>/<task id>-seed<s>/  one run directory per cell (docs/guide/run-directory.md)
     DIR/study.csv                      one row per run and algorithm
     DIR/fig5-<variant>-<task id>.png   best-so-far and fall rate per generation: mean over
                                        seeds with a 95 % bootstrap band, GA and hill climbing
@@ -33,7 +33,7 @@ The spec (TOML or JSON)::
 The executor is a seam: :func:`execute` takes any :class:`concurrent.futures.Executor`
 whose workers can import evohum; by default a local process pool of ``--jobs`` processes.
 ``--executor ray`` (``executor="ray"``) runs each run as a Ray task of one CPU on the
-cluster at ``--ray-address``, so a grid fills a cluster (docs/ray.md); the results are
+cluster at ``--ray-address``, so a grid fills a cluster (docs/guide/ray.md); the results are
 the same bits as with local processes.
 """
 

@@ -1,4 +1,4 @@
-"""Physics engines behind one interface (docs/engines.md).
+"""Physics engines behind one interface (docs/guide/engines.md).
 
 An engine simulates one world: a robot model (its URDF, masses, friction, gains and
 standby pose), an :class:`~evohum.sim.EpisodeSpec` (reference points, fall criteria)

@@ -1,5 +1,5 @@
 """The MuJoCo engine: the same URDF, references, servo mode, dt and fall criteria as
-the ODE engine, in MuJoCo (``pip install 'evohum[mujoco]'``). docs/engines.md says
+the ODE engine, in MuJoCo (``pip install 'evohum[mujoco]'``). docs/guide/engines.md says
 what is the same and what differs (MuJoCo's soft contacts, the high-gain joints as
 stiff actuators under its ``discrete`` integrator).
 

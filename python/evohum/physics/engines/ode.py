@@ -18,7 +18,7 @@ __all__ = ["OdeEngine", "prefix_cache_entries"]
 def prefix_cache_entries() -> int:
     """States each simulator's prefix cache holds: ``EVOHUM_PREFIX_CACHE`` (entries of
     about 5 kB; 0 turns it off), else the core's default. The cache changes no result
-    (docs/physics.md): it only spares the steps an episode shares with one before it."""
+    (docs/guide/physics.md): it only spares the steps an episode shares with one before it."""
     raw = os.environ.get("EVOHUM_PREFIX_CACHE")
     if raw is None or raw.strip() == "":
         return int(_core.Simulator.default_prefix_cache_entries)
