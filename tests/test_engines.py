@@ -196,7 +196,7 @@ def test_mujoco_episodes_are_bit_identical_for_any_worker_count_and_chunking(mod
             out.append(sim.run_genomes(genomes))
     engine = MujocoEngine(model, spec, physics("mujoco", "pd"), list(task.points))
     engine.CHUNK = 77  # the rollout's chunks carry the solver's warm start: no trace in the result
-    decoder = evohum.physics.GenomeDecoder(model, spec, 0.001)
+    decoder = evohum.physics.GenomeDecoder(model, spec)
     out.append(engine.run_references(np.stack([decoder(g) for g in genomes])))
     for key in ("final_points", "final_links", "final_q", "peak_torque", "over_effort_steps", "steps", "fall_step",
                 "min_point_z", "max_torso_tilt", "final_ground_contact"):

@@ -55,9 +55,9 @@ def test_a_world_stays_within_the_stated_ranges(model):
     # keeps its exact reference (so high-gain welding still applies).
     refs = np.tile(model.standby, (spec.n_steps, 1))
     refs[:, 3] = model.standby[3] + 0.001 * np.arange(spec.n_steps)
-    played = w.apply_references(refs, model, spec, 0.001) - np.asarray(w.start_offset)
+    played = w.apply_references(refs, model, spec) - np.asarray(w.start_offset)
     assert np.allclose(played[0], refs[0]) and np.all(np.diff(played[:, 3]) >= -1e-12)
-    held = w.apply_references(np.tile(model.standby, (spec.n_steps, 1)), model, spec, 0.001)
+    held = w.apply_references(np.tile(model.standby, (spec.n_steps, 1)), model, spec)
     assert np.array_equal(held, np.tile(changed.standby, (spec.n_steps, 1)))
 
 

@@ -60,7 +60,7 @@ def _run(model, task, physics, spec, refs, capacity):
 
 def test_episodes_started_from_stored_states_equal_full_episodes(model, handstand):
     task, physics, spec, family = handstand
-    decoder = GenomeDecoder(model, spec, physics.dt)
+    decoder = GenomeDecoder(model, spec)
     refs = [decoder(g) for g in family]
     _, full = _run(model, task, physics, spec, refs, 0)
     engine, cached = _run(model, task, physics, spec, refs, 10_000)
@@ -77,7 +77,7 @@ def test_episodes_started_from_stored_states_equal_full_episodes(model, handstan
 
 def test_a_state_stored_under_other_settings_is_not_used(model, handstand):
     task, physics, spec, family = handstand
-    decoder = GenomeDecoder(model, spec, physics.dt)
+    decoder = GenomeDecoder(model, spec)
     refs = decoder(family[0])
     engine = make_engine(model, spec, physics, task.points)
     engine.run_references(refs[None])
@@ -100,7 +100,7 @@ def test_quickstep_high_gain_restores_ode_s_random_seed(model, handstand):
     task, _, _, family = handstand
     physics = PhysicsConfig.from_dict({**HandstandV2.physics_defaults, "stepper": "quickstep"})
     spec = task.episode_spec(physics.dt)
-    decoder = GenomeDecoder(model, spec, physics.dt)
+    decoder = GenomeDecoder(model, spec)
     refs = [decoder(g) for g in family[:4]]
     _, full = _run(model, task, physics, spec, refs, 0)
     engine, cached = _run(model, task, physics, spec, refs, 10_000)
@@ -111,7 +111,7 @@ def test_quickstep_high_gain_restores_ode_s_random_seed(model, handstand):
 
 def test_the_cache_keeps_at_most_its_capacity_and_zero_turns_it_off(model, handstand):
     task, physics, spec, family = handstand
-    decoder = GenomeDecoder(model, spec, physics.dt)
+    decoder = GenomeDecoder(model, spec)
     refs = decoder(family[0])
     engine, _ = _run(model, task, physics, spec, [refs], 5)
     assert engine.core.prefix_cache_stats()["entries"] == 5

@@ -280,3 +280,23 @@ def test_a_dropped_robot_flies_until_it_lands(model):
         r = sim.run_references(np.tile(model.standby, (600, 1)))
     assert abs(int(r.longest_flight_steps[0]) - 143) <= 3
     assert r.final_ground_contact[0].any()
+
+
+def test_the_episode_spec_carries_dt_and_a_simulator_refuses_another(model):
+    """dt is one setting: the task lays its episode out in the physics' steps, and a spec
+    laid out in other steps is refused by name rather than played at the wrong speed."""
+    from evohum.tasks import Limbo
+
+    physics = evohum.PhysicsConfig(dt=0.002)
+    spec = Limbo().episode_spec(physics.dt)
+    assert spec.dt == 0.002 and spec.steps_per_slot == 100 and spec.seconds == pytest.approx(20.0)
+    with pytest.raises(ValueError, match=r"steps of 0\.001 s and the physics steps 0\.002 s"):
+        evohum.Simulator(model, Limbo().episode_spec(0.001), physics, workers=1)
+    with pytest.raises(ValueError, match="dt should be finite and > 0"):
+        evohum.EpisodeSpec(groups=spec.groups, n_slots=1, steps_per_slot=1, speed=0.27, dt=0.0)
+    # The decoder steps in the spec's dt: half the step, half the angle per step.
+    genome = np.array([[[0, 1]]] * len(spec.groups), dtype=np.int64)
+    fine = evohum.physics.GenomeDecoder(model, Limbo().episode_spec(0.001))(genome)
+    coarse = evohum.physics.GenomeDecoder(model, spec)(genome)
+    assert len(fine) == 2 * len(coarse)
+    assert np.allclose(fine[2::2][: len(coarse) - 1], coarse[1:], atol=1e-12)

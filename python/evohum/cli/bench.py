@@ -249,7 +249,7 @@ def _main_prefix_cache(args) -> int:
     moves = neighbour_moves(genome, spec.n_slots, bounds.mutation_lower, bounds.mutation_upper)
     rng = np.random.default_rng(0)
     block = [apply_move(genome, m, spec.n_slots) for m in moves[rng.permutation(len(moves))[:args.batch]]]
-    decoder = GenomeDecoder(model, spec, physics.dt)
+    decoder = GenomeDecoder(model, spec)
     refs = [decoder(genome)] + [decoder(g) for g in block]
     print(f"evohum {__version__} bench: the prefix cache on {path.name} ({best['task']}, {physics.servo}, "
           f"dt {physics.dt * 1e3:g} ms), the incumbent then {len(block)} single-gene neighbours, one core, "

@@ -84,8 +84,8 @@ class GenomeDecoder:
     ``(n_steps, n_joints)`` array (rad) a genome ``(n_groups, L, 2)`` drives the servos with.
     """
 
-    def __init__(self, model: "Model", spec: "EpisodeSpec", dt: float):
-        self.model, self.spec, self.dt = model, spec, float(dt)
+    def __init__(self, model: "Model", spec: "EpisodeSpec"):
+        self.model, self.spec, self.dt = model, spec, float(spec.dt)
         self.groups = [([model.joint_index(j) for j in g.joints], list(g.signs), list(g.offsets)) for g in spec.groups]
         self._standby = model.standby.tolist()
 

@@ -160,13 +160,13 @@ class World:
                        contact_erp=float(min(1.0, physics.contact_erp * self.contact_erp_scale)))
 
     # -- the references ------------------------------------------------------------------
-    def apply_references(self, refs: np.ndarray, model: Model, spec: "EpisodeSpec", dt: float) -> np.ndarray:
+    def apply_references(self, refs: np.ndarray, model: Model, spec: "EpisodeSpec") -> np.ndarray:
         """The nominal references ``(steps, n_joints)`` as this world plays them: the
         motion's slot boundaries moved in time, then the start offset added. Rows after
         the motion (a hold) stay the motion's last row (plus the offset)."""
         refs = np.asarray(refs, dtype=float)
         if self.timing is not None:
-            refs = _warp(refs, self.timing, spec, dt)
+            refs = _warp(refs, self.timing, spec)
         if self.start_offset is not None:
             refs = self._offset(refs, model)
         return refs
@@ -198,12 +198,13 @@ def _perturbed_urdf(model: Model, mass_scale, com_shift) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _warp(refs: np.ndarray, shifts: Sequence[float], spec: "EpisodeSpec", dt: float) -> np.ndarray:
+def _warp(refs: np.ndarray, shifts: Sequence[float], spec: "EpisodeSpec") -> np.ndarray:
     """Resample the motion so that its event at slot boundary k (time k * slot) happens
     at k * slot + shifts[k - 1]; the start and the end of the motion stay put."""
     n_motion = spec.n_slots * spec.steps_per_slot
     if n_motion < 2 or len(refs) < n_motion:
         return refs
+    dt = spec.dt
     slot = spec.steps_per_slot * dt
     nominal = np.arange(spec.n_slots + 1) * slot
     actual = nominal.copy()
@@ -254,7 +255,7 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
         "friction": rng.uniform(*RANGES["friction"]),
         "gains": 1.0 + u["gains"] * RANGES["gains"] * rng.uniform(-1, 1, (2, n_joints)),
         "start": u["start"] * RANGES["start"] * rng.uniform(-1, 1, n_joints),
-        "timing": u["timing"] * RANGES["timing"] * spec.steps_per_slot * physics.dt * rng.uniform(-1, 1, n_bounds),
+        "timing": u["timing"] * RANGES["timing"] * spec.steps_per_slot * spec.dt * rng.uniform(-1, 1, n_bounds),
     }
     if "friction" in strata:  # its place in the range, instead of the seed's draw above
         lo, hi = RANGES["friction"]

@@ -65,8 +65,11 @@ class EpisodeRunner:
     def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
 
         self.model, self.spec, self.physics, self.point_names = model, spec, physics, point_names
+        if spec.dt != physics.dt:
+            raise ValueError(f"the episode spec is laid out in steps of {spec.dt} s and the physics steps {physics.dt} s: "
+                             "build the spec for the physics (task.episode_spec(physics.dt), or EpisodeSpec(..., dt=...))")
         self.engine = make_engine(model, spec, physics, point_names)  # validates everything
-        self.decoder = GenomeDecoder(model, spec, physics.dt)
+        self.decoder = GenomeDecoder(model, spec)
 
     def run(self, kind: str, data: np.ndarray, record_every: int, worlds: Sequence | None = None) -> BatchResult:
 
@@ -80,7 +83,7 @@ class EpisodeRunner:
             if world is not None:  # a changed model (a fresh engine) and changed references
                 engine = make_engine(world.apply_model(self.model), self.spec, world.apply_physics(self.physics),
                                      self.point_names)
-                refs = world.apply_references(refs, self.model, self.spec, self.physics.dt)
+                refs = world.apply_references(refs, self.model, self.spec)
             parts.append(engine.run_references(refs[None], record_every))
         return BatchResult.concatenate(parts)
 

@@ -54,6 +54,9 @@ class EpisodeSpec:
     fall_clearance: a ``fall_on_contact`` geom whose lowest point comes within this
         distance (m) of the floor counts as touching it (0: only a contact does),
         checked from the geom's pose after each step, in both engines.
+    dt (s): the physics step the episode is laid out in (``steps_per_slot`` steps of
+        ``dt`` per slot); a :class:`~evohum.physics.Simulator` refuses a spec whose dt
+        is not its physics'. ``Task.episode_spec(physics.dt)`` sets it.
     """
 
     groups: tuple[JointGroup, ...]
@@ -67,16 +70,28 @@ class EpisodeSpec:
     max_height: float = math.inf
     max_flight_seconds: float = math.inf
     fall_clearance: float = 0.0
+    dt: float = 0.001
+
+    def __post_init__(self) -> None:
+        if not (self.dt > 0 and math.isfinite(self.dt)):
+            raise ValueError(f"EpisodeSpec dt should be finite and > 0 s, got {self.dt}")
 
     @property
     def n_steps(self) -> int:
+        """Physics steps of an episode: the decoded motion, then the hold."""
         return self.n_slots * self.steps_per_slot + self.hold_steps
 
-    def max_flight_steps(self, dt: float) -> int | None:
+    @property
+    def seconds(self) -> float:
+        """An episode's length (s): ``n_steps * dt``."""
+        return self.n_steps * self.dt
+
+    @property
+    def max_flight_steps(self) -> int | None:
         """The longest flight that does not end the episode, in steps of ``dt`` (None: no limit)."""
         if not math.isfinite(self.max_flight_seconds):
             return None
-        return int(math.floor(self.max_flight_seconds / dt + 1e-9))
+        return int(math.floor(self.max_flight_seconds / self.dt + 1e-9))
 
 
 @dataclass

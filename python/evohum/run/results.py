@@ -38,7 +38,7 @@ ALGORITHM_LABELS = {"ga": "genetic algorithm", "hillclimb": "hill climbing"}
 def episode_json(spec: EpisodeSpec, physics: PhysicsConfig) -> dict:
     """The episode layout a saved genome needs to be replayed."""
     return {"n_slots": spec.n_slots, "steps_per_slot": spec.steps_per_slot,
-            "dt": physics.dt, "speed": spec.speed, "hold_steps": spec.hold_steps,
+            "dt": spec.dt, "speed": spec.speed, "hold_steps": spec.hold_steps,
             "groups": [{"name": g.name, "joints": list(g.joints)} for g in spec.groups],
             "fall_on_contact": list(spec.fall_on_contact), "stop_at_fall": spec.stop_at_fall}
 

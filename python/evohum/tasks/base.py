@@ -150,6 +150,7 @@ class Task:
 
     # -- derived -------------------------------------------------------------------------
     def episode_spec(self, dt: float) -> EpisodeSpec:
+        """The episode layout in steps of ``dt`` (s), the physics' step."""
         o = self.options
         steps_per_slot = o.slot_seconds / dt
         if abs(steps_per_slot - round(steps_per_slot)) > 1e-9:
@@ -169,6 +170,7 @@ class Task:
             max_height=float(self.max_height),
             max_flight_seconds=float(self.flight_failure_after()),
             fall_clearance=float(self.fall_clearance()),
+            dt=float(dt),
         )
 
     def robust_scoring(self) -> RobustScoring:

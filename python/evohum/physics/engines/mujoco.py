@@ -300,7 +300,7 @@ class MujocoEngine:
         peak = np.zeros(D)
         over = np.zeros(D, dtype=np.int64)
         flight = longest_flight = 0  # steps with no geom on the floor: the run in progress, the longest
-        max_flight = self.spec.max_flight_steps(dt)
+        max_flight = self.spec.max_flight_steps
         contact = np.zeros(len(self.geom_names), dtype=bool)
         steps, fell, fall_step, unstable, reason = 0, False, -1, False, ""
         rec: dict[str, list] = {"time": [], "q": [], "points": [], "links": [], "torque": []}

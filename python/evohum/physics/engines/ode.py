@@ -38,7 +38,7 @@ class OdeEngine:
 
     def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
         self.model, self.spec, self.point_names = model, spec, point_names
-        self.max_flight_steps = spec.max_flight_steps(physics.dt)
+        self.max_flight_steps = spec.max_flight_steps
         self.core = _core.Simulator(
             model.core, physics.to_core(model.mu), model.kp.tolist(), model.kd.tolist(),
             model.standby.tolist(), physics.settle_time, physics.seed, physics.drop_height,
