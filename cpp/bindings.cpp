@@ -115,6 +115,37 @@ std::vector<JointGroup> groups_from(const std::vector<std::tuple<std::vector<int
 
 }  // namespace
 
+// One physics setting on the binding: a number or flag as itself, an enum as its name.
+template <typename T>
+void bind_setting(py::class_<PhysicsParams>& cls, const char* name, T PhysicsParams::*member, const char* doc) {
+  cls.def_readwrite(name, member, doc);
+}
+template <>
+void bind_setting<Servo>(py::class_<PhysicsParams>& cls, const char* name, Servo PhysicsParams::*member,
+                         const char* doc) {
+  cls.def_property(name, [member](const PhysicsParams& p) { return servo_name(p.*member); },
+                   [member](PhysicsParams& p, const std::string& v) { p.*member = servo_from_name(v); }, doc);
+}
+template <>
+void bind_setting<Stepper>(py::class_<PhysicsParams>& cls, const char* name, Stepper PhysicsParams::*member,
+                           const char* doc) {
+  cls.def_property(name, [member](const PhysicsParams& p) { return stepper_name(p.*member); },
+                   [member](PhysicsParams& p, const std::string& v) { p.*member = stepper_from_name(v); }, doc);
+}
+template <typename T>
+py::object setting_value(const T& v) { return py::cast(v); }
+py::object setting_value(const Servo& v) { return py::cast(servo_name(v)); }
+py::object setting_value(const Stepper& v) { return py::cast(stepper_name(v)); }
+template <typename T>
+py::object setting_choices() { return py::none(); }
+template <>
+py::object setting_choices<Servo>() { return py::make_tuple(servo_name(Servo::Pd), servo_name(Servo::HighGain)); }
+template <>
+py::object setting_choices<Stepper>() {
+  return py::make_tuple(stepper_name(Stepper::QuickStep), stepper_name(Stepper::Dantzig));
+}
+
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "evohum's C++ physics core (ODE). Private: use the evohum package.";
   ensure_ode_initialised();
@@ -219,26 +250,22 @@ PYBIND11_MODULE(_core, m) {
         return out;
       }, py::arg("root_pose"), py::arg("q"));
 
-  py::class_<PhysicsParams>(m, "PhysicsParams")
-      .def(py::init<>())
-      .def_readwrite("dt", &PhysicsParams::dt)
-      .def_readwrite("iterations", &PhysicsParams::iterations)
-      .def_readwrite("gravity", &PhysicsParams::gravity)
-      .def_readwrite("mu", &PhysicsParams::mu)
-      .def_readwrite("contact_erp", &PhysicsParams::contact_erp)
-      .def_readwrite("contact_cfm", &PhysicsParams::contact_cfm)
-      .def_readwrite("world_erp", &PhysicsParams::world_erp)
-      .def_readwrite("world_cfm", &PhysicsParams::world_cfm)
-      .def_readwrite("contact_max_correcting_vel", &PhysicsParams::contact_max_correcting_vel)
-      .def_readwrite("max_contacts", &PhysicsParams::max_contacts)
-      .def_readwrite("self_collision_min_hops", &PhysicsParams::self_collision_min_hops)
-      .def_property("servo", [](const PhysicsParams& p) { return servo_name(p.servo); },
-                    [](PhysicsParams& p, const std::string& name) { p.servo = servo_from_name(name); })
-      .def_property("stepper", [](const PhysicsParams& p) { return stepper_name(p.stepper); },
-                    [](PhysicsParams& p, const std::string& name) { p.stepper = stepper_from_name(name); })
-      .def_readwrite("high_gain_max_torque", &PhysicsParams::high_gain_max_torque)
-      .def_readwrite("weld_held_joints", &PhysicsParams::weld_held_joints)
-      .def_readwrite("high_gain_effort_limit", &PhysicsParams::high_gain_effort_limit);
+  // PhysicsParams' attributes and settings() come from its one table (world.hpp).
+  py::class_<PhysicsParams> physics(m, "PhysicsParams");
+  physics.def(py::init<>()).def_readwrite("mu", &PhysicsParams::mu, "Coulomb friction, from the robot model");
+#define EVOHUM_BIND_SETTING(type, name, value, doc) bind_setting<type>(physics, #name, &PhysicsParams::name, doc);
+  EVOHUM_PHYSICS_SETTINGS(EVOHUM_BIND_SETTING)
+#undef EVOHUM_BIND_SETTING
+  physics.def_static("settings", []() {
+    // [(name, default, choices or None, doc)], in the table's order.
+    const PhysicsParams defaults;
+    py::list out;
+#define EVOHUM_DESCRIBE_SETTING(type, name, value, doc) \
+    out.append(py::make_tuple(#name, setting_value(defaults.name), setting_choices<type>(), doc));
+    EVOHUM_PHYSICS_SETTINGS(EVOHUM_DESCRIBE_SETTING)
+#undef EVOHUM_DESCRIBE_SETTING
+    return out;
+  }, "The core's physics settings: (name, default, choices or None, doc) in the table's order.");
 
   py::class_<EpisodeSettings>(m, "EpisodeSettings")
       .def(py::init<>())

@@ -37,31 +37,52 @@ enum class Stepper { QuickStep, Dantzig };
 Stepper stepper_from_name(const std::string& name);
 std::string stepper_name(Stepper stepper);
 
+// The physics settings of the core, declared once: this table makes PhysicsParams'
+// members, the binding's attributes (evohum._core.PhysicsParams) and the list the
+// Python PhysicsConfig is built from (PhysicsParams.settings()), in this order, which
+// is the order of a configuration's physics table (Python's own settings, such as the
+// engine and the settle time, are placed among them there).
+//   X(type, name, default, units and meaning)
+// An enum setting's type is Servo or Stepper (its names above); an infinite default
+// means "unbounded" and is None in a configuration.
+#define EVOHUM_PHYSICS_SETTINGS(X)                                                           \
+  X(Servo, servo, Servo::Pd,                                                                 \
+    "'pd' (explicit PD torques with the model's gains, clamped to the joint efforts: "      \
+    "OpenHRP's torque mode) or 'high_gain' (every joint follows its reference exactly, "     \
+    "as an implicit constraint; torques are outputs: OpenHRP's high-gain mode)")             \
+  X(Stepper, stepper, Stepper::QuickStep,                                                    \
+    "'quickstep' (ODE's iterative solver, `iterations` sweeps) or 'dantzig' (dWorldStep, "  \
+    "ODE's direct LCP solver: exact constraints)")                                           \
+  X(double, dt, 0.001, "s: the physics step")                                                \
+  X(int, iterations, 20, "QuickStep solver iterations")                                      \
+  X(double, gravity, 9.81, "m/s^2, pulls along -z")                                          \
+  X(double, contact_erp, 0.2, "contact softness: ODE's soft ERP")                            \
+  X(double, contact_cfm, 1e-5, "contact softness: ODE's soft CFM")                           \
+  X(double, world_erp, 0.2, "joint error reduction (ODE's ERP)")                             \
+  X(double, world_cfm, 1e-9, "joint constraint force mixing (ODE's CFM)")                    \
+  X(int, max_contacts, 8, "contacts per colliding geom pair")                                \
+  X(int, self_collision_min_hops, 3,                                                         \
+    "links this many joints apart or more collide with each other; 0: never")                \
+  X(double, high_gain_max_torque, 1e3,                                                       \
+    "N m: the high-gain joint motors' force cap, large enough never to bind")                \
+  X(bool, high_gain_effort_limit, false,                                                     \
+    "high-gain: cap each joint's motor at its own effort limit (the model's <limit "         \
+    "effort>) instead, a stiff position servo that saturates like the robot's motors; "     \
+    "held joints are then not welded (a weld has no force limit)")                           \
+  X(bool, weld_held_joints, true,                                                            \
+    "high-gain: a joint whose reference stays at its start angle is welded (its links "      \
+    "merged into one body): the same rigid joint, fewer rows to solve")                      \
+  X(double, contact_max_correcting_vel, std::numeric_limits<double>::infinity(),             \
+    "m/s: the fastest a contact pushes penetrating bodies apart (ODE's contact max "         \
+    "correcting velocity; unbounded: ODE's default). A joint driven exactly into the "       \
+    "floor makes a penetration that an unbounded correction turns into a kick")
+
 struct PhysicsParams {
-  double dt = 0.001;               // s
-  int iterations = 20;             // QuickStep solver iterations
-  double gravity = 9.81;           // m/s^2, pulls along -z
-  double mu = 0.8;                 // Coulomb friction (friction pyramid)
-  double contact_erp = 0.2;        // contact softness (ODE soft ERP / CFM)
-  double contact_cfm = 1e-5;
-  double world_erp = 0.2;          // joint error reduction
-  double world_cfm = 1e-9;
-  // m/s: the fastest a contact may push penetrating bodies apart (ODE's contact max
-  // correcting velocity); infinity = ODE's default. A joint driven exactly into the
-  // floor or the body makes a penetration that an unbounded correction turns into a kick.
-  double contact_max_correcting_vel = std::numeric_limits<double>::infinity();
-  int max_contacts = 8;            // per colliding geom pair
-  int self_collision_min_hops = 3; // links this many joints apart or more collide; 0: never
-  Servo servo = Servo::Pd;
-  Stepper stepper = Stepper::QuickStep;
-  double high_gain_max_torque = 1e3;  // N m; the high-gain motors' force cap (never binds)
-  // High-gain: cap each joint's motor at its own effort limit instead (a stiff position
-  // servo that saturates like the robot's motors). Held joints are then not welded: a
-  // weld has no force limit.
-  bool high_gain_effort_limit = false;
-  // High-gain: a joint whose reference stays at its start angle for the whole episode is
-  // welded (its links merged into one body): the same rigid joint, fewer rows to solve.
-  bool weld_held_joints = true;
+#define EVOHUM_PHYSICS_MEMBER(type, name, value, doc) type name = value;
+  EVOHUM_PHYSICS_SETTINGS(EVOHUM_PHYSICS_MEMBER)
+#undef EVOHUM_PHYSICS_MEMBER
+  // Coulomb friction (friction pyramid): the robot model's, not a physics setting.
+  double mu = 0.8;
 
   // Whether held joints are welded: high-gain servos with welding on and no effort cap
   // (a weld has no force limit).

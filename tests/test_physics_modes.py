@@ -254,3 +254,31 @@ def test_capped_high_gain_motors_keep_every_joint_within_its_effort_held_joints_
     peak = scores.metrics[0]["torque"]["peak_nm"]
     assert all(peak[j] <= model.effort[model.joint_index(j)] * (1 + 1e-9) for j in peak)
     assert len(peak) == len(model.joint_names) and not scores.metrics[0]["handstand"]
+
+
+def test_the_physics_settings_are_declared_once_in_the_core_table():
+    """PhysicsConfig is built from the C++ table (its binding's settings()), plus the
+    settings only Python takes; every core setting reaches the core through to_core."""
+    import dataclasses
+    import math
+
+    from evohum import _core
+    from evohum.physics import config
+
+    core = _core.PhysicsParams.settings()
+    fields = {f.name: f.default for f in dataclasses.fields(PhysicsConfig)}
+    python_only = [s.name for _, s in config.PYTHON_SETTINGS]
+    assert [n for n in fields if n not in python_only] == [name for name, *_ in core]
+    for name, default, choices, doc in core:
+        assert fields[name] == (None if isinstance(default, float) and math.isinf(default) else default), name
+        assert doc and (choices is None or default in choices)
+    changed = {"servo": "high_gain", "stepper": "dantzig", "dt": 0.002, "iterations": 7, "gravity": 9.0,
+               "contact_erp": 0.3, "contact_cfm": 2e-5, "world_erp": 0.1, "world_cfm": 1e-8, "max_contacts": 4,
+               "self_collision_min_hops": 2, "high_gain_max_torque": 50.0, "high_gain_effort_limit": True,
+               "weld_held_joints": False, "contact_max_correcting_vel": 0.5}
+    assert set(changed) == {name for name, *_ in core}
+    p = PhysicsConfig(**changed).to_core(mu=0.6)
+    assert {k: getattr(p, k) for k in changed} == changed and p.mu == 0.6
+    with pytest.raises(ValueError, match="did you mean 'servo'"):
+        PhysicsConfig.from_dict({"srvo": "pd"})
+    assert "contact_max_correcting_vel (default None)" in PhysicsConfig.__doc__

@@ -1,15 +1,24 @@
-"""The physics settings of a run: the ``physics`` section of a configuration."""
+"""The physics settings of a run: the ``physics`` section of a configuration.
+
+The core's settings are declared once, in the C++ table ``EVOHUM_PHYSICS_SETTINGS``
+(``cpp/world.hpp``), which makes the C++ struct, its binding and the list
+:class:`PhysicsConfig` is built from here (``_core.PhysicsParams.settings()``: name,
+default, choices, meaning). Python adds only what the core does not take in its
+struct: the engine, the settle time, ODE's seed and the drop height
+(:data:`PYTHON_SETTINGS`), each placed where a configuration's physics table has
+always had it.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import asdict, dataclass
-from typing import ClassVar, Literal
+from typing import Any, ClassVar, Literal, NamedTuple
 
 from evohum import _core
 from evohum.options import Options
 
-__all__ = ["PhysicsConfig", "ENGINES", "ode_info"]
+__all__ = ["PhysicsConfig", "ENGINES", "ode_info", "Setting", "SETTINGS", "PYTHON_SETTINGS"]
 
 #: The physics engines the ``engine`` option names (docs/guide/engines.md).
 ENGINES = ("ode", "mujoco")
@@ -20,58 +29,68 @@ def ode_info() -> dict:
     return {"version": _core.ode_version(), "configuration": _core.ode_configuration()}
 
 
-@dataclass(frozen=True)
-class PhysicsConfig(Options):
-    """World settings (the ``physics`` section of a configuration).
+class Setting(NamedTuple):
+    """One physics setting: its name, default, choices (None: any value of the default's
+    type), meaning, and whether the C++ core takes it in its ``PhysicsParams``."""
 
-    engine: ``"ode"`` (the C++ core: the default and the reference) or ``"mujoco"``
-        (the same URDF, references, servo mode, dt and fall criteria in MuJoCo; needs
-        ``pip install 'evohum[mujoco]'``). See docs/guide/engines.md. The ODE-only settings
-        (stepper, iterations, ERP/CFM, contact_max_correcting_vel, contacts per pair,
-        high_gain_max_torque, welding) do not apply to MuJoCo.
-    servo: ``"pd"`` (explicit PD torques with the model's gains, clamped to the joint
-        efforts: OpenHRP's torque mode) or ``"high_gain"`` (every joint follows its
-        reference angle exactly, as an implicit constraint; torques are outputs:
-        OpenHRP's high-gain mode). See docs/guide/physics.md.
-    dt (s): the physics step. iterations: QuickStep solver iterations. gravity (m/s²),
-    contact softness, self-collision between links at least ``self_collision_min_hops``
-    joints apart, ``settle_time`` (s) standing in standby before the state every
-    episode starts from is taken, from ``drop_height`` (m: the lowest box corner above
-    the floor; 1 mm), ``seed`` for ODE's process-wide random generator (reset before
-    every episode), ``high_gain_max_torque`` (N m), the force cap of the high-gain
-    joint motors, large enough never to bind, ``high_gain_effort_limit``, which caps
-    each high-gain motor at its joint's effort limit (the model's ``<limit effort>``)
-    instead, a stiff position servo that saturates like the robot's motors (held
-    joints are then not welded; ODE only), and ``contact_max_correcting_vel`` (m/s,
-    None: unbounded, ODE's default), the fastest a contact pushes penetrating bodies
-    apart.
+    name: str
+    default: Any
+    choices: tuple | None
+    doc: str
+    core: bool = True
 
-    The defaults are the v1 tasks' physics (pd, 1 ms); a task version may set others
-    (``Task.physics_defaults``)."""
+    @property
+    def type(self) -> Any:
+        """The annotation a configuration is checked against: a Literal of the choices,
+        or the default's type; an unbounded (infinite) core default is ``float | None``."""
+        if self.choices:
+            return Literal[tuple(self.choices)]
+        if isinstance(self.default, float) and math.isinf(self.default):
+            return float | None
+        return type(self.default)
+
+    @property
+    def config_default(self) -> Any:
+        """The default as a configuration writes it (None for "unbounded")."""
+        return None if isinstance(self.default, float) and math.isinf(self.default) else self.default
+
+
+#: What Python adds to the core's settings, each after the core setting named (None: first).
+PYTHON_SETTINGS: tuple[tuple[str | None, Setting], ...] = (
+    (None, Setting("engine", "ode", ENGINES,
+                   "'ode' (the C++ core: the default and the reference) or 'mujoco' (the same URDF, references, "
+                   "servo mode, dt and fall criteria in MuJoCo; pip install 'evohum[mujoco]'; docs/guide/engines.md). "
+                   "The ODE-only settings (stepper, iterations, ERP/CFM, contact_max_correcting_vel, contacts per "
+                   "pair, high_gain_max_torque, welding) do not apply to MuJoCo", core=False)),
+    ("self_collision_min_hops", Setting("settle_time", 0.5, None,
+                                        "s standing in standby before the state every episode starts from is taken",
+                                        core=False)),
+    ("settle_time", Setting("seed", 0, None, "ODE's process-wide random seed, reset before every episode",
+                            core=False)),
+    ("contact_max_correcting_vel", Setting("drop_height", 0.001, None,
+                                           "m: the lowest box corner above the floor when the robot is set down",
+                                           core=False)),
+)
+
+
+def _settings() -> tuple[Setting, ...]:
+    """The core's table with Python's settings placed in it: a configuration's order."""
+    out = [Setting(*row) for row in _core.PhysicsParams.settings()]
+    for after, setting in PYTHON_SETTINGS:
+        out.insert(0 if after is None else [s.name for s in out].index(after) + 1, setting)
+    return tuple(out)
+
+
+#: Every physics setting, in a configuration's order.
+SETTINGS = _settings()
+
+
+class _PhysicsChecks(Options):
+    """The rules between settings and their ranges (the fields come from :data:`SETTINGS`)."""
 
     section: ClassVar[str] = "physics"
     # Added later: files written before them keep their physics table and hashes.
     omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit")
-
-    engine: Literal["ode", "mujoco"] = "ode"
-    servo: Literal["pd", "high_gain"] = "pd"
-    stepper: Literal["quickstep", "dantzig"] = "quickstep"
-    dt: float = 0.001
-    iterations: int = 20
-    gravity: float = 9.81
-    contact_erp: float = 0.2
-    contact_cfm: float = 1e-5
-    world_erp: float = 0.2
-    world_cfm: float = 1e-9
-    max_contacts: int = 8
-    self_collision_min_hops: int = 3
-    settle_time: float = 0.5
-    seed: int = 0
-    high_gain_max_torque: float = 1000.0
-    high_gain_effort_limit: bool = False
-    weld_held_joints: bool = True
-    contact_max_correcting_vel: float | None = None
-    drop_height: float = 0.001
 
     def check(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
@@ -93,9 +112,26 @@ class PhysicsConfig(Options):
             self._fail("drop_height", "finite and >= 0 (m)")
 
     def to_core(self, mu: float) -> "_core.PhysicsParams":
+        """The core's settings of this configuration, with the model's friction ``mu``."""
         p = _core.PhysicsParams()
-        for key, value in asdict(self).items():
-            if key not in ("settle_time", "seed", "engine", "drop_height") and value is not None:
-                setattr(p, key, value)
+        for s in SETTINGS:
+            value = getattr(self, s.name)
+            if s.core and value is not None:  # None: the core's unbounded default
+                setattr(p, s.name, value)
         p.mu = mu
         return p
+
+
+def _docstring() -> str:
+    lines = ["World settings (the ``physics`` section of a configuration).", "",
+             "The defaults are the v1 tasks' physics (pd, 1 ms); a task version may set others "
+             "(``Task.physics_defaults``). Built from the core's table of settings "
+             "(:mod:`evohum.physics.config`):", ""]
+    lines += [f"{s.name} (default {s.config_default!r}): {s.doc}." for s in SETTINGS]
+    return "\n".join(lines)
+
+
+PhysicsConfig = dataclasses.make_dataclass(
+    "PhysicsConfig", [(s.name, s.type, dataclasses.field(default=s.config_default)) for s in SETTINGS],
+    bases=(_PhysicsChecks,), frozen=True, namespace={"__doc__": _docstring()})
+PhysicsConfig.__module__ = __name__  # so that it pickles (make_dataclass takes module= from Python 3.12)
