@@ -4,9 +4,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
-from evohum.diagnostics.bench import FALL_RAMP_RATE, MujocoHighGain, scenarios
+from evohum.diagnostics.bench import FALL_RAMP_RATE, scenarios
 from evohum.physics.config import PhysicsConfig
+from evohum.physics.engines.mujoco import MujocoHighGain
 from evohum.physics.simulator import Simulator
 from evohum.tasks import Handstand
 

@@ -32,11 +32,9 @@ from evohum.diagnostics.bench import (
 )
 from evohum.parallel import limit_blas_threads
 from evohum.physics.config import PhysicsConfig
-from evohum.physics.engines.mujoco import (  # noqa: F401
+from evohum.physics.engines.mujoco import (
     MUJOCO_HIGH_GAIN,
-    MUJOCO_HIGH_GAIN_KP,
     MujocoHighGain,
-    mujoco_model,
 )
 from evohum.physics.model import load_model
 from evohum.physics.simulator import Simulator, ode_info

@@ -12,16 +12,6 @@ from evohum.cli.common import add_executor_arguments, read_json_file, write_fail
 from evohum.parallel import ClusterError, ExecutorUnavailable, limit_blas_threads
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import Experiment
-from evohum.run.results import (  # noqa: F401  (genome_from_best: also imported from here by older code)
-    best_json,
-    episode_json,
-    file_sha256,
-    genome_from_best,
-    replay_best,
-    write_best_json,
-    write_figures,
-    write_motion_files,
-)
 from evohum.tasks import get_task, load_task_file, parse_task_id, task_ids, task_names
 
 

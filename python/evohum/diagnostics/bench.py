@@ -35,10 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from evohum.physics.config import PhysicsConfig
-from evohum.physics.engines.mujoco import (  # noqa: F401
-    MUJOCO_HIGH_GAIN,
-    MUJOCO_HIGH_GAIN_KP,
-    MujocoHighGain,
+from evohum.physics.engines.mujoco import (
     mujoco_model,
 )
 from evohum.physics.model import Model, load_model

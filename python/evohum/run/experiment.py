@@ -37,7 +37,7 @@ from evohum.physics.engines import engine_versions
 from evohum.physics.model import Model, load_model
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.run.options import ALGORITHMS, config_dict, resolve_config
-from evohum.run.results import (  # noqa: F401  (genome_from_best: also imported from here by older code)
+from evohum.run.results import (
     best_json,
     episode_json,
     file_sha256,

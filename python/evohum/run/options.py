@@ -8,16 +8,6 @@ from typing import Any, ClassVar, Literal
 
 from evohum.options import Options, suggest
 from evohum.physics.config import PhysicsConfig
-from evohum.run.results import (  # noqa: F401  (genome_from_best: also imported from here by older code)
-    best_json,
-    episode_json,
-    file_sha256,
-    genome_from_best,
-    replay_best,
-    write_best_json,
-    write_figures,
-    write_motion_files,
-)
 from evohum.search.options import GAOptions, HillClimbOptions
 from evohum.tasks import Task
 

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from evohum.search.genome import from_json, initial_genome, to_json, validate_genome
+from evohum.search.genome import initial_genome, to_json, validate_genome
 from evohum.search.operators import (
     crossover,
     flip_mutation,
@@ -40,7 +40,6 @@ from evohum.search.record import (
     SearchRecord,
     Summary,
     check_results,
-    check_state,
 )
 
 __all__ = ["HISTORY_FIELDS", "GeneticAlgorithm", "Summary"]
@@ -207,16 +206,7 @@ class GeneticAlgorithm(SearchRecord):
         The options and sizes must equal this instance's (``ValueError``
         otherwise); the generator passed to the constructor gets the saved state.
         """
-        check_state(state, self.algorithm, {
-            "options": self.options.to_dict(), "n_groups": self.n_groups, "n_slots": self.n_slots,
-        }, self.rng)
-        shape = (self.n_groups, self.options.chromosome_length, 2)
-
-        def genome(obj):
-            g = from_json(obj, self.n_slots)
-            if g.shape != shape:
-                raise ValueError(f"state genome should have shape {shape}, got {g.shape}")
-            return g
+        genome = self._check_state(state)
 
         pop = state["population"]
         if pop is not None and len(pop) != self.options.population:

@@ -40,7 +40,6 @@ import numpy as np
 from evohum.search.genome import (
     TIME,
     TYPE,
-    from_json,
     genome_key,
     initial_genome,
     postprocess,
@@ -53,7 +52,6 @@ from evohum.search.record import (
     SearchRecord,
     Summary,
     check_results,
-    check_state,
 )
 
 __all__ = ["NextAscentHillClimber", "apply_move", "neighbour_moves"]
@@ -281,16 +279,7 @@ class NextAscentHillClimber(SearchRecord):
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restore :meth:`state_dict` output (options and sizes must match)."""
-        check_state(state, self.algorithm, {
-            "options": self.options.to_dict(), "n_groups": self.n_groups, "n_slots": self.n_slots,
-        }, self.rng)
-        shape = (self.n_groups, self.options.chromosome_length, 2)
-
-        def genome(obj):
-            g = from_json(obj, self.n_slots)
-            if g.shape != shape:
-                raise ValueError(f"state genome should have shape {shape}, got {g.shape}")
-            return g
+        genome = self._check_state(state)
 
         def frame(obj):
             moves = np.array(obj["moves"], dtype=np.int64).reshape(-1, 3)

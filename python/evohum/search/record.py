@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
+from evohum.search.genome import from_json
 from evohum.search.operators import check_fitness
 
 __all__ = ["HISTORY_FIELDS", "STATE_VERSION", "Summary", "SearchRecord", "check_results", "check_state"]
@@ -103,6 +104,23 @@ class SearchRecord:
     ``_unit`` (what one tell is called, for messages)."""
 
     _unit = "generation"
+
+    def _check_state(self, state: Mapping[str, Any]) -> Callable[[Any], np.ndarray]:
+        """Check a saved state against this search (:func:`check_state`: algorithm,
+        version, options, sizes, generator); returns the reader of its genomes, which
+        refuses one of another shape."""
+        check_state(state, self.algorithm, {
+            "options": self.options.to_dict(), "n_groups": self.n_groups, "n_slots": self.n_slots,
+        }, self.rng)
+        shape = (self.n_groups, self.options.chromosome_length, 2)
+
+        def genome(obj) -> np.ndarray:
+            g = from_json(obj, self.n_slots)
+            if g.shape != shape:
+                raise ValueError(f"state genome should have shape {shape}, got {g.shape}")
+            return g
+
+        return genome
 
     def _setup(self, options_type, options, n_groups: int, n_slots: int, rng: np.random.Generator) -> None:
         """The constructor checks both searches share: the generator, the options table,
