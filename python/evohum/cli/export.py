@@ -12,7 +12,7 @@ from evohum.run.export import export_example
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=_LIB.__doc__.split("\n\n")[0],
+    parser = argparse.ArgumentParser(prog="evohum export", description=_LIB.__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=_LIB.__doc__)
     parser.add_argument("best", type=Path, help="a run's best.json, or a run directory (its checkpoint)")
     parser.add_argument("out", type=Path, help="the examples/ file to write")

@@ -11,7 +11,7 @@ from evohum.analysis.limbo import table
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=_LIB.__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="evohum limbo-bests", description=_LIB.__doc__.split("\n\n")[0])
     p.add_argument("studies", nargs="+", type=Path, help="study directories (python -m evohum.study --out)")
     p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
     args = p.parse_args(argv)

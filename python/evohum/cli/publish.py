@@ -11,7 +11,7 @@ from evohum.analysis.publish import report
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=_LIB.__doc__.split("\n\n")[0],
+    parser = argparse.ArgumentParser(prog="evohum publish", description=_LIB.__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=_LIB.__doc__)
     parser.add_argument("studies", nargs="+", type=Path, help="study C's directories")
     parser.add_argument("--no-robustness", action="store_true", help="skip the robustness pass over the bests")

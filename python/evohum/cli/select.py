@@ -11,7 +11,7 @@ from evohum.analysis.selection import markdown, select, selection_csv
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=_LIB.__doc__.split("\n\n")[0],
+    p = argparse.ArgumentParser(prog="evohum select", description=_LIB.__doc__.split("\n\n")[0],
                                 epilog="Ties go to the study named first.")
     p.add_argument("studies", nargs="+", type=Path, help="study directories with robustness reports")
     p.add_argument("--validation-seed", type=int, required=True, help="seed of the worlds the choice is made in")

@@ -11,7 +11,7 @@ from evohum.physics.model import load_model
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=_LIB.__doc__.split("\n\n")[0],
+    p = argparse.ArgumentParser(prog="evohum torques", description=_LIB.__doc__.split("\n\n")[0],
                                 epilog="docs/guide/robustness.md reports it on the sendable bests of seeds 0-9.")
     p.add_argument("files", nargs="+", help="best.json or examples/ files")
     p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
