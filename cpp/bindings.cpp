@@ -238,7 +238,13 @@ PYBIND11_MODULE(_core, m) {
                     [](PhysicsParams& p, const std::string& name) { p.stepper = stepper_from_name(name); })
       .def_readwrite("high_gain_max_torque", &PhysicsParams::high_gain_max_torque)
       .def_readwrite("weld_held_joints", &PhysicsParams::weld_held_joints)
-      .def_readwrite("high_gain_effort_limit", &PhysicsParams::high_gain_effort_limit);
+      .def_readwrite("high_gain_effort_limit", &PhysicsParams::high_gain_effort_limit)
+      .def_readwrite("high_gain_velocity_limit", &PhysicsParams::high_gain_velocity_limit)
+      .def_property("effort_weld", [](const PhysicsParams& p) { return effort_weld_name(p.effort_weld); },
+                    [](PhysicsParams& p, const std::string& name) { p.effort_weld = effort_weld_from_name(name); })
+      .def_readwrite("effort_weld_rejoin_steps", &PhysicsParams::effort_weld_rejoin_steps)
+      .def_readwrite("effort_weld_rejoin_ratio", &PhysicsParams::effort_weld_rejoin_ratio)
+      .def_readwrite("effort_weld_rejoin_tolerance", &PhysicsParams::effort_weld_rejoin_tolerance);
 
   py::class_<EpisodeSettings>(m, "EpisodeSettings")
       .def(py::init<>())

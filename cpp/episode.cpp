@@ -70,6 +70,7 @@ Simulator::Simulator(RobotModel model, PhysicsParams physics, std::vector<double
   if (!world.state_is_sane(50.0, 500.0))
     throw std::runtime_error("the robot became unstable while settling in its standby pose");
   initial_state_ = world.body_states();
+  for (int j = 0; j < model_.n_dof(); ++j) initial_q_.push_back(world.joint_angle(j));
 }
 
 std::vector<std::string> Simulator::geom_names() const {
@@ -311,7 +312,11 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   // still. welded_at(i) says which joints are welded during step i: those still from
   // `margin` steps before it to `margin` steps after it, so a joint that pauses only
   // briefly stays a hinge and the world is rebuilt only when the set really changes.
-  const bool welding = physics_.welds_held_joints();
+  // Capped motors (high_gain_effort_limit) with effort_weld "within_effort": the same
+  // reference-driven welds, less the joints released because their weld carried more
+  // than their effort (see the step loop).
+  const bool effort_welding = physics_.welds_within_effort();
+  const bool welding = physics_.welds_held_joints() || effort_welding;
   std::vector<int64_t> moving_prefix;  // (n_steps + 1) x n_dof prefix sums of "moves in step i"
   const int64_t margin = std::max<int64_t>(1, std::llround(0.01 / physics_.dt));
   auto start_angle = [&](int64_t i, int j) {  // the joint's angle as step i begins
@@ -335,6 +340,11 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   };
   std::vector<char> welded, next_welded;
   if (welding) welded_at(0, welded);
+  // Effort welding starts with the held joints welded that the settled state has at
+  // their standby angles (a joint that sagged while settling stays a capped motor).
+  if (effort_welding)
+    for (size_t k = 0; k < welded.size(); ++k)
+      if (std::fabs(initial_q_[k] - standby_[k]) > physics_.effort_weld_rejoin_tolerance) welded[k] = 0;
   auto weld_angles = [&](int64_t i) {
     std::vector<double> q(static_cast<size_t>(n_dof));
     for (int j = 0; j < n_dof; ++j) q[static_cast<size_t>(j)] = start_angle(i, j);
@@ -346,7 +356,8 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   // decided them (rows up to the look-ahead of the rebuild step's welds). An episode
   // starts at the latest rebuild whose state is stored; the steps before it would
   // repeat an earlier episode's bit for bit.
-  const bool caching = welding && !recording && prefix_cache_->capacity() > 0;
+  // (Not with effort welding: its rebuilds depend on the state, not on the references alone.)
+  const bool caching = welding && !effort_welding && !recording && prefix_cache_->capacity() > 0;
   PrefixHasher hasher(refs, n_dof, settings_hash(s, n_steps, 0x243f6a8885a308d3ULL),
                       settings_hash(s, n_steps, 0x13198a2e03707344ULL));
   auto key_at = [&](int64_t i) { return hasher.key(i, std::min(i + margin + 1, n_steps - 1) + 1); };
@@ -414,6 +425,22 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   }
   std::vector<BodyState> last_sane;
   w->snapshot(last_sane);
+  // Effort welding: per hinge, the steps in a row it has ended at its reference with its
+  // motor within effort_weld_rejoin_ratio x its effort ("calm"). A held joint is welded
+  // at the start and stays welded while its weld's torque is within its effort; a hinge
+  // (moving before, or released by a weld that carried too much) becomes a weld once its
+  // reference holds still and it has been calm for effort_weld_rejoin_steps steps, so a
+  // lagging joint is never snapped to its reference and a released weld does not re-form
+  // the next step (hysteresis).
+  std::vector<int64_t> calm(static_cast<size_t>(n_dof), 0);
+  std::vector<BodyState> rebuild_links;
+  auto rebuild = [&](int64_t i) {  // a new world with `welded`, in the current state
+    w->body_states(rebuild_links);
+    w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(i));
+    w->set_body_states(rebuild_links);
+    w->snapshot(last_sane);
+    ++r.rebuilds;
+  };
   for (int64_t i = first_step; i < n_steps; ++i) {
     // Pd aims at the reference of the step's start; high-gain reaches the next one.
     const double* q_ref = refs + (high_gain ? std::min(i + 1, n_steps - 1) : i) * n_dof;
@@ -423,13 +450,20 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
                                     " at step " + std::to_string(i) + " is not finite");
     if (welding && i > first_step) {
       welded_at(i, next_welded);
-      if (next_welded != welded) {  // rebuild the world with the new welds, in the same state
+      if (effort_welding)
+        for (size_t k = 0; k < static_cast<size_t>(n_dof); ++k)
+          if (next_welded[k] && !welded[k] && calm[k] < physics_.effort_weld_rejoin_steps) next_welded[k] = 0;
+      if (effort_welding && next_welded != welded) {
+        welded.swap(next_welded);
+        rebuild(i);
+      } else if (next_welded != welded) {  // rebuild the world with the new welds, in the same state
         std::vector<BodyState> links;
         w->body_states(links);
         welded.swap(next_welded);
         w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(i));
         w->set_body_states(links);
         w->snapshot(last_sane);
+        ++r.rebuilds;
         if (caching) {
           auto entry = std::make_shared<PrefixCache::Entry>();
           entry->links = std::move(links);
@@ -439,12 +473,40 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
         }
       }
     }
-    try {
-      w->step(q_ref);
-    } catch (const OdeError& e) {
-      r.unstable = true;
-      r.unstable_reason = e.what();
+    const unsigned long seed_before = effort_welding ? dRandGetSeed() : 0;
+    for (;;) {
+      try {
+        w->step(q_ref);
+      } catch (const OdeError& e) {
+        r.unstable = true;
+        r.unstable_reason = e.what();
+      }
+      if (!effort_welding || r.unstable) break;
+      // A weld that carried more than its joint's effort: undo the step and take it again
+      // with that joint a capped motor (and so on, until every weld is within effort).
+      bool over = false;
+      for (int j = 0; j < n_dof; ++j) {
+        const size_t k = static_cast<size_t>(j);
+        if (welded[k] && w->is_welded(j) && std::fabs(w->joint_torque(j)) > effort[k]) {
+          calm[k] = 0;
+          welded[k] = 0;
+          over = true;
+          ++r.weld_releases;
+        }
+      }
+      if (!over) break;
+      w->restore(last_sane);
+      rebuild(i);
+      dRandSetSeed(seed_before);
     }
+    if (effort_welding && !r.unstable)
+      for (int j = 0; j < n_dof; ++j) {
+        const size_t k = static_cast<size_t>(j);
+        if (w->is_welded(j)) continue;
+        const bool at_reference = std::fabs(w->joint_angle(j) - q_ref[j]) <= physics_.effort_weld_rejoin_tolerance;
+        const bool within = std::fabs(w->joint_torque(j)) <= physics_.effort_weld_rejoin_ratio * effort[k];
+        calm[k] = at_reference && within ? calm[k] + 1 : 0;
+      }
     if (!r.unstable && !w->state_is_sane(s.max_speed, s.max_angular_speed)) {
       r.unstable = true;
       r.unstable_reason = "state became non-finite or exceeded the speed bounds at step " + std::to_string(i);

@@ -83,6 +83,11 @@ struct EpisodeResult {
   // air, a jump the real robot's servos cannot make; tasks read the longest flight.
   int64_t longest_flight_steps = 0;  // the longest run of such steps
   int64_t flight_steps = 0;          // the run in progress at the last step (the prefix cache resumes it)
+  // Welding (C++ only, for tests and measurements): worlds rebuilt after the first, and
+  // with effort_weld "within_effort", welds released because they carried more than
+  // their joint's effort (each one a step taken again).
+  int64_t rebuilds = 0;
+  int64_t weld_releases = 0;
   Recording recording;
 };
 
@@ -185,6 +190,7 @@ class Simulator {
   std::vector<double> kp_, kd_, standby_;
   unsigned long seed_;
   std::vector<BodyState> initial_state_;
+  std::vector<double> initial_q_;  // joint angles of initial_state_ (rad)
   int n_geoms_ = 0;
   std::shared_ptr<PrefixCache> prefix_cache_ = std::make_shared<PrefixCache>(kDefaultPrefixCacheEntries);
 };

@@ -55,6 +55,14 @@ Stepper stepper_from_name(const std::string& name) {
 
 std::string stepper_name(Stepper stepper) { return stepper == Stepper::QuickStep ? "quickstep" : "dantzig"; }
 
+EffortWeld effort_weld_from_name(const std::string& name) {
+  if (name == "never") return EffortWeld::Never;
+  if (name == "within_effort") return EffortWeld::WithinEffort;
+  throw std::invalid_argument("unknown effort_weld '" + name + "': use 'never' or 'within_effort'");
+}
+
+std::string effort_weld_name(EffortWeld mode) { return mode == EffortWeld::Never ? "never" : "within_effort"; }
+
 World::World(const RobotModel& model, const PhysicsParams& params, const std::vector<double>& kp,
              const std::vector<double>& kd, const std::vector<char>& welded,
              const std::vector<double>& weld_angles)
@@ -67,8 +75,9 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
   if (any_weld) {
     if (params.servo != Servo::HighGain)
       throw std::invalid_argument("welded joints need the high_gain servo (a PD joint is not rigid)");
-    if (params.high_gain_effort_limit)
-      throw std::invalid_argument("welded joints have no force limit: no welding with high_gain_effort_limit");
+    if (params.high_gain_effort_limit && params.effort_weld != EffortWeld::WithinEffort)
+      throw std::invalid_argument("welded joints have no force limit: no welding with high_gain_effort_limit "
+                                  "unless effort_weld is 'within_effort'");
     if (static_cast<int>(welded.size()) != n_dof || static_cast<int>(weld_angles.size()) != n_dof)
       throw std::invalid_argument("welded.size and weld_angles.size should be " + std::to_string(n_dof));
   }
@@ -95,7 +104,10 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
     build_one_body_per_link();
   ground_contact_.assign(geom_link_.size(), 0);
 
-  for (int i = 0; i < n_dof; ++i) effort_.push_back(model.joints()[static_cast<size_t>(i)].effort);
+  for (int i = 0; i < n_dof; ++i) {
+    effort_.push_back(model.joints()[static_cast<size_t>(i)].effort);
+    velocity_.push_back(model.joints()[static_cast<size_t>(i)].velocity);
+  }
   applied_torque_.assign(static_cast<size_t>(n_dof), 0.0);
   demanded_torque_.assign(static_cast<size_t>(n_dof), 0.0);
   if (params.servo == Servo::HighGain) {
@@ -435,7 +447,12 @@ void World::step(const double* q_ref) {
     for (int i = 0; i < model_.n_dof(); ++i) {
       dJointID j = joints_[static_cast<size_t>(i)];
       if (!j) continue;
-      dJointSetHingeParam(j, dParamVel, (q_ref[i] - dJointGetHingeAngle(j)) * inv_dt);
+      double v = (q_ref[i] - dJointGetHingeAngle(j)) * inv_dt;
+      if (params_.high_gain_velocity_limit) {
+        const double vmax = velocity_[static_cast<size_t>(i)];
+        if (vmax > 0) v = std::min(std::max(v, -vmax), vmax);
+      }
+      dJointSetHingeParam(j, dParamVel, v);
       dVector3 anchor, axis;
       dJointGetHingeAnchor(j, anchor);
       dJointGetHingeAxis(j, axis);

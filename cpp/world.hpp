@@ -37,6 +37,11 @@ enum class Stepper { QuickStep, Dantzig };
 Stepper stepper_from_name(const std::string& name);
 std::string stepper_name(Stepper stepper);
 
+// How capped high-gain joints that hold still are welded (PhysicsParams::effort_weld).
+enum class EffortWeld { Never, WithinEffort };
+EffortWeld effort_weld_from_name(const std::string& name);  // "never" / "within_effort"
+std::string effort_weld_name(EffortWeld mode);
+
 struct PhysicsParams {
   double dt = 0.001;               // s
   int iterations = 20;             // QuickStep solver iterations
@@ -62,11 +67,33 @@ struct PhysicsParams {
   // High-gain: a joint whose reference stays at its start angle for the whole episode is
   // welded (its links merged into one body): the same rigid joint, fewer rows to solve.
   bool weld_held_joints = true;
+  // High-gain: cap each motor's target speed at its joint's velocity limit (the URDF's
+  // <limit velocity>, rad/s; a joint without one is not capped). Off: unchanged motors.
+  bool high_gain_velocity_limit = false;
+  // With high_gain_effort_limit and weld_held_joints: how held joints are welded.
+  //  - Never: they are not (every joint a capped motor; the exact capped solution).
+  //  - WithinEffort: a held joint is welded while the torque its weld carries (the
+  //    subtree balance, World::subtree_torques) is within its effort. A step in which a
+  //    weld carries more is undone and taken again with that joint a capped motor. A
+  //    hinge (released so, or moving until now) is welded once its reference holds
+  //    still and it has ended effort_weld_rejoin_steps steps in a row at its reference
+  //    (within effort_weld_rejoin_tolerance) with its motor's torque within
+  //    effort_weld_rejoin_ratio x its effort.
+  EffortWeld effort_weld = EffortWeld::Never;
+  int effort_weld_rejoin_steps = 10;
+  double effort_weld_rejoin_ratio = 0.9;
+  double effort_weld_rejoin_tolerance = 1e-6;  // rad: |q - q_ref| to weld again
 
-  // Whether held joints are welded: high-gain servos with welding on and no effort cap
-  // (a weld has no force limit).
+  // Whether held joints are welded unconditionally: high-gain servos with welding on and
+  // no effort cap (a weld has no force limit).
   bool welds_held_joints() const {
     return servo == Servo::HighGain && weld_held_joints && !high_gain_effort_limit;
+  }
+  // Whether held joints are welded while their torque is within their effort (see
+  // effort_weld): capped high-gain motors with welding on and EffortWeld::WithinEffort.
+  bool welds_within_effort() const {
+    return servo == Servo::HighGain && weld_held_joints && high_gain_effort_limit &&
+           effort_weld == EffortWeld::WithinEffort;
   }
 };
 
@@ -117,6 +144,7 @@ class World {
   void subtree_torques(std::vector<double>& out) const;
 
   double joint_angle(int joint) const;  // rad
+  bool is_welded(int joint) const { return joints_[static_cast<size_t>(joint)] == nullptr; }
   Eigen::Isometry3d link_pose(int link) const;  // link frame in the world
   // Per geom (links in order, boxes in order): touched the floor in the last step.
   const std::vector<char>& ground_contact() const { return ground_contact_; }
@@ -142,7 +170,7 @@ class World {
 
   const RobotModel& model_;
   PhysicsParams params_;
-  std::vector<double> kp_, kd_, effort_;
+  std::vector<double> kp_, kd_, effort_, velocity_;
   std::vector<double> applied_torque_, demanded_torque_;  // Pd: per joint, last step
   std::vector<dJointFeedback> feedback_;                  // HighGain: per joint
   dWorldID world_ = nullptr;

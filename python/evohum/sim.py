@@ -127,7 +127,8 @@ class PhysicsConfig(Options):
 
     section: ClassVar[str] = "physics"
     # Added later: files written before them keep their physics table and hashes.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit",
+                                                  "high_gain_velocity_limit", "effort_weld")
 
     engine: Literal["ode", "mujoco"] = "ode"
     servo: Literal["pd", "high_gain"] = "pd"
@@ -145,6 +146,11 @@ class PhysicsConfig(Options):
     seed: int = 0
     high_gain_max_torque: float = 1000.0
     high_gain_effort_limit: bool = False
+    # v3 servos (docs/physics.md): motor speed capped at the joints' URDF velocity, and
+    # with high_gain_effort_limit, "within_effort" welds a held joint while its weld's
+    # torque is within its effort ("never": no welds, the exact capped solution).
+    high_gain_velocity_limit: bool = False
+    effort_weld: Literal["never", "within_effort"] = "never"
     weld_held_joints: bool = True
     contact_max_correcting_vel: float | None = None
     drop_height: float = 0.001
@@ -161,6 +167,10 @@ class PhysicsConfig(Options):
         if self.high_gain_effort_limit and self.servo != "high_gain":
             raise ValueError("physics high_gain_effort_limit applies to servo 'high_gain' (pd servos are clamped to "
                              f"the joint efforts already), got servo {self.servo!r}")
+        if self.high_gain_velocity_limit and self.servo != "high_gain":
+            self._fail("high_gain_velocity_limit", "used with servo 'high_gain' only")
+        if self.effort_weld != "never" and not self.high_gain_effort_limit:
+            self._fail("effort_weld", "'never' unless high_gain_effort_limit is true")
         if self.contact_max_correcting_vel is not None and not self.contact_max_correcting_vel > 0:
             self._fail("contact_max_correcting_vel", "> 0 m/s or None")
         if self.max_contacts < 1:

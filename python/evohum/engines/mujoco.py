@@ -85,11 +85,11 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_ge
     its position and its three axes in the world frame, from which the engine computes
     the geom's lowest point (the fall clearance)."""
     mj = import_mujoco(physics.servo)
-    if physics.high_gain_effort_limit:
+    if physics.high_gain_effort_limit or physics.high_gain_velocity_limit:
         # A force limit on the stiff implicit actuator turns the discrete integrator's
         # linear stiffness into a clamped one it does not model: the robot blows up.
-        raise EngineUnavailable("physics high_gain_effort_limit is not implemented in the mujoco engine; "
-                                "use engine 'ode'")
+        name = "high_gain_effort_limit" if physics.high_gain_effort_limit else "high_gain_velocity_limit"
+        raise EngineUnavailable(f"physics {name} is not implemented in the mujoco engine; use engine 'ode'")
     spec = mj.MjSpec.from_string(model.urdf_text)
     spec.option.timestep = physics.dt
     spec.option.gravity = [0.0, 0.0, -physics.gravity]
