@@ -305,6 +305,9 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   r.peak_torque.assign(static_cast<size_t>(n_dof), 0.0);
   r.over_effort_steps.assign(static_cast<size_t>(n_dof), 0);
   const bool high_gain = physics_.servo == Servo::HighGain;
+  // A capped motor at its cap reads back its effort to within rounding: only more than
+  // that is over it (a range stop's force, which has no limit). Otherwise exactly 1.
+  const double over_effort_factor = high_gain && physics_.high_gain_effort_limit ? 1 + 1e-9 : 1.0;
   std::vector<double> effort(static_cast<size_t>(n_dof));
   for (int j = 0; j < n_dof; ++j) effort[static_cast<size_t>(j)] = model_.joints()[static_cast<size_t>(j)].effort;
 
@@ -535,7 +538,7 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
     for (int j = 0; j < n_dof; ++j) {
       const size_t k = static_cast<size_t>(j);
       r.peak_torque[k] = std::max(r.peak_torque[k], std::fabs(w->joint_torque(j)));
-      if (std::fabs(w->joint_torque_demand(j)) > effort[k]) ++r.over_effort_steps[k];
+      if (std::fabs(w->joint_torque_demand(j)) > effort[k] * over_effort_factor) ++r.over_effort_steps[k];
     }
     if (airborne) {
       r.longest_flight_steps = std::max(r.longest_flight_steps, ++r.flight_steps);

@@ -43,19 +43,20 @@ SETTINGS = {
     "exact": EXACT,
     "noise": EXACT.replace(gravity=9.81 * (1 + 1e-9)),    # the noise floor
     "within": WITHIN,
+    "noise-within": WITHIN.replace(gravity=9.81 * (1 + 1e-9)),  # the same noise, on the lever
     "v2": V2,                                              # cost only: another physics
     "capped": CAPPED,                                      # cost only: no speed cap
 }
-# Hysteresis variants, given as within-N-R: rejoin after N calm steps within R x effort
-for n in (1, 5, 20, 100):
-    for ratio in (1.0, 0.9, 0.7):
-        SETTINGS[f"within-{n}-{ratio:g}"] = None
+# Hysteresis variants, named within-N-R: a hinge is welded after N calm steps within
+# R x its effort (the default, "within", is N = 10, R = 0.9)
 
 
 def physics_of(label: str) -> PhysicsConfig:
     if label.startswith("within-"):
         _, n, ratio = label.split("-")
         return WITHIN, {"effort_weld_rejoin_steps": int(n), "effort_weld_rejoin_ratio": float(ratio)}
+    if label not in SETTINGS:
+        raise SystemExit(f"unknown setting {label!r}: use {', '.join(SETTINGS)} or within-N-R")
     return SETTINGS[label], {}
 
 

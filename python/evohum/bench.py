@@ -24,6 +24,14 @@ genome of BEST (default ``examples/handstand-v2-ga.json``) and ``--batch`` of it
 single-gene neighbours, a hill-climbing block, on one core with the cache off and on in
 turn; the speed-up, the share of steps not simulated again, and whether the results
 are identical. The step costs above are timed with the cache off.
+
+``--servo-v3 [BEST ...]`` times the v3 servos instead (docs/physics.md): the GA genomes
+of the v2 examples (default) and ``--batch`` random and as many quiet genomes per task,
+as their tasks run them (25 s, a fall ends an episode), on one core, under v2 (high-gain,
+welded), the capped motors unwelded (``high_gain_effort_limit``, before v3), v3's exact
+solution (capped efforts and speeds, unwelded) and v3 (``effort_weld = "within_effort"``):
+µs per step and each episode's cost over its v2 cost. The welded settings are timed in
+turn, best of ``--repeats``; the unwelded ones once.
 """
 
 from __future__ import annotations
@@ -206,8 +214,13 @@ def main(argv: list[str] | None = None) -> int:
                         help="time the prefix cache instead: a hill-climbing block (the single-gene neighbours of "
                              "BEST's GA genome, default examples/handstand-v2-ga.json) with the cache off and on, "
                              "in turn, on one core")
+    parser.add_argument("--servo-v3", nargs="*", metavar="BEST",
+                        help="time the v3 servos instead: v2, capped unwelded, v3 exact and v3 within_effort on the "
+                             "same genomes (default: the v2 examples' GA genomes, plus --batch random and quiet ones)")
     args = parser.parse_args(argv)
     limit_blas_threads()
+    if args.servo_v3 is not None:
+        return _main_servo_v3(args)
     if args.ray:
         return _main_ray(args)
     if args.prefix_cache:
@@ -388,6 +401,75 @@ def _main_prefix_cache(args) -> int:
                        "skipped_share": stats["steps_skipped"] / total_steps, "stats": stats,
                        "identical": identical}, f, indent=2)
     return 0 if identical else 1
+
+
+def _main_servo_v3(args) -> int:
+    from .genome import quiet_genome
+    from .replay import open_best
+
+    os.environ["EVOHUM_PREFIX_CACHE"] = "0"  # the same episodes are timed repeatedly
+    # examples/ is not part of the wheel: a source checkout's, or the working directory's
+    examples = next((d for d in (Path(__file__).resolve().parents[2] / "examples", Path.cwd() / "examples")
+                     if d.is_dir()), Path("examples"))
+    paths = [Path(p) for p in args.servo_v3] or [examples / n for n in (
+        "handstand-v2-ga.json", "handstand-v2-sendable.json", "limbo-v2-ga.json", "limbo-v2-bow-ga.json")]
+    model = load_model()
+    rng = np.random.default_rng(0)
+    episodes: list[tuple[str, object, np.ndarray]] = []  # (label, task, genome)
+    tasks = {}
+    for path in paths:
+        opened = open_best(path)
+        tasks.setdefault(opened.task.id, opened.task)
+        episodes.append((path.stem, opened.task, opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])))
+    for task_id, task in tasks.items():
+        spec = task.episode_spec(0.001)
+        length = episodes[[t.id for _, t, _ in episodes].index(task_id)][2].shape[1]
+        for k in range(args.batch):
+            episodes.append((f"{task.name} random {k}", task, random_genome(rng, len(spec.groups), length, spec.n_slots)))
+        for k in range(args.batch):
+            episodes.append((f"{task.name} quiet {k}", task, quiet_genome(rng, len(spec.groups), length, spec.n_slots, p_change=0.1)))
+    v2 = PhysicsConfig(servo="high_gain", stepper="dantzig", dt=0.001)
+    settings = {"v2": v2, "capped": v2.replace(high_gain_effort_limit=True),
+                "v3 exact": v2.replace(high_gain_effort_limit=True, high_gain_velocity_limit=True),
+                "v3": v2.replace(high_gain_effort_limit=True, high_gain_velocity_limit=True, effort_weld="within_effort")}
+    repeats = {"v2": args.repeats, "capped": 1, "v3 exact": 1, "v3": args.repeats}
+    print(f"evohum {__version__} bench: v3 servos, {len(episodes)} episodes as their tasks run them (dt 1 ms), "
+          f"one core; v2 and v3 best of {args.repeats} in turn, the unwelded settings once")
+    sims = {}
+    for label, ph in settings.items():
+        for task_id, task in tasks.items():
+            sims[label, task_id] = Simulator(model, task.episode_spec(ph.dt), ph, workers=1, points=task.points)
+    table = {}
+    for name, task, genome in episodes:
+        row = {}
+        for label in settings:
+            best = None
+            for _ in range(repeats[label]):
+                r = sims[label, task.id].run_genomes(genome[None])
+                if best is None or r.wall_seconds[0] < best[0]:
+                    best = (float(r.wall_seconds[0]), int(r.steps[0]), bool(task.evaluate(r, model).fell[0]))
+            row[label] = {"core_s": best[0], "steps": best[1], "us_per_step": best[0] / best[1] * 1e6, "fell": best[2]}
+        for label in settings:
+            row[label]["episode_cost_over_v2"] = row[label]["core_s"] / row["v2"]["core_s"]
+        table[name] = row
+        print(f"  {name:<28}" + "".join(f"{label} {row[label]['us_per_step']:6.1f} µs/step x{row[label]['episode_cost_over_v2']:5.2f}"
+                                         f"{' fell' if row[label]['fell'] else '     '}  " for label in settings), flush=True)
+    for sim in sims.values():
+        sim.close()
+    summary = {}
+    for label in settings:
+        core = sum(row[label]["core_s"] for row in table.values())
+        steps = sum(row[label]["steps"] for row in table.values())
+        ratios = [row[label]["episode_cost_over_v2"] for row in table.values()]
+        summary[label] = {"us_per_step": core / steps * 1e6, "total_core_s": core,
+                          "episode_cost_over_v2": {"median": float(np.median(ratios)), "max": float(np.max(ratios))},
+                          "total_cost_over_v2": core / sum(row["v2"]["core_s"] for row in table.values())}
+        print(f"{label:<10} {summary[label]['us_per_step']:7.1f} µs/step overall; episode cost over v2: median "
+              f"x{np.median(ratios):.2f}, max x{np.max(ratios):.2f}; all episodes x{summary[label]['total_cost_over_v2']:.2f}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"episodes": table, "summary": summary, "repeats": args.repeats}, f, indent=2)
+    return 0
 
 
 def _main_ray(args) -> int:

@@ -78,6 +78,7 @@ void expect_within_efforts(const EpisodeResult& r, const char* what) {
   for (int j = 0; j < 20; ++j) {
     const double effort = hoap1().model.joints()[static_cast<size_t>(j)].effort;
     EXPECT_LE(r.peak_torque[static_cast<size_t>(j)], effort * (1 + 1e-9)) << what << ": joint " << j;
+    EXPECT_EQ(r.over_effort_steps[static_cast<size_t>(j)], 0) << what << ": joint " << j;
     for (int f = 0; f < r.recording.frames; ++f)
       ASSERT_LE(std::fabs(r.recording.torque[static_cast<size_t>(f * 20 + j)]), effort * (1 + 1e-9))
           << what << ": joint " << j << " at frame " << f;
