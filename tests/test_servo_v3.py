@@ -1,0 +1,54 @@
+"""The v3 servos' physics options (docs/physics.md): capped efforts and speeds, held
+joints welded while within effort. The mechanics are tested in tests/cpp/test_servo_v3.cpp."""
+
+import numpy as np
+import pytest
+
+import evohum
+from evohum.engines import EngineUnavailable
+from evohum.genome import random_genome
+from evohum.sim import PhysicsConfig, Simulator
+from evohum.tasks import LimboV2
+
+V2 = PhysicsConfig(servo="high_gain", stepper="dantzig", dt=0.001)
+V3 = V2.replace(high_gain_effort_limit=True, high_gain_velocity_limit=True, effort_weld="within_effort")
+
+
+@pytest.fixture(scope="module")
+def model():
+    return evohum.load_model()
+
+
+def test_the_options_are_left_out_at_their_defaults_and_checked():
+    assert "effort_weld" not in V2.to_dict() and "high_gain_velocity_limit" not in V2.to_dict()
+    assert V3.to_dict()["effort_weld"] == "within_effort" and V3.to_dict()["high_gain_velocity_limit"] is True
+    core = V3.to_core(0.8)
+    assert core.effort_weld == "within_effort" and core.high_gain_velocity_limit and core.high_gain_effort_limit
+    assert V2.to_core(0.8).effort_weld == "never" and not V2.to_core(0.8).high_gain_velocity_limit
+    with pytest.raises(ValueError, match="effort_weld"):
+        V2.replace(effort_weld="within_effort")  # welds within effort need the effort cap
+    with pytest.raises(ValueError, match="high_gain_velocity_limit"):
+        PhysicsConfig(high_gain_velocity_limit=True)  # pd servos
+    with pytest.raises(ValueError):
+        V3.replace(effort_weld="sometimes")
+
+
+def test_mujoco_refuses_the_speed_cap(model):
+    pytest.importorskip("mujoco")
+    task = LimboV2()
+    with pytest.raises(EngineUnavailable, match="high_gain_velocity_limit is not implemented"):
+        Simulator(model, task.episode_spec(0.001), V2.replace(engine="mujoco", high_gain_velocity_limit=True),
+                  workers=1, points=task.points)
+
+
+def test_a_v3_episode_stays_within_the_efforts_and_repeats_its_bits(model):
+    task = LimboV2()
+    rng = np.random.default_rng(1)
+    n_slots = task.episode_spec(0.001).n_slots
+    genomes = np.stack([random_genome(rng, len(task.groups()), 30, n_slots) for _ in range(3)])
+    with Simulator(model, task.episode_spec(0.001), V3, workers=1, points=task.points) as sim:
+        a = sim.run_genomes(genomes)
+        b = sim.run_genomes(genomes)
+    assert np.all(a.peak_torque <= np.asarray(model.effort) * (1 + 1e-9))
+    assert not a.over_effort_steps.any()
+    assert np.array_equal(a.final_links, b.final_links) and np.array_equal(a.steps, b.steps)
