@@ -109,11 +109,17 @@ def run(label: str, args, model) -> None:
 
 
 def report(args) -> dict:
-    ref = np.load(DATA / "exact.npz")
+    """Every stored setting against ``exact``; and the noise floor of the lever itself,
+    ``noise-within`` against ``within``."""
+    pairs = [(p.stem, "exact") for p in sorted(DATA.glob("*.npz"))]
+    if (DATA / "noise-within.npz").exists() and (DATA / "within.npz").exists():
+        pairs.append(("noise-within", "within"))
     rows = {}
-    for path in sorted(DATA.glob("*.npz")):
-        label = path.stem
-        d = np.load(path)
+    for label, against in pairs:
+        ref = np.load(DATA / f"{against}.npz")
+        d = np.load(DATA / f"{label}.npz")
+        if against != "exact":
+            label = f"{label} against {against}"
         n = same_fall = same_verdict = stable = 0
         errors, steps, core = [], 0, 0.0
         for task in ("handstand", "limbo"):
