@@ -5,6 +5,8 @@
 #include <pybind11/stl.h>
 
 #include <mutex>
+#include <type_traits>
+#include <vector>
 
 #include "decoder.hpp"
 #include "episode.hpp"
@@ -115,36 +117,53 @@ std::vector<JointGroup> groups_from(const std::vector<std::tuple<std::vector<int
 
 }  // namespace
 
+// The enum settings' names, for the binding and settings().
+template <typename E>
+struct EnumNames;
+template <>
+struct EnumNames<Servo> {
+  static std::string name(Servo v) { return servo_name(v); }
+  static Servo from(const std::string& s) { return servo_from_name(s); }
+  static std::vector<Servo> all() { return {Servo::Pd, Servo::HighGain}; }
+};
+template <>
+struct EnumNames<Stepper> {
+  static std::string name(Stepper v) { return stepper_name(v); }
+  static Stepper from(const std::string& s) { return stepper_from_name(s); }
+  static std::vector<Stepper> all() { return {Stepper::QuickStep, Stepper::Dantzig}; }
+};
+template <>
+struct EnumNames<EffortWeld> {
+  static std::string name(EffortWeld v) { return effort_weld_name(v); }
+  static EffortWeld from(const std::string& s) { return effort_weld_from_name(s); }
+  static std::vector<EffortWeld> all() { return {EffortWeld::Never, EffortWeld::WithinEffort}; }
+};
+
 // One physics setting on the binding: a number or flag as itself, an enum as its name.
 template <typename T>
 void bind_setting(py::class_<PhysicsParams>& cls, const char* name, T PhysicsParams::*member, const char* doc) {
-  cls.def_readwrite(name, member, doc);
-}
-template <>
-void bind_setting<Servo>(py::class_<PhysicsParams>& cls, const char* name, Servo PhysicsParams::*member,
-                         const char* doc) {
-  cls.def_property(name, [member](const PhysicsParams& p) { return servo_name(p.*member); },
-                   [member](PhysicsParams& p, const std::string& v) { p.*member = servo_from_name(v); }, doc);
-}
-template <>
-void bind_setting<Stepper>(py::class_<PhysicsParams>& cls, const char* name, Stepper PhysicsParams::*member,
-                           const char* doc) {
-  cls.def_property(name, [member](const PhysicsParams& p) { return stepper_name(p.*member); },
-                   [member](PhysicsParams& p, const std::string& v) { p.*member = stepper_from_name(v); }, doc);
+  if constexpr (std::is_enum_v<T>) {
+    cls.def_property(name, [member](const PhysicsParams& p) { return EnumNames<T>::name(p.*member); },
+                     [member](PhysicsParams& p, const std::string& v) { p.*member = EnumNames<T>::from(v); }, doc);
+  } else {
+    cls.def_readwrite(name, member, doc);
+  }
 }
 template <typename T>
-py::object setting_value(const T& v) { return py::cast(v); }
-py::object setting_value(const Servo& v) { return py::cast(servo_name(v)); }
-py::object setting_value(const Stepper& v) { return py::cast(stepper_name(v)); }
-template <typename T>
-py::object setting_choices() { return py::none(); }
-template <>
-py::object setting_choices<Servo>() { return py::make_tuple(servo_name(Servo::Pd), servo_name(Servo::HighGain)); }
-template <>
-py::object setting_choices<Stepper>() {
-  return py::make_tuple(stepper_name(Stepper::QuickStep), stepper_name(Stepper::Dantzig));
+py::object setting_value(const T& v) {
+  if constexpr (std::is_enum_v<T>) return py::cast(EnumNames<T>::name(v));
+  else return py::cast(v);
 }
-
+template <typename T>
+py::object setting_choices() {
+  if constexpr (std::is_enum_v<T>) {
+    py::list names;
+    for (T v : EnumNames<T>::all()) names.append(EnumNames<T>::name(v));
+    return py::tuple(names);
+  } else {
+    return py::none();
+  }
+}
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "evohum's C++ physics core (ODE). Private: use the evohum package.";
@@ -252,7 +271,8 @@ PYBIND11_MODULE(_core, m) {
 
   // PhysicsParams' attributes and settings() come from its one table (world.hpp).
   py::class_<PhysicsParams> physics(m, "PhysicsParams");
-  physics.def(py::init<>()).def_readwrite("mu", &PhysicsParams::mu, "Coulomb friction, from the robot model");
+  physics.def(py::init<>())
+      .def_readwrite("mu", &PhysicsParams::mu, "Coulomb friction, from the robot model");
 #define EVOHUM_BIND_SETTING(type, name, value, doc) bind_setting<type>(physics, #name, &PhysicsParams::name, doc);
   EVOHUM_PHYSICS_SETTINGS(EVOHUM_BIND_SETTING)
 #undef EVOHUM_BIND_SETTING

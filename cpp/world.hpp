@@ -37,13 +37,18 @@ enum class Stepper { QuickStep, Dantzig };
 Stepper stepper_from_name(const std::string& name);
 std::string stepper_name(Stepper stepper);
 
+// How capped high-gain joints that hold still are welded (PhysicsParams::effort_weld).
+enum class EffortWeld { Never, WithinEffort };
+EffortWeld effort_weld_from_name(const std::string& name);  // "never" / "within_effort"
+std::string effort_weld_name(EffortWeld mode);
+
 // The physics settings of the core, declared once: this table makes PhysicsParams'
 // members, the binding's attributes (evohum._core.PhysicsParams) and the list the
 // Python PhysicsConfig is built from (PhysicsParams.settings()), in this order, which
 // is the order of a configuration's physics table (Python's own settings, such as the
 // engine and the settle time, are placed among them there).
 //   X(type, name, default, units and meaning)
-// An enum setting's type is Servo or Stepper (its names above); an infinite default
+// An enum setting's type is Servo, Stepper or EffortWeld (its names above); an infinite default
 // means "unbounded" and is None in a configuration.
 #define EVOHUM_PHYSICS_SETTINGS(X)                                                           \
   X(Servo, servo, Servo::Pd,                                                                 \
@@ -68,7 +73,26 @@ std::string stepper_name(Stepper stepper);
   X(bool, high_gain_effort_limit, false,                                                     \
     "high-gain: cap each joint's motor at its own effort limit (the model's <limit "         \
     "effort>) instead, a stiff position servo that saturates like the robot's motors; "     \
-    "held joints are then not welded (a weld has no force limit)")                           \
+    "held joints are welded only as effort_weld says (a weld has no force limit)")         \
+  X(bool, high_gain_velocity_limit, false,                                                   \
+    "high-gain: cap each motor's target speed at its joint's velocity limit (the URDF's "    \
+    "<limit velocity>, rad/s; a joint without one is not capped)")                           \
+  X(EffortWeld, effort_weld, EffortWeld::Never,                                              \
+    "with high_gain_effort_limit: 'never' (held joints are not welded: every joint a "       \
+    "capped motor, the exact capped solution) or 'within_effort' (a held joint is welded "   \
+    "while the torque its weld carries is within its effort; a step in which a weld "       \
+    "carries more is undone and taken again with that joint a capped motor, and a hinge is " \
+    "welded again after effort_weld_rejoin_steps calm steps at its reference)")             \
+  X(int, effort_weld_rejoin_steps, 10,                                                       \
+    "effort_weld 'within_effort': the steps in a row a hinge whose reference holds still "  \
+    "must end at its reference, with its torque within effort_weld_rejoin_ratio x its "      \
+    "effort, before it is welded again")                                                     \
+  X(double, effort_weld_rejoin_ratio, 0.9,                                                   \
+    "effort_weld 'within_effort': the share of its effort a hinge's torque stays within "   \
+    "to be welded again")                                                                    \
+  X(double, effort_weld_rejoin_tolerance, 1e-6,                                              \
+    "rad, effort_weld 'within_effort': how close to its reference a hinge ends a step to "  \
+    "count as at it")                                                                        \
   X(bool, weld_held_joints, true,                                                            \
     "high-gain: a joint whose reference stays at its start angle is welded (its links "      \
     "merged into one body): the same rigid joint, fewer rows to solve")                      \
@@ -84,10 +108,16 @@ struct PhysicsParams {
   // Coulomb friction (friction pyramid): the robot model's, not a physics setting.
   double mu = 0.8;
 
-  // Whether held joints are welded: high-gain servos with welding on and no effort cap
-  // (a weld has no force limit).
+  // Whether held joints are welded unconditionally: high-gain servos with welding on and
+  // no effort cap (a weld has no force limit).
   bool welds_held_joints() const {
     return servo == Servo::HighGain && weld_held_joints && !high_gain_effort_limit;
+  }
+  // Whether held joints are welded while their torque is within their effort (see
+  // effort_weld): capped high-gain motors with welding on and EffortWeld::WithinEffort.
+  bool welds_within_effort() const {
+    return servo == Servo::HighGain && weld_held_joints && high_gain_effort_limit &&
+           effort_weld == EffortWeld::WithinEffort;
   }
 };
 
@@ -138,6 +168,7 @@ class World {
   void subtree_torques(std::vector<double>& out) const;
 
   double joint_angle(int joint) const;  // rad
+  bool is_welded(int joint) const { return joints_[static_cast<size_t>(joint)] == nullptr; }
   Eigen::Isometry3d link_pose(int link) const;  // link frame in the world
   // Per geom (links in order, boxes in order): touched the floor in the last step.
   const std::vector<char>& ground_contact() const { return ground_contact_; }
@@ -163,7 +194,7 @@ class World {
 
   const RobotModel& model_;
   PhysicsParams params_;
-  std::vector<double> kp_, kd_, effort_;
+  std::vector<double> kp_, kd_, effort_, velocity_;
   std::vector<double> applied_torque_, demanded_torque_;  // Pd: per joint, last step
   std::vector<dJointFeedback> feedback_;                  // HighGain: per joint
   dWorldID world_ = nullptr;

@@ -275,7 +275,9 @@ def test_the_physics_settings_are_declared_once_in_the_core_table():
     changed = {"servo": "high_gain", "stepper": "dantzig", "dt": 0.002, "iterations": 7, "gravity": 9.0,
                "contact_erp": 0.3, "contact_cfm": 2e-5, "world_erp": 0.1, "world_cfm": 1e-8, "max_contacts": 4,
                "self_collision_min_hops": 2, "high_gain_max_torque": 50.0, "high_gain_effort_limit": True,
-               "weld_held_joints": False, "contact_max_correcting_vel": 0.5}
+               "weld_held_joints": True, "contact_max_correcting_vel": 0.5, "high_gain_velocity_limit": True,
+               "effort_weld": "within_effort", "effort_weld_rejoin_steps": 5, "effort_weld_rejoin_ratio": 0.8,
+               "effort_weld_rejoin_tolerance": 1e-5}
     assert set(changed) == {name for name, *_ in core}
     p = PhysicsConfig(**changed).to_core(mu=0.6)
     assert {k: getattr(p, k) for k in changed} == changed and p.mu == 0.6

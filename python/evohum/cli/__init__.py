@@ -40,6 +40,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "torques": ("evohum.cli.torques", "replay a behaviour with its motors capped at the joints' torque limits, and PD"),
     "export": ("evohum.cli.export", "ship a run's best as a replay-checked examples/ file with its provenance"),
     "publish": ("evohum.cli.publish", "a finished study's summaries into docs/ and its median seed's best into examples/"),
+    "servo-accuracy": ("evohum.cli.servo_accuracy", "the v3 servos against their exact solution (BENCHMARKS.md)"),
     "limbo-bests": ("evohum.cli.limbo", "the limbo bests of several studies side by side: posture, bow or fell"),
 }
 

@@ -29,7 +29,9 @@ from evohum.diagnostics.bench import (
     one_episode,
     run_mujoco,
     scenarios,
+    servo_v3_table,
 )
+from evohum.fileio import atomic_write_json
 from evohum.parallel import limit_blas_threads
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.engines.mujoco import (
@@ -65,9 +67,13 @@ def _parser() -> argparse.ArgumentParser:
                         help="time the prefix cache instead: a hill-climbing block (the single-gene neighbours of "
                              "BEST's GA genome, default examples/handstand-v2-ga.json) with the cache off and on, "
                              "in turn, on one core")
+    parser.add_argument("--servo-v3", nargs="*", metavar="BEST",
+                        help="time the v3 servos instead: each BEST's GA genome (default: the shipped v2 examples) and "
+                             "--batch random and quiet genomes per task, under v2, the capped motors, v3's exact "
+                             "solution and v3, on one core (BENCHMARKS.md)")
     parser.add_argument("--episode", metavar="FILE",
-                        help="only simulate FILE's GA genome once (a best.json or examples/ file), for timing the "
-                             "whole process with hyperfine or /usr/bin/time -v")
+                        help="only simulate FILE's GA genome once (a best.json or examples/ file, or random:TASK:SEED, "
+                             "quiet:TASK:SEED), for timing the whole process with hyperfine or /usr/bin/time -v")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=JSON",
                         help="with --episode: change a physics setting of FILE's (e.g. high_gain_effort_limit=true)")
     return parser
@@ -79,9 +85,15 @@ def main(argv: list[str] | None = None) -> int:
     limit_blas_threads()
     if args.episode:
         try:
-            one_episode(args.episode, dict(_setting(item) for item in args.set))
+            r = one_episode(args.episode, dict(_setting(item) for item in args.set))
         except ValueError as e:
             parser.error(str(e))
+        print(f"{args.episode}: {r['steps']} steps, {'fell' if r['fell'] else 'stable'}")
+        return 0
+    if args.servo_v3 is not None:
+        report = servo_v3_table(args.servo_v3, batch=args.batch, repeats=args.repeats, model=load_model())
+        if args.json:
+            atomic_write_json(args.json, report)
         return 0
     if args.ray:
         return _main_ray(args)

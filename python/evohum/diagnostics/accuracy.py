@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from evohum.diagnostics.bench import examples_dir
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import Model
 from evohum.physics.simulator import Simulator
@@ -39,7 +40,7 @@ from evohum.tasks import Task, parse_task_id
 
 __all__ = ["GenomeSet", "genome_set", "compare", "main"]
 
-EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
+EXAMPLES = examples_dir()
 CM = 100.0
 
 

@@ -28,12 +28,14 @@ are identical. The step costs above are timed with the cache off.
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from evohum._version import __version__
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.engines.mujoco import (
     mujoco_model,
@@ -42,8 +44,16 @@ from evohum.physics.model import Model, load_model
 from evohum.physics.simulator import Simulator
 from evohum.search.genome import random_genome
 
+
 # The GA handstand of a source checkout (examples/ is not part of the wheel).
-DEFAULT_CACHE_BEST = Path(__file__).resolve().parents[3] / "examples" / "handstand-v2-ga.json"
+def examples_dir() -> Path:
+    """The shipped examples/ (not part of the wheel): a source checkout's, else the
+    working directory's."""
+    return next((d for d in (Path(__file__).resolve().parents[3] / "examples", Path.cwd() / "examples")
+                 if d.is_dir()), Path("examples"))
+
+
+DEFAULT_CACHE_BEST = examples_dir() / "handstand-v2-ga.json"
 FALL_RAMP_RATE = 2.0  # rad/s: the high-gain "falling" episode's references move at this rate
 
 
@@ -178,13 +188,103 @@ def bench_executors(model: Model, *, batch: int, workers: int, rounds: int, addr
     return out
 
 
-def one_episode(path: str | Path, changes: dict | None = None) -> None:
-    """Simulate the GA genome of a best.json or examples/ file once, in this process, with
-    ``changes`` to its physics (for timing a whole process: BENCHMARKS.md)."""
+def one_episode(source: str | Path, changes: dict | None = None) -> dict:
+    """Simulate one genome once, in this process, with ``changes`` to its physics (for
+    timing a whole process: BENCHMARKS.md). ``source``: a best.json or examples/ file
+    (its GA genome, with its task and physics), or ``random:TASK:SEED`` /
+    ``quiet:TASK:SEED`` (a seeded random or quiet genome of 30 genes of TASK, with the
+    task's physics). Returns the episode's steps and whether it fell."""
     from evohum.run.replay import open_best
+    from evohum.search.genome import quiet_genome
+    from evohum.tasks import get_task
 
-    opened = open_best(path)
-    physics = PhysicsConfig.from_dict({**opened.physics.to_dict(), **(changes or {})})
-    task = opened.task
-    with Simulator(load_model(), task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
-        sim.run_genomes([opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])])
+    text = str(source)
+    if text.startswith(("random:", "quiet:")):
+        try:
+            kind, task_id, seed = text.split(":")
+            task, seed = get_task(task_id)(), int(seed)
+        except ValueError:
+            raise ValueError(f"--episode {text!r}: write random:TASK:SEED or quiet:TASK:SEED") from None
+        physics = PhysicsConfig.from_dict(task.physics_defaults)
+        n_slots = task.episode_spec(physics.dt).n_slots
+        rng = np.random.default_rng(seed)
+        genome = (random_genome(rng, len(task.groups()), 30, n_slots) if kind == "random"
+                  else quiet_genome(rng, len(task.groups()), 30, n_slots, p_change=0.1))
+    else:
+        opened = open_best(source)
+        task, physics = opened.task, opened.physics
+        genome = opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])
+    physics = PhysicsConfig.from_dict({**physics.to_dict(), **(changes or {})})
+    model = load_model()
+    with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+        result = sim.run_genomes([genome])
+    return {"steps": int(result.steps[0]), "fell": bool(task.evaluate(result, model).fell[0])}
+
+
+def servo_v3_table(paths: list[Path], *, batch: int, repeats: int, model: Model, echo=print) -> dict:
+    """The v3 servos' cost (BENCHMARKS.md): each of ``paths``' GA genomes (default: the
+    shipped v2 examples) and ``batch`` random and quiet genomes per task, each as its task
+    runs it at 1 ms, timed under v2 (welded), the capped motors before v3, v3's exact
+    solution and v3 (``effort_weld = "within_effort"``); v2 and v3 best of ``repeats``
+    in turn, the unwelded settings once. Returns {"episodes": {label: {setting: ...}},
+    "summary": {setting: ...}}, printing a line per episode with ``echo``."""
+    from evohum.run.replay import open_best
+    from evohum.search.genome import quiet_genome
+
+    os.environ["EVOHUM_PREFIX_CACHE"] = "0"  # the same episodes are timed repeatedly
+    examples = examples_dir()
+    paths = [Path(p) for p in paths] or [examples / n for n in (
+        "handstand-v2-ga.json", "handstand-v2-sendable.json", "limbo-v2-ga.json", "limbo-v2-bow-ga.json")]
+    rng = np.random.default_rng(0)
+    episodes: list[tuple[str, object, np.ndarray]] = []  # (label, task, genome)
+    tasks = {}
+    for path in paths:
+        opened = open_best(path)
+        tasks.setdefault(opened.task.id, opened.task)
+        episodes.append((path.stem, opened.task, opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])))
+    for task_id, task in tasks.items():
+        spec = task.episode_spec(0.001)
+        length = episodes[[t.id for _, t, _ in episodes].index(task_id)][2].shape[1]
+        for k in range(batch):
+            episodes.append((f"{task.name} random {k}", task, random_genome(rng, len(spec.groups), length, spec.n_slots)))
+        for k in range(batch):
+            episodes.append((f"{task.name} quiet {k}", task, quiet_genome(rng, len(spec.groups), length, spec.n_slots, p_change=0.1)))
+    v2 = PhysicsConfig(servo="high_gain", stepper="dantzig", dt=0.001)
+    settings = {"v2": v2, "capped": v2.replace(high_gain_effort_limit=True),
+                "v3 exact": v2.replace(high_gain_effort_limit=True, high_gain_velocity_limit=True),
+                "v3": v2.replace(high_gain_effort_limit=True, high_gain_velocity_limit=True, effort_weld="within_effort")}
+    repeats = {"v2": repeats, "capped": 1, "v3 exact": 1, "v3": repeats}
+    echo(f"evohum {__version__} bench: v3 servos, {len(episodes)} episodes as their tasks run them (dt 1 ms), "
+          f"one core; v2 and v3 best of {repeats} in turn, the unwelded settings once")
+    sims = {}
+    for label, ph in settings.items():
+        for task_id, task in tasks.items():
+            sims[label, task_id] = Simulator(model, task.episode_spec(ph.dt), ph, workers=1, points=task.points)
+    table = {}
+    for name, task, genome in episodes:
+        row = {}
+        for label in settings:
+            best = None
+            for _ in range(repeats[label]):
+                r = sims[label, task.id].run_genomes(genome[None])
+                if best is None or r.wall_seconds[0] < best[0]:
+                    best = (float(r.wall_seconds[0]), int(r.steps[0]), bool(task.evaluate(r, model).fell[0]))
+            row[label] = {"core_s": best[0], "steps": best[1], "us_per_step": best[0] / best[1] * 1e6, "fell": best[2]}
+        for label in settings:
+            row[label]["episode_cost_over_v2"] = row[label]["core_s"] / row["v2"]["core_s"]
+        table[name] = row
+        echo(f"  {name:<28}" + "".join(f"{label} {row[label]['us_per_step']:6.1f} µs/step x{row[label]['episode_cost_over_v2']:5.2f}"
+                                         f"{' fell' if row[label]['fell'] else '     '}  " for label in settings), flush=True)
+    for sim in sims.values():
+        sim.close()
+    summary = {}
+    for label in settings:
+        core = sum(row[label]["core_s"] for row in table.values())
+        steps = sum(row[label]["steps"] for row in table.values())
+        ratios = [row[label]["episode_cost_over_v2"] for row in table.values()]
+        summary[label] = {"us_per_step": core / steps * 1e6, "total_core_s": core,
+                          "episode_cost_over_v2": {"median": float(np.median(ratios)), "max": float(np.max(ratios))},
+                          "total_cost_over_v2": core / sum(row["v2"]["core_s"] for row in table.values())}
+        echo(f"{label:<10} {summary[label]['us_per_step']:7.1f} µs/step overall; episode cost over v2: median "
+              f"x{np.median(ratios):.2f}, max x{np.max(ratios):.2f}; all episodes x{summary[label]['total_cost_over_v2']:.2f}")
+    return {"episodes": table, "summary": summary, "repeats": repeats}

@@ -90,7 +90,9 @@ class _PhysicsChecks(Options):
 
     section: ClassVar[str] = "physics"
     # Added later: files written before them keep their physics table and hashes.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit",
+                                                  "high_gain_velocity_limit", "effort_weld", "effort_weld_rejoin_steps",
+                                                  "effort_weld_rejoin_ratio", "effort_weld_rejoin_tolerance")
 
     def check(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
@@ -104,6 +106,16 @@ class _PhysicsChecks(Options):
         if self.high_gain_effort_limit and self.servo != "high_gain":
             raise ValueError("physics high_gain_effort_limit applies to servo 'high_gain' (pd servos are clamped to "
                              f"the joint efforts already), got servo {self.servo!r}")
+        if self.high_gain_velocity_limit and self.servo != "high_gain":
+            self._fail("high_gain_velocity_limit", "used with servo 'high_gain' only")
+        if self.effort_weld != "never" and not self.high_gain_effort_limit:
+            self._fail("effort_weld", "'never' unless high_gain_effort_limit is true")
+        if self.effort_weld_rejoin_steps < 1:
+            self._fail("effort_weld_rejoin_steps", ">= 1")
+        if not 0 < self.effort_weld_rejoin_ratio <= 1:
+            self._fail("effort_weld_rejoin_ratio", "in (0, 1]")
+        if not self.effort_weld_rejoin_tolerance > 0:
+            self._fail("effort_weld_rejoin_tolerance", "> 0 rad")
         if self.contact_max_correcting_vel is not None and not self.contact_max_correcting_vel > 0:
             self._fail("contact_max_correcting_vel", "> 0 m/s or None")
         if self.max_contacts < 1:

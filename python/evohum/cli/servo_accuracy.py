@@ -1,0 +1,43 @@
+"""``evohum servo-accuracy``: the v3 servos against their exact solution, on the accuracy
+genome set of both v2 tasks (:mod:`evohum.diagnostics.servo_accuracy`, BENCHMARKS.md)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import evohum.diagnostics.servo_accuracy as _LIB
+from evohum.diagnostics.servo_accuracy import genome_sets, report, report_markdown, run
+from evohum.physics.model import load_model
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="evohum servo-accuracy", description=_LIB.__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("command", choices=("run", "report"), help="run: simulate and store; report: compare")
+    p.add_argument("labels", nargs="*", help="with run: settings (exact, noise, within, noise-within, v2, capped, "
+                                             "within-N-R)")
+    p.add_argument("--data", type=Path, default=Path("docs/data/servo-v3"), help="where the outcomes are stored")
+    p.add_argument("--random", type=int, default=40, help="random genomes per task (default 40)")
+    p.add_argument("--quiet", type=int, default=40, help="quiet genomes per task (default 40)")
+    p.add_argument("--mutants", type=int, default=70, help="mutants of the examples per task (default 70)")
+    p.add_argument("--seed", type=int, default=0, help="the genome set's seed (default 0)")
+    p.add_argument("--json", help="with report: also write the rows as JSON")
+    args = p.parse_args(argv)
+    if args.command == "report":
+        rows = report(args.data)
+        print(report_markdown(rows))
+        if args.json:
+            Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
+        return 0
+    if not args.labels:
+        p.error("run needs at least one setting")
+    sets = genome_sets(n_random=args.random, n_quiet=args.quiet, n_mutants=args.mutants, seed=args.seed)
+    model = load_model()
+    for label in args.labels:
+        try:
+            run(label, sets, model, args.data)
+        except ValueError as e:
+            p.error(str(e))
+    return 0

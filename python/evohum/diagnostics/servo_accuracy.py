@@ -1,0 +1,144 @@
+"""Accuracy and cost of the v3 servos (motors capped at the joints' efforts and speeds)
+against their exact solution, the way ``python -m evohum.accuracy`` measures a physics
+setting (BENCHMARKS.md, "Choosing the step" and "v3 servos").
+
+    evohum servo-accuracy run LABEL [LABEL ...]   # one process, in turn
+    evohum servo-accuracy report [--json FILE]
+
+``run`` simulates the genome set of evohum.accuracy (both v2 tasks; random, quiet,
+the shipped examples and their mutants) under each named setting and stores the
+episodes' outcomes in DATA/LABEL.npz (``--data``, default docs/data/servo-v3); ``report`` compares every stored
+setting with ``exact`` (capped motors, no welds: the full capped solution at 1 ms):
+the share of the same fall verdicts and of the same behaviour verdicts (the task's
+``verdicts`` metrics), the final reference-point distance of the genomes stable under
+both, and the cost per step of the core's own timer.
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from evohum.diagnostics.accuracy import genome_set
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.simulator import Simulator
+from evohum.tasks import get_task
+
+__all__ = ["SETTINGS", "TASKS", "physics_of", "run", "report", "report_markdown"]
+
+TASKS = ("handstand-v2", "limbo-v2")
+V2 = PhysicsConfig(servo="high_gain", stepper="dantzig", dt=0.001)
+CAPPED = V2.replace(high_gain_effort_limit=True)            # the capped mode before v3
+EXACT = CAPPED.replace(high_gain_velocity_limit=True)      # v3's exact solution: no welds
+WITHIN = EXACT.replace(effort_weld="within_effort")        # the lever
+SETTINGS = {
+    "exact": EXACT,
+    "noise": EXACT.replace(gravity=9.81 * (1 + 1e-9)),    # the noise floor
+    "within": WITHIN,
+    "noise-within": WITHIN.replace(gravity=9.81 * (1 + 1e-9)),  # the same noise, on the lever
+    "v2": V2,                                              # cost only: another physics
+    "capped": CAPPED,                                      # cost only: no speed cap
+}
+# Hysteresis variants, named within-N-R: a hinge is welded after N calm steps within
+# R x its effort (the default, "within", is N = 10, R = 0.9)
+
+
+def physics_of(label: str) -> PhysicsConfig:
+    """The physics a label names: one of :data:`SETTINGS`, or ``within-N-R`` (v3 with a
+    hinge welded again after N calm steps within R x its effort)."""
+    if label.startswith("within-"):
+        _, n, ratio = label.split("-")
+        return WITHIN.replace(effort_weld_rejoin_steps=int(n), effort_weld_rejoin_ratio=float(ratio))
+    if label not in SETTINGS:
+        raise ValueError(f"unknown setting {label!r}: use {', '.join(SETTINGS)} or within-N-R")
+    return SETTINGS[label]
+
+
+def genome_sets(*, n_random: int = 40, n_quiet: int = 40, n_mutants: int = 70, seed: int = 0) -> list:
+    """evohum.accuracy's genome set of both v2 tasks (random, quiet, the examples and their mutants)."""
+    return [genome_set(get_task(t)(), n_random=n_random, n_quiet=n_quiet, n_mutants=n_mutants, seed=seed)
+            for t in TASKS]
+
+
+def run(label: str, sets: list, model, data: Path, echo=print) -> Path:
+    """Simulate ``sets`` under the physics ``label`` names and store the outcomes in
+    ``data/label.npz``."""
+    physics = physics_of(label)
+    out = {}
+    for gs in sets:
+        spec = gs.task.episode_spec(physics.dt)
+        with Simulator(model, spec, physics, workers=1, points=gs.task.points) as sim:
+            t0 = time.perf_counter()
+            result = sim.run_genomes(gs.genomes)
+            wall = time.perf_counter() - t0
+        scores = gs.task.evaluate(result, model)
+        verdict = np.array([[bool(m.get(v, False)) for v in gs.task.verdicts] for m in scores.metrics])
+        name = gs.task.name
+        out[f"{name}/fell"] = np.asarray(scores.fell, dtype=bool)
+        out[f"{name}/verdict"] = verdict
+        out[f"{name}/final_points"] = result.final_points
+        out[f"{name}/steps"] = result.steps
+        out[f"{name}/core_seconds"] = result.wall_seconds
+        out[f"{name}/unstable"] = result.unstable
+        out[f"{name}/kinds"] = np.array(gs.kinds)
+        out[f"{name}/wall"] = np.array(wall)
+        echo(f"  {label} {name}: {len(gs.genomes)} genomes, {int(result.steps.sum())} steps, "
+              f"{result.wall_seconds.sum() / result.steps.sum() * 1e6:.1f} us/step, "
+              f"{int((~scores.fell).sum())} stable, {wall:.0f} s", flush=True)
+    data = Path(data)
+    data.mkdir(parents=True, exist_ok=True)
+    out["physics"] = np.array(json.dumps(physics.to_dict()))
+    np.savez_compressed(data / f"{label}.npz", **out)
+    return data / f"{label}.npz"
+
+
+def report(data: Path) -> dict:
+    """Every stored setting against ``exact``; and the noise floor of the lever itself,
+    ``noise-within`` against ``within``."""
+    DATA = Path(data)
+    pairs = [(p.stem, "exact") for p in sorted(DATA.glob("*.npz"))]
+    if (DATA / "noise-within.npz").exists() and (DATA / "within.npz").exists():
+        pairs.append(("noise-within", "within"))
+    rows = {}
+    for label, against in pairs:
+        ref = np.load(DATA / f"{against}.npz")
+        d = np.load(DATA / f"{label}.npz")
+        if against != "exact":
+            label = f"{label} against {against}"
+        n = same_fall = same_verdict = stable = 0
+        errors, steps, core = [], 0, 0.0
+        for task in ("handstand", "limbo"):
+            if f"{task}/fell" not in d:
+                continue
+            rf, cf = ref[f"{task}/fell"], d[f"{task}/fell"]
+            n += len(rf)
+            same_fall += int((rf == cf).sum())
+            same_verdict += int((ref[f"{task}/verdict"] == d[f"{task}/verdict"]).all(axis=1).sum())
+            stable += int((~cf).sum())
+            both = ~rf & ~cf
+            if both.any():
+                dist = np.linalg.norm(d[f"{task}/final_points"][both] - ref[f"{task}/final_points"][both], axis=2).max(axis=1)
+                errors.extend((dist * 100).tolist())
+            steps += int(d[f"{task}/steps"].sum())
+            core += float(d[f"{task}/core_seconds"].sum())
+        e = np.array(errors) if errors else np.array([np.nan])
+        rows[label] = {"episodes": n, "same_fall": same_fall / n, "same_verdict": same_verdict / n,
+                       "stable": stable, "compared_stable": len(errors),
+                       "error_cm": {"median": float(np.median(e)), "p95": float(np.percentile(e, 95)),
+                                    "max": float(np.max(e))},
+                       "us_per_step": core / steps * 1e6, "physics": json.loads(str(d["physics"]))}
+    return rows
+
+
+def report_markdown(rows: dict) -> str:
+    """The table of :func:`report`'s rows."""
+    lines = ["| setting | same fall verdict | same behaviour verdict | stable | final-point distance of stable ones, cm "
+             "(median / p95 / max) | µs/step |", "|---|---|---|---|---|---|"]
+    for label, r in rows.items():
+        e = r["error_cm"]
+        lines.append(f"| {label} | {100 * r['same_fall']:.1f} % | {100 * r['same_verdict']:.1f} % | "
+                     f"{r['stable']}/{r['episodes']} | {e['median']:.3f} / {e['p95']:.3f} / {e['max']:.3f} | "
+                     f"{r['us_per_step']:.1f} |")
+    return "\n".join(lines)
