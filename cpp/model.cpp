@@ -36,6 +36,138 @@ Eigen::Isometry3d to_isometry(const urdf::Pose& pose) {
   return t;
 }
 
+// The scale of a robot evohum simulates: sizes, offsets, masses and inertias beyond
+// these are a typo or a hostile file, not a robot (HOAP-1: 0.48 m, 6 kg).
+constexpr double kMaxLength = 100.0;   // m: every box size, radius and origin coordinate
+constexpr double kMaxMass = 1.0e4;     // kg per link
+constexpr double kMaxInertia = 1.0e4;  // kg m^2, each principal moment
+constexpr double kMaxAngle = 100.0;    // rad: revolute joint limits
+constexpr double kMaxRate = 1.0e6;     // N m (effort) and rad/s (velocity) limits
+
+std::string num(double v) {
+  std::ostringstream out;
+  out.precision(17);
+  out << v;
+  return out.str();
+}
+
+// A ModelError "'<file>': <element>: <what> = <value> <why>".
+[[noreturn]] void bad(const std::string& where, const std::string& what, double value, const std::string& why) {
+  throw ModelError(where + ": " + what + " = " + num(value) + " " + why);
+}
+
+void check_length(const std::string& where, const std::string& what, double v, bool positive) {
+  if (!std::isfinite(v)) bad(where, what, v, "is not a finite number");
+  if (positive && !(v > 0.0)) bad(where, what, v, "should be > 0");
+  if (std::fabs(v) > kMaxLength)
+    bad(where, what, v, "is outside a robot's scale (|value| <= " + num(kMaxLength) + " m)");
+}
+
+void check_pose(const std::string& where, const urdf::Pose& pose) {
+  const char* axes[] = {"x", "y", "z"};
+  const double xyz[] = {pose.position.x, pose.position.y, pose.position.z};
+  for (int i = 0; i < 3; ++i) check_length(where + " <origin>", std::string("xyz ") + axes[i], xyz[i], false);
+  const double q[] = {pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z};
+  const char* names[] = {"w", "x", "y", "z"};
+  double norm = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    if (!std::isfinite(q[i]))
+      bad(where + " <origin>", std::string("rpy (as quaternion ") + names[i] + ")", q[i],
+          "is not a finite number (a nan or inf angle)");
+    norm += q[i] * q[i];
+  }
+  if (!(std::fabs(norm - 1.0) < 1e-6))
+    bad(where + " <origin>", "rpy (quaternion norm^2)", norm, "is not 1 (an angle too large to be exact)");
+}
+
+void check_geometry(const std::string& where, const urdf::Geometry& g) {
+  switch (g.type) {
+    case urdf::Geometry::BOX: {
+      const auto& d = static_cast<const urdf::Box&>(g).dim;
+      check_length(where + " <box>", "size x", d.x, true);
+      check_length(where + " <box>", "size y", d.y, true);
+      check_length(where + " <box>", "size z", d.z, true);
+      break;
+    }
+    case urdf::Geometry::SPHERE:
+      check_length(where + " <sphere>", "radius", static_cast<const urdf::Sphere&>(g).radius, true);
+      break;
+    case urdf::Geometry::CYLINDER: {
+      const auto& c = static_cast<const urdf::Cylinder&>(g);
+      check_length(where + " <cylinder>", "radius", c.radius, true);
+      check_length(where + " <cylinder>", "length", c.length, true);
+      break;
+    }
+    case urdf::Geometry::MESH: {
+      const auto& s = static_cast<const urdf::Mesh&>(g).scale;
+      check_length(where + " <mesh>", "scale x", s.x, false);
+      check_length(where + " <mesh>", "scale y", s.y, false);
+      check_length(where + " <mesh>", "scale z", s.z, false);
+      break;
+    }
+  }
+}
+
+// Every number of a link: its inertial (mass, inertia, origin) and the origin and
+// geometry of each visual and collision element, visual ones included.
+void check_link_numbers(const std::string& source, const urdf::Link& link) {
+  const std::string where = "'" + source + "': link '" + link.name + "'";
+  if (link.inertial) {
+    const auto& in = *link.inertial;
+    if (!std::isfinite(in.mass) || !(in.mass > 0.0))
+      bad(where + " <inertial>", "mass", in.mass, "should be a finite number > 0 kg");
+    if (in.mass > kMaxMass)
+      bad(where + " <inertial>", "mass", in.mass, "is outside a robot's scale (<= " + num(kMaxMass) + " kg)");
+    const std::pair<const char*, double> moments[] = {{"ixx", in.ixx}, {"ixy", in.ixy}, {"ixz", in.ixz},
+                                                      {"iyy", in.iyy}, {"iyz", in.iyz}, {"izz", in.izz}};
+    for (const auto& [name, v] : moments) {
+      if (!std::isfinite(v)) bad(where + " <inertia>", name, v, "is not a finite number");
+      if (std::fabs(v) > kMaxInertia)
+        bad(where + " <inertia>", name, v, "is outside a robot's scale (|value| <= " + num(kMaxInertia) + " kg m^2)");
+    }
+    check_pose(where + " <inertial>", in.origin);
+  }
+  for (size_t c = 0; c < link.collision_array.size(); ++c) {
+    const auto& col = *link.collision_array[c];
+    const std::string w = where + " <collision" + (col.name.empty() ? " #" + std::to_string(c) : " name='" + col.name + "'") + ">";
+    check_pose(w, col.origin);
+    if (col.geometry) check_geometry(w, *col.geometry);
+  }
+  for (size_t v = 0; v < link.visual_array.size(); ++v) {
+    const auto& vis = *link.visual_array[v];
+    const std::string w = where + " <visual" + (vis.name.empty() ? " #" + std::to_string(v) : " name='" + vis.name + "'") + ">";
+    check_pose(w, vis.origin);
+    if (vis.geometry) check_geometry(w, *vis.geometry);
+  }
+}
+
+// Every number of a joint: origin, axis, limits and dynamics.
+void check_joint_numbers(const std::string& source, const urdf::Joint& joint) {
+  const std::string where = "'" + source + "': joint '" + joint.name + "'";
+  check_pose(where, joint.parent_to_joint_origin_transform);
+  const std::pair<const char*, double> axis[] = {{"x", joint.axis.x}, {"y", joint.axis.y}, {"z", joint.axis.z}};
+  for (const auto& [name, v] : axis)
+    if (!std::isfinite(v)) bad(where + " <axis>", std::string("xyz ") + name, v, "is not a finite number");
+  if (joint.limits) {
+    const auto& l = *joint.limits;
+    if (joint.type == urdf::Joint::REVOLUTE) {
+      for (const auto& [name, v] : {std::pair<const char*, double>{"lower", l.lower}, {"upper", l.upper}}) {
+        if (!std::isfinite(v)) bad(where + " <limit>", name, v, "is not a finite number");
+        if (std::fabs(v) > kMaxAngle)
+          bad(where + " <limit>", name, v, "is outside a joint's range (|value| <= " + num(kMaxAngle) + " rad)");
+      }
+    }
+    for (const auto& [name, v] : {std::pair<const char*, double>{"effort", l.effort}, {"velocity", l.velocity}}) {
+      if (!std::isfinite(v) || v < 0.0) bad(where + " <limit>", name, v, "should be a finite number >= 0");
+      if (v > kMaxRate) bad(where + " <limit>", name, v, "is outside a robot's scale (<= " + num(kMaxRate) + ")");
+    }
+  }
+  if (joint.dynamics)
+    for (const auto& [name, v] : {std::pair<const char*, double>{"damping", joint.dynamics->damping},
+                                  {"friction", joint.dynamics->friction}})
+      if (!std::isfinite(v)) bad(where + " <dynamics>", name, v, "is not a finite number");
+}
+
 }  // namespace
 
 RobotModel RobotModel::from_urdf_file(const std::string& path,
@@ -58,7 +190,10 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml,
     console_bridge::useOutputHandler(&output);
     urdf_model = urdf::parseURDF(xml);
     console_bridge::restorePreviousOutputHandler();
-    if (!urdf_model)
+    // urdfdom drops some elements it cannot parse (a <collision> whose origin is nan,
+    // an <inertial> whose mass is not a number) with an error message and goes on: any
+    // error it reports rejects the file, so nothing is lost without a word.
+    if (!urdf_model || !output.messages.empty())
       throw ModelError("'" + source + "' is not a valid URDF: " +
                        (output.messages.empty() ? std::string("urdfdom rejected it")
                                                 : output.messages));
@@ -78,7 +213,8 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml,
     const auto& [link, via] = queue[head];
     LinkSpec spec;
     spec.name = link->name;
-    if (!link->inertial || !(link->inertial->mass > 0.0))
+    check_link_numbers(source, *link);
+    if (!link->inertial)
       throw ModelError("'" + source + "': link '" + link->name +
                        "' needs an <inertial> with mass > 0 to be simulated");
     const auto& in = *link->inertial;
@@ -94,8 +230,9 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml,
     if (!(ev.minCoeff() > 0.0) || !spec.inertia.allFinite() ||
         ev(0) + ev(1) < ev(2) * (1 - 1e-9))
       throw ModelError("'" + source + "': link '" + link->name +
-                       "' has an inertia that is not positive definite or violates the "
-                       "triangle inequality");
+                       "' <inertia> has an inertia that is not positive definite or violates the "
+                       "triangle inequality (principal moments " + num(ev(0)) + ", " + num(ev(1)) + ", " +
+                       num(ev(2)) + " kg m^2)");
     for (size_t c = 0; c < link->collision_array.size(); ++c) {
       const auto& col = link->collision_array[c];
       if (!col->geometry) continue;
@@ -123,6 +260,16 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml,
     }
   }
 
+  // A joint whose child is an ancestor makes a loop that urdfdom does not see: the links
+  // on it are not reached from the root. Every link must be.
+  if (model.links_.size() != urdf_model->links_.size()) {
+    std::string stray;
+    for (const auto& [name, link] : urdf_model->links_)
+      if (!link_ids.count(name)) { stray = name; break; }
+    throw ModelError("'" + source + "': link '" + stray + "' is not reached from the root link '" + root->name +
+                     "' (the link tree has a loop: a joint's child is one of its ancestors)");
+  }
+
   // Depth-first order of actuated joints, the default when no order is given.
   std::vector<std::string> dfs_names;
   std::function<void(const urdf::LinkConstSharedPtr&)> dfs = [&](const urdf::LinkConstSharedPtr& l) {
@@ -136,6 +283,7 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml,
 
   std::map<std::string, JointSpec> by_name;
   for (const auto& [joint, child_id] : pending_joints) {
+    check_joint_numbers(source, *joint);
     JointSpec j;
     j.name = joint->name;
     j.parent = link_ids.at(joint->parent_link_name);
@@ -152,7 +300,8 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml,
     if (j.type != JointType::Fixed) {
       j.axis << joint->axis.x, joint->axis.y, joint->axis.z;
       if (!(j.axis.norm() > 1e-9))
-        throw ModelError("'" + source + "': joint '" + joint->name + "' has a zero axis");
+        throw ModelError("'" + source + "': joint '" + joint->name + "' <axis> has a zero axis (xyz = " +
+                         num(joint->axis.x) + " " + num(joint->axis.y) + " " + num(joint->axis.z) + ")");
       j.axis.normalize();
       const bool has_limits = static_cast<bool>(joint->limits);
       if (j.type == JointType::Revolute) {
@@ -161,7 +310,8 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml,
         j.lower = joint->limits->lower;
         j.upper = joint->limits->upper;
         if (!(j.lower <= j.upper))
-          throw ModelError("'" + source + "': joint '" + joint->name + "' has lower > upper");
+          throw ModelError("'" + source + "': joint '" + joint->name + "' <limit> has lower > upper (lower = " +
+                           num(j.lower) + ", upper = " + num(j.upper) + ")");
       } else {
         j.lower = -INFINITY;
         j.upper = INFINITY;

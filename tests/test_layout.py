@@ -20,7 +20,8 @@ LAYERS = [
     ("viz", ("evohum.viz",)),
     ("run", ("evohum.run",)),
     ("analysis", ("evohum.analysis", "evohum.diagnostics")),
-    ("cli", ("evohum.cli", "evohum.__main__", "evohum.experiment", "evohum.replay", "evohum.robustness",
+    ("fuzz", ("evohum.fuzz",)),
+    ("cli", ("evohum.cli", "evohum.fuzz.__main__", "evohum.__main__", "evohum.experiment", "evohum.replay", "evohum.robustness",
              "evohum.study", "evohum.claims", "evohum.bench", "evohum.accuracy")),
     ("public API", ("evohum",)),
 ]

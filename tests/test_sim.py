@@ -180,22 +180,62 @@ def test_ode_errors_and_bad_inputs_never_abort_the_interpreter(tmp_path):
     assert proc.stdout.strip() == "OdeError,ModelError,ValueError,ValueError,ValueError,ValueError"
 
 
-def test_a_dead_worker_gives_a_clear_error_not_a_hang(model):
+def _kill_workers(sim, stop: threading.Event, delay: float, every: bool) -> None:
+    """SIGKILL a worker of ``sim``'s pool ``delay`` s from now (``every``: each worker of
+    each pool, again and again, until ``stop``)."""
+    time.sleep(delay)
+    while not stop.is_set():
+        pool = sim._pool
+        for pid in list(getattr(pool, "_processes", None) or {}):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            if not every:
+                return
+        time.sleep(0.05)
+
+
+def _batch_bits(result) -> list[bytes]:
+    return [np.ascontiguousarray(a).tobytes() for a in (result.steps, result.fell, result.final_q, result.final_links)]
+
+
+def test_a_worker_killed_mid_batch_has_the_batch_rerun_to_the_same_bits(model):
+    spec = evohum.EpisodeSpec(groups=(evohum.JointGroup("knee", ("right_knee", "left_knee")),),
+                              n_slots=10, steps_per_slot=1000, speed=0.27)
+    genomes = np.zeros((8, 1, 1, 2), dtype=np.int64)
+    genomes[:, 0, 0, 1] = 1
+    genomes[::2, 0, 0, 1] = 0
+    with evohum.Simulator(model, spec, workers=1) as sim:
+        expected = _batch_bits(sim.run_genomes(genomes))
+    with evohum.Simulator(model, spec, workers=2) as sim:
+        sim.run_genomes(genomes[:2])  # start the workers
+        first = set(sim._pool._processes)
+        stop = threading.Event()
+        killer = threading.Thread(target=_kill_workers, args=(sim, stop, 0.5, False))
+        killer.start()
+        result = sim.run_genomes(genomes)
+        killer.join()
+        assert set(sim._pool._processes).isdisjoint(first), "the batch was not rerun in a fresh pool"
+    assert _batch_bits(result) == expected
+
+
+def test_workers_that_keep_dying_give_a_clear_error_not_a_hang(model):
     spec = evohum.EpisodeSpec(groups=(evohum.JointGroup("knee", ("right_knee", "left_knee")),),
                               n_slots=10, steps_per_slot=1000, speed=0.27)
     genomes = np.zeros((8, 1, 1, 2), dtype=np.int64)
     genomes[:, 0, 0, 1] = 1
     with evohum.Simulator(model, spec, workers=2) as sim:
         sim.run_genomes(genomes[:2])  # start the workers
-        pids = list(sim._pool._processes)
-
-        def kill_soon():
-            time.sleep(1.0)
-            os.kill(pids[0], signal.SIGKILL)
-
-        threading.Thread(target=kill_soon).start()
-        with pytest.raises(evohum.WorkerError, match="worker process died"):
-            sim.run_genomes(genomes)
+        stop = threading.Event()
+        killer = threading.Thread(target=_kill_workers, args=(sim, stop, 0.3, True))
+        killer.start()
+        try:
+            with pytest.raises(evohum.WorkerError, match="worker process died .* 2 times"):
+                sim.run_genomes(genomes)
+        finally:
+            stop.set()
+            killer.join()
 
 
 # -- the model travels with the work ------------------------------------------------------

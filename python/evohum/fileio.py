@@ -14,7 +14,7 @@ from typing import Any, Iterable, Iterator, Sequence
 import numpy as np
 
 __all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_float", "write_history", "read_history",
-           "write_trajectory", "load_best"]
+           "write_trajectory", "load_best", "read_json_file"]
 
 
 @contextlib.contextmanager
@@ -25,12 +25,21 @@ def atomic_path(path: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    except OSError as e:  # a read-only directory, a full disk: name the file meant, not the temporary
+        raise type(e)(e.errno, e.strerror, str(path)) from None
     os.close(fd)
     try:
         yield Path(tmp)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except OSError as e:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        if e.filename == tmp:
+            raise type(e)(e.errno, e.strerror, str(path)) from None
+        raise
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -92,11 +101,32 @@ def load_best(path: str | Path) -> dict:
     if not path.exists():
         raise FileNotFoundError(f"genome file not found: {path}")
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: a genome file is UTF-8 text ({e.reason} at byte {e.start})") from None
     except json.JSONDecodeError as e:
         raise ValueError(f"{path}: not valid JSON: {e}") from None
     if not isinstance(data, dict) or "task" not in data or "algorithms" not in data:
         raise ValueError(f"{path}: not an evohum best.json (needs 'task' and 'algorithms')")
     if not data["algorithms"]:
         raise ValueError(f"{path}: holds no genome (the 'algorithms' table is empty)")
+    return data
+
+
+def read_json_file(path: str | Path, what: str = "configuration") -> dict:
+    """A JSON object from ``path``; a file that is missing, not JSON or not an object is a
+    ValueError naming the file (and the line and column of a syntax error)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: no such {what} file") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: the {what} file is not UTF-8 text ({e.reason} at byte {e.start})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not valid JSON: {e.msg} (line {e.lineno}, column {e.colno})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: a {what} file holds a JSON object ({{...}}), got {type(data).__name__}")
     return data

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import json
 import types
 import typing
@@ -34,6 +35,13 @@ def suggest(word: str, choices, *, valid: Literal["sorted", "listed", None] = "s
         return ""
     shown = sorted(map(str, choices)) if valid == "sorted" else map(str, choices)
     return f"; valid: {', '.join(shown)}"
+
+
+@functools.lru_cache(maxsize=None)
+def _hints(cls: type) -> dict[str, Any]:
+    """The resolved annotations of an option table (a class's never change; resolving
+    them is most of the time it takes to build a table)."""
+    return typing.get_type_hints(cls)
 
 
 def _type_name(tp) -> str:
@@ -113,7 +121,7 @@ class Options:
     omit_at_default: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
-        hints = typing.get_type_hints(type(self))
+        hints = _hints(type(self))
         for field in dataclasses.fields(self):
             value = _coerce(getattr(self, field.name), hints[field.name], self.section, field.name)
             object.__setattr__(self, field.name, value)
@@ -143,7 +151,7 @@ class Options:
                 raise ValueError(
                     f"unknown key {key!r} in {where} options" + suggest(str(key), valid)
                 )
-        hints = typing.get_type_hints(cls)
+        hints = _hints(cls)
         values = {}
         for key, value in merged.items():
             tp = hints[key]
@@ -190,8 +198,16 @@ class Options:
             f.name: (v.to_dict() if isinstance(v := getattr(self, f.name), Options)
                      else list(v) if isinstance(v, tuple) else v)
             for f in dataclasses.fields(self)
-            if not (f.name in self.omit_at_default and getattr(self, f.name) == f.default)
+            if not (f.name in self.omit_at_default and getattr(self, f.name) == f.default
+                    and f.name not in getattr(self, "_kept", ()))
         }
+
+    def keeping(self, names) -> Self:
+        """This table with the :attr:`omit_at_default` fields ``names`` written by
+        :meth:`to_dict` even at their default: a value that overrides another default
+        (a task version's) must be in the file to read back the same."""
+        object.__setattr__(self, "_kept", frozenset(names))
+        return self
 
     def replace(self, **changes: Any) -> Self:
         """A copy with ``changes`` applied, checked like :meth:`from_dict`."""

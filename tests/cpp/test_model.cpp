@@ -98,3 +98,35 @@ TEST(Model, ErrorsNameTheProblem) {
                 .find("leaves out"),
             std::string::npos);
 }
+
+TEST(Model, PhysicalNonsenseIsRefusedNamingTheElementAndValue) {
+  // One link and one hinge; each case changes one number of it.
+  auto robot = [](const std::string& box_origin, const std::string& mass, const std::string& axis,
+                  const std::string& limit, const std::string& child) {
+    return "<robot name='r'><link name='a'><inertial><mass value='1'/>"
+           "<inertia ixx='1e-3' ixy='0' ixz='0' iyy='1e-3' iyz='0' izz='1e-3'/></inertial></link>"
+           "<link name='b'><inertial><mass value='" + mass + "'/>"
+           "<inertia ixx='1e-3' ixy='0' ixz='0' iyy='1e-3' iyz='0' izz='1e-3'/></inertial>"
+           "<collision name='box'><origin xyz='" + box_origin + "'/><geometry><box size='0.1 0.1 0.1'/></geometry>"
+           "</collision></link><joint name='j' type='revolute'><parent link='a'/><child link='" + child + "'/>"
+           "<axis xyz='" + axis + "'/><limit " + limit + " effort='1' velocity='1'/></joint></robot>";
+  };
+  const std::string ok_limit = "lower='-1' upper='1'";
+  EXPECT_EQ(error_of([&] { RobotModel::from_urdf_string(robot("0 0 0", "1", "0 1 0", ok_limit, "b")); }), "");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {robot("0 0 1e30", "1", "0 1 0", ok_limit, "b"), "<collision name='box'> <origin>: xyz z = 1e+30 is outside"},
+      {robot("0 nan 0", "1", "0 1 0", ok_limit, "b"), "[nan]"},
+      {robot("0 0 0", "0", "0 1 0", ok_limit, "b"), "<inertial>: mass = 0"},
+      {robot("0 0 0", "-2", "0 1 0", ok_limit, "b"), "mass = -2"},
+      {robot("0 0 0", "1", "0 0 0", ok_limit, "b"), "zero axis"},
+      {robot("0 0 0", "1", "0 1 0", "lower='1' upper='-1'", "b"), "lower > upper (lower = 1, upper = -1)"},
+      {robot("0 0 0", "1", "0 1 0", "lower='-1000' upper='1'", "b"), "lower = -1000 is outside a joint's range"},
+      {robot("0 0 0", "1", "0 1 0", ok_limit, "a"), "not a valid URDF"},
+  };
+  for (const auto& [xml, fragment] : cases) {
+    const std::string error = error_of([&] { RobotModel::from_urdf_string(xml, {}, "robot.urdf"); });
+    EXPECT_NE(error.find(fragment), std::string::npos) << error << " / wanted: " << fragment;
+    EXPECT_NE(error.find("robot.urdf"), std::string::npos) << error;
+  }
+}
+

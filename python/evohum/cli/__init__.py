@@ -12,6 +12,7 @@
     evohum torques examples/handstand-v2-sendable.json
     evohum export RUN/best.json examples/NAME.json --algorithm ga --how ... --command ... --budget ...
     evohum publish runs/confirm-handstand-v2
+    evohum fuzz urdf --runs 100000          python -m evohum.fuzz urdf --runs 100000
 
 Each subcommand hands the rest of the command line to its module's ``main(argv)``
 (``evohum.cli.<subcommand>``),
@@ -41,6 +42,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "export": ("evohum.cli.export", "ship a run's best as a replay-checked examples/ file with its provenance"),
     "publish": ("evohum.cli.publish", "a finished study's summaries into docs/ and its median seed's best into examples/"),
     "limbo-bests": ("evohum.cli.limbo", "the limbo bests of several studies side by side: posture, bow or fell"),
+    "fuzz": ("evohum.cli.fuzz", "fuzz one of the file readers with atheris, or replay the saved corpus"),
 }
 
 

@@ -4,8 +4,9 @@ every error, and the one line a run prints when a file cannot be written."""
 from __future__ import annotations
 
 import errno
-import json
 from pathlib import Path
+
+from evohum.fileio import read_json_file
 
 __all__ = ["add_executor_arguments", "read_json_file", "write_failure_line"]
 
@@ -19,25 +20,6 @@ def add_executor_arguments(parser, where: str) -> None:
     parser.add_argument("--ray-address", metavar="ADDRESS|auto",
                         help="the Ray cluster for --executor ray: its head's ip:port, or auto (the one `ray start` "
                              "made on this machine); default: RAY_ADDRESS, else a Ray instance started here")
-
-
-def read_json_file(path: str | Path, what: str = "configuration") -> dict:
-    """A JSON object from ``path``; a file that is missing, not JSON or not an object is a
-    ValueError naming the file (and the line and column of a syntax error)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{path}: no such {what} file") from None
-    except UnicodeDecodeError as e:
-        raise ValueError(f"{path}: the {what} file is not UTF-8 text ({e.reason} at byte {e.start})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{path}: not valid JSON: {e.msg} (line {e.lineno}, column {e.colno})") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: a {what} file holds a JSON object ({{...}}), got {type(data).__name__}")
-    return data
 
 
 def write_failure_line(error: OSError, resume_dir: str | Path | None) -> str | None:

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from evohum.cli.common import add_executor_arguments, read_json_file, write_failure_line
-from evohum.parallel import ClusterError, ExecutorUnavailable, limit_blas_threads
+from evohum.parallel import ExecutorUnavailable, WorkerError, limit_blas_threads
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import Experiment
 from evohum.run.results import (  # noqa: F401  (genome_from_best: also imported from here by older code)
@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\ninterrupted: the last completed generation is checkpointed; continue with\n"
               f"  python -m evohum.experiment --resume {where}", file=sys.stderr)
         return 130
-    except ClusterError as e:  # the cluster went away: the checkpoint holds the last generation
+    except WorkerError as e:  # workers kept dying or the cluster went away: the checkpoint holds the last generation
         where = args.resume or (str(out) if "out" in locals() else None)
         hint = ""
         if where is not None and (Path(where) / "checkpoint.json").exists():

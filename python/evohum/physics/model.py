@@ -25,7 +25,7 @@ from evohum import _core
 from evohum.options import suggest
 from evohum.physics.geometry import Box
 
-__all__ = ["Model", "ReferencePoint", "load_model", "default_model_path"]
+__all__ = ["Model", "ReferencePoint", "load_model", "default_model_path", "check_companion"]
 
 _COMPANION_KEYS = {"format", "urdf", "joint_order", "standby_pose", "servo", "reference_points", "contact"}
 
@@ -48,6 +48,61 @@ def _companion_bytes(companion: dict, source: bytes | None) -> bytes:
     if not companion:
         return b""
     return json.dumps(companion, sort_keys=True, separators=(",", ":"), ensure_ascii=False).encode("utf-8")
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and bool(np.isfinite(value))
+
+
+def _table(value: Any, where: str, what: str) -> dict:
+    if not isinstance(value, dict):
+        raise ValueError(f"{where}: {what} should be a table ({{...}}), got {type(value).__name__}")
+    return value
+
+
+def _gains(value: Any, where: str, what: str) -> dict:
+    table = _table(value, where, what)
+    for key, gain in table.items():
+        if key not in ("kp", "kd"):
+            raise ValueError(f"{where}: unknown key {key!r} in {what}{suggest(key, ('kp', 'kd'))}")
+        if not _is_number(gain) or gain < 0:
+            raise ValueError(f"{where}: {what}.{key} should be a finite number >= 0, got {gain!r}")
+    return table
+
+
+def check_companion(companion: dict, where: str) -> None:
+    """The companion's sections have the shapes the model reads (a ValueError naming
+    ``where``, the key and the value otherwise): a list of joint names, tables of
+    finite numbers, reference points with a link and three coordinates."""
+    for key in ("format", "urdf"):
+        if key in companion and not isinstance(companion[key], str):
+            raise ValueError(f"{where}: {key} should be text, got {companion[key]!r:.60}")
+    order = companion.get("joint_order", [])
+    if not isinstance(order, list) or not all(isinstance(j, str) for j in order):
+        raise ValueError(f"{where}: joint_order should be a list of joint names")
+    for joint, q in _table(companion.get("standby_pose", {}), where, "standby_pose").items():
+        if not _is_number(q):
+            raise ValueError(f"{where}: standby_pose of {joint!r} should be a finite number (rad), got {q!r:.60}")
+    servo = _table(companion.get("servo", {}), where, "servo")
+    for key in servo:
+        if key not in ("default", "overrides"):
+            raise ValueError(f"{where}: unknown key {key!r} in servo{suggest(key, ('default', 'overrides'))}")
+    _gains(servo.get("default", {}), where, "servo.default")
+    for joint, gains in _table(servo.get("overrides", {}), where, "servo.overrides").items():
+        _gains(gains, where, f"servo.overrides.{joint}")
+    for point, spec in _table(companion.get("reference_points", {}), where, "reference_points").items():
+        spec = _table(spec, where, f"reference point {point!r}")
+        xyz = spec.get("xyz", [0.0, 0.0, 0.0])
+        if not isinstance(spec.get("link"), str) or set(spec) - {"link", "xyz"} or not isinstance(xyz, list) \
+                or len(xyz) != 3 or not all(map(_is_number, xyz)):
+            raise ValueError(f"{where}: reference point {point!r} needs a link (text) and xyz with 3 finite numbers, "
+                             f"got {spec!r:.80}")
+    contact = _table(companion.get("contact", {}), where, "contact")
+    for key, value in contact.items():
+        if key != "mu":
+            raise ValueError(f"{where}: unknown key {key!r} in contact{suggest(key, ('mu',))}")
+        if not _is_number(value) or value < 0:
+            raise ValueError(f"{where}: contact.mu should be a finite number >= 0, got {value!r:.60}")
 
 
 def _jsonable(value: Any) -> Any:
@@ -139,6 +194,7 @@ class Model:
             raise ValueError(
                 f"{where}: unknown key {key!r} in the model companion file{suggest(key, _COMPANION_KEYS, valid=None)}"
             )
+        check_companion(companion, str(where))
         order = list(companion.get("joint_order", []))
         source = str(urdf_path) if urdf_path is not None else f"<{name or 'robot'} URDF text>"
         core = _core.RobotModel.from_urdf_string(urdf_text, order, source)
@@ -146,7 +202,6 @@ class Model:
         link_names: list[str] = list(core.link_names)
         limits = np.asarray(core.joint_limits)
         lower, upper, effort, velocity = (_frozen(limits[:, k]) for k in range(4))
-        n = len(joint_names)
 
         def per_joint(table: dict, what: str) -> None:
             for joint in table:
@@ -164,14 +219,11 @@ class Model:
             raise ValueError(f"{where}: standby angle of {outside[0]!r} is outside its joint range")
 
         servo = companion.get("servo", {})
-        default = servo.get("default", {"kp": 30.0, "kd": 0.3})
+        default = {"kp": 30.0, "kd": 0.3, **servo.get("default", {})}
         overrides = servo.get("overrides", {})
         per_joint(overrides, "servo.overrides")
         kp = _frozen([float(overrides.get(j, {}).get("kp", default["kp"])) for j in joint_names])
         kd = _frozen([float(overrides.get(j, {}).get("kd", default["kd"])) for j in joint_names])
-        if not (np.all(np.isfinite(kp)) and np.all(kp >= 0) and np.all(np.isfinite(kd)) and np.all(kd >= 0)):
-            raise ValueError(f"{where}: servo gains must be finite and >= 0")
-        assert kp.shape == (n,)
 
         reference_points: dict[str, ReferencePoint] = {}
         for point, spec in companion.get("reference_points", {}).items():
@@ -182,8 +234,6 @@ class Model:
                     f"{suggest(str(link), link_names, valid=None)}"
                 )
             xyz = tuple(float(v) for v in spec.get("xyz", (0.0, 0.0, 0.0)))
-            if len(xyz) != 3 or not np.all(np.isfinite(xyz)):
-                raise ValueError(f"{where}: reference point {point!r} needs xyz with 3 finite numbers")
             reference_points[point] = ReferencePoint(point, link, xyz)  # type: ignore[arg-type]
 
         state.update(
@@ -258,6 +308,18 @@ def _rebuild(urdf_text: str, companion: dict, companion_bytes: bytes, name: str,
     return model
 
 
+def _read_companion(path: Path, source: bytes) -> dict:
+    try:
+        companion = json.loads(source)
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path}: not valid JSON: {e}") from None
+    except RecursionError:
+        raise ValueError(f"{path}: not valid JSON: nested too deeply") from None
+    if not isinstance(companion, dict):
+        raise ValueError(f"{path}: a model companion file holds a JSON object ({{...}}), got {type(companion).__name__}")
+    return companion
+
+
 def load_model(path: str | Path | None = None) -> Model:
     """Load a robot model.
 
@@ -275,11 +337,8 @@ def load_model(path: str | Path | None = None) -> Model:
         raise FileNotFoundError(f"model file not found: {path}")
     if path.suffix == ".json":
         source = path.read_bytes()
-        try:
-            companion = json.loads(source)
-        except (json.JSONDecodeError, UnicodeDecodeError) as e:
-            raise ValueError(f"{path}: not valid JSON: {e}") from None
-        if not isinstance(companion, dict) or "urdf" not in companion:
+        companion = _read_companion(path, source)
+        if "urdf" not in companion or not isinstance(companion["urdf"], str) or not companion["urdf"]:
             raise ValueError(f"{path}: a model companion file needs a 'urdf' key naming the URDF file")
         urdf = path.parent / companion["urdf"]
         if not urdf.exists():
@@ -288,5 +347,5 @@ def load_model(path: str | Path | None = None) -> Model:
     sibling = path.with_suffix(".json")
     if sibling.exists():
         source = sibling.read_bytes()
-        return Model(path, json.loads(source), sibling, _companion_source=source)
+        return Model(path, _read_companion(sibling, source), sibling, _companion_source=source)
     return Model(path, {}, None)

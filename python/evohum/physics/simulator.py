@@ -50,7 +50,12 @@ from evohum.physics.engines import make_engine
 from evohum.physics.model import Model
 from evohum.physics.spec import BatchResult, EpisodeSpec
 
-__all__ = ["Simulator", "EpisodeRunner", "build_runner", "software"]
+__all__ = ["Simulator", "EpisodeRunner", "build_runner", "software", "WORKER_RETRIES"]
+
+#: How many times a local batch whose worker died is rerun in a fresh pool before the
+#: Simulator gives up with a WorkerError (a worker that crashes on an episode crashes
+#: again, so one retry tells a killed worker from a crashing input).
+WORKER_RETRIES = 1
 
 
 # ---------------------------------------------------------------------------------------
@@ -294,12 +299,19 @@ class Simulator:
             return BatchResult.concatenate(self._ray.run_chunks(chunks, labels))
         if self.workers == 1 or len(data) == 1:
             return self._local.run(kind, data, record_every, worlds)
-        try:
-            parts = map_chunks(self._get_pool(), _worker_run, chunks)
-        except cf.process.BrokenProcessPool as e:
-            self._pool = None
-            raise WorkerError(
-                "a simulation worker process died (killed, out of memory or crashed); "
-                "the batch was not completed. Re-run, or use workers=1 to see the error in this process"
-            ) from e
-        return BatchResult.concatenate(parts)
+        for attempt in range(WORKER_RETRIES + 1):
+            try:
+                return BatchResult.concatenate(map_chunks(self._get_pool(), _worker_run, chunks))
+            except cf.process.BrokenProcessPool as e:
+                # A worker died (killed, out of memory, crashed): the episodes are
+                # deterministic, so the batch is rerun in a fresh pool, to the same bits.
+                pool, self._pool = self._pool, None
+                if pool is not None:
+                    pool.stop(grace=5.0)
+                if attempt == WORKER_RETRIES:
+                    raise WorkerError(
+                        f"a simulation worker process died (killed, out of memory or crashed) {attempt + 1} times "
+                        "in the same batch; the batch was not completed. Re-run (a run resumes from its checkpoint "
+                        "with --resume), or use workers=1 to see the error in this process"
+                    ) from e
+        raise AssertionError("unreachable")

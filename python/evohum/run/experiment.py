@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from evohum._version import __version__
-from evohum.fileio import atomic_write_json, load_best, write_history
+from evohum.fileio import atomic_write_json, load_best, read_json_file, write_history
 from evohum.parallel import check_executor
 from evohum.physics.engines import engine_versions
 from evohum.physics.model import Model, load_model
@@ -62,6 +62,18 @@ CHECKPOINT_FORMAT = 1
 
 
 
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and bool(np.isfinite(value))
+
+
+def _history_row(row: Any) -> list:
+    """A history.csv row of a checkpoint: [algorithm, then numbers]."""
+    if not isinstance(row, list) or len(row) != len(HISTORY_FIELDS) or not isinstance(row[0], str) \
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in row[1:]):
+        raise ValueError(f"a history row should be [algorithm, {len(HISTORY_FIELDS) - 1} numbers], got {row!r:.80}")
+    return row
 
 
 def _sha(obj: Any) -> str:
@@ -154,11 +166,32 @@ class _Track:
                 "evaluations": self.evaluations, "seconds": self.seconds}
 
     def load(self, state: dict) -> None:
+        """Restore :meth:`state`; a value of the wrong kind raises ValueError or TypeError."""
         self.search.load_state_dict(state["search"])
-        self.done, self.best = state["done"], state["best"]
-        self.best_so_far = -np.inf if state["best_so_far"] is None else state["best_so_far"]
-        self.block_fitness, self.block_fell = list(state["block_fitness"]), list(state["block_fell"])
-        self.blocks, self.evaluations, self.seconds = state["blocks"], state["evaluations"], state["seconds"]
+        done, best = state["done"], state["best"]
+        if not isinstance(done, bool):
+            raise TypeError(f"{self.name}.done should be true or false, got {done!r}")
+        if best is not None and not (isinstance(best, dict) and isinstance(best.get("genome"), list)
+                                     and _is_number(best.get("fitness")) and isinstance(best.get("fell"), bool)
+                                     and isinstance(best.get("metrics"), dict)):
+            raise TypeError(f"{self.name}.best should be a table with genome, fitness, fell and metrics")
+        best_so_far = state["best_so_far"]
+        if best_so_far is not None and not _is_number(best_so_far):
+            raise TypeError(f"{self.name}.best_so_far should be a number or null, got {best_so_far!r}")
+        block_fitness, block_fell = list(state["block_fitness"]), list(state["block_fell"])
+        if not all(map(_is_number, block_fitness)) or not all(isinstance(f, bool) for f in block_fell) \
+                or len(block_fitness) != len(block_fell) or len(block_fitness) >= self.population:
+            raise ValueError(f"{self.name}: the partial block of evaluations is malformed")
+        counts = {k: state[k] for k in ("blocks", "evaluations")}
+        for key, value in counts.items():
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"{self.name}.{key} should be a whole number >= 0, got {value!r}")
+        if not _is_number(state["seconds"]):
+            raise TypeError(f"{self.name}.seconds should be a number, got {state['seconds']!r}")
+        self.done, self.best = done, best
+        self.best_so_far = -np.inf if best_so_far is None else float(best_so_far)
+        self.block_fitness, self.block_fell = [float(f) for f in block_fitness], block_fell
+        self.blocks, self.evaluations, self.seconds = counts["blocks"], counts["evaluations"], float(state["seconds"])
 
 
 class Experiment:
@@ -296,10 +329,12 @@ class Experiment:
     def load_checkpoint(self) -> None:
         if not self.checkpoint_path.exists():
             raise FileNotFoundError(f"{self.out}: no checkpoint.json to resume from")
-        state = json.loads(self.checkpoint_path.read_text())
+        state = read_json_file(self.checkpoint_path, "checkpoint")
         if state.get("format") != CHECKPOINT_FORMAT:
             raise ValueError(f"{self.checkpoint_path}: checkpoint format {state.get('format')!r}, this evohum reads {CHECKPOINT_FORMAT}")
-        saved, now = state["fingerprint"], self.fingerprint()
+        saved, now = state.get("fingerprint"), self.fingerprint()
+        if not isinstance(saved, dict) or not all(isinstance(saved.get(k), str) for k in ("task", "config_sha256")):
+            raise ValueError(f"{self.checkpoint_path}: a damaged checkpoint (its fingerprint is missing or not a table)")
         if "physics" in saved and saved["physics"] != now["physics"]:
             keys = sorted(set(saved["physics"]) | set(now["physics"]))
             diff = [f"{k} = {saved['physics'].get(k)!r} there, {now['physics'].get(k)!r} here"
@@ -322,9 +357,15 @@ class Experiment:
                              f"changed since the run began")
         if "task_file_sha256" in saved and saved["task_file_sha256"] != now.get("task_file_sha256"):
             raise ValueError(f"cannot resume {self.out}: its task file {self.task_file} changed since the run began")
-        self.history = [tuple(r) for r in state["history"]]
-        for name, track in self.tracks.items():
-            track.load(state["tracks"][name])
+        try:  # written by evohum: anything that does not fit is damage, named with the file
+            history = [tuple(_history_row(r)) for r in state["history"]]
+            for name, track in self.tracks.items():
+                track.load(state["tracks"][name])
+        except (KeyError, IndexError, TypeError, ValueError, AttributeError, OverflowError) as e:
+            what = f"missing {e}" if isinstance(e, KeyError) else str(e)
+            raise ValueError(f"{self.checkpoint_path}: a damaged checkpoint, it cannot be resumed ({what}); "
+                             f"start the run again or restore the file") from None
+        self.history = history
 
     # -- the run -------------------------------------------------------------------------
     def run(self, *, resume: bool = False, progress: bool = True) -> dict:

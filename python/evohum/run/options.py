@@ -79,12 +79,20 @@ def resolve_config(task_cls: type[Task], data: dict | None = None, **overrides: 
             hc.setdefault(key, ga[key])
     return {
         "task": task_cls.Options.from_dict(data.get("task", {})),
-        "ga": GAOptions.from_dict(ga),
-        "hillclimb": HillClimbOptions.from_dict(hc),
+        "ga": _kept(GAOptions.from_dict(ga), search.get("ga", {})),
+        "hillclimb": _kept(HillClimbOptions.from_dict(hc), search.get("hillclimb", {})),
         # A task version brings its own physics (v2: high-gain); the file may override it.
-        "physics": PhysicsConfig.from_dict({**task_cls.physics_defaults, **data.get("physics", {})}),
+        "physics": _kept(PhysicsConfig.from_dict({**task_cls.physics_defaults, **data.get("physics", {})}),
+                         task_cls.physics_defaults),
         "run": RunOptions.from_dict(run),
     }
+
+
+def _kept(table: Options, task_defaults: dict) -> Options:
+    """``table`` writing the fields it would omit at their default when the task
+    version's default for them is another value (so config.json reads back the same)."""
+    names = [n for n in table.omit_at_default if n in task_defaults and getattr(table, n) != task_defaults[n]]
+    return table.keeping(names) if names else table
 
 
 def config_dict(config: dict[str, Options]) -> dict:

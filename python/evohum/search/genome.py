@@ -205,6 +205,8 @@ def from_json(obj, n_slots: int | None = None) -> np.ndarray:
         if depth == 3:
             if isinstance(x, bool) or not isinstance(x, (int, np.integer)):
                 raise ValueError(f"genome values should be integers, got {x!r}")
+            if not -(2**63) <= int(x) < 2**63:
+                raise ValueError(f"genome values should be 64-bit integers, got {x!r:.40}")
             return
         if not isinstance(x, (list, tuple)):
             raise ValueError(

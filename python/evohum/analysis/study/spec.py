@@ -18,6 +18,9 @@ STUDY_FORMAT = "evohum-study-1"
 SPEC_KEYS = ("name", "description", "tasks", "algorithms", "seeds", "population", "generations", "base", "variants")
 VARIANT_KEYS = (*SECTIONS, "tasks")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+#: The most seeds a study may list: far more than any study runs, and a typo such as
+#: "0-99999999" is refused at once instead of filling the memory.
+MAX_SEEDS = 10_000
 
 # ---------------------------------------------------------------------------------------
 # The spec
@@ -40,12 +43,16 @@ def parse_seeds(value: Any) -> tuple[int, ...]:
             lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
             if hi < lo:
                 raise ValueError(f"seeds {value!r}: the range {part!r} is empty")
+            if len(seeds) + hi - lo + 1 > MAX_SEEDS:
+                raise ValueError(f"seeds {value!r}: more than {MAX_SEEDS} seeds")
             seeds.extend(range(lo, hi + 1))
     elif isinstance(value, (list, tuple)):
         for s in value:
             if isinstance(s, bool) or not isinstance(s, int) or s < 0:
                 raise ValueError(f"seeds should be non-negative whole numbers, got {s!r}")
         seeds = list(value)
+        if len(seeds) > MAX_SEEDS:
+            raise ValueError(f"seeds lists {len(seeds)} seeds, more than {MAX_SEEDS}")
     else:
         raise TypeError(f"seeds should be a list of numbers or a text like '0-9', got {type(value).__name__} {value!r}")
     if not seeds:
@@ -232,7 +239,10 @@ def load_spec(path: str | Path) -> StudySpec:
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"study spec not found: {path}")
-    text = path.read_text(encoding="utf-8")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: a study spec is UTF-8 text ({e.reason} at byte {e.start})") from None
     try:
         data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:

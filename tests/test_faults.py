@@ -1,0 +1,162 @@
+"""Faults during a run (issue #22): a run directory made read-only, SIGTERM, and a
+local worker killed with SIGKILL. Each stops cleanly or recovers, and the run ends
+with the bytes of an uninterrupted one. (A full disk: tests/test_experiment.py.)"""
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+import evohum.fileio as fileio
+import evohum.run.experiment as experiment
+from evohum.cli.run import main
+
+TINY = {"task": {"duration": 2.0}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 3}}
+
+
+def run_cli(tmp_path, name, *args, config=TINY):
+    cfg = tmp_path / f"{name}.config.json"
+    cfg.write_text(json.dumps(config))
+    out = tmp_path / name
+    return main([*args, "--config", str(cfg), "--out", str(out), "--no-progress"]), out
+
+
+def _same_bytes(a: Path, b: Path) -> None:
+    for name in ("history.csv", "best.json"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+def test_a_run_directory_made_read_only_stops_the_run_with_one_line_and_it_resumes(tmp_path, monkeypatch, capsys):
+    """The directory turns read-only after generation 1's checkpoint (chmod 555; as
+    root, which chmod does not stop, the file system's refusal is emulated where a
+    file is created in it): one line names the file, the checkpoint is intact, and
+    once writable again --resume gives the uninterrupted run's bytes."""
+    args = ["limbo", "--algorithm", "ga", "--population", "4", "--generations", "3", "--workers", "1", "--seed", "4"]
+    whole = run_cli(tmp_path, "whole", *args)[1]
+    cut = tmp_path / "cut"
+    read_only = {"on": False}
+    mkstemp = fileio.tempfile.mkstemp
+
+    def refusing_mkstemp(*a, dir=None, **k):
+        if read_only["on"] and Path(dir) == cut:
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(Path(dir) / "tmp"))
+        return mkstemp(*a, dir=dir, **k)
+
+    monkeypatch.setattr(fileio.tempfile, "mkstemp", refusing_mkstemp)
+    write_history = experiment.write_history
+    calls = {"n": 0}
+
+    def turns_read_only(path, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 3:  # generation 2's history, after generation 1's checkpoint
+            os.chmod(cut, 0o555)
+            read_only["on"] = os.geteuid() == 0
+        return write_history(path, *a, **k)
+
+    monkeypatch.setattr(experiment, "write_history", turns_read_only)
+    try:
+        code, _ = run_cli(tmp_path, "cut", *args)
+    finally:
+        os.chmod(cut, 0o755)
+        read_only["on"] = False
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1, err
+    assert err[0].startswith(f"error: could not write {cut / 'history.csv'}: permission denied."), err[0]
+    assert f"--resume {cut}" in err[0]
+    checkpoint = json.loads((cut / "checkpoint.json").read_text())  # intact
+    assert checkpoint["tracks"]["ga"]["search"]["generation"] == 1
+    assert not [p for p in cut.iterdir() if p.name.startswith(".")], "a temporary file was left behind"
+    monkeypatch.setattr(experiment, "write_history", write_history)
+    assert main(["--resume", str(cut), "--no-progress"]) == 0
+    _same_bytes(cut, whole)
+
+
+def test_sigterm_checkpoints_and_exits_cleanly_and_the_run_resumes_to_the_same_bytes(tmp_path):
+    args = ["handstand", "--population", "6", "--generations", "6", "--seed", "2"]
+    whole = run_cli(tmp_path, "whole", *args, "--workers", "1")[1]
+    cfg = tmp_path / "term.config.json"
+    cfg.write_text(json.dumps(TINY))
+    out = tmp_path / "term"
+    proc = subprocess.Popen([sys.executable, "-m", "evohum.experiment", *args, "--workers", "2", "--config", str(cfg),
+                             "--out", str(out), "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline:  # stop it once a few generations are checkpointed
+        history = out / "history.csv"
+        if history.exists() and len(history.read_text().splitlines()) >= 4:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted: the last completed generation is checkpointed" in err and f"--resume {out}" in err
+    assert "Traceback" not in err
+    rows = len((out / "history.csv").read_text().splitlines())
+    assert 4 <= rows < len((whole / "history.csv").read_text().splitlines()), "the run was not interrupted"
+    json.loads((out / "checkpoint.json").read_text())  # intact
+    assert main(["--resume", str(out), "--no-progress", "--workers", "1"]) == 0
+    _same_bytes(out, whole)
+
+
+def _children(pid: int) -> set[int]:
+    out = set()
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            out.update(int(p) for p in (task / "children").read_text().split())
+        except OSError:
+            pass
+    return out
+
+
+def _workers() -> set[int]:
+    """This process's descendants that have no children of their own and are not
+    multiprocessing's resource tracker: the pool's workers (whether forked from here or
+    from a fork server)."""
+    found, todo = set(), [os.getpid()]
+    while todo:
+        kids = _children(todo.pop())
+        found |= kids
+        todo += kids
+    workers = set()
+    for pid in found:
+        try:
+            if not _children(pid) and b"resource_tracker" not in Path(f"/proc/{pid}/cmdline").read_bytes():
+                workers.add(pid)
+        except OSError:
+            pass
+    return workers
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs /proc to find the worker processes")
+def test_a_local_worker_killed_mid_run_has_its_batch_rerun_and_the_run_keeps_its_bytes(tmp_path):
+    args = ["limbo", "--algorithm", "ga", "--population", "8", "--generations", "3", "--seed", "7"]
+    whole = run_cli(tmp_path, "whole", *args, "--workers", "1")[1]
+    before = _workers()
+    killed = []
+    stop = threading.Event()
+
+    def kill_a_worker():
+        while not stop.is_set() and not killed:
+            workers = sorted(_workers() - before)
+            history = tmp_path / "killed" / "history.csv"
+            if workers and history.exists() and len(history.read_text().splitlines()) >= 2:
+                os.kill(workers[0], signal.SIGKILL)
+                killed.append(workers[0])
+            time.sleep(0.02)
+
+    killer = threading.Thread(target=kill_a_worker)
+    killer.start()
+    try:
+        code, out = run_cli(tmp_path, "killed", *args, "--workers", "2")
+    finally:
+        stop.set()
+        killer.join()
+    assert code == 0 and killed, "no worker was killed during the run"
+    _same_bytes(out, whole)
