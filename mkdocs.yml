@@ -52,6 +52,7 @@ nav:
       - Ray: guide/ray.md
       - Run directory: guide/run-directory.md
       - Sending a trajectory to a robot: guide/robot.md
+      - Fuzzing the file readers: guide/fuzzing.md
   - Research:
       - research/index.md
       - Reproduction: research/reproduction.md
@@ -59,6 +60,7 @@ nav:
       - Robustness: research/robustness.md
       - Benchmarks: benchmarks.md
       - Benchmark history: research/benchmark-history.md
+      - Fuzzing results: research/fuzzing.md
   - Reference:
       - evohum: reference/index.md
       - evohum.tasks: reference/tasks.md

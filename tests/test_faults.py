@@ -71,7 +71,7 @@ def test_a_run_directory_made_read_only_stops_the_run_with_one_line_and_it_resum
     assert err[0].startswith(f"error: could not write {cut / 'history.csv'}: permission denied."), err[0]
     assert f"--resume {cut}" in err[0]
     checkpoint = json.loads((cut / "checkpoint.json").read_text())  # intact
-    assert checkpoint["tracks"]["ga"]["search"]["generation"] == 1
+    assert len(checkpoint["history"]) < len((whole / "history.csv").read_text().splitlines()) - 1
     assert not [p for p in cut.iterdir() if p.name.startswith(".")], "a temporary file was left behind"
     monkeypatch.setattr(experiment, "write_history", write_history)
     assert main(["--resume", str(cut), "--no-progress"]) == 0

@@ -110,7 +110,53 @@ def load_best(path: str | Path) -> dict:
         raise ValueError(f"{path}: not an evohum best.json (needs 'task' and 'algorithms')")
     if not data["algorithms"]:
         raise ValueError(f"{path}: holds no genome (the 'algorithms' table is empty)")
+    _check_best(data, path)
     return data
+
+
+def _kind(value: Any, kinds, where: str, what: str, path: Path) -> None:
+    """A ValueError naming ``path`` and ``where`` unless ``value`` is one of ``kinds``
+    (a bool counts as a number only where ``bool`` is one of them)."""
+    kinds = kinds if isinstance(kinds, tuple) else (kinds,)
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+        raise ValueError(f"{path}: {where} should be {what}, got {type(value).__name__} {value!r:.60}")
+
+
+def _check_best(data: dict, path: Path) -> None:
+    """The sections of a best.json have the shapes replay reads: text where a name is,
+    tables where sections are, a genome table per algorithm, numbers where they are read
+    as numbers. A ValueError names the file and the key."""
+    _kind(data["task"], str, "task", "a task id", path)
+    _kind(data["algorithms"], dict, "algorithms", "a table of algorithm -> entry", path)
+    for name, entry in data["algorithms"].items():
+        _kind(entry, dict, f"algorithms.{name}", "a table", path)
+        _kind(entry.get("genome"), dict, f"algorithms.{name}.genome", "a table of joint group -> genes", path)
+        if entry.get("fitness") is not None:
+            _kind(entry["fitness"], (int, float), f"algorithms.{name}.fitness", "a number", path)
+        _kind(entry.get("fell", False), bool, f"algorithms.{name}.fell", "true or false", path)
+        _kind(entry.get("metrics", {}), dict, f"algorithms.{name}.metrics", "a table", path)
+    for key in ("task_options", "physics", "model", "versions", "robust", "task_file"):
+        if data.get(key) is not None:
+            _kind(data[key], dict, key, "a table", path)
+    episode = data.get("episode")
+    _kind(episode, dict, "episode", "a table", path)
+    _kind(episode.get("groups"), list, "episode.groups", "a list of joint groups", path)
+    for i, group in enumerate(episode["groups"]):
+        _kind(group, dict, f"episode.groups[{i}]", "a table", path)
+        _kind(group.get("name"), str, f"episode.groups[{i}].name", "a name", path)
+    if "physics" not in data:
+        _kind(episode.get("dt"), (int, float), "episode.dt", "a number (s)", path)
+    if data.get("task_file") is not None:
+        for key in ("path", "sha256"):
+            _kind(data["task_file"].get(key), str, f"task_file.{key}", "text", path)
+    for key, value in (data.get("model") or {}).items():
+        if key == "sha256":
+            _kind(value, str, "model.sha256", "text", path)
+    versions = data.get("versions") or {}
+    if versions.get("ode") is not None:
+        _kind(versions["ode"], dict, "versions.ode", "a table", path)
+    if (data.get("robust") or {}).get("seed") is not None:
+        _kind(data["robust"]["seed"], int, "robust.seed", "a whole number", path)
 
 
 def read_json_file(path: str | Path, what: str = "configuration") -> dict:

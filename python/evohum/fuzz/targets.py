@@ -286,7 +286,7 @@ def fuzz_genome(data: bytes) -> None:
 
 TARGETS: dict[str, Target] = {t.name: t for t in (
     Target("urdf", "URDF model via load_model, then its ODE world built and simulated", fuzz_urdf,
-           ("models/hoap1.urdf", "tests/cpp/data/not_a_box.urdf")),
+           ("models/hoap1.urdf", "tests/fuzz/seeds/hoap1-min.urdf", "tests/cpp/data/not_a_box.urdf")),
     Target("model-json", "the model companion JSON via load_model", fuzz_model_json, ("models/hoap1.json",)),
     Target("config", "run configuration JSON (read_json_file + resolve_config)", fuzz_config,
            ("tests/fuzz/seeds/config-tiny.json", "tests/fuzz/seeds/config-full.json")),

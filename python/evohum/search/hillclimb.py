@@ -293,16 +293,26 @@ class NextAscentHillClimber(SearchRecord):
             return g
 
         def frame(obj):
+            g = genome(obj["genome"])
             moves = np.array(obj["moves"], dtype=np.int64).reshape(-1, 3)
-            fit = obj["fitness"]
-            return _Frame(genome(obj["genome"]), None if fit is None else float(fit),
-                          moves, int(obj["cursor"]))
+            # a frame's moves are its genome's neighbour moves in a shuffled order
+            every = neighbour_moves(g, self.n_slots, self.options.mutation_lower, self.options.mutation_upper)
+            if sorted(map(tuple, moves.tolist())) != sorted(map(tuple, every.tolist())):
+                raise ValueError("state moves of a frame are not its genome's neighbour moves")
+            cursor, fit = int(obj["cursor"]), obj["fitness"]
+            if not 0 <= cursor <= len(moves):
+                raise ValueError(f"state cursor {cursor} is outside the frame's {len(moves)} moves")
+            return _Frame(g, None if fit is None else float(fit), moves, cursor)
 
         self._current = None if state["current"] is None else frame(state["current"])
         self._pending = None
         if state["pending"] is not None:
             extra = [frame(fr) for fr in state["pending"]["frames"]]
             entries = [(int(fi), int(i)) for fi, i in state["pending"]["entries"]]
+            frames = [self._current, *extra]
+            if any(not (0 <= fi < len(frames) and frames[fi] is not None and -1 <= i < len(frames[fi].moves))
+                   for fi, i in entries):
+                raise ValueError("state pending entries name moves the frames do not have")
             self._pending = (extra, entries, self._candidates([self._current, *extra], entries))
         best = state["best"]
         self._best = None if best is None else (genome(best["genome"]), float(best["fitness"]))
