@@ -143,6 +143,8 @@ class Options:
     def from_dict(cls, data: Mapping[str, Any] | None = None, *, where: str | None = None,
                   **overrides: Any) -> Self:
         """Build from a mapping (plus keyword overrides); unknown keys raise ``ValueError``."""
+        if data is not None and not isinstance(data, Mapping):
+            raise TypeError(f"{where or cls.section} options should be a table of options, got {type(data).__name__}")
         merged = {**(data or {}), **overrides}
         where = where or cls.section
         valid = cls.keys()

@@ -24,7 +24,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("target", help=f"one of {', '.join(TARGETS)} (or 'all' with --replay)")
     p.add_argument("--runs", type=int, default=100_000, help="executions (default 100000)")
     p.add_argument("--work", metavar="DIR", help="working corpus and crashes (default runs/fuzz/TARGET)")
-    p.add_argument("--timeout", type=int, default=10, help="seconds one input may take before it is a hang (default 10)")
+    p.add_argument("--timeout", type=int, default=5, help="seconds one input may take before it is a hang (default 5)")
     p.add_argument("--max-len", type=int, default=65536, help="longest input in bytes (default 65536)")
     p.add_argument("--merge-into", metavar="DIR", help="add the working corpus's inputs that bring new coverage to DIR "
                                                          "(e.g. tests/fuzz/corpus/TARGET) instead of fuzzing")

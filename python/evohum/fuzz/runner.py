@@ -72,7 +72,7 @@ def _instrument(atheris) -> int:
     return len(funcs)
 
 
-def campaign(target: str, runs: int, work: Path, *, timeout: int = 10, max_len: int = 65536,
+def campaign(target: str, runs: int, work: Path, *, timeout: int = 5, max_len: int = 65536,
              extra: list[str] | None = None, merge_into: Path | None = None) -> None:
     """A libFuzzer campaign of ``runs`` executions of ``target`` under atheris, its new
     inputs in ``work/corpus`` and any crash input in ``work/crashes``. libFuzzer ends

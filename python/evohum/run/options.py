@@ -59,6 +59,9 @@ def resolve_config(task_cls: type[Task], data: dict | None = None, **overrides: 
     for key in data:
         if key not in SECTIONS:
             raise ValueError(f"unknown section {key!r} in the configuration{suggest(key, SECTIONS, valid='listed')}")
+        if not isinstance(data[key], dict):
+            raise TypeError(f"configuration section {key!r} should be a table of options ({{...}}), "
+                            f"got {type(data[key]).__name__} {data[key]!r:.60}")
     # A task version may bring search settings of its own (v2: the study's winners);
     # the file's keys override them.
     search = getattr(task_cls, "search_defaults", {}) or {}
