@@ -43,12 +43,16 @@ constexpr double kMaxMass = 1.0e4;     // kg per link
 constexpr double kMaxInertia = 1.0e4;  // kg m^2, each principal moment
 constexpr double kMaxAngle = 100.0;    // rad: revolute joint limits
 constexpr double kMaxRate = 1.0e6;     // N m (effort) and rad/s (velocity) limits
+constexpr double kMinInertiaRatio = 1.0e-6;  // smallest / largest principal moment of inertia
 
+// The shortest text that reads back as v (1e-06, 0.017453, 1e+30, nan).
 std::string num(double v) {
-  std::ostringstream out;
-  out.precision(17);
-  out << v;
-  return out.str();
+  for (int precision = 6;; ++precision) {
+    std::ostringstream out;
+    out.precision(precision);
+    out << v;
+    if (precision >= 17 || !std::isfinite(v) || std::stod(out.str()) == v) return out.str();
+  }
 }
 
 // A ModelError "'<file>': <element>: <what> = <value> <why>".
@@ -227,11 +231,14 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml,
     spec.inertia = r * inertia * r.transpose();  // into the link axes
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(spec.inertia);
     const auto ev = eig.eigenvalues();
+    // ev ascending. A smallest moment a millionth of the largest (a 1 m rod 0.4 mm thick)
+    // makes ODE's step unstable: the robot explodes while it settles.
     if (!(ev.minCoeff() > 0.0) || !spec.inertia.allFinite() ||
-        ev(0) + ev(1) < ev(2) * (1 - 1e-9))
+        ev(0) + ev(1) < ev(2) * (1 - 1e-9) || ev(0) < kMinInertiaRatio * ev(2))
       throw ModelError("'" + source + "': link '" + link->name +
-                       "' <inertia> has an inertia that is not positive definite or violates the "
-                       "triangle inequality (principal moments " + num(ev(0)) + ", " + num(ev(1)) + ", " +
+                       "' <inertia> has an inertia that is not positive definite, violates the "
+                       "triangle inequality or is degenerate (smallest moment < " + num(kMinInertiaRatio) +
+                       " x the largest; principal moments " + num(ev(0)) + ", " + num(ev(1)) + ", " +
                        num(ev(2)) + " kg m^2)");
     for (size_t c = 0; c < link->collision_array.size(); ++c) {
       const auto& col = link->collision_array[c];

@@ -121,7 +121,7 @@ TEST(Model, PhysicalNonsenseIsRefusedNamingTheElementAndValue) {
       {robot("0 0 0", "1", "0 0 0", ok_limit, "b"), "zero axis"},
       {robot("0 0 0", "1", "0 1 0", "lower='1' upper='-1'", "b"), "lower > upper (lower = 1, upper = -1)"},
       {robot("0 0 0", "1", "0 1 0", "lower='-1000' upper='1'", "b"), "lower = -1000 is outside a joint's range"},
-      {robot("0 0 0", "1", "0 1 0", ok_limit, "a"), "not a valid URDF"},
+      {robot("0 0 0", "1", "0 1 0", ok_limit, "a"), "the link tree has a loop"},
   };
   for (const auto& [xml, fragment] : cases) {
     const std::string error = error_of([&] { RobotModel::from_urdf_string(xml, {}, "robot.urdf"); });

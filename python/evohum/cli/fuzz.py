@@ -26,10 +26,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--work", metavar="DIR", help="working corpus and crashes (default runs/fuzz/TARGET)")
     p.add_argument("--timeout", type=int, default=5, help="seconds one input may take before it is a hang (default 5)")
     p.add_argument("--max-len", type=int, default=65536, help="longest input in bytes (default 65536)")
-    p.add_argument("--merge-into", metavar="DIR", help="add the working corpus's inputs that bring new coverage to DIR "
-                                                         "(e.g. tests/fuzz/corpus/TARGET) instead of fuzzing")
     p.add_argument("--replay", action="store_true", help="only replay the saved inputs (no atheris needed)")
-    p.add_argument("libfuzzer", nargs="*", help="further libFuzzer flags after --, e.g. -- -jobs=1 -merge=1")
+    p.add_argument("libfuzzer", nargs="*", help="further libFuzzer flags after --, e.g. -- -max_total_time=600")
     return p
 
 
@@ -51,8 +49,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     try:
         campaign(args.target, args.runs, Path(args.work or f"runs/fuzz/{args.target}"), timeout=args.timeout,
-                 max_len=args.max_len, extra=args.libfuzzer,
-                 merge_into=None if args.merge_into is None else Path(args.merge_into))
+                 max_len=args.max_len, extra=args.libfuzzer)
     except (ImportError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

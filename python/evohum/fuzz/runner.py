@@ -73,12 +73,10 @@ def _instrument(atheris) -> int:
 
 
 def campaign(target: str, runs: int, work: Path, *, timeout: int = 5, max_len: int = 65536,
-             extra: list[str] | None = None, merge_into: Path | None = None) -> None:
+             extra: list[str] | None = None) -> None:
     """A libFuzzer campaign of ``runs`` executions of ``target`` under atheris, its new
     inputs in ``work/corpus`` and any crash input in ``work/crashes``. libFuzzer ends
-    the process when it is done (its last line: ``Done N runs in S second(s)``).
-    ``merge_into``: instead, add to that folder the inputs of ``work/corpus`` that
-    bring new coverage (libFuzzer ``-merge=1``; how the saved corpus is made)."""
+    the process when it is done (its last line: ``Done N runs in S second(s)``)."""
     try:
         import atheris
     except ImportError:
@@ -88,10 +86,7 @@ def campaign(target: str, runs: int, work: Path, *, timeout: int = 5, max_len: i
     corpus = prepare_workdir(target, work)
     one_input = TARGETS[target].one_input
     _instrument(atheris)
-    dirs = [str(corpus)] if merge_into is None else [str(merge_into), str(corpus), "-merge=1"]
-    if merge_into is not None:
-        Path(merge_into).mkdir(parents=True, exist_ok=True)
-    argv = [sys.argv[0], *dirs, f"-runs={runs}", f"-timeout={timeout}", f"-max_len={max_len}",
+    argv = [sys.argv[0], str(corpus), f"-runs={runs}", f"-timeout={timeout}", f"-max_len={max_len}",
             f"-artifact_prefix={work / 'crashes'}/", "-rss_limit_mb=4096", "-print_final_stats=1", *(extra or [])]
     atheris.Setup(argv, one_input)
     atheris.Fuzz()
