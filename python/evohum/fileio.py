@@ -14,7 +14,7 @@ from typing import Any, Iterable, Iterator, Sequence
 import numpy as np
 
 __all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_float", "write_history", "read_history",
-           "write_trajectory", "load_best"]
+           "write_trajectory", "load_best", "read_json_file"]
 
 
 @contextlib.contextmanager
@@ -25,12 +25,21 @@ def atomic_path(path: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    except OSError as e:  # a read-only directory, a full disk: name the file meant, not the temporary
+        raise type(e)(e.errno, e.strerror, str(path)) from None
     os.close(fd)
     try:
         yield Path(tmp)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except OSError as e:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        if e.filename == tmp:
+            raise type(e)(e.errno, e.strerror, str(path)) from None
+        raise
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -92,11 +101,78 @@ def load_best(path: str | Path) -> dict:
     if not path.exists():
         raise FileNotFoundError(f"genome file not found: {path}")
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: a genome file is UTF-8 text ({e.reason} at byte {e.start})") from None
     except json.JSONDecodeError as e:
         raise ValueError(f"{path}: not valid JSON: {e}") from None
     if not isinstance(data, dict) or "task" not in data or "algorithms" not in data:
         raise ValueError(f"{path}: not an evohum best.json (needs 'task' and 'algorithms')")
     if not data["algorithms"]:
         raise ValueError(f"{path}: holds no genome (the 'algorithms' table is empty)")
+    _check_best(data, path)
+    return data
+
+
+def _kind(value: Any, kinds, where: str, what: str, path: Path) -> None:
+    """A ValueError naming ``path`` and ``where`` unless ``value`` is one of ``kinds``
+    (a bool counts as a number only where ``bool`` is one of them)."""
+    kinds = kinds if isinstance(kinds, tuple) else (kinds,)
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+        raise ValueError(f"{path}: {where} should be {what}, got {type(value).__name__} {value!r:.60}")
+
+
+def _check_best(data: dict, path: Path) -> None:
+    """The sections of a best.json have the shapes replay reads: text where a name is,
+    tables where sections are, a genome table per algorithm, numbers where they are read
+    as numbers. A ValueError names the file and the key."""
+    _kind(data["task"], str, "task", "a task id", path)
+    _kind(data["algorithms"], dict, "algorithms", "a table of algorithm -> entry", path)
+    for name, entry in data["algorithms"].items():
+        _kind(entry, dict, f"algorithms.{name}", "a table", path)
+        _kind(entry.get("genome"), dict, f"algorithms.{name}.genome", "a table of joint group -> genes", path)
+        if entry.get("fitness") is not None:
+            _kind(entry["fitness"], (int, float), f"algorithms.{name}.fitness", "a number", path)
+        _kind(entry.get("fell", False), bool, f"algorithms.{name}.fell", "true or false", path)
+        _kind(entry.get("metrics", {}), dict, f"algorithms.{name}.metrics", "a table", path)
+    for key in ("task_options", "physics", "model", "versions", "robust", "task_file"):
+        if data.get(key) is not None:
+            _kind(data[key], dict, key, "a table", path)
+    episode = data.get("episode")
+    _kind(episode, dict, "episode", "a table", path)
+    _kind(episode.get("groups"), list, "episode.groups", "a list of joint groups", path)
+    for i, group in enumerate(episode["groups"]):
+        _kind(group, dict, f"episode.groups[{i}]", "a table", path)
+        _kind(group.get("name"), str, f"episode.groups[{i}].name", "a name", path)
+    if "physics" not in data:
+        _kind(episode.get("dt"), (int, float), "episode.dt", "a number (s)", path)
+    if data.get("task_file") is not None:
+        for key in ("path", "sha256"):
+            _kind(data["task_file"].get(key), str, f"task_file.{key}", "text", path)
+    for key, value in (data.get("model") or {}).items():
+        if key == "sha256":
+            _kind(value, str, "model.sha256", "text", path)
+    versions = data.get("versions") or {}
+    if versions.get("ode") is not None:
+        _kind(versions["ode"], dict, "versions.ode", "a table", path)
+    if (data.get("robust") or {}).get("seed") is not None:
+        _kind(data["robust"]["seed"], int, "robust.seed", "a whole number", path)
+
+
+def read_json_file(path: str | Path, what: str = "configuration") -> dict:
+    """A JSON object from ``path``; a file that is missing, not JSON or not an object is a
+    ValueError naming the file (and the line and column of a syntax error)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: no such {what} file") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: the {what} file is not UTF-8 text ({e.reason} at byte {e.start})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not valid JSON: {e.msg} (line {e.lineno}, column {e.colno})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: a {what} file holds a JSON object ({{...}}), got {type(data).__name__}")
     return data
