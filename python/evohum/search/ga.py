@@ -36,7 +36,6 @@ from evohum.search.operators import (
 from evohum.search.options import GAOptions
 from evohum.search.record import (
     HISTORY_FIELDS,
-    STATE_VERSION,
     SearchRecord,
     Summary,
     check_results,
@@ -184,13 +183,7 @@ class GeneticAlgorithm(SearchRecord):
         generator's state.
         """
         return {
-            "algorithm": self.algorithm,
-            "version": STATE_VERSION,
-            "options": self.options.to_dict(),
-            "n_groups": self.n_groups,
-            "n_slots": self.n_slots,
-            "generation": self.generation,
-            "evaluations": self.evaluations,
+            **self._state_header(),
             "population": None if self._population is None
             else [to_json(g) for g in self._population],
             "fitness": None if self._fitness is None else self._fitness.tolist(),

@@ -48,7 +48,6 @@ from evohum.search.genome import (
 from evohum.search.operators import nonzero_offsets
 from evohum.search.options import HillClimbOptions
 from evohum.search.record import (
-    STATE_VERSION,
     SearchRecord,
     Summary,
     check_results,
@@ -260,13 +259,7 @@ class NextAscentHillClimber(SearchRecord):
             pending = {"frames": [fr.to_json() for fr in extra],
                        "entries": [list(e) for e in entries]}
         return {
-            "algorithm": self.algorithm,
-            "version": STATE_VERSION,
-            "options": self.options.to_dict(),
-            "n_groups": self.n_groups,
-            "n_slots": self.n_slots,
-            "generation": self.generation,
-            "evaluations": self.evaluations,
+            **self._state_header(),
             "restarts": self.restarts,
             "accepted": self.accepted,
             "current": None if self._current is None else self._current.to_json(),

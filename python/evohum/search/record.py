@@ -105,6 +105,13 @@ class SearchRecord:
 
     _unit = "generation"
 
+    def _state_header(self) -> dict[str, Any]:
+        """What every saved state starts with: the algorithm, the state version, the
+        options, the sizes and the counters (:func:`check_state` checks the first five)."""
+        return {"algorithm": self.algorithm, "version": STATE_VERSION, "options": self.options.to_dict(),
+                "n_groups": self.n_groups, "n_slots": self.n_slots, "generation": self.generation,
+                "evaluations": self.evaluations}
+
     def _check_state(self, state: Mapping[str, Any]) -> Callable[[Any], np.ndarray]:
         """Check a saved state against this search (:func:`check_state`: algorithm,
         version, options, sizes, generator); returns the reader of its genomes, which
