@@ -38,7 +38,17 @@ from evohum.tasks import get_task
 __all__ = ["Target", "TARGETS", "run_one", "seed_inputs", "REPO"]
 
 #: The source checkout (the shipped files the corpora are seeded with).
-REPO = Path(__file__).resolve().parents[3]
+def _checkout() -> Path:
+    """The evohum checkout whose shipped files seed the corpora and whose tests/fuzz holds
+    the saved inputs: the source tree this module lives in, else the working directory
+    (an installed evohum run from its checkout, as the tests and CI do)."""
+    for root in (Path(__file__).resolve().parents[3], Path.cwd()):
+        if (root / "tests" / "fuzz").is_dir() and (root / "examples").is_dir():
+            return root
+    return Path.cwd()
+
+
+REPO = _checkout()
 
 #: Genome dtypes the raw genome input can carry (byte 1 chooses).
 _DTYPES = (np.int64, np.int32, np.int16, np.int8, np.uint8, np.uint64, np.float64, np.bool_)
