@@ -34,3 +34,16 @@ def random_genomes(rng, n, n_groups=2, length=4, n_slots=10):
             out[e, g, :, 0] = times
             out[e, g, :, 1] = rng.integers(0, 2, length)
     return out
+
+
+def wait_for_history_rows(out, rows: int = 4, timeout: float = 120.0) -> None:
+    """Wait until a run under way in ``out`` has written ``rows`` lines of history.csv
+    (the header and rows - 1 checkpointed generations), to interrupt it there."""
+    import time
+
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        history = out / "history.csv"
+        if history.exists() and len(history.read_text().splitlines()) >= rows:
+            return
+        time.sleep(0.05)

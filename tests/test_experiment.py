@@ -10,10 +10,10 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
+from conftest import wait_for_history_rows
 
 from evohum.cli.run import main
 from evohum.physics.motion import read_motion_csv
@@ -114,12 +114,7 @@ def test_a_killed_run_resumes_to_the_same_bytes_as_an_uninterrupted_one(tmp_path
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "evohum.experiment", *args, "--config", str(cfg), "--out", str(out),
                              "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while time.time() < deadline:  # kill it once a few generations are checkpointed
-        history = out / "history.csv"
-        if history.exists() and len(history.read_text().splitlines()) >= 4:
-            break
-        time.sleep(0.05)
+    wait_for_history_rows(out)  # kill it once a few generations are checkpointed
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     rows_at_kill = len((out / "history.csv").read_text().splitlines())

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import wait_for_history_rows
 
 import evohum.fileio as fileio
 import evohum.run.experiment as experiment
@@ -87,12 +88,7 @@ def test_sigterm_checkpoints_and_exits_cleanly_and_the_run_resumes_to_the_same_b
     proc = subprocess.Popen([sys.executable, "-m", "evohum.experiment", *args, "--workers", "2", "--config", str(cfg),
                              "--out", str(out), "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True)
-    deadline = time.time() + 120
-    while time.time() < deadline:  # stop it once a few generations are checkpointed
-        history = out / "history.csv"
-        if history.exists() and len(history.read_text().splitlines()) >= 4:
-            break
-        time.sleep(0.05)
+    wait_for_history_rows(out)  # stop it once a few generations are checkpointed
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
