@@ -212,7 +212,7 @@ def test_an_evolution_run_on_mujoco_is_byte_identical_with_one_and_two_workers(t
     cfg.write_text(json.dumps({"task": {"duration": 1.0, "hold_seconds": 0.2}, "physics": {"engine": "mujoco"},
                                "ga": {"chromosome_length": 4}, "hillclimb": {"batch_size": 2}}))
     for workers in (1, 2):
-        assert main(["handstand", "--population", "4", "--generations", "1", "--workers", str(workers),
+        assert main(["handstand-v2", "--population", "4", "--generations", "1", "--workers", str(workers),
                      "--config", str(cfg), "--out", str(tmp_path / f"w{workers}"), "--no-progress"]) == 0
     for name in ("history.csv", "best.json"):
         assert (tmp_path / "w1" / name).read_bytes() == (tmp_path / "w2" / name).read_bytes(), name

@@ -12,7 +12,8 @@ from evohum.run.experiment import Experiment
 from evohum.cli.run import main
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
-from evohum.tasks import Handstand, HandstandV2, Limbo, LimboV2, Task, get_task, parse_task_id, register
+from evohum.tasks import (Handstand, HandstandV2, HandstandV3, Limbo, LimboV2, LimboV3, Task, get_task, parse_task_id,
+                          register)
 
 GOLDEN = Path(__file__).parent / "data" / "v1-golden"
 
@@ -39,9 +40,10 @@ def test_task_ids_parse_once_and_the_newest_version_is_the_default():
     assert parse_task_id("handstand-v2") == ("handstand", 2)
     assert parse_task_id("handstand") == ("handstand", None)
     assert parse_task_id("my-vault-v3") == ("my-vault", 3)
-    assert get_task("handstand") is HandstandV2 and get_task("limbo") is LimboV2
+    assert get_task("handstand") is HandstandV3 and get_task("limbo") is LimboV3
+    assert get_task("handstand-v2") is HandstandV2 and get_task("limbo-v2") is LimboV2
     assert get_task("handstand-v1") is Handstand and get_task("limbo-v1") is Limbo
-    with pytest.raises(ValueError, match="handstand-v1, handstand-v2"):
+    with pytest.raises(ValueError, match="handstand-v1, handstand-v2, handstand-v3"):
         get_task("handstand-v9")
 
     class Vault(Task):
@@ -120,10 +122,11 @@ def test_torques_and_physics_reach_best_json_and_replay(tmp_path):
     assert main(["handstand", "--population", "4", "--generations", "1", "--workers", "1", "--config", str(cfg),
                  "--out", str(out), "--no-progress"]) == 0
     best = json.loads((out / "best.json").read_text())
-    assert best["task"] == "handstand-v2" and best["physics"]["servo"] == "high_gain" and best["physics"]["dt"] == 0.005
+    assert best["task"] == "handstand-v3" and best["physics"]["servo"] == "high_gain" and best["physics"]["dt"] == 0.005
+    assert best["physics"]["high_gain_effort_limit"] is True and best["physics"]["effort_weld"] == "within_effort"
     torque = best["algorithms"]["ga"]["metrics"]["torque"]
     assert set(torque["peak_nm"]) == set(evohum.load_model().joint_names)
-    assert isinstance(torque["within_limits"], bool)
+    assert torque["within_limits"] is True and best["algorithms"]["ga"]["metrics"]["torque_feasible"] is True
     # Replay rebuilds the physics the file names, so the fitness comes back exactly.
     report = replay(out / "best.json", tmp_path / "replay", progress=False)
     for name, r in report.items():

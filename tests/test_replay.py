@@ -93,12 +93,11 @@ def test_a_fitness_mismatch_is_an_error_unless_allowed(task_run, tmp_path, capsy
     data["versions"]["evohum"] = "0.0.1"
     wrong = tmp_path / "best.json"
     wrong.write_text(json.dumps(data))
-    with pytest.warns(ReplayDifference, match="evohum: 0.0.1 made the file"):
-        with pytest.raises(ReplayMismatch, match=r"ga: fitness .* the file holds .*what differs: evohum: 0.0.1"):
-            replay(wrong, tmp_path / "refused", progress=False)
+    # another release alone is no replay difference (no warning), but a mismatch names it
+    with pytest.raises(ReplayMismatch, match=r"ga: fitness .* the file holds .*what differs: evohum: 0.0.1 made the file"):
+        replay(wrong, tmp_path / "refused", progress=False)
     assert not (tmp_path / "refused").exists()  # nothing written
-    with pytest.warns(ReplayDifference):
-        report = replay(wrong, tmp_path / "allowed", progress=False, allow_mismatch=True)
+    report = replay(wrong, tmp_path / "allowed", progress=False, allow_mismatch=True)
     assert report["ga"]["fitness"] == replayed and (tmp_path / "allowed" / "motion.csv").exists()
     capsys.readouterr()
     assert replay_main([str(wrong), "--out", str(tmp_path / "cli")]) == 3

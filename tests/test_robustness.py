@@ -64,11 +64,13 @@ def test_the_report_calls_a_standing_still_genome_robust_and_writes_its_files(tm
 def test_sendable_asks_that_the_behaviour_itself_survive_everywhere():
     from evohum.analysis.robustness import sendable
 
-    assert sendable(True, True, 0.9) and sendable(True, True, 1.0)
-    assert not sendable(True, True, 0.85)   # lost in too many perturbed worlds
-    assert not sendable(True, False, 1.0)   # lost in the other engine
-    assert not sendable(True, None, 1.0)    # the other engine not replayed: not shown
-    assert not sendable(False, True, 1.0)   # never had it
+    ok = {"torque_feasible": True}
+    assert sendable(True, True, 0.9, **ok) and sendable(True, True, 1.0, **ok)
+    assert not sendable(True, True, 0.85, **ok)   # lost in too many perturbed worlds
+    assert not sendable(True, False, 1.0, **ok)   # lost in the other engine
+    assert not sendable(True, None, 1.0, **ok)    # the other engine not replayed: not shown
+    assert not sendable(False, True, 1.0, **ok)   # never had it
+    assert not sendable(True, True, 1.0, torque_feasible=False)  # beyond the motors
 
 
 # -- a whole study -------------------------------------------------------------------------

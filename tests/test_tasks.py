@@ -76,7 +76,7 @@ def test_a_nan_fitness_never_reaches_the_search(model):
 
 def test_task_names_and_versions():
     assert get_task("handstand-v1") is Handstand and get_task("limbo-v1") is Limbo
-    assert get_task("handstand").version == 2  # the newest version is the default
+    assert get_task("handstand").version == 3  # the newest version is the default
     with pytest.raises(ValueError, match="did you mean 'limbo'"):
         get_task("limob")
     with pytest.raises(ValueError, match="not available"):

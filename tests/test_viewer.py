@@ -503,3 +503,28 @@ def test_the_shipped_three_js_is_the_pinned_copy_with_its_licence():
     assert "MIT License" in (folder / "LICENSE").read_text()
     js, _ = three_js_source()
     assert js.encode("utf-8") == script and "</script" not in js
+
+
+@pytest.mark.browser
+def test_saturated_links_are_drawn_red_while_flagged_in_browser(browser, tmp_path):
+    from evohum.viz.viewer import LinkHighlight
+
+    m, boxes = stick_humanoid(duration=4.0)
+    steps = np.arange(1, 4001) * 0.001          # a 1 ms trace under a 50 fps page
+    on = np.zeros((len(steps), 2), dtype=bool)
+    on[1000:1003, 0] = True                     # 3 ms at the shoulder: between two frames' samples
+    on[3000:, 1] = True                         # the knee from 3 s on
+    hl = LinkHighlight(time=steps, links=["right_shoulder_link", "right_shin_link"], on=on)
+    page = write_replay_html(tmp_path / "lit.html", [("GA", m)], boxes, PROPS, title="lit", highlights=[hl])
+    drv = browser
+    _open(drv, page)
+    drv.execute_script("evohum.pause(); evohum.setFrame(0)")
+    assert drv.execute_script("return evohum.litLinks(0)") == []
+    drv.execute_script("evohum.setFrame(51)")   # t = 1.02 s: the stretch 1.001-1.003 s is in (1.00, 1.02]
+    assert drv.execute_script("return evohum.litLinks(0)") == ["right_shoulder_link"]
+    drv.execute_script("evohum.setFrame(52)")
+    assert drv.execute_script("return evohum.litLinks(0)") == []
+    drv.execute_script("evohum.setFrame(180)")
+    assert drv.execute_script("return evohum.litLinks(0)") == ["right_shin_link"]
+    assert "saturated" in drv.find_element("id", "legend").text
+    assert drv.execute_script("return evohum.errors") == []

@@ -68,7 +68,9 @@ def _assess(sim: Simulator, hold_sim: Simulator | None, task, model: Model, geno
         m = scores.metrics[e]
         # A verdict counts only for a genome that also stays up through the hold.
         out.append({"fitness": float(scores.fitness[e]), "fell": bool(scores.fell[e]), "survived": bool(survived[e]),
-                    **{v: bool(m.get(v, False)) and bool(survived[e]) for v in task.verdicts}})
+                    **{v: bool(m.get(v, False)) and bool(survived[e]) for v in task.verdicts},
+                    # the motion asked no joint for more than its effort (the model's, unperturbed)
+                    "torque_feasible": bool(m["torque"]["within_limits"])})
     return out
 
 
@@ -155,7 +157,7 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS
             "worlds": [{**w, **d.to_json()} for w, d in zip(perturbed, drawn)],
         }
         a = report["algorithms"][name]
-        a["sendable"] = sendable(*_behaviour(a, primary))
+        a["sendable"] = sendable(*_behaviour(a, primary), torque_feasible=nominal["torque_feasible"])
     return report
 
 
@@ -169,12 +171,15 @@ def _behaviour(entry: dict, verdict: str) -> tuple[bool, bool | None, float]:
             entry["success_rates"].get(verdict, entry["survival_rate"]))
 
 
-def sendable(nominal_verdict: bool, other_verdict: bool | None, success_rate: float) -> bool:
-    """The robustness issue's target for one genome: its behaviour (the task's first
+def sendable(nominal_verdict: bool, other_verdict: bool | None, success_rate: float, *,
+             torque_feasible: bool | None) -> bool:
+    """Whether one genome can be sent to the robot: its behaviour (the task's first
     verdict, or staying up for a task without one) holds nominally, in the other engine
-    and in at least 90 % of the perturbed worlds. Without the other engine's replay
-    (``other_verdict`` None) it is not shown, so not sendable."""
-    return bool(nominal_verdict and other_verdict and success_rate >= ROBUST_SURVIVAL)
+    and in at least 90 % of the perturbed worlds, and its nominal motion asks no joint
+    for more than its effort at any step (``torque_feasible``). Without the other
+    engine's replay (``other_verdict`` None) or the torque check (None: a report made
+    before evohum 0.3.0) it is not shown, so not sendable."""
+    return bool(nominal_verdict and other_verdict and success_rate >= ROBUST_SURVIVAL and torque_feasible)
 
 
 def _describe_kinds(report: dict) -> str:
@@ -202,7 +207,7 @@ def format_report(report: dict) -> str:
     head = ["algorithm", "verdict", "nominal", "survival"] + verdicts + ["fitness median [min, max]", "worst world"]
     if other is not None:
         head.append(f"in {other['engine']}")
-    head.append("sendable")
+    head += ["torques", "sendable"]
     rows = [head]
     for name, a in report["algorithms"].items():
         n, f, w = a["nominal"], a["fitness"], a["worst"]
@@ -216,6 +221,7 @@ def format_report(report: dict) -> str:
             row.append("skipped" if "skipped" in o else
                        f"{o['fitness']:.2f} {'stays up' if o['survived'] else ('fell' if o['fell'] else 'not held')}"
                        + (f", {verdicts[0]}" if verdicts and "skipped" not in o and o.get(verdicts[0]) else ""))
+        row.append({True: "within efforts", False: "over efforts"}.get(n.get("torque_feasible"), "not checked"))
         row.append("yes" if a.get("sendable") else "no")
         rows.append(row)
     widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
@@ -275,7 +281,7 @@ def plot_report(report: dict, path: str | Path) -> Path:
 #: The columns of a study's robustness.csv, one row per run and algorithm.
 STUDY_COLUMNS = ("variant", "task", "algorithm", "seed", "nominal_fitness", "nominal_verdict", "nominal_survived",
                  "survival_rate", "success_rate", "other_engine", "other_survived", "other_verdict", "robust",
-                 "stays_up", "sendable")
+                 "stays_up", "torque_feasible", "sendable")
 
 
 def study_report_name(seed: int) -> str:
@@ -300,9 +306,10 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
     - ``robust``: the report's verdict (nominal held, survival >= 90 %);
     - ``stays_up``: the verdict holds nominally, and the robot stays up (in whatever
       pose) in the other engine and in >= 90 % of the perturbed worlds;
-    - ``sendable``: the robustness issue's target for one seed, the behaviour itself
-      surviving: the verdict holds nominally, in the other engine, and in >= 90 % of the
-      perturbed worlds (a handstand that ends lying down does not count)."""
+    - ``torque_feasible``: the nominal motion asks no joint for more than its effort;
+    - ``sendable``: the behaviour itself surviving on the robot's motors: the verdict
+      holds nominally, in the other engine, and in >= 90 % of the perturbed worlds (a
+      handstand that ends lying down does not count), and it is torque feasible."""
     study_dir = Path(study_dir)
     table = study_dir / "study.csv"
     if not table.exists():
@@ -330,7 +337,8 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
             # Reused when made alike: the same worlds, genomes, and the other engine
             # replayed (not skipped, say for a missing MuJoCo) exactly when asked for now.
             if (old.get("worlds") == worlds and old.get("seed") == seed and sorted(old["algorithms"]) == sorted(run["algorithms"])
-                    and all(_other_replayed(a) == other for a in old["algorithms"].values())):
+                    and all(_other_replayed(a) == other and "torque_feasible" in a["nominal"]
+                            for a in old["algorithms"].values())):
                 report = old
         if report is None:
             report = robustness(study_dir / run_dir / "best.json", worlds=worlds, seed=seed, other=other,
@@ -355,7 +363,8 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
                    "other_verdict": held_other,
                    "robust": a["verdict"] == "robust"}
             row["stays_up"] = bool(row["nominal_verdict"] and row["other_survived"] and a["survival_rate"] >= ROBUST_SURVIVAL)
-            row["sendable"] = sendable(held, held_other, success)
+            row["torque_feasible"] = bool(a["nominal"]["torque_feasible"])
+            row["sendable"] = sendable(held, held_other, success, torque_feasible=row["torque_feasible"])
             out_rows.append(row)
         if bar is not None:
             bar.update(1)
@@ -408,12 +417,14 @@ def study_robustness_markdown(rows: list[dict], *, worlds: int, seed: int) -> st
              "ranges of docs/guide/robustness.md) and in the other engine (`python -m evohum.robustness --study DIR`).",
              "", "| variant | task | algorithm | seeds | verdict held (nominal) | survival, median [IQR] | robust (>= 90 %) "
              "| other engine: stays up | verdict, then stays up in >= 90 % and the other engine "
-             "| **sendable**: the verdict in >= 90 % and in the other engine |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "| torque feasible (no joint above its effort) "
+             "| **sendable**: the verdict in >= 90 % and in the other engine, torque feasible |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for (variant, task, alg), rs in sorted(groups.items()):
         surv = np.array([r["survival_rate"] for r in rs])
         q = np.percentile(surv, [25, 50, 75])
         lines.append(f"| {variant} | {task} | {alg} | {len(rs)} | {rate([r['nominal_verdict'] for r in rs])} | "
                      f"{100 * q[1]:.0f} [{100 * q[0]:.0f}, {100 * q[2]:.0f}] % | {rate([r['robust'] for r in rs])} | "
                      f"{rate([r['other_survived'] for r in rs])} | {rate([r['stays_up'] for r in rs])} | "
-                     f"{rate([r['sendable'] for r in rs])} |")
+                     f"{rate([r['torque_feasible'] for r in rs])} | {rate([r['sendable'] for r in rs])} |")
     return "\n".join(lines) + "\n"

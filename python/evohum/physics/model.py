@@ -133,6 +133,7 @@ class Model:
         name: the URDF robot's file stem.
         joint_names: list of n names, in the model's joint order (HOAP order for HOAP-1).
         link_names: links, root first.
+        joint_links: list of n link names, the link each joint moves (its child).
         total_mass: kg.
         lower, upper: (n,) joint ranges, rad. effort: (n,) torque limits, N·m.
         velocity: (n,) speed limits from the URDF, rad/s (documented, not enforced).
@@ -239,6 +240,7 @@ class Model:
         state.update(
             core=core, name=name or (Path(urdf_path).stem if urdf_path is not None else "robot"),
             joint_names=joint_names, link_names=link_names, total_mass=float(core.total_mass),
+            joint_links=[link_names[int(i)] for i in core.joint_child_links],
             lower=lower, upper=upper, effort=effort, velocity=velocity, standby=standby, kp=kp, kd=kd,
             reference_points=reference_points, mu=float(companion.get("contact", {}).get("mu", 0.8)),
             boxes=[Box(link=link_names[link], name=box, size=tuple(size), xyz=tuple(pose[:3]), quat=tuple(pose[3:]))

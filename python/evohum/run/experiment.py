@@ -445,10 +445,10 @@ class Experiment:
     def write_results(self, sim: Simulator) -> dict:
         best = self.best_json()
         write_best_json(self.out / "best.json", best)
-        motions = replay_best(best, self.model, sim, self.config["run"].motion_hz)
-        primary = "ga" if "ga" in motions else next(iter(motions))
-        written = write_motion_files(self.out, motions, self.model, self.physics.dt, primary)
-        written += write_figures(self.out, self.task, self.model, {k: m for k, (m, _) in motions.items()})
+        replays = replay_best(best, self.model, sim, self.config["run"].motion_hz)
+        primary = "ga" if "ga" in replays else next(iter(replays))
+        written = write_motion_files(self.out, replays, self.model, self.physics.dt, primary)
+        written += write_figures(self.out, self.task, self.model, replays)
         summary = {
             "task": self.task.id, "out": str(self.out),
             "algorithms": {name: {"best_fitness": t.best_so_far, "fell": t.best["fell"] if t.best else None,

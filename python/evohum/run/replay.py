@@ -30,6 +30,7 @@ from evohum.run.results import (
     genome_from_best,
     labelled,
     replay_best,
+    saturation_highlights,
     versions_json,
     write_figures,
     write_motion_files,
@@ -118,8 +119,6 @@ def differences(best: dict, *, task: Task, task_file: Path | None, physics: Phys
         out.append(f"model: the file's robot model hashes {sha[:12]}..., this one ({model.name}) "
                    f"{model.sha256[:12]}... (another URDF or companion)")
     versions, now = best.get("versions") or {}, versions_json(physics)
-    if "evohum" in versions and versions["evohum"] != now["evohum"]:
-        out.append(f"evohum: {versions['evohum']} made the file, {now['evohum']} replays it")
     for key in ("version", "configuration"):
         then = (versions.get("ode") or {}).get(key)
         if then is not None and then != now["ode"][key]:
@@ -127,6 +126,14 @@ def differences(best: dict, *, task: Task, task_file: Path | None, physics: Phys
     if "mujoco" in versions and "mujoco" in now and versions["mujoco"] != now["mujoco"]:
         out.append(f"MuJoCo: {versions['mujoco']} made the file, {now['mujoco']} replays it")
     return out
+
+
+def version_difference(best: dict, physics: PhysicsConfig) -> str | None:
+    """The evohum release that made ``best``, when another replays it. Not a replay
+    difference by itself (a task version gives the same results in every release that
+    has it), but named when a replay does not reproduce the file."""
+    then, now = (best.get("versions") or {}).get("evohum"), versions_json(physics)["evohum"]
+    return f"evohum: {then} made the file, {now} replays it" if then is not None and then != now else None
 
 
 @dataclass(frozen=True)
@@ -248,25 +255,26 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
                       if r["stored"] is not None and (r["fitness"] != r["stored"]
                                                       or r["fell"] != chosen["algorithms"][name].get("fell", r["fell"]))]
         if mismatched and not allow_mismatch:
-            why = ("; what differs: " + "; ".join(found)) if found else "; nothing recorded differs"
+            named = found + [v for v in [version_difference(best, physics)] if v]
+            why = ("; what differs: " + "; ".join(named)) if named else "; nothing recorded differs"
             raise ReplayMismatch(f"{path}: the replay does not reproduce the stored result: " + "; ".join(mismatched)
                                  + why + " (--allow-mismatch to replay anyway)")
         for name in chosen["algorithms"]:
             report[name]["holds_final_pose"] = hold_check(sim, opened.genome(name), hold_seconds)
-        motions = replay_best(chosen, model, sim, motion_hz)
+        replays = replay_best(chosen, model, sim, motion_hz)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     primary = algorithms[0]
-    write_motion_files(out, motions, model, physics.dt, primary)
-    write_figures(out, task, model, {k: m for k, (m, _) in motions.items()})
+    write_motion_files(out, replays, model, physics.dt, primary)
+    write_figures(out, task, model, replays)
     if html:
         from evohum.viz.viewer import write_replay_html
 
-        write_replay_html(html, labelled({k: m for k, (m, _) in motions.items()}), model.boxes,
-                          props=task.props(), title=f"evohum {task.id}")
+        write_replay_html(html, labelled({k: r.motion for k, r in replays.items()}), model.boxes,
+                          props=task.props(), title=f"evohum {task.id}", highlights=saturation_highlights(replays, model))
     if video:
         from evohum.viz.video import write_video
 
-        write_video(video, motions[primary][0], model.boxes, props=task.props(), fps=video_fps, size=video_size,
+        write_video(video, replays[primary].motion, model.boxes, props=task.props(), fps=video_fps, size=video_size,
                     progress=progress, title=f"{task.id} ({ALGORITHM_LABELS.get(primary, primary)})")
     return report

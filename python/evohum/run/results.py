@@ -1,6 +1,6 @@
 """A run's results: ``best.json``, the replay of its genomes, ``trajectory.csv``,
-``motion.csv`` and the figures (``fitness.png``, ``fall_rate.png``, ``filmstrip.png``,
-``replay.html``).
+``motion.csv``, ``torques.csv`` and the figures (``fitness.png``, ``fall_rate.png``,
+``filmstrip.png``, ``torques.png``, ``replay.html``).
 
 The experiment writes them at the end of a run; ``python -m evohum.replay`` rebuilds
 them from a ``best.json``. A ``best.json`` is self-contained: it records what its
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
@@ -23,11 +23,13 @@ from evohum.physics.model import Model
 from evohum.physics.motion import Motion, write_motion_csv
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.physics.spec import EpisodeSpec
+from evohum.physics.torques import TorqueTrace, write_torques_csv
 from evohum.search.genome import from_json
 from evohum.tasks import Task
 
 __all__ = ["BEST_FORMAT", "ALGORITHM_LABELS", "episode_json", "file_sha256", "task_file_json", "versions_json",
-           "best_json", "write_best_json", "genome_from_best", "replay_best", "write_motion_files", "write_figures"]
+           "best_json", "write_best_json", "genome_from_best", "replay_best", "Replayed", "write_motion_files", "write_figures", "saturation_highlights",
+           "evolved_joints"]
 
 BEST_FORMAT = "evohum-best-1"
 
@@ -107,36 +109,63 @@ def genome_from_best(entry: dict, groups: list[dict]) -> np.ndarray:
     return from_json([table[g["name"]] for g in groups])
 
 
-def replay_best(best: dict, model: Model, sim: Simulator, motion_hz: float) -> dict[str, tuple[Motion, np.ndarray]]:
-    """Re-simulate every algorithm's best genome of a best.json with recording on.
-    Returns {algorithm: (Motion, reference angles (steps, n_joints))}."""
+class Replayed(NamedTuple):
+    """One genome re-simulated with recording on: its ``motion`` (frames at the motion
+    rate), the ``references`` it drove the servos with ((steps, n_joints) rad) and its
+    ``torques`` at every physics step."""
+
+    motion: Motion
+    references: np.ndarray
+    torques: TorqueTrace
+
+
+def replay_best(best: dict, model: Model, sim: Simulator, motion_hz: float) -> dict[str, Replayed]:
+    """Re-simulate every algorithm's best genome of a best.json, recording every step.
+    Returns {algorithm: :class:`Replayed`}; the motion keeps every ``1 / (motion_hz dt)``-th
+    step and the last."""
     every = max(1, int(round(1.0 / (motion_hz * sim.physics.dt))))
     out = {}
     for name, entry in best["algorithms"].items():
         genome = genome_from_best(entry, best["episode"]["groups"])
-        result = sim.run_genomes(genome[None], record_every=every)
+        result = sim.run_genomes(genome[None], record_every=1)
         rec = result.recordings[0]
-        motion = Motion(time=rec["time"], joint_names=list(model.joint_names), q=rec["q"],
-                        points={p: rec["points"][:, i] for i, p in enumerate(result.point_names)},
-                        link_names=list(model.link_names), link_poses=rec["links"])
-        out[name] = (motion, sim.reference(genome))
+        # the frames a recording every `every` steps holds: step 0, every `every`-th, the last
+        keep = np.arange(0, len(rec["time"]), every)
+        if keep[-1] != len(rec["time"]) - 1:
+            keep = np.append(keep, len(rec["time"]) - 1)
+        motion = Motion(time=rec["time"][keep], joint_names=list(model.joint_names), q=rec["q"][keep],
+                        points={p: rec["points"][keep, i] for i, p in enumerate(result.point_names)},
+                        link_names=list(model.link_names), link_poses=rec["links"][keep])
+        # frame 0 is the start (no step before it); frame k > 0 holds step k's torque
+        torques = TorqueTrace(time=rec["time"][1:], joint_names=list(model.joint_names), torque=rec["torque"][1:],
+                              effort=np.asarray(model.effort))
+        out[name] = Replayed(motion, sim.reference(genome), torques)
     return out
 
 
-def write_motion_files(out: Path, motions: Mapping[str, tuple[Motion, np.ndarray]], model: Model, dt: float,
+def write_motion_files(out: Path, replays: Mapping[str, Replayed], model: Model, dt: float,
                        primary: str) -> list[str]:
-    """``trajectory.csv`` and ``motion.csv`` of the ``primary`` algorithm's replay."""
-    motion, refs = motions[primary]
+    """``trajectory.csv``, ``motion.csv`` and ``torques.csv`` of the ``primary``
+    algorithm's replay."""
+    motion, refs, torques = replays[primary]
     write_trajectory(out / "trajectory.csv", dt, model.joint_names, refs)
     write_motion_csv(out / "motion.csv", motion)
-    return ["trajectory.csv", "motion.csv"]
+    write_torques_csv(out / "torques.csv", torques)
+    return ["trajectory.csv", "motion.csv", "torques.csv"]
 
 
-def write_figures(out: Path, task: Task, model: Model, motions: Mapping[str, Motion]) -> list[str]:
-    """fitness.png, fall_rate.png (when history.csv exists), filmstrip.png, replay.html."""
+def evolved_joints(task: Task) -> list[str]:
+    """The joints a task's chromosomes drive, group by group (right, then its mirror)."""
+    return [j for g in task.groups() for j in g.joints]
+
+
+def write_figures(out: Path, task: Task, model: Model, replays: Mapping[str, Replayed]) -> list[str]:
+    """fitness.png, fall_rate.png (when history.csv exists), filmstrip.png, torques.png,
+    replay.html (joints drawn red while their motors saturate)."""
     from evohum.viz import plots
     from evohum.viz.viewer import write_replay_html
 
+    motions = {k: r.motion for k, r in replays.items()}
     written = []
     history_path = out / "history.csv"
     if history_path.exists():
@@ -148,10 +177,22 @@ def write_figures(out: Path, task: Task, model: Model, motions: Mapping[str, Mot
     plots.plot_filmstrip(list(motions.items()), model.boxes, out / "filmstrip.png", props=task.props(),
                          title=f"{task.id}: best individual")
     written.append("filmstrip.png")
+    plots.plot_torques([(k, r.torques) for k, r in replays.items()], evolved_joints(task), out / "torques.png",
+                       title=task.id)
+    written.append("torques.png")
     write_replay_html(out / "replay.html", labelled(motions), model.boxes, props=task.props(),
-                      title=f"evohum {task.id}")
+                      title=f"evohum {task.id}", highlights=saturation_highlights(replays, model))
     written.append("replay.html")
     return written
+
+
+def saturation_highlights(replays: Mapping[str, Replayed], model: Model) -> list:
+    """For the replay page, per algorithm: the links each joint moves, lit while the
+    joint's motor is saturated (at or over its effort)."""
+    from evohum.viz.viewer import LinkHighlight
+
+    return [LinkHighlight(time=r.torques.time, links=list(model.joint_links), on=r.torques.saturated)
+            for r in replays.values()]
 
 
 def labelled(motions: Mapping[str, Motion]) -> Sequence[tuple[str, Motion]]:

@@ -17,10 +17,10 @@ import re
 from pathlib import Path
 
 from evohum.tasks.base import Scores, Task, TaskOptions
-from evohum.tasks.handstand import Handstand, HandstandV2
-from evohum.tasks.limbo import Limbo, LimboV2
+from evohum.tasks.handstand import Handstand, HandstandV2, HandstandV3
+from evohum.tasks.limbo import Limbo, LimboV2, LimboV3
 
-__all__ = ["Task", "TaskOptions", "Scores", "Handstand", "HandstandV2", "Limbo", "LimboV2", "register", "get_task",
+__all__ = ["Task", "TaskOptions", "Scores", "Handstand", "HandstandV2", "Limbo", "LimboV2", "HandstandV3", "LimboV3", "register", "get_task",
            "parse_task_id", "task_names", "task_ids", "load_task_file"]
 
 _REGISTRY: dict[str, dict[int, type[Task]]] = {}
@@ -88,3 +88,5 @@ register(Handstand)
 register(Limbo)
 register(HandstandV2)
 register(LimboV2)
+register(HandstandV3)
+register(LimboV3)

@@ -19,6 +19,13 @@ CM = 100.0  # the paper's fitness is in centimetres
 #: ``python -m evohum.accuracy`` (BENCHMARKS.md, "Choosing the step").
 V2_PHYSICS = {"servo": "high_gain", "stepper": "dantzig", "dt": 0.001}
 
+#: The physics of the v3 tasks: v2's high-gain joints, saturating at each joint's effort
+#: and speed limit (the URDF ``<limit effort velocity>``), as the robot's motors do; a
+#: held joint stays welded only while its weld carries no more than its effort
+#: (BENCHMARKS.md, "The v3 servos": v2's cost, the exact capped solution's verdicts).
+V3_PHYSICS = {**V2_PHYSICS, "high_gain_effort_limit": True, "high_gain_velocity_limit": True,
+              "effort_weld": "within_effort"}
+
 
 def floor_contacts(result: BatchResult, episode: int, geom_names: list[str]) -> list[str]:
     """Names (``link/box``) of the boxes touching the floor at the episode's end."""
@@ -118,3 +125,20 @@ class V2Task:
         """The ``robust``, ``robust_perturb`` and ``robust_draw`` options."""
         o = self.options
         return RobustScoring(worlds=int(o.robust), kinds=tuple(o.robust_perturb), draw=o.robust_draw)
+
+
+class V3Task(V2Task):
+    """What the v3 tasks share (mix in before the v2 class): v2's task, on motors that
+    saturate at their efforts and speed limits (:data:`V3_PHYSICS`), and a
+    ``torque_feasible`` verdict: no joint asked for more than its effort at any step
+    (true by construction under the v3 physics; a file replayed under other physics is
+    judged by it too)."""
+
+    version = 3
+    physics_defaults = V3_PHYSICS
+
+    def evaluate(self, result: BatchResult, model: Model):
+        scores = super().evaluate(result, model)
+        for m in scores.metrics:
+            m["torque_feasible"] = bool(m["torque"]["within_limits"])
+        return scores

@@ -30,7 +30,14 @@ from evohum.physics.model import Model
 from evohum.physics.perturb import KINDS as ROBUST_KINDS  # the robust_perturb default
 from evohum.physics.spec import BatchResult, JointGroup
 from evohum.tasks.base import Scores, Task, TaskOptions, mirrored
-from evohum.tasks.common import CM, V2Task, check_v2_options, floor_contacts, geom_names
+from evohum.tasks.common import (
+    CM,
+    V2Task,
+    V3Task,
+    check_v2_options,
+    floor_contacts,
+    geom_names,
+)
 
 _SUPPORT = ("right_forearm", "left_forearm", "torso/head")
 
@@ -125,6 +132,7 @@ class HandstandV2Options(HandstandOptions):
 
     omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "jump",
                                                   "trunk_clearance")
+    task_id: ClassVar[str] = "handstand-v2"  # named in option errors
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("arm", "waist", "knee")
@@ -137,7 +145,7 @@ class HandstandV2Options(HandstandOptions):
 
     def check(self) -> None:
         super().check()
-        check_v2_options(self, "handstand-v2")
+        check_v2_options(self, self.task_id)
         if not 0 <= self.trunk_clearance < 0.1:
             self._fail("trunk_clearance", "in [0, 0.1) m")
 
@@ -160,3 +168,22 @@ class HandstandV2(V2Task, Handstand):
         if self.options.fall_handling == "continue":
             return np.ones(len(result))  # eq. (1)-(2) at the end, fallen or not
         return super().survival_factor(result)
+
+
+@dataclass(frozen=True)
+class HandstandV3Options(HandstandV2Options):
+    """handstand-v3 settings: v2's, with ``jump = "failure"`` the default (a flight over
+    0.1 s ends the episode as a physics failure, so the GA and the hill climber are
+    judged by one rule)."""
+
+    task_id: ClassVar[str] = "handstand-v3"
+    jump: Literal["verdict", "failure"] = "failure"
+
+
+class HandstandV3(V3Task, HandstandV2):
+    """handstand-v3: handstand-v2 on the HOAP-1's own motors, which saturate at their
+    efforts and speed limits, with a jump a physics failure. Verdicts: ``handstand``
+    and ``torque_feasible``."""
+
+    Options = HandstandV3Options
+    verdicts = ("handstand", "torque_feasible")

@@ -27,6 +27,7 @@ from evohum.tasks.base import Scores, Task, TaskOptions, mirrored
 from evohum.tasks.common import (
     CM,
     V2Task,
+    V3Task,
     check_v2_options,
     floor_contacts,
     geom_names,
@@ -141,6 +142,7 @@ class LimboV2Options(LimboOptions):
     # with the new default.
     omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "jump", "progress",
                                                   "bar_margin", "lean_margin_deg")
+    task_id: ClassVar[str] = "limbo-v2"  # named in option errors
 
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = ("knee", "ankle", "waist")
@@ -157,7 +159,7 @@ class LimboV2Options(LimboOptions):
 
     def check(self) -> None:
         super().check()
-        check_v2_options(self, "limbo-v2")
+        check_v2_options(self, self.task_id)
         survived = (self.duration + self.hold_seconds) * self.k3
         if not self.k2 > survived:
             self._fail("k2", f"> (duration + hold_seconds) * k3 = {survived}")
@@ -207,3 +209,20 @@ class LimboV2(V2Task, Limbo):
             m["limbo_progress"] = float(progress[e])
             m["limbo_posture"] = bool(m["clears_bar"] and lean[e] >= o.min_lean_deg)
         return Scores(fitness=fitness, fell=scores.fell, metrics=scores.metrics)
+
+
+@dataclass(frozen=True)
+class LimboV3Options(LimboV2Options):
+    """limbo-v3 settings: v2's, with ``jump = "failure"`` the default, as handstand-v3's."""
+
+    task_id: ClassVar[str] = "limbo-v3"
+    jump: Literal["verdict", "failure"] = "failure"
+
+
+class LimboV3(V3Task, LimboV2):
+    """limbo-v3: limbo-v2 on the HOAP-1's own motors, which saturate at their efforts
+    and speed limits, with a jump a physics failure. Verdicts: ``limbo_posture``,
+    ``clears_bar`` and ``torque_feasible``."""
+
+    Options = LimboV3Options
+    verdicts = ("limbo_posture", "clears_bar", "torque_feasible")

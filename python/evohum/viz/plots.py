@@ -16,8 +16,9 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 from evohum.fileio import read_history  # noqa: E402,F401  (re-exported: plots.read_history)
 from evohum.physics.geometry import BOX_FACES, Box, box_world_vertices  # noqa: E402
 from evohum.physics.motion import Motion  # noqa: E402
+from evohum.physics.torques import TorqueTrace, stretches  # noqa: E402
 
-__all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip"]
+__all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip", "plot_torques"]
 
 LABELS = {"ga": "genetic algorithm", "hillclimb": "next-ascent hill climbing"}
 COLORS = {"ga": "#1f5fa8", "hillclimb": "#d0612a"}
@@ -119,4 +120,41 @@ def plot_filmstrip(
     if title:
         fig.suptitle(title, fontsize=11)
     fig.subplots_adjust(wspace=0.0, hspace=0.15)
+    return _save(fig, path)
+
+
+def plot_torques(traces: Sequence[tuple[str, TorqueTrace]], joints: Sequence[str], path: str | Path,
+                 title: str) -> Path:
+    """``torques.png``: each of ``joints`` (a row; the evolved joints, right and left)
+    against time, one column per ``(label, trace)``, with the joint's effort as dashed
+    lines and its saturated stretches (at or over the effort) shaded red."""
+    traces = list(traces)
+    rows, cols = max(1, len(joints)), max(1, len(traces))
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 1.7 * rows + 0.6), sharex=True, squeeze=False)
+    for c, (label, trace) in enumerate(traces):
+        for r, joint in enumerate(joints):
+            ax = axes[r][c]
+            j = trace.joint_names.index(joint)
+            effort = float(trace.effort[j])
+            sat = trace.saturated[:, j]
+            step = float(trace.time[1] - trace.time[0]) if len(trace.time) > 1 else 0.0
+            for a, b in stretches(sat):  # a stretch covers its steps: (t_a - dt, t_last]
+                ax.axvspan(trace.time[a] - step, trace.time[b - 1], color="#d62728", alpha=0.18, lw=0)
+            ax.plot(trace.time, trace.torque[:, j], color=COLORS.get(label, "#1f5fa8"), lw=0.7)
+            # a stretch of a step or two is thinner than a pixel: its points show it
+            ax.plot(trace.time[sat], trace.torque[sat, j], ".", color="#d62728", ms=2.5)
+            for s in (-effort, effort):
+                ax.axhline(s, color="k", ls="--", lw=0.7, alpha=0.6)
+            peak = float(np.abs(trace.torque[:, j]).max()) if len(trace.time) else 0.0
+            share = 100.0 * float(sat.mean()) if len(sat) else 0.0
+            ax.set_ylabel(f"{joint}\n(N·m)", fontsize=7)
+            ax.text(0.99, 0.95, f"peak {peak:.2f} / effort {effort:g} N·m, saturated {share:.1f} % of steps",
+                    transform=ax.transAxes, ha="right", va="top", fontsize=6.5)
+            ax.tick_params(labelsize=7)
+            ax.grid(alpha=0.3)
+            if r == 0:
+                ax.set_title(LABELS.get(label, label), fontsize=9)
+        axes[-1][c].set_xlabel("time (s)")
+    fig.suptitle(f"{title}: joint torques (dashed: effort; shaded: at or over it)", fontsize=10)
+    fig.tight_layout()
     return _save(fig, path)

@@ -30,9 +30,11 @@ import html
 import json
 import math
 import re
+from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -45,8 +47,9 @@ from evohum.physics.geometry import (
     quat_normalize,
 )
 from evohum.physics.motion import Motion
+from evohum.physics.torques import any_since_previous
 
-__all__ = ["Box", "write_replay_html", "three_js_source", "asset"]
+__all__ = ["Box", "LinkHighlight", "write_replay_html", "three_js_source", "asset"]
 
 TRACK_COLORS = ["#e07b39", "#3a7bd5", "#4caf50", "#9b59b6", "#c0a000"]
 POINT_COLORS = {
@@ -361,8 +364,44 @@ def _build_payload(tracks, boxes, props, fps: float, title: str) -> dict:
     }
 
 
+@dataclass
+class LinkHighlight:
+    """Links to draw lit while flagged: ``time (S,)`` s, increasing; ``links`` (K link
+    names, repeats allowed); ``on (S, K)`` bool. A frame lights a link when any of its
+    flags held since the frame before (no flagged step is skipped by the sampling)."""
+
+    time: np.ndarray
+    links: list[str]
+    on: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.time = np.asarray(self.time, dtype=float).reshape(-1)
+        self.on = np.asarray(self.on, dtype=bool)
+        self.links = list(self.links)
+        if self.on.shape != (len(self.time), len(self.links)):
+            raise ValueError(f"LinkHighlight.on should be (steps, links) = ({len(self.time)}, {len(self.links)}), "
+                             f"got {self.on.shape}")
+
+
+def _encode_highlight(hl: LinkHighlight, frame_times: np.ndarray, links: list[str]) -> dict:
+    """The lit links of each frame: ``links`` (indices into the page's links) and
+    ``bits`` (base64 of frames x links bytes, 1: lit)."""
+    names = [lk for lk in dict.fromkeys(hl.links) if lk in links]
+    per_link = np.zeros((len(hl.time), len(names)), dtype=bool)
+    for k, lk in enumerate(hl.links):
+        if lk in names:
+            per_link[:, names.index(lk)] |= hl.on[:, k]
+    if len(hl.time) == 0:
+        lit = np.zeros((len(frame_times), len(names)), dtype=bool)
+    else:
+        lit = any_since_previous(hl.time, per_link, frame_times)
+    return {"links": [links.index(lk) for lk in names],
+            "bits": base64.b64encode(lit.astype(np.uint8).tobytes()).decode("ascii")}
+
+
 def write_replay_html(path, tracks, boxes, props=None, fps: float = 50,
-                      title: str = "evohum replay", autoplay: bool = True) -> Path:
+                      title: str = "evohum replay", autoplay: bool = True,
+                      highlights: Sequence[LinkHighlight | None] | None = None) -> Path:
     """Write a self-contained replay page (three.js embedded, data embedded) to ``path``.
 
     ``tracks``: list of ``(label, Motion)``, e.g. ``[("GA", m1), ("hill climbing", m2)]``
@@ -373,12 +412,20 @@ def write_replay_html(path, tracks, boxes, props=None, fps: float = 50,
     "xyz": [x, y, z]}``, ``{"kind": "trace", "point": "waist"}`` (the live position of a
     reference point from ``Motion.points``, with its path). Optional keys: ``color``
     (``"#rrggbb"``), ``name``, bar ``radius``/``posts``, point ``radius``, trace ``path``.
-    Motions are resampled to ``fps``. The file is written atomically. Returns its path.
+    Motions are resampled to ``fps``. ``highlights``: per track, a
+    :class:`LinkHighlight` (or None): links drawn red while flagged (evohum's runs: a
+    joint's motor saturated). The file is written atomically. Returns its path.
     """
     tracks = _check_tracks(tracks)
     boxes = check_boxes(boxes, "write_replay_html")
     props = check_props(props)
     payload = _build_payload(tracks, boxes, props, fps, str(title))
+    if highlights is not None:
+        if len(highlights) != len(tracks):
+            raise ValueError(f"highlights: one per track ({len(tracks)}), got {len(highlights)}")
+        for data, hl, (_, m) in zip(payload["tracks"], highlights, tracks):
+            if hl is not None:
+                data["highlight"] = _encode_highlight(hl, m.resample(fps).time, payload["links"])
     payload["autoplay"] = bool(autoplay)
     three, three_desc = three_js_source()
     data = json.dumps(payload, separators=(",", ":"), allow_nan=False)

@@ -11,6 +11,7 @@ function fatal(msg) {
 if (typeof THREE === "undefined") { fatal("three.js is missing from this page."); return; }
 
 var D = JSON.parse(document.getElementById("evohum-data").textContent);
+var SATURATED = 0xd62728;
 var FPS = D.fps, NF = D.n_frames, T0 = D.t0, NL = D.links.length;
 var DURATION = (NF - 1) / FPS;
 
@@ -94,10 +95,11 @@ var tracks = D.tracks.map(function (tr, ti) {
   var T = { label: tr.label, color: tr.color, n: tr.n, offset: tr.offset,
             pos: vec3(tr.pos), quat: quats(tr.quat), pnames: tr.point_names,
             pts: tr.point_names.length ? vec3(tr.points) : new Float32Array(0),
-            root: new THREE.Group(), robot: new THREE.Group(), links: [], traces: [], paths: [] };
+            root: new THREE.Group(), robot: new THREE.Group(), links: [], traces: [], paths: [],
+            meshes: [], hl: null };
   T.root.add(T.robot);
   scene.add(T.root);
-  for (var l = 0; l < NL; l++) { var g = new THREE.Group(); T.robot.add(g); T.links.push(g); }
+  for (var l = 0; l < NL; l++) { var g = new THREE.Group(); T.robot.add(g); T.links.push(g); T.meshes.push([]); }
   D.boxes.forEach(function (b) {
     var geo = new THREE.BoxGeometry(b.size[0], b.size[1], b.size[2]);
     var mesh = new THREE.Mesh(geo, new THREE.MeshStandardMaterial(
@@ -108,7 +110,15 @@ var tracks = D.tracks.map(function (tr, ti) {
     mesh.name = b.name;
     mesh.add(new THREE.LineSegments(new THREE.EdgesGeometry(geo), edgeMat));
     T.links[b.li].add(mesh);
+    mesh.userData.base = mesh.material.color.clone();
+    T.meshes[b.li].push(mesh);
   });
+  // links lit while a joint moving them is at its motor's effort (evohum: saturated)
+  if (tr.highlight) {
+    var hs = atob(tr.highlight.bits), hb = new Uint8Array(hs.length);
+    for (var hi = 0; hi < hs.length; hi++) hb[hi] = hs.charCodeAt(hi);
+    T.hl = { links: tr.highlight.links, bits: hb, lit: tr.highlight.links.map(function () { return false; }) };
+  }
   var np_ = T.pnames.length;
   D.props.forEach(function (p) {
     if (p.kind === "bar") {
@@ -173,6 +183,9 @@ var tracks = D.tracks.map(function (tr, ti) {
     else add(p.color, p.name + " (live)");
   });
   lg.appendChild(document.createTextNode("  \u00b7 lighter boxes: left side"));
+  if (tracks.some(function (T) { return T.hl; })) {
+    add("#d62728", "a joint's motor at its effort (saturated)");
+  }
 })();
 
 // ---- frames ------------------------------------------------------------------------
@@ -191,6 +204,17 @@ function applyFrame(k) {
       var p = 3 * (f * NL + l), q = 4 * (f * NL + l), g = T.links[l];
       g.position.set(T.pos[p], T.pos[p + 1], T.pos[p + 2]);
       g.quaternion.set(T.quat[q + 1], T.quat[q + 2], T.quat[q + 3], T.quat[q]).normalize();
+    }
+    if (T.hl) {
+      var K = T.hl.links.length;
+      for (var k2 = 0; k2 < K; k2++) {
+        var on = T.hl.bits[f * K + k2] === 1;
+        if (on === T.hl.lit[k2]) continue;
+        T.hl.lit[k2] = on;
+        T.meshes[T.hl.links[k2]].forEach(function (mesh) {
+          if (on) mesh.material.color.setHex(SATURATED); else mesh.material.color.copy(mesh.userData.base);
+        });
+      }
     }
     var np_ = T.pnames.length;
     T.traces.forEach(function (tr) {
@@ -381,5 +405,10 @@ setMode(0);
 setPlaying(playing);
 applyFrame(0);
 requestAnimationFrame(tick);
+api.litLinks = function (i) {  // names of the links of track i drawn as saturated now
+  var T = tracks[i || 0];
+  if (!T.hl) return [];
+  return T.hl.links.filter(function (l, k) { return T.hl.lit[k]; }).map(function (l) { return D.links[l]; });
+};
 api.ready = true;
 })();

@@ -1,0 +1,186 @@
+"""The v3 tasks (docs/guide/tasks.md): v2's tasks on the HOAP-1's own motors, capped at
+their efforts and speed limits; their torque_feasible verdict; the torques a run and a
+replay write (torques.csv, torques.png, the replay page's saturated links)."""
+
+import json
+import re
+from pathlib import Path
+
+import evohum
+import numpy as np
+import pytest
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.model import Model
+from evohum.physics.simulator import Simulator
+from evohum.physics.torques import (
+    TorqueTrace,
+    any_since_previous,
+    read_torques_csv,
+    stretches,
+    write_torques_csv,
+)
+from evohum.search.genome import quiet_genome, random_genome
+from evohum.tasks import HandstandV2, HandstandV3, LimboV2, LimboV3, get_task
+from evohum.tasks.evaluation import evaluate
+
+ROOT = Path(__file__).parents[1]
+
+
+@pytest.fixture(scope="module")
+def model():
+    return evohum.load_model()
+
+
+def v3_physics(**changes) -> PhysicsConfig:
+    return PhysicsConfig(**{**HandstandV3.physics_defaults, **changes})
+
+
+def test_v3_tasks_are_v2s_on_capped_motors_with_a_jump_a_failure():
+    for v2, v3 in ((HandstandV2, HandstandV3), (LimboV2, LimboV3)):
+        assert get_task(v3.name) is v3 and v3.version == 3
+        assert v3.physics_defaults == {**v2.physics_defaults, "high_gain_effort_limit": True,
+                                       "high_gain_velocity_limit": True, "effort_weld": "within_effort"}
+        assert v3().options.jump == "failure" and v2().options.jump == "verdict"
+        assert v2().flight_failure_after() == np.inf and v3().flight_failure_after() == 0.1
+        assert v3.verdicts == v2.verdicts + ("torque_feasible",)
+        assert v3.search_defaults == v2.search_defaults
+        # everything else is v2's: the same options, jump aside
+        same = {k: v for k, v in v3().options.to_dict().items() if k != "jump"}
+        assert same == {k: v for k, v in v2().options.to_dict().items() if k != "jump"}
+    with pytest.raises(ValueError, match="handstand-v3 option 'groups' names 'arms'"):
+        HandstandV3({"groups": ["arms"]})
+
+
+def _arm_model(base: Model, shoulder_effort: float) -> Model:
+    text = re.sub(r'(<joint name="right_shoulder_pitch".*?effort=")[0-9.]+(")',
+                  lambda m: f"{m.group(1)}{shoulder_effort!r}{m.group(2)}", base.urdf_text, count=1, flags=re.S)
+    assert text != base.urdf_text or shoulder_effort == 3.0
+    return Model(None, base.companion, urdf_text=text, name=base.name)
+
+
+@pytest.mark.parametrize("effort, holds", [(0.5, True), (0.12, False)])
+def test_a_horizontal_arm_holds_within_its_shoulder_effort_and_sags_beyond_it(model, effort, holds):
+    # The right arm raised to horizontal (shoulder pitch 0) while standing needs about
+    # 0.24 N m at the shoulder; the motor gives at most its effort.
+    arm_model = _arm_model(model, effort)
+    task = HandstandV3({"duration": 2.0, "hold_seconds": 0.0})
+    spec = task.episode_spec(0.001)
+    j = arm_model.joint_index("right_shoulder_pitch")
+    refs = np.tile(arm_model.standby, (spec.n_steps, 1))
+    refs[:, j] = 0.0
+    with Simulator(arm_model, spec, v3_physics(), workers=1, points=task.points) as sim:
+        rec = sim.run_references(refs, record_every=1).recordings[0]
+    q_end, torque_end = rec["q"][-1, j], np.abs(rec["torque"][-500:, j])
+    assert np.all(np.abs(rec["torque"][:, j]) <= effort * (1 + 1e-9))
+    if holds:
+        assert abs(q_end) < 1e-6 and 0.2 < torque_end.max() < effort  # held, with torque to spare
+    else:
+        assert q_end > 0.3 and np.allclose(torque_end, effort)  # sagged, the motor at its effort
+
+
+@pytest.mark.parametrize("drop_height", [0.001, 0.3])
+def test_no_joint_exceeds_its_effort_at_any_step_on_the_floor_or_in_the_air(model, drop_height):
+    task = HandstandV3({"duration": 4.0, "hold_seconds": 1.0})
+    spec = task.episode_spec(0.001)
+    rng = np.random.default_rng(7)
+    genomes = np.stack([random_genome(rng, 3, 15, spec.n_slots) for _ in range(3)])
+    with Simulator(model, spec, v3_physics(drop_height=drop_height), workers=1, points=task.points) as sim:
+        result = sim.run_genomes(genomes, record_every=1)
+        scores = task.evaluate(result, model)
+    effort = np.asarray(model.effort) * (1 + 1e-9)
+    for rec in result.recordings:
+        assert np.all(np.abs(rec["torque"]) <= effort)
+        assert np.any(np.abs(rec["torque"]) >= effort * (1 - 1e-6) / (1 + 1e-9))  # the cap was reached
+    assert all(m["torque_feasible"] for m in scores.metrics)
+
+
+def test_weld_within_effort_moves_as_the_unwelded_capped_motors_do_on_a_genome_that_never_saturates(model):
+    task = LimboV3({"duration": 6.0, "hold_seconds": 1.0})
+    spec = task.episode_spec(0.001)
+    rng = np.random.default_rng(0)
+    runs = {}
+    for genome in (quiet_genome(rng, 3, 30, spec.n_slots, 0.02) for _ in range(20)):
+        for weld in ("within_effort", "never"):
+            with Simulator(model, spec, v3_physics(effort_weld=weld), workers=1, points=task.points) as sim:
+                runs[weld] = sim.run_genomes(genome[None], record_every=1)
+        torque = np.abs(runs["never"].recordings[0]["torque"])
+        if not np.any(torque >= np.asarray(model.effort) * (1 - 1e-6)) and not runs["never"].fell[0]:
+            break
+    else:
+        pytest.fail("no quiet genome of 20 stayed below every effort")
+    a, b = (runs[w].recordings[0] for w in ("within_effort", "never"))
+    assert a["q"].shape == b["q"].shape
+    # the accuracy table's tolerance (BENCHMARKS.md, "The v3 servos"): final points within 1 cm
+    assert np.max(np.abs(runs["within_effort"].final_points - runs["never"].final_points)) < 0.01
+    assert np.max(np.abs(a["q"] - b["q"])) < 0.01
+
+
+def test_a_joint_welded_within_effort_lags_a_ramp_it_cannot_follow_and_then_holds_the_pose(model):
+    # Both arms swung forward by 1 rad at 20 rad/s, then held: the ramp's start asks ~60
+    # N m of an exact servo. A weld that would carry more than the effort is released.
+    task = HandstandV3({"duration": 1.6, "hold_seconds": 0.0})
+    spec = task.episode_spec(0.001)
+    n = spec.n_steps
+    arms = [model.joint_index(j) for j in ("right_shoulder_pitch", "left_shoulder_pitch")]
+    refs = np.tile(model.standby, (n, 1))
+    refs[:, arms] = model.standby[arms] - np.clip(0.02 * (np.arange(n)[:, None] - 100), 0.0, 1.0)
+    target = refs[np.minimum(np.arange(n) + 1, n - 1)][:, arms]  # a high-gain joint ends step i at ref i + 1
+    with Simulator(model, spec, v3_physics(), workers=1, points=task.points) as sim:
+        r = sim.run_references(refs, record_every=1)
+    q, torque = r.recordings[0]["q"][1:, arms], np.abs(r.recordings[0]["torque"][1:, arms])
+    assert not r.fell[0] and np.all(torque <= model.effort[arms] * (1 + 1e-9))
+    assert np.max(np.abs(q - target)) > 0.01 and np.any(torque >= model.effort[arms] * (1 - 1e-6))  # it lags
+    assert np.max(np.abs(q[-500:] - target[-500:])) < 1e-6  # and recovers: the pose is held
+
+
+def test_torque_trace_flags_saturation_and_round_trips_its_csv(tmp_path):
+    time = np.arange(1, 11) * 0.001
+    torque = np.zeros((10, 2))
+    torque[2:4, 0] = 3.0          # at the effort: a capped motor saturated
+    torque[7, 1] = -4.5000000001  # round-off past it is still "at", not "over"
+    torque[9, 1] = 9.0            # over: what an uncapped servo asks for
+    trace = TorqueTrace(time=time, joint_names=["a", "b"], torque=torque, effort=[3.0, 4.5])
+    assert stretches(trace.saturated[:, 0]) == [(2, 4)] and stretches(trace.saturated[:, 1]) == [(7, 8), (9, 10)]
+    assert trace.over_effort[:, 1].tolist() == [False] * 9 + [True] and not trace.over_effort[:, 0].any()
+    assert trace.peak().tolist() == [3.0, 9.0]
+    # sampled every 5 steps, no saturated step is lost
+    assert trace.saturated_near([0.001, 0.005, 0.010]).tolist() == [[False, False], [True, False], [False, True]]
+    assert any_since_previous(time, trace.saturated, [0.0035]).tolist() == [[True, False]]
+    path = write_torques_csv(tmp_path / "torques.csv", trace)
+    back = read_torques_csv(path, effort=[3.0, 4.5])
+    assert back.joint_names == ["a", "b"] and np.allclose(back.torque, np.round(torque, 4)) and np.allclose(back.time, time)
+    with pytest.raises(ValueError, match="torque should be"):
+        TorqueTrace(time=time, joint_names=["a"], torque=torque, effort=[3.0])
+    (tmp_path / "bad.csv").write_text("t,x\n1,2\n")
+    with pytest.raises(ValueError, match="not a torques.csv"):
+        read_torques_csv(tmp_path / "bad.csv", effort=[1.0])
+
+
+def test_a_v3_run_writes_its_torques_within_the_efforts_and_lights_saturated_joints(tmp_path, model):
+    from evohum.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "handstand", "--algorithm", "ga", "--population", "4", "--generations", "1", "--seed", "5",
+                 "--out", str(out), "--no-progress"]) == 0
+    best = json.loads((out / "best.json").read_text())
+    assert best["task"] == "handstand-v3" and best["algorithms"]["ga"]["metrics"]["torque_feasible"] is True
+    trace = read_torques_csv(out / "torques.csv", effort=model.effort)
+    assert trace.joint_names == list(model.joint_names) and len(trace.time) == 25_000
+    assert np.all(np.abs(trace.torque) <= np.asarray(model.effort) + 1e-4)  # the CSV's 4 decimals
+    assert (out / "torques.png").stat().st_size > 10_000
+    page = (out / "replay.html").read_text()
+    data = json.loads(re.search(r'<script type="application/json" id="evohum-data">(.*?)</script>', page, re.S)[1]
+                      .replace("<\\/", "</"))
+    hl = data["tracks"][0]["highlight"]
+    assert sorted(data["links"][i] for i in hl["links"]) == sorted(set(model.joint_links))
+
+
+def test_the_shipped_v2_handstand_is_not_torque_feasible_and_so_not_sendable(model):
+    from evohum.run.replay import open_best
+
+    opened = open_best(ROOT / "examples" / "handstand-v2-sendable.json")
+    with Simulator(model, opened.task.episode_spec(opened.physics.dt), opened.physics, workers=1,
+                   points=opened.task.points) as sim:
+        m = evaluate(opened.task, model, sim, [opened.genome("ga")]).metrics[0]
+    assert m["handstand"] and not m["torque"]["within_limits"]
+    assert "torque_feasible" not in m  # a v2 metric set is what it was
