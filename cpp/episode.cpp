@@ -309,7 +309,8 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   // that is over it (a range stop's force, which has no limit). Otherwise exactly 1.
   const double over_effort_factor = high_gain && physics_.high_gain_effort_limit ? 1 + 1e-9 : 1.0;
   std::vector<double> effort(static_cast<size_t>(n_dof));
-  for (int j = 0; j < n_dof; ++j) effort[static_cast<size_t>(j)] = model_.joints()[static_cast<size_t>(j)].effort;
+  for (int j = 0; j < n_dof; ++j)
+    effort[static_cast<size_t>(j)] = model_.joints()[static_cast<size_t>(j)].effort * physics_.effort_scale;
 
   // High-gain: a joint is welded (its links one rigid body) while its reference holds
   // still. welded_at(i) says which joints are welded during step i: those still from

@@ -71,6 +71,9 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
   const int n_dof = model.n_dof();
   if (static_cast<int>(kp.size()) != n_dof || static_cast<int>(kd.size()) != n_dof)
     throw std::invalid_argument("kp.size and kd.size should be " + std::to_string(n_dof));
+  if (!(params.effort_scale > 0) || !std::isfinite(params.effort_scale))
+    throw std::invalid_argument("effort_scale should be a positive finite number, got " +
+                                std::to_string(params.effort_scale));
   const bool any_weld = std::any_of(welded.begin(), welded.end(), [](char c) { return c != 0; });
   if (any_weld) {
     if (params.servo != Servo::HighGain)
@@ -105,7 +108,7 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
   ground_contact_.assign(geom_link_.size(), 0);
 
   for (int i = 0; i < n_dof; ++i) {
-    effort_.push_back(model.joints()[static_cast<size_t>(i)].effort);
+    effort_.push_back(model.joints()[static_cast<size_t>(i)].effort * params.effort_scale);
     velocity_.push_back(model.joints()[static_cast<size_t>(i)].velocity);
   }
   applied_torque_.assign(static_cast<size_t>(n_dof), 0.0);

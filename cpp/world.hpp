@@ -99,7 +99,11 @@ std::string effort_weld_name(EffortWeld mode);
   X(double, contact_max_correcting_vel, std::numeric_limits<double>::infinity(),             \
     "m/s: the fastest a contact pushes penetrating bodies apart (ODE's contact max "         \
     "correcting velocity; unbounded: ODE's default). A joint driven exactly into the "       \
-    "floor makes a penetration that an unbounded correction turns into a kick")
+    "floor makes a penetration that an unbounded correction turns into a kick")              \
+  X(double, effort_scale, 1.0,                                                               \
+    "every joint's effort (the model's <limit effort>) times this, wherever an effort "      \
+    "acts (pd clamps, capped motors, welds within effort, the over-effort count): how "      \
+    "strong the motors are, for a study of the strength a behaviour needs")
 
 struct PhysicsParams {
 #define EVOHUM_PHYSICS_MEMBER(type, name, value, doc) type name = value;

@@ -58,17 +58,18 @@ def _arm_model(base: Model, shoulder_effort: float) -> Model:
     return Model(None, base.companion, urdf_text=text, name=base.name)
 
 
-@pytest.mark.parametrize("effort, holds", [(0.5, True), (0.12, False)])
-def test_a_horizontal_arm_holds_within_its_shoulder_effort_and_sags_beyond_it(model, effort, holds):
+@pytest.mark.parametrize("effort, scale, holds", [(0.5, 1.0, True), (0.12, 1.0, False), (0.12, 4.0, True)])
+def test_a_horizontal_arm_holds_within_its_shoulder_effort_and_sags_beyond_it(model, effort, scale, holds):
     # The right arm raised to horizontal (shoulder pitch 0) while standing needs about
-    # 0.24 N m at the shoulder; the motor gives at most its effort.
+    # 0.24 N m at the shoulder; the motor gives at most its effort (times effort_scale).
     arm_model = _arm_model(model, effort)
+    effort *= scale
     task = HandstandV3({"duration": 2.0, "hold_seconds": 0.0})
     spec = task.episode_spec(0.001)
     j = arm_model.joint_index("right_shoulder_pitch")
     refs = np.tile(arm_model.standby, (spec.n_steps, 1))
     refs[:, j] = 0.0
-    with Simulator(arm_model, spec, v3_physics(), workers=1, points=task.points) as sim:
+    with Simulator(arm_model, spec, v3_physics(effort_scale=scale), workers=1, points=task.points) as sim:
         rec = sim.run_references(refs, record_every=1).recordings[0]
     q_end, torque_end = rec["q"][-1, j], np.abs(rec["torque"][-500:, j])
     assert np.all(np.abs(rec["torque"][:, j]) <= effort * (1 + 1e-9))

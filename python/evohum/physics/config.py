@@ -92,7 +92,8 @@ class _PhysicsChecks(Options):
     # Added later: files written before them keep their physics table and hashes.
     omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit",
                                                   "high_gain_velocity_limit", "effort_weld", "effort_weld_rejoin_steps",
-                                                  "effort_weld_rejoin_ratio", "effort_weld_rejoin_tolerance")
+                                                  "effort_weld_rejoin_ratio", "effort_weld_rejoin_tolerance",
+                                                  "effort_scale")
 
     def check(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
@@ -120,6 +121,8 @@ class _PhysicsChecks(Options):
             self._fail("contact_max_correcting_vel", "> 0 m/s or None")
         if self.max_contacts < 1:
             self._fail("max_contacts", ">= 1")
+        if not (self.effort_scale > 0 and math.isfinite(self.effort_scale)):
+            self._fail("effort_scale", "finite and > 0 (times every joint's effort)")
         if not (self.drop_height >= 0 and math.isfinite(self.drop_height)):
             self._fail("drop_height", "finite and >= 0 (m)")
 

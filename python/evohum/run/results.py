@@ -138,7 +138,7 @@ def replay_best(best: dict, model: Model, sim: Simulator, motion_hz: float) -> d
                         link_names=list(model.link_names), link_poses=rec["links"][keep])
         # frame 0 is the start (no step before it); frame k > 0 holds step k's torque
         torques = TorqueTrace(time=rec["time"][1:], joint_names=list(model.joint_names), torque=rec["torque"][1:],
-                              effort=np.asarray(model.effort))
+                              effort=np.asarray(model.effort) * sim.physics.effort_scale)
         out[name] = Replayed(motion, sim.reference(genome), torques)
     return out
 

@@ -133,7 +133,8 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_ge
                 name=name, target=name, trntype=mj.mjtTrn.mjTRN_JOINT,
                 gainprm=[model.kp[i]] + [0] * 9, biasprm=[0, -model.kp[i], -model.kd[i]] + [0] * 7,
                 biastype=mj.mjtBias.mjBIAS_AFFINE, forcelimited=True,
-                forcerange=[-model.effort[i], model.effort[i]], ctrllimited=False,
+                forcerange=[-model.effort[i] * physics.effort_scale, model.effort[i] * physics.effort_scale],
+                ctrllimited=False,
             )
     if points is not None:
         for p in points:
@@ -221,7 +222,8 @@ class MujocoEngine:
         self.clearance_adr = np.array([[adr[f"pos/{g}"] + 2, adr[f"xaxis/{g}"] + 2, adr[f"yaxis/{g}"] + 2,
                                         adr[f"zaxis/{g}"] + 2] for g in clearance_geoms], dtype=int).reshape(-1, 4)
         self.clearance_half = np.array([m.geom_size[m.geom(g).id] for g in clearance_geoms]).reshape(-1, 3)
-        self.kp, self.kd, self.effort = (np.asarray(a, dtype=float) for a in (model.kp, model.kd, model.effort))
+        self.kp, self.kd = (np.asarray(a, dtype=float) for a in (model.kp, model.kd))
+        self.effort = np.asarray(model.effort, dtype=float) * physics.effort_scale
         self.high_gain = physics.servo == "high_gain"
         self.initial_state, self.initial_warmstart = self._settle()
         self.initial_sensors = self._sensors(self.initial_state)
