@@ -36,12 +36,18 @@ fi
 EXTRAS=${EVOHUM_EXTRAS:-all}
 # CI also builds the documentation site (evohum[docs]: mkdocs, mkdocs-material, mkdocstrings).
 if [ "${CI:-}" = "true" ]; then EXTRAS="$EXTRAS,ray,docs"; fi
+# The C++ tests build beside the package install (pip spends most of its time fetching
+# wheels, the test build compiling), so the two overlap.
+echo "evohum setup: building the C++ tests in build/ctest (in the background)"
+( cmake -S . -B build/ctest -G Ninja -DCMAKE_BUILD_TYPE=Release -DEVOHUM_BUILD_PYTHON=OFF \
+  && cmake --build build/ctest ) > build-ctest.log 2>&1 &
+ctest_build=$!
 echo "evohum setup: building and installing evohum[$EXTRAS] into .venv"
 .venv/bin/python -m pip install -q ".[$EXTRAS]"
-
-echo "evohum setup: building the C++ tests in build/ctest"
-cmake -S . -B build/ctest -G Ninja -DCMAKE_BUILD_TYPE=Release -DEVOHUM_BUILD_PYTHON=OFF > build-ctest.log 2>&1 \
-  || { cat build-ctest.log; exit 1; }
-cmake --build build/ctest >> build-ctest.log 2>&1 || { tail -50 build-ctest.log; exit 1; }
+if ! wait "$ctest_build"; then
+  tail -50 build-ctest.log
+  echo "evohum setup: the C++ test build failed (above)" >&2
+  exit 1
+fi
 rm -f build-ctest.log
 echo "evohum setup: done"

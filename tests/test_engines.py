@@ -61,13 +61,95 @@ def test_an_unknown_engine_is_a_clear_error_with_the_close_match():
 
 
 @needs_mujoco
-def test_mujoco_refuses_high_gain_motors_capped_at_their_efforts(model):
+def test_mujoco_refuses_a_speed_cap_on_motors_without_an_effort_cap(model):
     from evohum.physics.engines.mujoco import mujoco_model
 
-    capped = physics("mujoco", "high_gain", high_gain_effort_limit=True)
-    for build in (lambda: Simulator(model, SPEC, capped, workers=1), lambda: mujoco_model(model, capped)):
-        with pytest.raises(EngineUnavailable, match="high_gain_effort_limit is not implemented in the mujoco engine"):
+    fast = physics("mujoco", "high_gain", high_gain_velocity_limit=True)
+    for build in (lambda: Simulator(model, SPEC, fast, workers=1), lambda: mujoco_model(model, fast)):
+        with pytest.raises(EngineUnavailable, match="high_gain_velocity_limit without high_gain_effort_limit"):
             build()
+
+
+# -- the v3 servos: motors capped at their efforts -----------------------------------------
+
+V3 = {"high_gain_effort_limit": True, "high_gain_velocity_limit": True, "effort_weld": "within_effort"}
+
+
+def _capped(engine: str, **changes) -> PhysicsConfig:
+    return physics(engine, "high_gain", **{**(V3 if engine == "ode" else {k: v for k, v in V3.items()
+                                                                           if k != "effort_weld"}), **changes})
+
+
+@needs_mujoco
+@pytest.mark.parametrize("drop_height", [0.001, 0.3])
+def test_mujocos_capped_servos_keep_every_joint_within_its_effort_on_the_floor_and_in_the_air(model, drop_height):
+    from evohum.search.genome import random_genome
+
+    rng = np.random.default_rng(4)
+    genomes = np.stack([random_genome(rng, 3, 15, SPEC.n_slots) for _ in range(3)])
+    with Simulator(model, SPEC, _capped("mujoco", drop_height=drop_height), workers=1, points=TASK.points) as sim:
+        result = sim.run_genomes(genomes, record_every=1)
+    effort = np.asarray(model.effort)
+    for rec in result.recordings:
+        torque = np.abs(rec["torque"])
+        assert np.all(torque <= effort * (1 + 1e-9)) and np.any(torque >= effort * (1 - 1e-6))  # capped, and reached
+    assert not result.over_effort_steps.any() and not result.unstable.any()
+
+
+@needs_mujoco
+@pytest.mark.parametrize("shoulder_effort, holds", [(0.5, True), (0.12, False)])
+def test_a_capped_horizontal_arm_holds_or_sags_alike_in_both_engines(model, shoulder_effort, holds):
+    # The right arm raised to horizontal while standing needs about 0.24 N m at the
+    # shoulder; a motor with more holds it, one with less sags until gravity's torque
+    # on the arm falls to its effort, in either engine.
+    import re
+
+    from evohum.physics.model import Model
+
+    text = re.sub(r'(<joint name="right_shoulder_pitch".*?effort=")[0-9.]+(")',
+                  lambda m: f"{m.group(1)}{shoulder_effort!r}{m.group(2)}", model.urdf_text, count=1, flags=re.S)
+    arm_model = Model(None, model.companion, urdf_text=text, name=model.name)
+    j = arm_model.joint_index("right_shoulder_pitch")
+    refs = np.tile(arm_model.standby, (2500, 1))
+    refs[:, j] = arm_model.standby[j] - np.clip(np.arange(2500) * 0.001, 0.0, arm_model.standby[j])  # 1 rad/s down to 0
+    final = {}
+    for engine in ("ode", "mujoco"):
+        with Simulator(arm_model, SPEC, _capped(engine), workers=1, points=TASK.points) as sim:
+            r = sim.run_references(refs, record_every=1)
+        rec = r.recordings[0]
+        assert not r.fell[0] and np.all(np.abs(rec["torque"][:, j]) <= shoulder_effort * (1 + 1e-9))
+        final[engine] = rec["q"][-1, j]
+    if holds:
+        assert abs(final["ode"]) < 1e-6 and abs(final["mujoco"]) < 0.01
+    else:
+        # static balance at 0.24 cos(q) = 0.12, q = 1.05 rad; each engine is still swinging
+        # about it at 2.5 s (ODE 1.18, MuJoCo 0.90: its servo's damping), far below horizontal
+        assert final["ode"] > 0.5 and final["mujoco"] > 0.5, final
+
+
+@needs_mujoco
+def test_the_shipped_limbo_keeps_its_posture_on_capped_motors_in_both_engines(model):
+    from evohum.run.replay import open_best
+    from evohum.tasks import LimboV3
+    from evohum.tasks.evaluation import evaluate
+
+    opened = open_best(evohum_root() / "examples" / "limbo-v2-ga.json")
+    task = LimboV3({**opened.task.options.to_dict(), "jump": "failure"})
+    out = {}
+    for engine in ("ode", "mujoco"):
+        with Simulator(model, task.episode_spec(0.001), PhysicsConfig(**{**task.physics_defaults, "engine": engine}),
+                       workers=1, points=task.points) as sim:
+            out[engine] = evaluate(task, model, sim, [opened.genome("ga")])
+    for engine, scores in out.items():
+        m = scores.metrics[0]
+        assert m["limbo_posture"] and m["torque_feasible"], engine
+    assert abs(out["ode"].fitness[0] - out["mujoco"].fitness[0]) < 1.0  # cm
+
+
+def evohum_root():
+    from pathlib import Path
+
+    return Path(__file__).parents[1]
 
 
 def test_a_missing_mujoco_says_which_extra_to_install(model, monkeypatch, tmp_path, capsys):

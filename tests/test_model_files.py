@@ -17,6 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_model_files")
+
 MODELS = Path(__file__).resolve().parents[1] / "models"
 URDF = MODELS / "hoap1.urdf"
 JSON = MODELS / "hoap1.json"

@@ -15,6 +15,9 @@ from evohum.physics.simulator import Simulator
 from evohum.tasks import (Handstand, HandstandV2, HandstandV3, Limbo, LimboV2, LimboV3, Task, get_task, parse_task_id,
                           register)
 
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_physics_modes")
+
 GOLDEN = Path(__file__).parent / "data" / "v1-golden"
 
 

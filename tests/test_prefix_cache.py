@@ -15,6 +15,9 @@ from evohum.search.operators import crossover
 from evohum.physics.config import PhysicsConfig
 from evohum.tasks import HandstandV2
 
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_prefix_cache")
+
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json"
 # Every field of a BatchResult but the wall-clock time.
 FIELDS = ("steps", "elapsed", "fell", "fall_step", "unstable", "max_torso_tilt", "final_points", "min_point_z",

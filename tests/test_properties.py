@@ -19,6 +19,9 @@ from evohum.run.results import best_json, write_best_json
 from evohum.search.genome import to_json, validate_genome
 from evohum.tasks import get_task
 
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_properties")
+
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 N_SLOTS, STEPS_PER_SLOT, SPEED, DT = 12, 7, 40.0, 0.001  # fast enough to reach the joint limits within a slot
 

@@ -24,6 +24,9 @@ from evohum.analysis import study
 from evohum.cli import run as experiment
 from evohum.cli import study as study_cli
 
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_ray")
+
 # handstand-v1 (pd servos, 1 ms), 3 s episodes, 6 genes: a generation is a fraction of a second.
 TINY = {"task": {"duration": 3.0}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 2}}
 RUN = ["handstand-v1", "--population", "4", "--generations", "4", "--seed", "3", "--no-progress"]

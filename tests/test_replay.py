@@ -14,6 +14,9 @@ from evohum.run.replay import ReplayDifference, ReplayMismatch, open_best, repla
 from evohum.cli.replay import main as replay_main
 from evohum.run.results import file_sha256
 
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_replay")
+
 REPO = Path(__file__).resolve().parents[1]
 TINY = {"task": {"duration": 1.0}, "ga": {"chromosome_length": 4}}
 

@@ -5,11 +5,13 @@ import numpy as np
 import pytest
 
 import evohum
-from evohum.physics.engines import EngineUnavailable
 from evohum.search.genome import random_genome
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
 from evohum.tasks import LimboV2
+
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_servo_v3")
 
 V2 = PhysicsConfig(servo="high_gain", stepper="dantzig", dt=0.001)
 V3 = V2.replace(high_gain_effort_limit=True, high_gain_velocity_limit=True, effort_weld="within_effort")
@@ -32,14 +34,6 @@ def test_the_options_are_left_out_at_their_defaults_and_checked():
         PhysicsConfig(high_gain_velocity_limit=True)  # pd servos
     with pytest.raises(ValueError):
         V3.replace(effort_weld="sometimes")
-
-
-def test_mujoco_refuses_the_speed_cap(model):
-    pytest.importorskip("mujoco")
-    task = LimboV2()
-    with pytest.raises(EngineUnavailable, match="high_gain_velocity_limit is not implemented"):
-        Simulator(model, task.episode_spec(0.001), V2.replace(engine="mujoco", high_gain_velocity_limit=True),
-                  workers=1, points=task.points)
 
 
 def test_a_v3_episode_stays_within_the_efforts_and_repeats_its_bits(model):

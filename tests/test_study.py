@@ -23,6 +23,9 @@ from evohum.analysis.stats import paired_comparison, wilson_interval
 from evohum.analysis.study import StudySpec, load_spec, parse_seeds, plan_study, run_study
 from evohum.cli.study import main
 
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_study")
+
 SPEC = """\
 name = "tiny"
 description = "A tiny grid for the tests."

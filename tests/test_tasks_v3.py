@@ -23,6 +23,9 @@ from evohum.search.genome import quiet_genome, random_genome
 from evohum.tasks import HandstandV2, HandstandV3, LimboV2, LimboV3, get_task
 from evohum.tasks.evaluation import evaluate
 
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_tasks_v3")
+
 ROOT = Path(__file__).parents[1]
 
 

@@ -25,6 +25,9 @@ from evohum.physics.geometry import Box, quat_to_matrix
 from evohum.physics.motion import Motion, read_motion_csv, sample_times, write_motion_csv
 from evohum.viz.viewer import check_props, three_js_source, write_replay_html
 
+# its module-scoped fixtures are built once: the whole module runs on one test worker
+pytestmark = pytest.mark.xdist_group("test_viewer")
+
 JOINTS = [
     f"{side}_{j}"
     for side in ("right", "left")

@@ -69,8 +69,9 @@ def _assess(sim: Simulator, hold_sim: Simulator | None, task, model: Model, geno
         # A verdict counts only for a genome that also stays up through the hold.
         out.append({"fitness": float(scores.fitness[e]), "fell": bool(scores.fell[e]), "survived": bool(survived[e]),
                     **{v: bool(m.get(v, False)) and bool(survived[e]) for v in task.verdicts},
-                    # the motion asked no joint for more than its effort (the model's, unperturbed)
-                    "torque_feasible": bool(m["torque"]["within_limits"])})
+                    # the motion asked no joint for more than its effort (the model's, unperturbed);
+                    # pd servos are clamped at the efforts in the simulation itself
+                    "torque_feasible": sim.physics.servo == "pd" or bool(m["torque"]["within_limits"])})
     return out
 
 

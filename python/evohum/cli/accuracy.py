@@ -22,6 +22,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--levers", action="store_true",
                    help="also measure other levers at --lever-dt: 4 contacts per pair, no welding, QuickStep")
     p.add_argument("--lever-dt", type=float, default=0.005, help="the step the levers are measured at (default 0.005)")
+    p.add_argument("--engines", action="store_true",
+                   help="compare the engines instead: the tasks' own physics in ODE (the reference) and in MuJoCo "
+                        "(docs/guide/engines.md, e.g. --tasks handstand-v3,limbo-v3)")
     p.add_argument("--random", type=int, default=30, help="random genomes per task (default 30)")
     p.add_argument("--quiet", type=int, default=30, help="quiet genomes per task (default 30)")
     p.add_argument("--mutants", type=int, default=60, help="mutants of the examples per task (default 60)")
@@ -39,12 +42,19 @@ def main(argv: list[str] | None = None) -> int:
             for t in args.tasks.split(",")]
     reference = PhysicsConfig(servo="high_gain", stepper="dantzig", dt=0.001)
     candidates = {f"dt {float(dt) * 1e3:g} ms": reference.replace(dt=float(dt)) for dt in args.dts.split(",")}
+    if args.engines:
+        physics = {tuple(sorted(s.task.physics_defaults.items())) for s in sets}
+        if len(physics) != 1:
+            p.error("--engines compares tasks of one physics: give task versions that share it")
+        reference = PhysicsConfig(**sets[0].task.physics_defaults)
+        candidates = {"mujoco": reference.replace(engine="mujoco")}
     if args.levers:
         at = reference.replace(dt=args.lever_dt)
         candidates[f"dt {args.lever_dt * 1e3:g} ms, 4 contacts per pair"] = at.replace(max_contacts=4)
         candidates[f"dt {args.lever_dt * 1e3:g} ms, no welding"] = at.replace(weld_held_joints=False)
         candidates[f"dt {args.lever_dt * 1e3:g} ms, QuickStep 20"] = at.replace(stepper="quickstep")
-    print(f"evohum.accuracy: {sum(len(s.genomes) for s in sets)} genomes, reference high-gain 1 ms (dantzig)")
+    print(f"evohum.accuracy: {sum(len(s.genomes) for s in sets)} genomes, reference "
+          + ("the tasks' physics in ODE" if args.engines else "high-gain 1 ms (dantzig)"))
     report = compare(model, sets, reference, candidates, workers=args.workers)
     print(table(report))
     if args.json:

@@ -28,6 +28,7 @@ are identical. The step costs above are timed with the cache off.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import time
 from dataclasses import replace
@@ -225,8 +226,8 @@ def servo_v3_table(paths: list[Path], *, batch: int, repeats: int, model: Model,
     """The v3 servos' cost (BENCHMARKS.md): each of ``paths``' GA genomes (default: the
     shipped v2 examples) and ``batch`` random and quiet genomes per task, each as its task
     runs it at 1 ms, timed under v2 (welded), the capped motors before v3, v3's exact
-    solution and v3 (``effort_weld = "within_effort"``); v2 and v3 best of ``repeats``
-    in turn, the unwelded settings once. Returns {"episodes": {label: {setting: ...}},
+    solution and v3 (``effort_weld = "within_effort"``), and v3 in MuJoCo when it is
+    installed; v2 and v3 best of ``repeats`` in turn, the unwelded settings and MuJoCo once. Returns {"episodes": {label: {setting: ...}},
     "summary": {setting: ...}}, printing a line per episode with ``echo``."""
     from evohum.run.replay import open_best
     from evohum.search.genome import quiet_genome
@@ -254,6 +255,9 @@ def servo_v3_table(paths: list[Path], *, batch: int, repeats: int, model: Model,
                 "v3 exact": v2.replace(high_gain_effort_limit=True, high_gain_velocity_limit=True),
                 "v3": v2.replace(high_gain_effort_limit=True, high_gain_velocity_limit=True, effort_weld="within_effort")}
     repeats = {"v2": repeats, "capped": 1, "v3 exact": 1, "v3": repeats}
+    if importlib.util.find_spec("mujoco") is not None:  # MuJoCo's capped servos on the same episodes
+        settings["v3 mujoco"] = settings["v3"].replace(engine="mujoco")
+        repeats["v3 mujoco"] = 1
     echo(f"evohum {__version__} bench: v3 servos, {len(episodes)} episodes as their tasks run them (dt 1 ms), "
           f"one core; v2 and v3 best of {repeats} in turn, the unwelded settings once")
     sims = {}

@@ -14,6 +14,14 @@ least ``self_collision_min_hops`` joints apart (as in ODE), and one actuator per
   limits or armature, under MuJoCo's ``discrete`` integrator (MuJoCo >= 3.13), which
   treats its stiffness implicitly; BENCHMARKS.md ("MuJoCo beside the high-gain mode")
   measured the candidates. Both use the Newton solver.
+- ``high_gain`` with ``high_gain_effort_limit`` (the v3 servos): a compliant position
+  servo capped at the joint's effort (``MUJOCO_CAPPED_KP``, ``MUJOCO_CAPPED_KV`` on the
+  error's rate, the reference's speed fed forward) on a joint with the armature
+  ``MUJOCO_CAPPED_ARMATURE``, under ``implicitfast``. A stiff clamped actuator is not
+  possible: when its force sits at the limit MuJoCo drops the implicit damping and the
+  robot blows up (shared measurements: docs/guide/engines.md). With
+  ``high_gain_velocity_limit`` the reference's speed is capped at the joint's velocity
+  limit; the joint's own speed while it catches up is bounded by its servo, not capped.
 
 Every episode starts from the state the robot settles into in MuJoCo itself, the way
 evohum's core settles: placed in standby with its lowest box corner ``drop_height``
@@ -32,7 +40,8 @@ from evohum.physics.geometry import box_world_vertices
 from evohum.physics.model import Model
 from evohum.physics.spec import BatchResult, EpisodeSpec, resolve_geoms
 
-__all__ = ["MUJOCO_HIGH_GAIN_KP", "MUJOCO_HIGH_GAIN", "import_mujoco", "mujoco_model", "MujocoEngine",
+__all__ = ["MUJOCO_HIGH_GAIN_KP", "MUJOCO_HIGH_GAIN", "MUJOCO_CAPPED_KP", "MUJOCO_CAPPED_KV", "MUJOCO_CAPPED_ARMATURE",
+           "MUJOCO_CAPPED", "import_mujoco", "mujoco_model", "MujocoEngine",
            "MujocoHighGain"]
 
 # MuJoCo's counterpart of high-gain joints (measured in BENCHMARKS.md, "MuJoCo beside the
@@ -41,6 +50,18 @@ __all__ = ["MUJOCO_HIGH_GAIN_KP", "MUJOCO_HIGH_GAIN", "import_mujoco", "mujoco_m
 # stiffness is implicit, joined with the contacts in one solve, and stable at any gain.
 MUJOCO_HIGH_GAIN_KP = 1e7  # N m/rad: tracks a random handstand genome within 1e-6 rad at 1 and 5 ms
 MUJOCO_HIGH_GAIN = f"position actuators, kp {MUJOCO_HIGH_GAIN_KP:g} N m/rad, kv 0, no force limits, armature 0"
+# MuJoCo's counterpart of the v3 servos (docs/guide/engines.md, "The v3 servos"): kp and kv
+# that track the 0.27 rad/s references within a few mrad and, capped at the efforts, keep
+# the shipped limbo's posture (MuJoCo Menagerie's small servo humanoids use kp 18-56 with
+# armature 0.012-0.045 kg m^2; these are stiffer, to stay near ODE's exact high-gain joints).
+MUJOCO_CAPPED_KP = 1000.0  # N m/rad
+MUJOCO_CAPPED_KV = 10.0  # N m s/rad, on (reference speed - joint speed)
+# kg m^2: the reflected rotor inertia added to every joint. The HOAP-1's rotor inertia and
+# gear ratios are not known (models/README.md); 0.01 is within the 0.005-0.045 range that
+# held the capped limbo (shared measurements) and of the small servos Menagerie models.
+MUJOCO_CAPPED_ARMATURE = 0.01
+MUJOCO_CAPPED = (f"position servos capped at the efforts, kp {MUJOCO_CAPPED_KP:g} N m/rad, kv {MUJOCO_CAPPED_KV:g} "
+                 f"N m s/rad with the reference's speed fed forward, armature {MUJOCO_CAPPED_ARMATURE:g} kg m^2")
 FLOOR = "floor"
 
 
@@ -76,6 +97,43 @@ def _tree_hops(model: Model) -> np.ndarray:
     return hops
 
 
+def _add_actuators(mj, spec, model: Model, physics: PhysicsConfig) -> None:
+    """One actuator per joint, for the servo the physics names (the module's docstring)."""
+    capped = physics.servo == "high_gain" and physics.high_gain_effort_limit
+    if capped:
+        for i, name in enumerate(model.joint_names):
+            joint = spec.joint(name)
+            joint.actfrclimited = mj.mjtLimited.mjLIMITED_FALSE
+            joint.armature = MUJOCO_CAPPED_ARMATURE
+            effort = float(model.effort[i]) * physics.effort_scale
+            actuator = spec.add_actuator(name=name, target=name, trntype=mj.mjtTrn.mjTRN_JOINT)
+            actuator.set_to_position(kp=MUJOCO_CAPPED_KP, kv=MUJOCO_CAPPED_KV)
+            actuator.ctrllimited = mj.mjtLimited.mjLIMITED_FALSE
+            actuator.forcelimited = mj.mjtLimited.mjLIMITED_TRUE
+            actuator.forcerange = [-effort, effort]
+            spec.add_sensor(name=f"force/{name}", type=mj.mjtSensor.mjSENS_ACTUATORFRC,
+                            objtype=mj.mjtObj.mjOBJ_ACTUATOR, objname=name)
+    elif physics.servo == "high_gain":
+        spec.option.integrator = mj.mjtIntegrator.mjINT_DISCRETE
+        for name in model.joint_names:
+            joint = spec.joint(name)
+            joint.actfrclimited = mj.mjtLimited.mjLIMITED_FALSE  # the URDF's effort: torques are outputs here
+            joint.armature = 0.0
+            actuator = spec.add_actuator(name=name, target=name, trntype=mj.mjtTrn.mjTRN_JOINT)
+            actuator.set_to_position(kp=MUJOCO_HIGH_GAIN_KP, kv=0.0)
+            actuator.ctrllimited = mj.mjtLimited.mjLIMITED_FALSE
+            actuator.forcelimited = mj.mjtLimited.mjLIMITED_FALSE
+    else:
+        for i, name in enumerate(model.joint_names):
+            spec.add_actuator(
+                name=name, target=name, trntype=mj.mjtTrn.mjTRN_JOINT,
+                gainprm=[model.kp[i]] + [0] * 9, biasprm=[0, -model.kp[i], -model.kd[i]] + [0] * 7,
+                biastype=mj.mjtBias.mjBIAS_AFFINE, forcelimited=True,
+                forcerange=[-model.effort[i] * physics.effort_scale, model.effort[i] * physics.effort_scale],
+                ctrllimited=False,
+            )
+
+
 def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_geoms=()):
     """The model in MuJoCo, as the module's docstring describes: ``(MjModel, MjSpec)``.
 
@@ -86,11 +144,11 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_ge
     its position and its three axes in the world frame, from which the engine computes
     the geom's lowest point (the fall clearance)."""
     mj = import_mujoco(physics.servo)
-    if physics.high_gain_effort_limit or physics.high_gain_velocity_limit:
-        # A force limit on the stiff implicit actuator turns the discrete integrator's
-        # linear stiffness into a clamped one it does not model: the robot blows up.
-        name = "high_gain_effort_limit" if physics.high_gain_effort_limit else "high_gain_velocity_limit"
-        raise EngineUnavailable(f"physics {name} is not implemented in the mujoco engine; use engine 'ode'")
+    if physics.high_gain_velocity_limit and not physics.high_gain_effort_limit:
+        # The speed cap rides on the capped servo; MuJoCo's stiff uncapped actuator has no
+        # counterpart of a speed-limited but torque-unlimited motor.
+        raise EngineUnavailable("physics high_gain_velocity_limit without high_gain_effort_limit is not implemented "
+                                "in the mujoco engine; use engine 'ode'")
     spec = mj.MjSpec.from_string(model.urdf_text)
     spec.option.timestep = physics.dt
     spec.option.gravity = [0.0, 0.0, -physics.gravity]
@@ -117,25 +175,7 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_ge
         for b in range(a + 1, len(model.link_names)):
             if physics.self_collision_min_hops <= 0 or hops[a, b] < physics.self_collision_min_hops:
                 spec.add_exclude(bodyname1=model.link_names[a], bodyname2=model.link_names[b])
-    if physics.servo == "high_gain":
-        spec.option.integrator = mj.mjtIntegrator.mjINT_DISCRETE
-        for name in model.joint_names:
-            joint = spec.joint(name)
-            joint.actfrclimited = mj.mjtLimited.mjLIMITED_FALSE  # the URDF's effort: torques are outputs here
-            joint.armature = 0.0
-            actuator = spec.add_actuator(name=name, target=name, trntype=mj.mjtTrn.mjTRN_JOINT)
-            actuator.set_to_position(kp=MUJOCO_HIGH_GAIN_KP, kv=0.0)
-            actuator.ctrllimited = mj.mjtLimited.mjLIMITED_FALSE
-            actuator.forcelimited = mj.mjtLimited.mjLIMITED_FALSE
-    else:
-        for i, name in enumerate(model.joint_names):
-            spec.add_actuator(
-                name=name, target=name, trntype=mj.mjtTrn.mjTRN_JOINT,
-                gainprm=[model.kp[i]] + [0] * 9, biasprm=[0, -model.kp[i], -model.kd[i]] + [0] * 7,
-                biastype=mj.mjtBias.mjBIAS_AFFINE, forcelimited=True,
-                forcerange=[-model.effort[i] * physics.effort_scale, model.effort[i] * physics.effort_scale],
-                ctrllimited=False,
-            )
+    _add_actuators(mj, spec, model, physics)
     if points is not None:
         for p in points:
             site = spec.body(p.link).add_site(name=f"point/{p.name}", pos=list(p.xyz))
@@ -175,7 +215,8 @@ class MujocoEngine:
     - torques: ``pd``, the servo's force from the state at the step's start, clamped
       to the effort (the demand before clamping counts the over-effort steps);
       ``high_gain``, the force the implicit actuator applied over the step,
-      kp (ref - q) at its end;
+      kp (ref - q) at its end; capped (``high_gain_effort_limit``), the servo's force in
+      the step, from an actuator-force sensor (within the effort: none is over it);
     - unstable: a non-finite state, a state MuJoCo reset (its time jumps), a root
       faster than ``max_speed`` (50 m/s) or a root or joint turning faster than
       ``max_angular_speed`` (500 rad/s), or a link's centre of mass above the episode's
@@ -225,6 +266,10 @@ class MujocoEngine:
         self.kp, self.kd = (np.asarray(a, dtype=float) for a in (model.kp, model.kd))
         self.effort = np.asarray(model.effort, dtype=float) * physics.effort_scale
         self.high_gain = physics.servo == "high_gain"
+        self.capped = self.high_gain and physics.high_gain_effort_limit
+        if self.capped:
+            self.force_adr = np.array([adr[f"force/{name}"] for name in model.joint_names])
+            self.velocity = np.asarray(model.velocity, dtype=float)
         self.initial_state, self.initial_warmstart = self._settle()
         self.initial_sensors = self._sensors(self.initial_state)
 
@@ -284,12 +329,31 @@ class MujocoEngine:
         parts = [self._episode(refs[e], int(record_every)) for e in range(len(refs))]
         return BatchResult.concatenate(parts)
 
+    def _capped_controls(self, refs: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """The capped servos' controls ``(steps, n_joints)``: the angle each step aims at
+        (``targets``, the next step's reference; with ``high_gain_velocity_limit`` never
+        moving faster than the joint's speed limit), plus kv / kp times its speed, so
+        that the servo's damping acts on the error's rate and not on the joint's speed."""
+        if self.physics.high_gain_velocity_limit:
+            step = self.velocity * self.physics.dt
+            prev = np.concatenate([refs[:1], targets[:-1]])
+            if np.any(np.abs(targets - prev) > step):  # evohum's references move at 0.27 rad/s: never here
+                capped, at = np.empty_like(targets), refs[0].copy()
+                for i in range(len(targets)):
+                    at = at + np.clip(targets[i] - at, -step, step)
+                    capped[i] = at
+                targets = capped
+        speed = np.diff(np.concatenate([refs[:1], targets]), axis=0) / self.physics.dt
+        return targets + (MUJOCO_CAPPED_KV / MUJOCO_CAPPED_KP) * speed
+
     def _episode(self, refs: np.ndarray, every: int) -> BatchResult:
         """One function because it is the per-step loop, the hot path, whose state stays in locals."""
         wall = time.perf_counter()
         n, dt = len(refs), self.physics.dt
         # Pd aims at the reference of the step's start; high-gain reaches the next one.
         controls = refs[np.minimum(np.arange(n) + 1, n - 1)] if self.high_gain else refs
+        if self.capped:
+            controls = self._capped_controls(refs, controls)
         if not np.all(np.isfinite(controls)):
             i, j = np.argwhere(~np.isfinite(controls))[0]
             raise ValueError(f"reference angle of joint {self.model.joint_names[j]} at step {i} is not finite")
@@ -358,7 +422,9 @@ class MujocoEngine:
             touch = sens[:, self.contact_adr] > 0                # (c, G): contacts of each step
             q_after = states[:, self.qpos0 + self.qadr]
             ctrl = controls[steps:steps + c]
-            if self.high_gain:
+            if self.capped:  # the force the servo applied in each step, within its effort
+                demand = applied = sens[:, self.force_adr]
+            elif self.high_gain:
                 demand = applied = MUJOCO_HIGH_GAIN_KP * (ctrl - q_after)
             else:
                 before = np.concatenate([start[None], states[:-1]])
@@ -378,7 +444,7 @@ class MujocoEngine:
             states, pts, tilt, touch, demand, applied, runs = (a[:c] for a in (states, pts, tilt, touch, demand, applied,
                                                                               runs))
             peak = np.maximum(peak, np.abs(applied).max(axis=0))
-            over += np.sum(np.abs(demand) > self.effort, axis=0)
+            over += np.sum(np.abs(demand) > self.effort * (1 + 1e-9 if self.capped else 1.0), axis=0)
             min_z = np.minimum(min_z, pts[..., 2].min(axis=0))
             max_z = np.maximum(max_z, pts[..., 2].max(axis=0))
             max_tilt = max(max_tilt, float(tilt.max()))
