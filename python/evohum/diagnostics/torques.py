@@ -9,9 +9,11 @@ has. For each file (its GA genome, or --algorithm), the genome is replayed in th
 nominal world, with the final pose held --hold seconds, three ways:
 
 - ``as evolved``: the file's own physics;
-- ``capped``: high-gain motors capped at each joint's effort limit (the model's
-  ``<limit effort>``; physics option ``high_gain_effort_limit``): a stiff position servo
-  that saturates. With ``--cap N``, every motor is capped at N N m instead
+- ``capped``: the v3 tasks' motors, high-gain motors capped at each joint's effort
+  limit and speed limit (the model's ``<limit effort velocity>``; physics options
+  ``high_gain_effort_limit``, ``high_gain_velocity_limit`` and ``effort_weld =
+  "within_effort"``): a stiff position servo that saturates. With ``--cap N``, every
+  motor is capped at N N m instead
   (``high_gain_max_torque``, held joints unwelded), to ask how strong the motors
   would have to be;
 - ``pd``: the model's PD servos (gains kp, kd), clamped to the same efforts.
@@ -32,8 +34,10 @@ from evohum.run.replay import hold_check, open_best
 from evohum.tasks.evaluation import evaluate
 
 #: The servo variants replayed, by name: the changes to the file's physics.
-VARIANTS = {"as evolved": {}, "capped": {"servo": "high_gain", "stepper": "dantzig", "high_gain_effort_limit": True},
-            "pd": {"servo": "pd", "high_gain_effort_limit": False}}
+VARIANTS = {"as evolved": {}, "capped": {"servo": "high_gain", "stepper": "dantzig", "high_gain_effort_limit": True,
+                                         "high_gain_velocity_limit": True, "effort_weld": "within_effort"},
+            "pd": {"servo": "pd", "high_gain_effort_limit": False, "high_gain_velocity_limit": False,
+                   "effort_weld": "never"}}
 
 
 def replay_variants(path: str, algorithm: str = "ga", hold: float = 5.0, model=None,
@@ -50,6 +54,7 @@ def replay_variants(path: str, algorithm: str = "ga", hold: float = 5.0, model=N
     for name, changes in VARIANTS.items():
         if name == "capped" and cap is not None:
             changes = {"servo": "high_gain", "stepper": "dantzig", "high_gain_effort_limit": False,
+                       "high_gain_velocity_limit": False, "effort_weld": "never",
                        "high_gain_max_torque": cap, "weld_held_joints": False}
         physics = PhysicsConfig.from_dict({**opened.physics.to_dict(), **changes}) if changes else opened.physics
         if physics.servo == "pd":
