@@ -259,7 +259,7 @@ def servo_v3_table(paths: list[Path], *, batch: int, repeats: int, model: Model,
         settings["v3 mujoco"] = settings["v3"].replace(engine="mujoco")
         repeats["v3 mujoco"] = 1
     echo(f"evohum {__version__} bench: v3 servos, {len(episodes)} episodes as their tasks run them (dt 1 ms), "
-          f"one core; v2 and v3 best of {repeats} in turn, the unwelded settings once")
+          f"one core; v2 and v3 best of {repeats['v2']} in turn, the unwelded settings and MuJoCo once")
     sims = {}
     for label, ph in settings.items():
         for task_id, task in tasks.items():

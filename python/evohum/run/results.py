@@ -154,9 +154,9 @@ def write_motion_files(out: Path, replays: Mapping[str, Replayed], model: Model,
     return ["trajectory.csv", "motion.csv", "torques.csv"]
 
 
-def evolved_joints(task: Task) -> list[str]:
-    """The joints a task's chromosomes drive, group by group (right, then its mirror)."""
-    return [j for g in task.groups() for j in g.joints]
+def evolved_joints(task: Task) -> list[list[str]]:
+    """The joints a task's chromosomes drive, per group (right, then its mirror)."""
+    return [list(g.joints) for g in task.groups()]
 
 
 def write_figures(out: Path, task: Task, model: Model, replays: Mapping[str, Replayed]) -> list[str]:

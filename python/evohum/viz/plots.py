@@ -16,7 +16,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 from evohum.fileio import read_history  # noqa: E402,F401  (re-exported: plots.read_history)
 from evohum.physics.geometry import BOX_FACES, Box, box_world_vertices  # noqa: E402
 from evohum.physics.motion import Motion  # noqa: E402
-from evohum.physics.torques import TorqueTrace, stretches  # noqa: E402
+from evohum.physics.torques import TorqueTrace  # noqa: E402
 
 __all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip", "plot_torques"]
 
@@ -123,38 +123,47 @@ def plot_filmstrip(
     return _save(fig, path)
 
 
-def plot_torques(traces: Sequence[tuple[str, TorqueTrace]], joints: Sequence[str], path: str | Path,
+def plot_torques(traces: Sequence[tuple[str, TorqueTrace]], rows: Sequence[Sequence[str]], path: str | Path,
                  title: str) -> Path:
-    """``torques.png``: each of ``joints`` (a row; the evolved joints, right and left)
-    against time, one column per ``(label, trace)``, with the joint's effort as dashed
-    lines and its saturated stretches (at or over the effort) shaded red."""
-    traces = list(traces)
-    rows, cols = max(1, len(joints)), max(1, len(traces))
-    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 1.7 * rows + 0.6), sharex=True, squeeze=False)
+    """``torques.png``: one row per joint group (``rows``: each group's joints, the
+    right one first, its mirror drawn dashed), one column per ``(label, trace)``: the
+    torques against time, the group's effort as dashed black lines, and the steps at
+    which any of its joints was saturated (at or over its effort) shaded red."""
+    traces, rows = list(traces), [list(r) for r in rows]
+    n_rows, n_cols = max(1, len(rows)), max(1, len(traces))
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(5.2 * n_cols, 1.9 * n_rows + 0.6), sharex=True, squeeze=False,
+                             layout="constrained")
     for c, (label, trace) in enumerate(traces):
-        for r, joint in enumerate(joints):
+        for r, joints in enumerate(rows):
             ax = axes[r][c]
-            j = trace.joint_names.index(joint)
-            effort = float(trace.effort[j])
-            sat = trace.saturated[:, j]
-            step = float(trace.time[1] - trace.time[0]) if len(trace.time) > 1 else 0.0
-            for a, b in stretches(sat):  # a stretch covers its steps: (t_a - dt, t_last]
-                ax.axvspan(trace.time[a] - step, trace.time[b - 1], color="#d62728", alpha=0.18, lw=0)
-            ax.plot(trace.time, trace.torque[:, j], color=COLORS.get(label, "#1f5fa8"), lw=0.7)
-            # a stretch of a step or two is thinner than a pixel: its points show it
-            ax.plot(trace.time[sat], trace.torque[sat, j], ".", color="#d62728", ms=2.5)
-            for s in (-effort, effort):
-                ax.axhline(s, color="k", ls="--", lw=0.7, alpha=0.6)
-            peak = float(np.abs(trace.torque[:, j]).max()) if len(trace.time) else 0.0
+            idx = [trace.joint_names.index(j) for j in joints]
+            sat = trace.saturated[:, idx].any(axis=1)
+            # one artist for every saturated stretch (there can be thousands)
+            ax.fill_between(trace.time, 0, 1, where=sat, step="pre", transform=ax.get_xaxis_transform(),
+                            color="#d62728", alpha=0.18, lw=0)
+            for k, j in enumerate(idx):
+                ax.plot(trace.time, trace.torque[:, j], color=COLORS.get(label, "#1f5fa8"), lw=0.7 if k == 0 else 0.5,
+                        ls="-" if k == 0 else "--", alpha=1.0 if k == 0 else 0.7)
+                at = trace.saturated[:, j]  # a stretch of a step or two is thinner than a pixel: mark its points
+                ax.plot(trace.time[at], trace.torque[at, j], ".", color="#d62728", ms=2.5)
+            for e in sorted({float(trace.effort[j]) for j in idx}):
+                for sign in (-1, 1):
+                    ax.axhline(sign * e, color="k", ls="--", lw=0.7, alpha=0.6)
+            peak = float(np.abs(trace.torque[:, idx]).max()) if len(trace.time) else 0.0
             share = 100.0 * float(sat.mean()) if len(sat) else 0.0
-            ax.set_ylabel(f"{joint}\n(N·m)", fontsize=7)
-            ax.text(0.99, 0.95, f"peak {peak:.2f} / effort {effort:g} N·m, saturated {share:.1f} % of steps",
-                    transform=ax.transAxes, ha="right", va="top", fontsize=6.5)
+            ax.set_ylabel(f"{joints[0]}\n(N·m)", fontsize=7)
+            ax.text(0.99, 0.95, f"peak {peak:.2f} / effort {float(trace.effort[idx[0]]):g} N·m, "
+                    f"saturated {share:.1f} % of steps", transform=ax.transAxes, ha="right", va="top", fontsize=6.5)
             ax.tick_params(labelsize=7)
             ax.grid(alpha=0.3)
             if r == 0:
                 ax.set_title(LABELS.get(label, label), fontsize=9)
         axes[-1][c].set_xlabel("time (s)")
-    fig.suptitle(f"{title}: joint torques (dashed: effort; shaded: at or over it)", fontsize=10)
-    fig.tight_layout()
-    return _save(fig, path)
+    fig.suptitle(f"{title}: joint torques (solid: right joint, dashed: its mirror; black dashes: effort; "
+                 "shaded: at or over it)", fontsize=9)
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110)  # constrained layout: no second, tight-bbox draw
+    plt.close(fig)
+    tmp.replace(path)
+    return path
