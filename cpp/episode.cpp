@@ -357,17 +357,29 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   const bool recording = s.record_every > 0;
 
   // The prefix cache: states stored at weld rebuilds, keyed by the reference rows that
-  // decided them (rows up to the look-ahead of the rebuild step's welds). An episode
-  // starts at the latest rebuild whose state is stored; the steps before it would
-  // repeat an earlier episode's bit for bit.
-  // (Not with effort welding: its rebuilds depend on the state, not on the references alone.)
-  const bool caching = welding && !effort_welding && !recording && prefix_cache_->capacity() > 0;
+  // decided them (rows up to the look-ahead of the rebuild step's welds, and the step's
+  // own reference). An episode starts at the latest rebuild whose state is stored; the
+  // steps before it would repeat an earlier episode's bit for bit. With effort welding a
+  // rebuild's step depends on the state (a weld released), but the state is still a
+  // function of those rows: the entry keeps the welds and calm counts too, and an episode
+  // looks for a stored rebuild at every step.
+  const bool caching = welding && !recording && prefix_cache_->capacity() > 0;
   PrefixHasher hasher(refs, n_dof, settings_hash(s, n_steps, 0x243f6a8885a308d3ULL),
                       settings_hash(s, n_steps, 0x13198a2e03707344ULL));
   auto key_at = [&](int64_t i) { return hasher.key(i, std::min(i + margin + 1, n_steps - 1) + 1); };
   int64_t first_step = 0;
   std::shared_ptr<const PrefixCache::Entry> stored;
-  if (caching) {
+  if (caching && effort_welding) {
+    // A hasher of its own: the rebuilds below key their entries as the steps go by.
+    PrefixHasher scan = hasher;
+    for (int64_t i = 1; i < n_steps; ++i) {
+      auto entry = prefix_cache_->find(scan.key(i, std::min(i + margin + 1, n_steps - 1) + 1));
+      if (!entry) continue;
+      stored = std::move(entry);
+      first_step = i;
+    }
+    prefix_cache_->count(stored != nullptr, first_step);
+  } else if (caching) {
     std::vector<char> mask = welded, probe;
     for (int64_t i = 1; i < n_steps; ++i) {
       welded_at(i, probe);
@@ -381,9 +393,22 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
     prefix_cache_->count(stored != nullptr, first_step);
   }
 
+  // Effort welding: per hinge, the steps in a row it has ended at its reference with its
+  // motor within effort_weld_rejoin_ratio x its effort ("calm"). A held joint is welded
+  // at the start and stays welded while its weld's torque is within its effort; a hinge
+  // (moving before, or released by a weld that carried too much) becomes a weld once its
+  // reference holds still and it has been calm for effort_weld_rejoin_steps steps, so a
+  // lagging joint is never snapped to its reference and a released weld does not re-form
+  // the next step (hysteresis).
+  std::vector<int64_t> calm(static_cast<size_t>(n_dof), 0);
   std::unique_ptr<World> w;
   if (stored) {  // exactly as the rebuild at first_step made it
-    welded_at(first_step, welded);
+    if (effort_welding) {
+      welded = stored->welded;
+      calm = stored->calm;
+    } else {
+      welded_at(first_step, welded);
+    }
     w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(first_step));
     w->set_body_states(stored->links);
     r = stored->result;
@@ -429,21 +454,25 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   }
   std::vector<BodyState> last_sane;
   w->snapshot(last_sane);
-  // Effort welding: per hinge, the steps in a row it has ended at its reference with its
-  // motor within effort_weld_rejoin_ratio x its effort ("calm"). A held joint is welded
-  // at the start and stays welded while its weld's torque is within its effort; a hinge
-  // (moving before, or released by a weld that carried too much) becomes a weld once its
-  // reference holds still and it has been calm for effort_weld_rejoin_steps steps, so a
-  // lagging joint is never snapped to its reference and a released weld does not re-form
-  // the next step (hysteresis).
-  std::vector<int64_t> calm(static_cast<size_t>(n_dof), 0);
   std::vector<BodyState> rebuild_links;
-  auto rebuild = [&](int64_t i) {  // a new world with `welded`, in the current state
+  // A new world with `welded`, in the current state, at the start of step i, before ODE's
+  // seed is `seed` (what the step draws from): stored for the episodes that share the
+  // references up to the key's rows.
+  auto rebuild = [&](int64_t i, unsigned long seed) {
     w->body_states(rebuild_links);
     w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(i));
     w->set_body_states(rebuild_links);
     w->snapshot(last_sane);
     ++r.rebuilds;
+    if (caching) {
+      auto entry = std::make_shared<PrefixCache::Entry>();
+      entry->links = rebuild_links;
+      entry->result = r;
+      entry->ode_seed = seed;
+      entry->welded = welded;
+      entry->calm = calm;
+      prefix_cache_->store(key_at(i), std::move(entry));
+    }
   };
   for (int64_t i = first_step; i < n_steps; ++i) {
     // Pd aims at the reference of the step's start; high-gain reaches the next one.
@@ -459,7 +488,7 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
           if (next_welded[k] && !welded[k] && calm[k] < physics_.effort_weld_rejoin_steps) next_welded[k] = 0;
       if (effort_welding && next_welded != welded) {
         welded.swap(next_welded);
-        rebuild(i);
+        rebuild(i, dRandGetSeed());
       } else if (next_welded != welded) {  // rebuild the world with the new welds, in the same state
         std::vector<BodyState> links;
         w->body_states(links);
@@ -500,8 +529,8 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
       }
       if (!over) break;
       w->restore(last_sane);
-      rebuild(i);
       dRandSetSeed(seed_before);
+      rebuild(i, seed_before);
     }
     if (effort_welding && !r.unstable)
       for (int j = 0; j < n_dof; ++j) {

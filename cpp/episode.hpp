@@ -132,6 +132,10 @@ class PrefixCache {
     std::vector<BodyState> links;  // link states the world is rebuilt from
     EpisodeResult result;          // the episode's summary so far (steps done: the key's step)
     unsigned long ode_seed = 0;    // ODE's random seed (QuickStep's row order) at that step
+    // effort welding: the welds the world was rebuilt with, and each hinge's calm steps
+    // (both depend on the state, not only on the references)
+    std::vector<char> welded;
+    std::vector<int64_t> calm;
   };
 
   explicit PrefixCache(size_t capacity) : capacity_(capacity) {}

@@ -20,6 +20,8 @@ from evohum.physics.motion import read_motion_csv
 from evohum.run.results import genome_from_best
 
 TINY = {"task": {"duration": 2.0}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 3}}
+# the same for the v2 and v3 tasks, held 0.5 s instead of 5 (the bytes and resumes asserted do not depend on it)
+HELD = {**TINY, "task": {"duration": 2.0, "hold_seconds": 0.5}}
 FILES = ["config.json", "history.csv", "best.json", "trajectory.csv", "motion.csv", "fitness.png",
          "fall_rate.png", "filmstrip.png", "replay.html", "checkpoint.json"]
 
@@ -98,19 +100,22 @@ def test_limbo_fitness_in_best_json_is_eq_3_5_of_the_final_motion(tmp_path, task
 
 
 def test_same_seed_gives_identical_bytes_for_one_and_two_workers(tmp_path):
-    a = run_cli(tmp_path, "w1", "limbo", "--population", "6", "--generations", "2", "--workers", "1", "--seed", "5")[1]
-    b = run_cli(tmp_path, "w2", "limbo", "--population", "6", "--generations", "2", "--workers", "2", "--seed", "5")[1]
+    a = run_cli(tmp_path, "w1", "limbo", "--population", "6", "--generations", "2", "--workers", "1", "--seed", "5",
+                config=HELD)[1]
+    b = run_cli(tmp_path, "w2", "limbo", "--population", "6", "--generations", "2", "--workers", "2", "--seed", "5",
+                config=HELD)[1]
     for name in ("history.csv", "best.json"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
-    c = run_cli(tmp_path, "s6", "limbo", "--population", "6", "--generations", "2", "--workers", "1", "--seed", "6")[1]
+    c = run_cli(tmp_path, "s6", "limbo", "--population", "6", "--generations", "2", "--workers", "1", "--seed", "6",
+                config=HELD)[1]
     assert (a / "history.csv").read_bytes() != (c / "history.csv").read_bytes()
 
 
 def test_a_killed_run_resumes_to_the_same_bytes_as_an_uninterrupted_one(tmp_path):
     args = ["handstand", "--population", "6", "--generations", "6", "--workers", "1", "--seed", "2"]
-    whole = run_cli(tmp_path, "whole", *args)[1]
+    whole = run_cli(tmp_path, "whole", *args, config=HELD)[1]
     cfg = tmp_path / "killed.config.json"
-    cfg.write_text(json.dumps(TINY))
+    cfg.write_text(json.dumps(HELD))
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "evohum.experiment", *args, "--config", str(cfg), "--out", str(out),
                              "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -310,7 +315,7 @@ def test_a_full_disk_stops_a_run_with_one_line_and_the_run_resumes_to_the_same_b
     import evohum.run.experiment as experiment
 
     args = ["limbo", "--algorithm", "ga", "--population", "4", "--generations", "3", "--workers", "1", "--seed", "4"]
-    whole = run_cli(tmp_path, "whole", *args)[1]
+    whole = run_cli(tmp_path, "whole", *args, config=HELD)[1]
     write_history = experiment.write_history
     calls = {"n": 0}
 
@@ -321,7 +326,7 @@ def test_a_full_disk_stops_a_run_with_one_line_and_the_run_resumes_to_the_same_b
         return write_history(path, *a, **k)
 
     monkeypatch.setattr(experiment, "write_history", disk_fills)
-    code, cut = run_cli(tmp_path, "cut", *args)
+    code, cut = run_cli(tmp_path, "cut", *args, config=HELD)
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1 and len(err) == 1, err
     assert err[0].startswith(f"error: could not write {cut / 'history.csv'}: ")

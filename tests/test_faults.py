@@ -19,7 +19,8 @@ import evohum.fileio as fileio
 import evohum.run.experiment as experiment
 from evohum.cli.run import main
 
-TINY = {"task": {"duration": 2.0}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 3}}
+# a handstand-v3 of 2 s held 0.5 s: what these tests assert does not depend on the length
+TINY = {"task": {"duration": 2.0, "hold_seconds": 0.5}, "ga": {"chromosome_length": 6}, "hillclimb": {"batch_size": 3}}
 
 
 def run_cli(tmp_path, name, *args, config=TINY):

@@ -61,8 +61,32 @@ def _run(model, task, physics, spec, refs, capacity):
     return engine, [engine.run_references(r[None]) for r in refs]
 
 
-def test_episodes_started_from_stored_states_equal_full_episodes(model, handstand):
-    task, physics, spec, family = handstand
+@pytest.fixture(scope="module")
+def limbo_v3():
+    """The shipped GA limbo as limbo-v3 (motors capped at their efforts, welds held only
+    within them): a 25 s posture whose welds are released and re-formed, and its
+    neighbours and crossover children."""
+    from evohum.tasks import LimboV3
+
+    best = json.loads((EXAMPLE.parent / "limbo-v2-ga.json").read_text())
+    genome = genome_from_best(best["algorithms"]["ga"], best["episode"]["groups"])
+    task = LimboV3({**best["task_options"], "jump": "failure"})
+    physics = PhysicsConfig.from_dict(LimboV3.physics_defaults)
+    spec = task.episode_spec(physics.dt)
+    rng = np.random.default_rng(7)
+    moves = neighbour_moves(genome, spec.n_slots, -5, 5)
+    family = [genome] + [apply_move(genome, m, spec.n_slots) for m in moves[rng.permutation(len(moves))[:5]]]
+    for _ in range(2):
+        child = genome.copy()
+        for g in range(len(genome)):
+            child[g], _ = crossover(rng, genome[g], family[2][g], spec.n_slots)
+        family.append(child)
+    return task, physics, spec, family
+
+
+@pytest.mark.parametrize("relatives", ["handstand", "limbo_v3"])
+def test_episodes_started_from_stored_states_equal_full_episodes(model, relatives, request):
+    task, physics, spec, family = request.getfixturevalue(relatives)
     decoder = GenomeDecoder(model, spec)
     refs = [decoder(g) for g in family]
     _, full = _run(model, task, physics, spec, refs, 0)
@@ -76,6 +100,8 @@ def test_episodes_started_from_stored_states_equal_full_episodes(model, handstan
     # The same references again: from the last stored state, the same result.
     again = engine.run_references(refs[1][None])
     _assert_same_bits(full[1], again)
+    if relatives == "limbo_v3":  # the welds within effort were released and re-formed on the way
+        assert engine.core.run_references(np.ascontiguousarray(refs[0][None]), engine.settings(0))["steps"][0] == spec.n_steps
 
 
 def test_a_state_stored_under_other_settings_is_not_used(model, handstand):
@@ -137,7 +163,8 @@ def test_the_environment_sets_the_capacity_and_a_bad_value_is_named(monkeypatch)
     assert prefix_cache_entries() > 0
 
 
-def test_a_hill_climbing_run_is_byte_identical_with_the_cache_off(tmp_path, monkeypatch):
+@pytest.mark.parametrize("task", ["handstand-v2", "handstand-v3"])
+def test_a_hill_climbing_run_is_byte_identical_with_the_cache_off(tmp_path, monkeypatch, task):
     from evohum.cli.run import main
 
     outs = []
@@ -146,7 +173,7 @@ def test_a_hill_climbing_run_is_byte_identical_with_the_cache_off(tmp_path, monk
         out = tmp_path / f"cache{entries}"
         config = tmp_path / "config.json"
         config.write_text(json.dumps({"task": {"duration": 4.0, "hold_seconds": 1.0}, "hillclimb": {"chromosome_length": 8}}))
-        assert main(["handstand-v2", "--algorithm", "hillclimb", "--population", "8", "--generations", "3",
+        assert main([task, "--algorithm", "hillclimb", "--population", "8", "--generations", "3",
                      "--workers", "2", "--config", str(config), "--out", str(out), "--no-progress"]) == 0
         outs.append(out)
     for name in ("history.csv", "best.json"):

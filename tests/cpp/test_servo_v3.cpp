@@ -250,7 +250,7 @@ TEST(ServoV3, AHorizontalArmThatNeedsMoreThanItsShouldersEffortSagsOneThatNeedsL
   }
 }
 
-TEST(ServoV3, TheSameEpisodeTwiceGivesIdenticalBitsAndThePrefixCacheStaysOut) {
+TEST(ServoV3, TheSameEpisodeTwiceGivesIdenticalBitsTheSecondFromTheFirstsStoredState) {
   const Simulator sim(hoap1().model, v3(EffortWeld::WithinEffort), hoap1().kp, hoap1().kd, hoap1().standby, 0.5, 0);
   const int sp = joint("right_shoulder_pitch");
   const auto refs = references(800, hoap1().standby, [&](int64_t i, std::vector<double>& q) {
@@ -263,7 +263,18 @@ TEST(ServoV3, TheSameEpisodeTwiceGivesIdenticalBitsAndThePrefixCacheStaysOut) {
   const auto b = sim.run_reference(refs.data(), 800, s);
   EXPECT_EQ(0, std::memcmp(a.final_links.data(), b.final_links.data(), a.final_links.size() * sizeof(double)));
   EXPECT_EQ(0, std::memcmp(a.peak_torque.data(), b.peak_torque.data(), a.peak_torque.size() * sizeof(double)));
-  EXPECT_EQ(sim.prefix_cache_stats().episodes, 0) << "the prefix cache does not serve effort welding";
+  EXPECT_EQ(0, std::memcmp(a.final_q.data(), b.final_q.data(), a.final_q.size() * sizeof(double)));
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.weld_releases, b.weld_releases);
+  // The second episode starts from a state the first stored at one of its rebuilds.
+  EXPECT_EQ(sim.prefix_cache_stats().episodes, 2);
+  EXPECT_EQ(sim.prefix_cache_stats().resumed, 1);
+  EXPECT_GT(sim.prefix_cache_stats().steps_skipped, 0);
+  Simulator uncached(hoap1().model, v3(EffortWeld::WithinEffort), hoap1().kp, hoap1().kd, hoap1().standby, 0.5,
+                     0);
+  uncached.set_prefix_cache_capacity(0);
+  const auto c = uncached.run_reference(refs.data(), 800, s);
+  EXPECT_EQ(0, std::memcmp(a.final_links.data(), c.final_links.data(), a.final_links.size() * sizeof(double)));
 }
 
 TEST(ServoV3, TheVelocityLimitCapsTheMotorsSpeed) {
