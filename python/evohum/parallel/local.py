@@ -35,10 +35,14 @@ def worker_setup(*, ignore_sigint: bool = True) -> None:
     a thread lock for tqdm (its default multiprocessing semaphore would be left to the
     resource tracker by a stopped worker), and Ctrl-C left to the parent, which
     checkpoints and stops the pool (``ignore_sigint``; a worker that handles SIGINT
-    itself installs its own handler after this)."""
+    itself installs its own handler after this). SIGTERM gets its default action back: a
+    forked worker inherits the parent's handler (``evohum run`` turns SIGTERM into a
+    checkpointing stop), which would print a traceback when the stopping pool
+    terminates it."""
     from tqdm import tqdm
 
     tqdm.set_lock(threading.RLock())
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if ignore_sigint:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     limit_blas_threads()
