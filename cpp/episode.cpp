@@ -486,24 +486,9 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
       if (effort_welding)
         for (size_t k = 0; k < static_cast<size_t>(n_dof); ++k)
           if (next_welded[k] && !welded[k] && calm[k] < physics_.effort_weld_rejoin_steps) next_welded[k] = 0;
-      if (effort_welding && next_welded != welded) {
+      if (next_welded != welded) {  // rebuild the world with the new welds, in the same state
         welded.swap(next_welded);
         rebuild(i, dRandGetSeed());
-      } else if (next_welded != welded) {  // rebuild the world with the new welds, in the same state
-        std::vector<BodyState> links;
-        w->body_states(links);
-        welded.swap(next_welded);
-        w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(i));
-        w->set_body_states(links);
-        w->snapshot(last_sane);
-        ++r.rebuilds;
-        if (caching) {
-          auto entry = std::make_shared<PrefixCache::Entry>();
-          entry->links = std::move(links);
-          entry->result = r;
-          entry->ode_seed = dRandGetSeed();
-          prefix_cache_->store(key_at(i), std::move(entry));
-        }
       }
     }
     const unsigned long seed_before = effort_welding ? dRandGetSeed() : 0;

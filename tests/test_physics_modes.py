@@ -226,16 +226,19 @@ def test_high_gain_motors_capped_at_their_efforts_lag_a_fast_ramp_and_still_hold
     refs[:, arms] = model.standby[arms] - np.clip(0.02 * (np.arange(n)[:, None] - 100), 0.0, 1.0)
     target = refs[np.minimum(np.arange(n) + 1, n - 1)][:, arms]   # a high-gain joint ends step i at ref i + 1
     runs = {}
-    for capped in (False, True):
-        physics = PhysicsConfig(servo="high_gain", stepper="dantzig", high_gain_effort_limit=capped)
+    exact = PhysicsConfig(servo="high_gain", stepper="dantzig")
+    # the capped motors unwelded, and the v3 servos (held joints welded while within effort:
+    # a weld that would carry more is released, and the joint lags as a capped motor)
+    for name, physics in (("exact", exact), ("capped", exact.replace(high_gain_effort_limit=True)),
+                          ("v3", PhysicsConfig(**HandstandV3.physics_defaults))):
         with Simulator(model, spec, physics, workers=1, points=task.points) as sim:
-            runs[capped] = sim.run_references(refs, record_every=1)
+            runs[name] = sim.run_references(refs, record_every=1)
     effort = model.effort[arms]
-    for capped, r in runs.items():
+    for name, r in runs.items():
         q = r.recordings[0]["q"][1:, arms]
         torque = np.abs(r.recordings[0]["torque"][:, arms])
         assert not r.fell[0]
-        if capped:
+        if name != "exact":
             assert np.all(torque <= effort * (1 + 1e-9))             # never above the effort
             assert np.max(np.abs(q - target)) > 0.01                 # so it lags the ramp's start...
             assert np.max(np.abs(q[-500:] - target[-500:])) < 1e-6   # ...and holds the pose it reaches

@@ -119,24 +119,6 @@ def test_weld_within_effort_moves_as_the_unwelded_capped_motors_do_on_a_genome_t
     assert np.max(np.abs(a["q"] - b["q"])) < 0.01
 
 
-def test_a_joint_welded_within_effort_lags_a_ramp_it_cannot_follow_and_then_holds_the_pose(model):
-    # Both arms swung forward by 1 rad at 20 rad/s, then held: the ramp's start asks ~60
-    # N m of an exact servo. A weld that would carry more than the effort is released.
-    task = HandstandV3({"duration": 1.6, "hold_seconds": 0.0})
-    spec = task.episode_spec(0.001)
-    n = spec.n_steps
-    arms = [model.joint_index(j) for j in ("right_shoulder_pitch", "left_shoulder_pitch")]
-    refs = np.tile(model.standby, (n, 1))
-    refs[:, arms] = model.standby[arms] - np.clip(0.02 * (np.arange(n)[:, None] - 100), 0.0, 1.0)
-    target = refs[np.minimum(np.arange(n) + 1, n - 1)][:, arms]  # a high-gain joint ends step i at ref i + 1
-    with Simulator(model, spec, v3_physics(), workers=1, points=task.points) as sim:
-        r = sim.run_references(refs, record_every=1)
-    q, torque = r.recordings[0]["q"][1:, arms], np.abs(r.recordings[0]["torque"][1:, arms])
-    assert not r.fell[0] and np.all(torque <= model.effort[arms] * (1 + 1e-9))
-    assert np.max(np.abs(q - target)) > 0.01 and np.any(torque >= model.effort[arms] * (1 - 1e-6))  # it lags
-    assert np.max(np.abs(q[-500:] - target[-500:])) < 1e-6  # and recovers: the pose is held
-
-
 def test_torque_trace_flags_saturation_and_round_trips_its_csv(tmp_path):
     time = np.arange(1, 11) * 0.001
     torque = np.zeros((10, 2))
