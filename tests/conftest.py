@@ -26,6 +26,18 @@ def arm_spec():
     )
 
 
+def with_joint_effort(model, joint: str, effort: float):
+    """``model`` with one joint's URDF ``<limit effort>`` set to ``effort`` (N m)."""
+    import re
+
+    from evohum.physics.model import Model
+
+    text, n = re.subn(rf'(<joint name="{re.escape(joint)}".*?effort=")[0-9.]+(")',
+                      lambda m: f"{m.group(1)}{effort!r}{m.group(2)}", model.urdf_text, count=1, flags=re.S)
+    assert n == 1, f"no effort limit of joint {joint!r} in the URDF"
+    return Model(None, model.companion, urdf_text=text, name=model.name)
+
+
 def random_genomes(rng, n, n_groups=2, length=4, n_slots=10):
     out = np.zeros((n, n_groups, length, 2), dtype=np.int64)
     for e in range(n):

@@ -20,6 +20,8 @@ from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
 from evohum.tasks import Handstand
 
+from conftest import with_joint_effort
+
 needs_mujoco = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None,
                                   reason="mujoco is not installed: pip install 'evohum[mujoco]'")
 TASK = Handstand({"duration": 4.0})
@@ -102,13 +104,7 @@ def test_a_capped_horizontal_arm_holds_or_sags_alike_in_both_engines(model, shou
     # The right arm raised to horizontal while standing needs about 0.24 N m at the
     # shoulder; a motor with more holds it, one with less sags until gravity's torque
     # on the arm falls to its effort, in either engine.
-    import re
-
-    from evohum.physics.model import Model
-
-    text = re.sub(r'(<joint name="right_shoulder_pitch".*?effort=")[0-9.]+(")',
-                  lambda m: f"{m.group(1)}{shoulder_effort!r}{m.group(2)}", model.urdf_text, count=1, flags=re.S)
-    arm_model = Model(None, model.companion, urdf_text=text, name=model.name)
+    arm_model = with_joint_effort(model, "right_shoulder_pitch", shoulder_effort)
     j = arm_model.joint_index("right_shoulder_pitch")
     refs = np.tile(arm_model.standby, (2500, 1))
     refs[:, j] = arm_model.standby[j] - np.clip(np.arange(2500) * 0.001, 0.0, arm_model.standby[j])  # 1 rad/s down to 0

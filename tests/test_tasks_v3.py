@@ -10,18 +10,18 @@ import evohum
 import numpy as np
 import pytest
 from evohum.physics.config import PhysicsConfig
-from evohum.physics.model import Model
 from evohum.physics.simulator import Simulator
 from evohum.physics.torques import (
     TorqueTrace,
     any_since_previous,
     read_torques_csv,
-    stretches,
     write_torques_csv,
 )
 from evohum.search.genome import quiet_genome, random_genome
 from evohum.tasks import HandstandV2, HandstandV3, LimboV2, LimboV3, get_task
 from evohum.tasks.evaluation import evaluate
+
+from conftest import with_joint_effort
 
 # its module-scoped fixtures are built once: the whole module runs on one test worker
 pytestmark = pytest.mark.xdist_group("test_tasks_v3")
@@ -54,18 +54,11 @@ def test_v3_tasks_are_v2s_on_capped_motors_with_a_jump_a_failure():
         HandstandV3({"groups": ["arms"]})
 
 
-def _arm_model(base: Model, shoulder_effort: float) -> Model:
-    text = re.sub(r'(<joint name="right_shoulder_pitch".*?effort=")[0-9.]+(")',
-                  lambda m: f"{m.group(1)}{shoulder_effort!r}{m.group(2)}", base.urdf_text, count=1, flags=re.S)
-    assert text != base.urdf_text or shoulder_effort == 3.0
-    return Model(None, base.companion, urdf_text=text, name=base.name)
-
-
 @pytest.mark.parametrize("effort, scale, holds", [(0.5, 1.0, True), (0.12, 1.0, False), (0.12, 4.0, True)])
 def test_a_horizontal_arm_holds_within_its_shoulder_effort_and_sags_beyond_it(model, effort, scale, holds):
     # The right arm raised to horizontal (shoulder pitch 0) while standing needs about
     # 0.24 N m at the shoulder; the motor gives at most its effort (times effort_scale).
-    arm_model = _arm_model(model, effort)
+    arm_model = with_joint_effort(model, "right_shoulder_pitch", effort)
     effort *= scale
     task = HandstandV3({"duration": 2.0, "hold_seconds": 0.0})
     spec = task.episode_spec(0.001)
@@ -126,11 +119,12 @@ def test_torque_trace_flags_saturation_and_round_trips_its_csv(tmp_path):
     torque[7, 1] = -4.5000000001  # round-off past it is still "at", not "over"
     torque[9, 1] = 9.0            # over: what an uncapped servo asks for
     trace = TorqueTrace(time=time, joint_names=["a", "b"], torque=torque, effort=[3.0, 4.5])
-    assert stretches(trace.saturated[:, 0]) == [(2, 4)] and stretches(trace.saturated[:, 1]) == [(7, 8), (9, 10)]
+    assert np.flatnonzero(trace.saturated[:, 0]).tolist() == [2, 3] and np.flatnonzero(trace.saturated[:, 1]).tolist() == [7, 9]
     assert trace.over_effort[:, 1].tolist() == [False] * 9 + [True] and not trace.over_effort[:, 0].any()
     assert trace.peak().tolist() == [3.0, 9.0]
     # sampled every 5 steps, no saturated step is lost
-    assert trace.saturated_near([0.001, 0.005, 0.010]).tolist() == [[False, False], [True, False], [False, True]]
+    assert any_since_previous(time, trace.saturated, [0.001, 0.005, 0.010]).tolist() == \
+        [[False, False], [True, False], [False, True]]
     assert any_since_previous(time, trace.saturated, [0.0035]).tolist() == [[True, False]]
     path = write_torques_csv(tmp_path / "torques.csv", trace)
     back = read_torques_csv(path, effort=[3.0, 4.5])

@@ -19,7 +19,7 @@ import numpy as np
 
 from evohum.fileio import atomic_write_text
 
-__all__ = ["TorqueTrace", "SATURATION", "any_since_previous", "read_torques_csv", "write_torques_csv", "stretches"]
+__all__ = ["TorqueTrace", "SATURATION", "any_since_previous", "read_torques_csv", "write_torques_csv"]
 
 #: a torque within this share of its joint's effort is at the effort: a capped motor's
 #: torque is the effort to round-off, which the (1 + 1e-9) of the over-effort count allows
@@ -65,11 +65,6 @@ class TorqueTrace:
         """(J,) the largest |torque| of each joint, N·m."""
         return np.abs(self.torque).max(axis=0) if len(self.time) else np.zeros(len(self.joint_names))
 
-    def saturated_near(self, times: np.ndarray) -> np.ndarray:
-        """(T, J) bool: whether each joint saturated at any step since the sample before
-        (:func:`any_since_previous`)."""
-        return any_since_previous(self.time, self.saturated, times)
-
 
 def any_since_previous(time: np.ndarray, flags: np.ndarray, times: np.ndarray) -> np.ndarray:
     """(T, K) bool: for each of ``times`` (s, increasing), whether ``flags`` ((S, K) bool
@@ -82,13 +77,6 @@ def any_since_previous(time: np.ndarray, flags: np.ndarray, times: np.ndarray) -
     starts = np.concatenate([[0], ends[:-1]]) if len(ends) else ends
     starts = np.minimum(starts, np.maximum(ends - 1, 0))
     return (counts[ends] - counts[starts]) > 0
-
-
-def stretches(flags: np.ndarray) -> list[tuple[int, int]]:
-    """The runs of True in a (S,) bool array, as ``(first, last + 1)`` index pairs."""
-    flags = np.asarray(flags, dtype=bool).astype(np.int8)
-    edges = np.diff(np.concatenate([[0], flags, [0]]))
-    return list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()))
 
 
 def write_torques_csv(path: str | Path, trace: TorqueTrace) -> Path:

@@ -24,10 +24,12 @@ LABELS = {"ga": "genetic algorithm", "hillclimb": "next-ascent hill climbing"}
 COLORS = {"ga": "#1f5fa8", "hillclimb": "#d0612a"}
 
 
-def _save(fig, path: str | Path) -> Path:
+def _save(fig, path: str | Path, *, dpi: int = 120, tight: bool = True) -> Path:
+    """Write the figure atomically and close it. ``tight``: crop to the drawn content (a
+    second draw; a figure with constrained layout needs none)."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
+    fig.savefig(tmp, dpi=dpi, bbox_inches="tight" if tight else None)
     plt.close(fig)
     tmp.replace(path)
     return path
@@ -161,9 +163,4 @@ def plot_torques(traces: Sequence[tuple[str, TorqueTrace]], rows: Sequence[Seque
         axes[-1][c].set_xlabel("time (s)")
     fig.suptitle(f"{title}: joint torques (solid: right joint, dashed: its mirror; black dashes: effort; "
                  "shaded: at or over it)", fontsize=9)
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)  # constrained layout: no second, tight-bbox draw
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return _save(fig, path, dpi=110, tight=False)
