@@ -75,7 +75,8 @@ if(EVOHUM_BUILD_TESTS)
     tests/cpp/test_model.cpp
     tests/cpp/test_physics.cpp
     tests/cpp/test_high_gain.cpp
-    tests/cpp/test_servo_v3.cpp)
+    tests/cpp/test_servo_v3.cpp
+    tests/cpp/test_props.cpp)
   target_link_libraries(evohum_tests PRIVATE evohum_core GTest::gtest_main)
   target_compile_definitions(evohum_tests PRIVATE
     EVOHUM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models"

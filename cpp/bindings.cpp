@@ -52,9 +52,11 @@ void pose_to(const Eigen::Isometry3d& t, double* out) {
   out[3] = q.w(); out[4] = q.x(); out[5] = q.y(); out[6] = q.z();
 }
 
-py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator& sim, size_t n_points) {
+py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator& sim, size_t n_points,
+                      size_t n_props) {
   const auto E = static_cast<py::ssize_t>(results.size());
   const auto P = static_cast<py::ssize_t>(n_points);
+  const auto K = static_cast<py::ssize_t>(n_props);
   const auto B = static_cast<py::ssize_t>(sim.model().links().size());
   const auto D = static_cast<py::ssize_t>(sim.model().n_dof());
   const auto G = static_cast<py::ssize_t>(sim.n_geoms());
@@ -66,6 +68,8 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
   py::array_t<bool> contact({E, G});
   py::array_t<double> peak_torque({E, D});
   py::array_t<int64_t> over_effort({E, D});
+  py::array_t<double> final_props({E, K, py::ssize_t(7)}), prop_peak_speed({E, K});
+  py::array_t<int64_t> prop_contact_step({E, K}), prop_contact_link({E, K});
   py::list reasons, recordings;
   for (py::ssize_t e = 0; e < E; ++e) {
     const auto& r = results[static_cast<size_t>(e)];
@@ -85,6 +89,12 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
     std::copy(r.peak_torque.begin(), r.peak_torque.end(), peak_torque.mutable_data(e));
     std::copy(r.over_effort_steps.begin(), r.over_effort_steps.end(), over_effort.mutable_data(e));
     for (py::ssize_t g = 0; g < G; ++g) contact.mutable_at(e, g) = r.final_ground_contact[static_cast<size_t>(g)] != 0;
+    std::copy(r.final_props.begin(), r.final_props.end(), final_props.mutable_data(e));
+    std::copy(r.prop_peak_speed.begin(), r.prop_peak_speed.end(), prop_peak_speed.mutable_data(e));
+    for (py::ssize_t k = 0; k < K; ++k) {
+      prop_contact_step.mutable_at(e, k) = r.prop_first_contact_step[static_cast<size_t>(k)];
+      prop_contact_link.mutable_at(e, k) = r.prop_first_contact_link[static_cast<size_t>(k)];
+    }
     reasons.append(r.unstable_reason);
     if (r.recording.frames > 0) {
       const auto F = static_cast<py::ssize_t>(r.recording.frames);
@@ -94,6 +104,7 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
       rec["points"] = to_numpy(r.recording.points, {F, P, py::ssize_t(3)});
       rec["links"] = to_numpy(r.recording.links, {F, B, py::ssize_t(7)});
       rec["torque"] = to_numpy(r.recording.torque, {F, D});
+      rec["props"] = to_numpy(r.recording.props, {F, K, py::ssize_t(7)});
       recordings.append(rec);
     } else {
       recordings.append(py::none());
@@ -105,13 +116,18 @@ py::dict pack_results(const std::vector<EpisodeResult>& results, const Simulator
   out["final_points"] = final_points; out["min_point_z"] = min_z; out["max_point_z"] = max_z;
   out["final_links"] = final_links; out["final_q"] = final_q; out["final_ground_contact"] = contact;
   out["peak_torque"] = peak_torque; out["over_effort_steps"] = over_effort; out["longest_flight_steps"] = flight;
+  out["final_props"] = final_props; out["prop_peak_speed"] = prop_peak_speed;
+  out["prop_first_contact_step"] = prop_contact_step; out["prop_first_contact_link"] = prop_contact_link;
   out["recordings"] = recordings;
   return out;
 }
 
-std::vector<JointGroup> groups_from(const std::vector<std::tuple<std::vector<int>, std::vector<double>, std::vector<double>>>& spec) {
+// (joints, signs, offsets, speed) per group; speed 0: the episode's.
+using GroupTuple = std::tuple<std::vector<int>, std::vector<double>, std::vector<double>, double>;
+
+std::vector<JointGroup> groups_from(const std::vector<GroupTuple>& spec) {
   std::vector<JointGroup> groups;
-  for (const auto& [joints, signs, offsets] : spec) groups.push_back({joints, signs, offsets});
+  for (const auto& [joints, signs, offsets, speed] : spec) groups.push_back({joints, signs, offsets, speed});
   return groups;
 }
 
@@ -195,8 +211,7 @@ PYBIND11_MODULE(_core, m) {
   m.def(
       "genome_to_reference",
       [](const RobotModel& model, const std::vector<double>& standby, IntArray genome,
-         const std::vector<std::tuple<std::vector<int>, std::vector<double>, std::vector<double>>>& groups,
-         int64_t n_slots, int64_t steps_per_slot, double dt, double speed, int64_t hold_steps) {
+         const std::vector<GroupTuple>& groups, int64_t n_slots, int64_t steps_per_slot, double dt, double speed, int64_t hold_steps) {
         const auto gs = groups_from(groups);
         validate_groups(model, gs);
         if (genome.ndim() != 3 || genome.shape(0) != static_cast<py::ssize_t>(gs.size()) || genome.shape(2) != 2)
@@ -287,6 +302,29 @@ PYBIND11_MODULE(_core, m) {
     return out;
   }, "The core's physics settings: (name, default, choices or None, doc) in the table's order.");
 
+  py::class_<PropSpec>(m, "PropSpec", "A free rigid body in the scene besides the robot (a ball to kick).")
+      .def(py::init<>())
+      .def_readwrite("name", &PropSpec::name)
+      .def_property("shape", [](const PropSpec& p) { return prop_shape_name(p.shape); },
+                    [](PropSpec& p, const std::string& name) { p.shape = prop_shape_from_name(name); },
+                    "'sphere' or 'box'")
+      .def_readwrite("radius", &PropSpec::radius, "m (a sphere)")
+      .def_property("size", [](const PropSpec& p) { return std::vector<double>{p.size.x(), p.size.y(), p.size.z()}; },
+                    [](PropSpec& p, const std::vector<double>& v) {
+                      if (v.size() != 3) throw std::invalid_argument("prop size should hold 3 extents (m)");
+                      p.size = Eigen::Vector3d(v[0], v[1], v[2]);
+                    }, "m, full extents along x, y, z (a box)")
+      .def_readwrite("mass", &PropSpec::mass, "kg, uniform density")
+      .def_readwrite("friction", &PropSpec::friction, "Coulomb friction of its every contact")
+      .def_readwrite("rolling_friction", &PropSpec::rolling_friction, "m: rolling resistance torque per unit normal force")
+      .def_readwrite("restitution", &PropSpec::restitution, "0..1: the share of approach speed a bounce returns")
+      .def_property("position", [](const PropSpec& p) { return std::vector<double>{p.position.x(), p.position.y(), p.position.z()}; },
+                    [](PropSpec& p, const std::vector<double>& v) {
+                      if (v.size() != 3) throw std::invalid_argument("prop position should hold x, y, z (m)");
+                      p.position = Eigen::Vector3d(v[0], v[1], v[2]);
+                    }, "m: its centre as an episode starts, at rest")
+      .def("validate", &PropSpec::validate);
+
   py::class_<EpisodeSettings>(m, "EpisodeSettings")
       .def(py::init<>())
       .def("add_point", [](EpisodeSettings& s, const std::string& name, int link, std::vector<double> offset) {
@@ -303,6 +341,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("max_height", &EpisodeSettings::max_height)
       .def_readwrite("max_angular_speed", &EpisodeSettings::max_angular_speed)
       .def_readwrite("max_flight_steps", &EpisodeSettings::max_flight_steps)
+      .def_readwrite("props", &EpisodeSettings::props, "the props (PropSpec) placed in every episode")
       .def_readwrite("fall_clearance", &EpisodeSettings::fall_clearance,
                      "m: a fall geom this close to the floor counts as touching it (0: contact only)");
 
@@ -353,6 +392,6 @@ PYBIND11_MODULE(_core, m) {
           for (py::ssize_t e = 0; e < refs.shape(0); ++e)
             results[static_cast<size_t>(e)] = sim.run_reference(refs.data(e), refs.shape(1), settings);
         }
-        return pack_results(results, sim, settings.points.size());
+        return pack_results(results, sim, settings.points.size(), settings.props.size());
       }, py::arg("refs"), py::arg("settings"));
 }

@@ -84,6 +84,8 @@ void validate_groups(const RobotModel& model, const std::vector<JointGroup>& gro
   for (size_t g = 0; g < groups.size(); ++g) {
     const auto& group = groups[g];
     if (group.joints.empty()) throw std::invalid_argument("joint group " + std::to_string(g) + " is empty");
+    if (!(group.speed >= 0) || !std::isfinite(group.speed))
+      throw std::invalid_argument("joint group " + std::to_string(g) + ": speed should be finite and >= 0 (0: the episode's)");
     if (group.signs.size() != group.joints.size() || group.offsets.size() != group.joints.size())
       throw std::invalid_argument("joint group " + std::to_string(g) + ": signs and offsets need one value per joint");
     for (int j : group.joints)
@@ -104,6 +106,12 @@ void Simulator::validate_settings(const EpisodeSettings& s) const {
   if (!(s.max_height > 0)) throw std::invalid_argument("max_height must be > 0");
   if (!(s.fall_clearance >= 0 && std::isfinite(s.fall_clearance)))
     throw std::invalid_argument("fall_clearance must be finite and >= 0 (m)");
+  for (size_t p = 0; p < s.props.size(); ++p) {
+    s.props[p].validate();
+    for (size_t q = 0; q < p; ++q)
+      if (s.props[q].name == s.props[p].name)
+        throw std::invalid_argument("two props are named '" + s.props[p].name + "'");
+  }
 }
 
 int64_t genome_to_reference(const RobotModel& model, const std::vector<double>& standby, const int64_t* genome,
@@ -129,7 +137,7 @@ int64_t genome_to_reference(const RobotModel& model, const std::vector<double>& 
     }
     const auto& group = groups[g];
     const auto& primary = model.joints()[static_cast<size_t>(group.joints[0])];
-    DecodeParams params{n_slots, steps_per_slot, dt, speed,
+    DecodeParams params{n_slots, steps_per_slot, dt, group.speed > 0 ? group.speed : speed,
                         standby[static_cast<size_t>(group.joints[0])], primary.lower, primary.upper};
     try {
       validate_chromosome(times.data(), types.data(), length, length, params);
@@ -273,6 +281,13 @@ uint64_t settings_hash(const EpisodeSettings& s, int64_t n_steps, uint64_t h) {
   add(bits_of(s.max_angular_speed));
   add(static_cast<uint64_t>(s.max_flight_steps));
   add(bits_of(s.fall_clearance));
+  add(s.props.size());
+  for (const auto& p : s.props) {
+    add(static_cast<uint64_t>(p.shape));
+    for (double x : {p.radius, p.size.x(), p.size.y(), p.size.z(), p.mass, p.friction, p.rolling_friction,
+                     p.restitution, p.position.x(), p.position.y(), p.position.z()})
+      add(bits_of(x));
+  }
   return h;
 }
 
@@ -304,6 +319,11 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   r.final_q.assign(static_cast<size_t>(n_dof), 0.0);
   r.peak_torque.assign(static_cast<size_t>(n_dof), 0.0);
   r.over_effort_steps.assign(static_cast<size_t>(n_dof), 0);
+  const size_t n_props = s.props.size();
+  r.final_props.assign(n_props * 7, 0.0);
+  r.prop_peak_speed.assign(n_props, 0.0);
+  r.prop_first_contact_step.assign(n_props, -1);
+  r.prop_first_contact_link.assign(n_props, -1);
   const bool high_gain = physics_.servo == Servo::HighGain;
   // A capped motor at its cap reads back its effort to within rounding: only more than
   // that is over it (a range stop's force, which has no limit). Otherwise exactly 1.
@@ -409,14 +429,14 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
     } else {
       welded_at(first_step, welded);
     }
-    w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(first_step));
+    w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(first_step), s.props);
     w->set_body_states(stored->links);
     r = stored->result;
     dRandSetSeed(stored->ode_seed);
   } else {
     w = std::make_unique<World>(model_, physics_, kp_, kd_, welded,
-                                welded.empty() ? std::vector<double>{} : weld_angles(0));
-    w->set_body_states(initial_state_);
+                                welded.empty() ? std::vector<double>{} : weld_angles(0), s.props);
+    w->set_body_states(initial_state_);  // the props at rest where the world placed them
     dRandSetSeed(seed_);  // QuickStep's row shuffling draws from this process-wide seed
   }
 
@@ -436,6 +456,10 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   auto observe_full = [&]() {
     for (size_t l = 0; l < n_links; ++l) write_pose(w->link_pose(static_cast<int>(l)), &r.final_links[7 * l]);
     for (int j = 0; j < n_dof; ++j) r.final_q[static_cast<size_t>(j)] = w->joint_angle(j);
+    for (size_t p = 0; p < n_props; ++p) {
+      const BodyState st = w->prop_state(static_cast<int>(p));
+      std::copy(st.begin(), st.begin() + 7, r.final_props.begin() + static_cast<std::ptrdiff_t>(7 * p));
+    }
   };
   auto record_frame = [&](double time) {
     observe_full();
@@ -445,6 +469,7 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
     rec.points.insert(rec.points.end(), r.final_points.begin(), r.final_points.end());
     rec.links.insert(rec.links.end(), r.final_links.begin(), r.final_links.end());
     for (int j = 0; j < n_dof; ++j) rec.torque.push_back(time > 0 ? w->joint_torque(j) : 0.0);
+    rec.props.insert(rec.props.end(), r.final_props.begin(), r.final_props.end());
     ++rec.frames;
   };
 
@@ -460,7 +485,7 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   // references up to the key's rows.
   auto rebuild = [&](int64_t i, unsigned long seed) {
     w->body_states(rebuild_links);
-    w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(i));
+    w = std::make_unique<World>(model_, physics_, kp_, kd_, welded, weld_angles(i), s.props);
     w->set_body_states(rebuild_links);
     w->snapshot(last_sane);
     ++r.rebuilds;
@@ -554,6 +579,15 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
       const size_t k = static_cast<size_t>(j);
       r.peak_torque[k] = std::max(r.peak_torque[k], std::fabs(w->joint_torque(j)));
       if (std::fabs(w->joint_torque_demand(j)) > effort[k] * over_effort_factor) ++r.over_effort_steps[k];
+    }
+    for (size_t p = 0; p < n_props; ++p) {
+      const BodyState st = w->prop_state(static_cast<int>(p));
+      r.prop_peak_speed[p] = std::max(r.prop_peak_speed[p], std::sqrt(st[7] * st[7] + st[8] * st[8] + st[9] * st[9]));
+      const int link = w->prop_robot_contact()[p];
+      if (link >= 0 && r.prop_first_contact_step[p] < 0) {
+        r.prop_first_contact_step[p] = r.steps;
+        r.prop_first_contact_link[p] = link;
+      }
     }
     if (airborne) {
       r.longest_flight_steps = std::max(r.longest_flight_steps, ++r.flight_steps);

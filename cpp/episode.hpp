@@ -29,6 +29,7 @@ struct JointGroup {
   std::vector<int> joints;
   std::vector<double> signs;
   std::vector<double> offsets;
+  double speed = 0.0;  // rad/s: this group's primitive speed; 0: the episode's
 };
 
 struct EpisodeSettings {
@@ -50,6 +51,9 @@ struct EpisodeSettings {
   // it (0: only an actual contact does). A margin: a trunk that skims the floor in ODE
   // touches it under a softer contact, in MuJoCo or on the real robot.
   double fall_clearance = 0.0;
+  // Free bodies in the scene besides the robot (a ball to kick), each at rest at its
+  // position as the episode starts; reported in EpisodeResult's prop fields.
+  std::vector<PropSpec> props;
 };
 
 struct Recording {
@@ -59,6 +63,7 @@ struct Recording {
   std::vector<double> points;  // frames x n_points x 3, m
   std::vector<double> links;   // frames x n_links x 7 (xyz, wxyz)
   std::vector<double> torque;  // frames x n_dof, N m applied in the step before the frame
+  std::vector<double> props;   // frames x n_props x 7 (centre xyz, wxyz)
 };
 
 struct EpisodeResult {
@@ -86,6 +91,13 @@ struct EpisodeResult {
   // Welding (C++ only, for tests and measurements): worlds rebuilt after the first, and
   // with effort_weld "within_effort", welds released because they carried more than
   // their joint's effort (each one a step taken again).
+  // Props (EpisodeSettings::props), each: its centre's final pose, its fastest centre
+  // speed over the steps, and the step and robot link of its first contact with the
+  // robot (-1: never touched).
+  std::vector<double> final_props;                // n_props x 7 (xyz, wxyz)
+  std::vector<double> prop_peak_speed;            // n_props, m/s
+  std::vector<int64_t> prop_first_contact_step;   // n_props
+  std::vector<int> prop_first_contact_link;       // n_props
   int64_t rebuilds = 0;
   int64_t weld_releases = 0;
   Recording recording;

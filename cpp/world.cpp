@@ -10,8 +10,19 @@
 namespace evohum {
 namespace {
 
-// Geoms carry (index + 1) as user data; the floor carries 0.
-int geom_id(dGeomID g) { return static_cast<int>(reinterpret_cast<uintptr_t>(dGeomGetData(g))) - 1; }
+// Geom user data: the floor 0, robot geom g (g + 1), prop p (kPropTag + p).
+constexpr uintptr_t kPropTag = uintptr_t(1) << 30;
+struct GeomRef {
+  int robot = -1;  // robot geom index, or -1
+  int prop = -1;   // prop index, or -1 (both -1: the floor)
+};
+GeomRef geom_ref(dGeomID g) {
+  const auto d = reinterpret_cast<uintptr_t>(dGeomGetData(g));
+  if (d >= kPropTag) return {-1, static_cast<int>(d - kPropTag)};
+  return {static_cast<int>(d) - 1, -1};
+}
+// A prop contact bounces only above this approach speed (m/s), so a prop at rest settles.
+constexpr double kBounceMinSpeed = 0.1;
 
 void to_ode(const Eigen::Matrix3d& r, dMatrix3 out) {
   for (int i = 0; i < 3; ++i) {
@@ -63,10 +74,44 @@ EffortWeld effort_weld_from_name(const std::string& name) {
 
 std::string effort_weld_name(EffortWeld mode) { return mode == EffortWeld::Never ? "never" : "within_effort"; }
 
+PropShape prop_shape_from_name(const std::string& name) {
+  if (name == "sphere") return PropShape::Sphere;
+  if (name == "box") return PropShape::Box;
+  throw std::invalid_argument("unknown prop shape '" + name + "': use 'sphere' or 'box'");
+}
+
+std::string prop_shape_name(PropShape shape) { return shape == PropShape::Sphere ? "sphere" : "box"; }
+
+void PropSpec::validate() const {
+  const std::string who = "prop '" + name + "': ";
+  auto positive = [&](double x, const char* what) {
+    if (!(x > 0) || !std::isfinite(x))
+      throw std::invalid_argument(who + what + " should be a positive finite number, got " + std::to_string(x));
+  };
+  if (shape == PropShape::Sphere) {
+    positive(radius, "radius (m)");
+  } else {
+    for (int k = 0; k < 3; ++k) positive(size[k], "each of size (m)");
+  }
+  positive(mass, "mass (kg)");
+  if (!(friction >= 0) || !std::isfinite(friction))
+    throw std::invalid_argument(who + "friction should be finite and >= 0, got " + std::to_string(friction));
+  if (!(rolling_friction >= 0) || !std::isfinite(rolling_friction))
+    throw std::invalid_argument(who + "rolling_friction (m) should be finite and >= 0, got " +
+                                std::to_string(rolling_friction));
+  if (!(restitution >= 0 && restitution <= 1))
+    throw std::invalid_argument(who + "restitution should be in [0, 1], got " + std::to_string(restitution));
+  if (!position.allFinite()) throw std::invalid_argument(who + "position should be finite");
+}
+
+BodyState PropSpec::initial_state() const {
+  return {position.x(), position.y(), position.z(), 1, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+}
+
 World::World(const RobotModel& model, const PhysicsParams& params, const std::vector<double>& kp,
              const std::vector<double>& kd, const std::vector<char>& welded,
-             const std::vector<double>& weld_angles)
-    : model_(model), params_(params), kp_(kp), kd_(kd) {
+             const std::vector<double>& weld_angles, const std::vector<PropSpec>& props)
+    : model_(model), params_(params), kp_(kp), kd_(kd), props_(props) {
   ensure_ode_initialised();
   const int n_dof = model.n_dof();
   if (static_cast<int>(kp.size()) != n_dof || static_cast<int>(kd.size()) != n_dof)
@@ -106,6 +151,7 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
   else
     build_one_body_per_link();
   ground_contact_.assign(geom_link_.size(), 0);
+  build_props();
 
   for (int i = 0; i < n_dof; ++i) {
     effort_.push_back(model.joints()[static_cast<size_t>(i)].effort * params.effort_scale);
@@ -312,6 +358,31 @@ void World::build_welded(const std::vector<char>& welded, const std::vector<doub
   }
 }
 
+void World::build_props() {
+  for (size_t p = 0; p < props_.size(); ++p) {
+    const PropSpec& spec = props_[p];
+    spec.validate();
+    dBodyID body = dBodyCreate(world_);
+    dMass mass;
+    dGeomID g;
+    if (spec.shape == PropShape::Sphere) {
+      dMassSetSphereTotal(&mass, spec.mass, spec.radius);
+      g = dCreateSphere(space_, spec.radius);
+    } else {
+      dMassSetBoxTotal(&mass, spec.mass, spec.size.x(), spec.size.y(), spec.size.z());
+      g = dCreateBox(space_, spec.size.x(), spec.size.y(), spec.size.z());
+    }
+    dBodySetMass(body, &mass);
+    dGeomSetBody(g, body);
+    dGeomSetData(g, reinterpret_cast<void*>(kPropTag + p));
+    write(body, spec.initial_state());
+    prop_bodies_.push_back(body);
+  }
+  prop_robot_contact_.assign(props_.size(), -1);
+}
+
+BodyState World::prop_state(int prop) const { return read(prop_bodies_.at(static_cast<size_t>(prop))); }
+
 World::~World() {
   if (contacts_) dJointGroupDestroy(contacts_);
   if (space_) dSpaceDestroy(space_);  // destroys its geoms
@@ -346,16 +417,20 @@ void World::write(dBodyID body, const BodyState& s) {
 }
 
 void World::set_body_states(const std::vector<BodyState>& states) {
-  if (states.size() != model_.links().size())
-    throw std::invalid_argument("states.size should be " + std::to_string(model_.links().size()) +
-                                ", got " + std::to_string(states.size()));
+  const size_t n_links = model_.links().size();
+  if (states.size() != n_links && states.size() != n_links + props_.size())
+    throw std::invalid_argument("states.size should be " + std::to_string(n_links) + " (links) or " +
+                                std::to_string(n_links + props_.size()) + " (links and props), got " +
+                                std::to_string(states.size()));
   forget_kinematics();
+  if (states.size() > n_links)
+    for (size_t p = 0; p < props_.size(); ++p) write(prop_bodies_[p], states[n_links + p]);
   if (!welded_world_) {
     for (size_t i = 0; i < bodies_.size(); ++i) write(bodies_[i], states[i]);
     return;
   }
   std::vector<char> done(bodies_.size(), 0);
-  for (size_t l = 0; l < states.size(); ++l) {
+  for (size_t l = 0; l < n_links; ++l) {
     const size_t b = static_cast<size_t>(link_body_[l]);
     if (done[b]) continue;
     done[b] = 1;  // the cluster's top link sets the body
@@ -382,7 +457,8 @@ std::vector<BodyState> World::body_states() const {
 
 void World::body_states(std::vector<BodyState>& states) const {
   const size_t n_links = model_.links().size();
-  states.resize(n_links);
+  states.resize(n_links + props_.size());
+  for (size_t p = 0; p < props_.size(); ++p) states[n_links + p] = read(prop_bodies_[p]);
   if (!welded_world_) {
     for (size_t i = 0; i < bodies_.size(); ++i) states[i] = read(bodies_[i]);
     return;
@@ -397,13 +473,15 @@ void World::body_states(std::vector<BodyState>& states) const {
 }
 
 void World::snapshot(std::vector<BodyState>& out) const {
-  out.resize(bodies_.size());
+  out.resize(bodies_.size() + prop_bodies_.size());
   for (size_t i = 0; i < bodies_.size(); ++i) out[i] = read(bodies_[i]);
+  for (size_t p = 0; p < prop_bodies_.size(); ++p) out[bodies_.size() + p] = read(prop_bodies_[p]);
 }
 
 void World::restore(const std::vector<BodyState>& states) {
   forget_kinematics();
   for (size_t i = 0; i < bodies_.size(); ++i) write(bodies_[i], states[i]);
+  for (size_t p = 0; p < prop_bodies_.size(); ++p) write(prop_bodies_[p], states[bodies_.size() + p]);
 }
 
 void World::forget_kinematics() {
@@ -471,6 +549,7 @@ void World::step(const double* q_ref) {
     contact_feedback_.clear();
   }
   std::fill(ground_contact_.begin(), ground_contact_.end(), 0);
+  std::fill(prop_robot_contact_.begin(), prop_robot_contact_.end(), -1);
   dSpaceCollide(space_, this, &World::near_callback);
   forget_kinematics();  // the step changes the state (even when it throws)
   if (params_.stepper == Stepper::QuickStep)
@@ -553,27 +632,54 @@ void World::subtree_torques(std::vector<double>& out) const {
 void World::near_callback(void* data, dGeomID a, dGeomID b) { static_cast<World*>(data)->collide(a, b); }
 
 void World::collide(dGeomID a, dGeomID b) {
-  const int ga = geom_id(a), gb = geom_id(b);
-  if (ga < 0 && gb < 0) return;
-  if (ga >= 0 && gb >= 0) {
-    const size_t la = static_cast<size_t>(geom_link_[static_cast<size_t>(ga)]);
-    const size_t lb = static_cast<size_t>(geom_link_[static_cast<size_t>(gb)]);
-    if (!link_pairs_collide_[la * model_.links().size() + lb]) return;
+  const GeomRef ra = geom_ref(a), rb = geom_ref(b);
+  const int ga = ra.robot, gb = rb.robot;
+  // The prop whose surface the contact takes (of two props, the first).
+  const int prop = ra.prop >= 0 && rb.prop >= 0 ? std::min(ra.prop, rb.prop) : std::max(ra.prop, rb.prop);
+  if (prop < 0) {
+    if (ga < 0 && gb < 0) return;
+    if (ga >= 0 && gb >= 0) {
+      const size_t la = static_cast<size_t>(geom_link_[static_cast<size_t>(ga)]);
+      const size_t lb = static_cast<size_t>(geom_link_[static_cast<size_t>(gb)]);
+      if (!link_pairs_collide_[la * model_.links().size() + lb]) return;
+    }
   }
   const int n = dCollide(a, b, static_cast<int>(contact_buffer_.size()), &contact_buffer_[0].geom,
                          sizeof(dContact));
   if (n <= 0) return;
-  if (ga < 0) ground_contact_[static_cast<size_t>(gb)] = 1;
-  if (gb < 0) ground_contact_[static_cast<size_t>(ga)] = 1;
+  const bool floor = (ga < 0 && ra.prop < 0) || (gb < 0 && rb.prop < 0);
+  if (prop < 0 && ga < 0) ground_contact_[static_cast<size_t>(gb)] = 1;
+  if (prop < 0 && gb < 0) ground_contact_[static_cast<size_t>(ga)] = 1;
+  if (prop >= 0 && !floor && (ga >= 0 || gb >= 0)) {
+    const int link = geom_link_[static_cast<size_t>(ga >= 0 ? ga : gb)];
+    int& touched = prop_robot_contact_[static_cast<size_t>(ra.prop >= 0 ? ra.prop : rb.prop)];
+    touched = touched < 0 ? link : std::min(touched, link);
+  }
   for (int i = 0; i < n; ++i) {
     dContact& c = contact_buffer_[static_cast<size_t>(i)];
     c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
     c.surface.mu = params_.mu;
     c.surface.soft_erp = params_.contact_erp;
     c.surface.soft_cfm = params_.contact_cfm;
+    if (prop >= 0) {
+      const PropSpec& p = props_[static_cast<size_t>(prop)];
+      c.surface.mu = p.friction;
+      if (p.rolling_friction > 0) {
+        c.surface.mode |= dContactRolling;
+        c.surface.rho = c.surface.rho2 = p.rolling_friction;
+        c.surface.rhoN = 0;
+      }
+      if (p.restitution > 0) {
+        c.surface.mode |= dContactBounce;
+        c.surface.bounce = p.restitution;
+        c.surface.bounce_vel = kBounceMinSpeed;
+      }
+    }
     dJointID j = dJointCreateContact(world_, contacts_, &c);
     dJointAttach(j, dGeomGetBody(a), dGeomGetBody(b));
-    if (params_.servo == Servo::HighGain) {
+    if (params_.servo == Servo::HighGain && (ga >= 0 || gb >= 0)) {
+      // The robot's side of the contact enters the subtree torques; a prop's or the
+      // floor's side is outside the robot.
       contact_feedback_.emplace_back();
       dJointSetFeedback(j, &contact_feedback_.back());
       contact_records_.push_back({ga < 0 ? -1 : geom_link_[static_cast<size_t>(ga)],
@@ -632,7 +738,7 @@ double World::geom_lowest_z(int g) const {
 }
 
 bool World::state_is_sane(double max_speed, double max_angular_speed) const {
-  for (dBodyID body : bodies_) {
+  auto sane = [&](dBodyID body) {
     const dReal* p = dBodyGetPosition(body);
     const dReal* q = dBodyGetQuaternion(body);
     const dReal* v = dBodyGetLinearVel(body);
@@ -643,9 +749,10 @@ bool World::state_is_sane(double max_speed, double max_angular_speed) const {
       if (!std::isfinite(q[k])) return false;
     const double speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     const double spin2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-    if (!(speed2 <= max_speed * max_speed) || !(spin2 <= max_angular_speed * max_angular_speed)) return false;
-  }
-  return true;
+    return speed2 <= max_speed * max_speed && spin2 <= max_angular_speed * max_angular_speed;
+  };
+  return std::all_of(bodies_.begin(), bodies_.end(), sane) &&
+         std::all_of(prop_bodies_.begin(), prop_bodies_.end(), sane);
 }
 
 }  // namespace evohum

@@ -129,26 +129,54 @@ struct PhysicsParams {
 // velocity (3 + 3), all in the world frame.
 using BodyState = std::array<double, 13>;
 
+// A prop: a free rigid body besides the robot (a ball to kick), which collides with the
+// floor, the robot and other props and rolls. Its every contact uses its own surface:
+// Coulomb friction `friction`, rolling resistance `rolling_friction` (m: the resisting
+// torque per unit normal force) and restitution (a bounce, above 0.1 m/s of approach).
+enum class PropShape { Sphere, Box };
+PropShape prop_shape_from_name(const std::string& name);  // "sphere" / "box"
+std::string prop_shape_name(PropShape shape);
+
+struct PropSpec {
+  std::string name;
+  PropShape shape = PropShape::Sphere;
+  double radius = 0.0;                                // m (sphere)
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();     // m, full extents along x, y, z (box)
+  double mass = 0.0;                                  // kg; a solid of uniform density
+  double friction = 0.8;
+  double rolling_friction = 0.0;                      // m
+  double restitution = 0.0;                           // 0..1
+  Eigen::Vector3d position = Eigen::Vector3d::Zero(); // m: its centre as an episode starts, at rest, unrotated
+  // Throws std::invalid_argument naming the prop and the bad value.
+  void validate() const;
+  // Its state at the episode's start (at rest at `position`).
+  BodyState initial_state() const;
+};
+
 class World {
  public:
   // welded (n_dof flags, or empty): joints held rigidly at weld_angles (rad). Their two
   // links become one ODE body (OpenHRP's high-gain joints are rigid, so this is the
   // same physics with fewer constraint rows). Only for Servo::HighGain.
+  // props: the free bodies placed in the world besides the robot (PropSpec), at rest at
+  // their positions until set_body_states places them.
   World(const RobotModel& model, const PhysicsParams& params, const std::vector<double>& kp,
         const std::vector<double>& kd, const std::vector<char>& welded = {},
-        const std::vector<double>& weld_angles = {});
+        const std::vector<double>& weld_angles = {}, const std::vector<PropSpec>& props = {});
   ~World();
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 
   // Place every link by forward kinematics (root pose + joint angles), at rest.
   void set_kinematic_pose(const Eigen::Isometry3d& root_pose, const std::vector<double>& q);
-  // Per link (root first): the state of the link's centre of mass. A welded world takes
-  // each rigid cluster's state from its first link, so the states must agree with the welds.
+  // Per link (root first), then per prop: the state of its centre of mass. A welded world
+  // takes each rigid cluster's state from its first link, so the states must agree with
+  // the welds. The props may be left out (n_links states): they stay where they are.
   void set_body_states(const std::vector<BodyState>& states);
   std::vector<BodyState> body_states() const;
   void body_states(std::vector<BodyState>& out) const;  // into out, reusing its storage
-  // The ODE bodies' own states (one per rigid cluster), to restore after a blow-up.
+  // The ODE bodies' own states (one per rigid cluster, then one per prop), to restore
+  // after a blow-up.
   void snapshot(std::vector<BodyState>& out) const;
   void restore(const std::vector<BodyState>& states);
 
@@ -179,7 +207,12 @@ class World {
   int n_geoms() const { return static_cast<int>(geom_link_.size()); }
   // False if any body's state is non-finite or moves faster than the bounds.
   bool state_is_sane(double max_speed, double max_angular_speed) const;
-  double highest_body() const;  // m, the highest ODE body's centre of mass
+  double highest_body() const;  // m, the highest robot body's centre of mass (props not counted)
+  int n_props() const { return static_cast<int>(props_.size()); }
+  BodyState prop_state(int prop) const;  // its centre's state (BodyState layout)
+  // Per prop: the link of the robot it touched in the last step (the lowest link index
+  // among its contacts), or -1.
+  const std::vector<int>& prop_robot_contact() const { return prop_robot_contact_; }
   // m: the height of geom g's lowest point above the floor plane (z = 0; negative when
   // it penetrates): a box's centre height less its half extents along the world z axis.
   double geom_lowest_z(int g) const;
@@ -237,6 +270,10 @@ class World {
   std::vector<char> ground_contact_;
   std::vector<char> link_pairs_collide_;  // n_links x n_links
   std::vector<dContact> contact_buffer_;
+  std::vector<PropSpec> props_;
+  std::vector<dBodyID> prop_bodies_;
+  std::vector<int> prop_robot_contact_;
+  void build_props();
 };
 
 }  // namespace evohum

@@ -168,7 +168,7 @@ def test_ode_errors_and_bad_inputs_never_abort_the_interpreter(tmp_path):
                   lambda: evohum.decode_chromosome([0, 0], [1, 1], n_slots=4, steps_per_slot=1, dt=0.1, speed=1.0),
                   lambda: sim.run_references(nan_refs),
                   lambda: sim._local.engine.core.run_references(nan_refs, sim._local.engine.settings(0)),
-                  lambda: _core.genome_to_reference(model.core, model.standby.tolist(), np.zeros((2, 1, 2), dtype=np.int64), [([3], [1.0], [0.0])], 2, 5, 0.001, 0.3)):
+                  lambda: _core.genome_to_reference(model.core, model.standby.tolist(), np.zeros((2, 1, 2), dtype=np.int64), [([3], [1.0], [0.0], 0.0)], 2, 5, 0.001, 0.3)):
             try:
                 f()
             except Exception as e:

@@ -25,7 +25,7 @@ from evohum.physics.config import PhysicsConfig
 from evohum.physics.decoding import decode_chromosome
 from evohum.physics.model import Model, ReferencePoint, load_model
 from evohum.physics.simulator import Simulator, ode_info
-from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup
+from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup, Prop
 from evohum.search import genome
 
 __all__ = [
@@ -33,6 +33,7 @@ __all__ = [
     "BatchResult",
     "EpisodeSpec",
     "JointGroup",
+    "Prop",
     "Model",
     "PhysicsConfig",
     "ReferencePoint",

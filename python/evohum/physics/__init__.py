@@ -6,7 +6,7 @@ from evohum.physics.config import ENGINES, PhysicsConfig, ode_info
 from evohum.physics.decoding import GenomeDecoder, decode_chromosome
 from evohum.physics.model import Model, ReferencePoint, load_model
 from evohum.physics.simulator import Simulator
-from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup
+from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup, Prop
 
 __all__ = ["ENGINES", "PhysicsConfig", "ode_info", "GenomeDecoder", "decode_chromosome", "Model", "ReferencePoint",
-           "load_model", "Simulator", "BatchResult", "EpisodeSpec", "JointGroup"]
+           "load_model", "Simulator", "BatchResult", "EpisodeSpec", "JointGroup", "Prop"]

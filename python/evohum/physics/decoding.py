@@ -86,7 +86,8 @@ class GenomeDecoder:
 
     def __init__(self, model: "Model", spec: "EpisodeSpec"):
         self.model, self.spec, self.dt = model, spec, float(spec.dt)
-        self.groups = [([model.joint_index(j) for j in g.joints], list(g.signs), list(g.offsets)) for g in spec.groups]
+        self.groups = [([model.joint_index(j) for j in g.joints], list(g.signs), list(g.offsets), float(g.speed or 0.0))
+                       for g in spec.groups]
         self._standby = model.standby.tolist()
 
     def __call__(self, genome: np.ndarray) -> np.ndarray:

@@ -86,8 +86,8 @@ class EpisodeRunner:
             world = None if worlds is None else worlds[e]
             engine = self.engine
             if world is not None:  # a changed model (a fresh engine) and changed references
-                engine = make_engine(world.apply_model(self.model), self.spec, world.apply_physics(self.physics),
-                                     self.point_names)
+                engine = make_engine(world.apply_model(self.model), world.apply_spec(self.spec),
+                                     world.apply_physics(self.physics), self.point_names)
                 refs = world.apply_references(refs, self.model, self.spec)
             parts.append(engine.run_references(refs[None], record_every))
         return BatchResult.concatenate(parts)

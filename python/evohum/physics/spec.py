@@ -1,28 +1,34 @@
 """What a task asks of an episode (:class:`EpisodeSpec`, its :class:`JointGroup`
-chromosomes) and what a batch of episodes gives back (:class:`BatchResult`): the types
-every engine, task and search shares."""
+chromosomes and the :class:`Prop` bodies in its scene) and what a batch of episodes gives
+back (:class:`BatchResult`): the types every engine, task and search shares."""
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import ClassVar, Literal, Sequence
 
 import numpy as np
 
-__all__ = ["JointGroup", "EpisodeSpec", "BatchResult", "resolve_geoms"]
+from evohum.options import Options
+
+__all__ = ["JointGroup", "Prop", "EpisodeSpec", "BatchResult", "resolve_geoms"]
 
 
 @dataclass(frozen=True)
 class JointGroup:
     """One chromosome's joints: ``joints[0]`` follows the decoded trajectory q; joint k
-    receives ``signs[k] * q + offsets[k]`` (rad), clamped to its own range."""
+    receives ``signs[k] * q + offsets[k]`` (rad), clamped to its own range. ``speed``
+    (rad/s): this chromosome's primitive speed; None: the episode's
+    (:attr:`EpisodeSpec.speed`)."""
 
     name: str
     joints: tuple[str, ...]
     signs: tuple[float, ...] = ()
     offsets: tuple[float, ...] = ()
+    speed: float | None = None
 
     def __post_init__(self) -> None:
         n = len(self.joints)
@@ -31,6 +37,75 @@ class JointGroup:
         object.__setattr__(self, "offsets", tuple(float(o) for o in self.offsets) or (0.0,) * n)
         if n == 0 or len(self.signs) != n or len(self.offsets) != n:
             raise ValueError(f"joint group {self.name!r}: needs joints, with one sign and one offset each")
+        if self.speed is not None and not (self.speed > 0 and math.isfinite(self.speed)):
+            raise ValueError(f"joint group {self.name!r}: speed should be None or > 0 rad/s, got {self.speed}")
+
+
+@dataclass(frozen=True)
+class Prop(Options):
+    """A free rigid body in the scene besides the robot: a ball to kick, a box.
+
+    It rests at ``position`` (m, its centre, unrotated) as every episode starts,
+    collides with the floor, the robot and other props, slides and rolls, in both
+    engines. Every contact it makes uses its own surface: Coulomb ``friction``,
+    ``rolling_friction`` (m: the torque resisting its rolling per newton of normal
+    force; 0: it rolls on for ever) and ``restitution`` (the share of the approach speed
+    a bounce returns, for approaches faster than 0.1 m/s). Its mass is spread as a
+    uniform solid of its shape. Built from a table like every option table: an unknown
+    key names the closest valid one.
+
+    >>> Prop(name="ball", radius=0.0335, mass=0.058).shape
+    'sphere'
+    """
+
+    section: ClassVar[str] = "prop"
+
+    name: str = "prop"
+    shape: Literal["sphere", "box"] = "sphere"
+    radius: float = 0.0                                   # m, a sphere's
+    size: tuple[float, float, float] = (0.0, 0.0, 0.0)    # m, a box's full extents
+    mass: float = 0.0                                     # kg
+    friction: float = 0.8
+    rolling_friction: float = 0.0                         # m
+    restitution: float = 0.0
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m
+
+    def check(self) -> None:
+        if not self.name:
+            self._fail("name", "a non-empty name")
+        if self.shape == "sphere" and not (self.radius > 0 and math.isfinite(self.radius)):
+            self._fail("radius", "> 0 m for a sphere")
+        if self.shape == "box" and not all(x > 0 and math.isfinite(x) for x in self.size):
+            self._fail("size", "three extents > 0 m for a box")
+        if not (self.mass > 0 and math.isfinite(self.mass)):
+            self._fail("mass", "> 0 kg")
+        for key in ("friction", "rolling_friction"):
+            if not (getattr(self, key) >= 0 and math.isfinite(getattr(self, key))):
+                self._fail(key, "finite and >= 0")
+        if not 0.0 <= self.restitution <= 1.0:
+            self._fail("restitution", "in [0, 1]")
+        if not all(math.isfinite(x) for x in self.position):
+            self._fail("position", "finite")
+
+    @property
+    def half_height(self) -> float:
+        """m: its centre's height when it rests on the floor unrotated."""
+        return self.radius if self.shape == "sphere" else self.size[2] / 2
+
+    def moved(self, dx: float = 0.0, dy: float = 0.0) -> "Prop":
+        """This prop with its start moved by (dx, dy) m."""
+        x, y, z = self.position
+        return dataclasses.replace(self, position=(x + dx, y + dy, z))
+
+    def to_core(self):
+        """The C++ core's ``PropSpec``."""
+        from evohum import _core
+
+        p = _core.PropSpec()
+        p.name, p.shape, p.radius, p.size = self.name, self.shape, self.radius, list(self.size)
+        p.mass, p.friction, p.rolling_friction = self.mass, self.friction, self.rolling_friction
+        p.restitution, p.position = self.restitution, list(self.position)
+        return p
 
 
 @dataclass(frozen=True)
@@ -54,6 +129,9 @@ class EpisodeSpec:
     fall_clearance: a ``fall_on_contact`` geom whose lowest point comes within this
         distance (m) of the floor counts as touching it (0: only a contact does),
         checked from the geom's pose after each step, in both engines.
+    props: the free bodies in the scene (:class:`Prop`), each at rest at its position as
+        the episode starts; the results report each one's course (``BatchResult``'s
+        prop fields, recordings' ``"props"``). Their names must differ.
     dt (s): the physics step the episode is laid out in (``steps_per_slot`` steps of
         ``dt`` per slot); a :class:`~evohum.physics.Simulator` refuses a spec whose dt
         is not its physics'. ``Task.episode_spec(physics.dt)`` sets it.
@@ -71,10 +149,19 @@ class EpisodeSpec:
     max_flight_seconds: float = math.inf
     fall_clearance: float = 0.0
     dt: float = 0.001
+    props: tuple[Prop, ...] = ()
 
     def __post_init__(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
             raise ValueError(f"EpisodeSpec dt should be finite and > 0 s, got {self.dt}")
+        object.__setattr__(self, "props", tuple(Prop.coerce(p) for p in self.props))
+        names = [p.name for p in self.props]
+        if len(set(names)) != len(names):
+            raise ValueError(f"the props' names should differ, got {names}")
+
+    @property
+    def prop_names(self) -> list[str]:
+        return [p.name for p in self.props]
 
     @property
     def n_steps(self) -> int:
@@ -97,7 +184,7 @@ class EpisodeSpec:
 @dataclass
 class BatchResult:
     """Per-episode results of a batch of E episodes (P reference points, B links,
-    n joints, G geoms). Positions m, angles rad, times s. No field is ever NaN."""
+    n joints, G geoms, K props). Positions m, angles rad, times s. No field is ever NaN."""
 
     point_names: list[str]
     steps: np.ndarray            # (E,) int, physics steps simulated
@@ -117,7 +204,11 @@ class BatchResult:
     peak_torque: np.ndarray      # (E, n) max |torque| each joint applied over the episode, N m
     over_effort_steps: np.ndarray  # (E, n) int, steps whose torque demand exceeded the joint's effort
     longest_flight_steps: np.ndarray  # (E,) int, the longest run of steps with no geom touching the floor
-    recordings: list = field(default_factory=list)  # per episode: dict(time, q, points, links, torque) or None
+    final_props: np.ndarray      # (E, K, 7) each prop's final centre pose xyz + wxyz
+    prop_peak_speed: np.ndarray  # (E, K) m/s, each prop's fastest centre speed after a step
+    prop_first_contact_step: np.ndarray  # (E, K) int, the step after which the robot first touched it, -1: never
+    prop_first_contact_link: np.ndarray  # (E, K) int, the link (index) that touched it then, -1: never
+    recordings: list = field(default_factory=list)  # per episode: dict(time, q, points, links, torque, props) or None
 
     def __len__(self) -> int:
         return len(self.steps)

@@ -134,7 +134,39 @@ def _add_actuators(mj, spec, model: Model, physics: PhysicsConfig) -> None:
             )
 
 
-def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_geoms=()):
+def _prop_solref_dampratio(restitution: float) -> float:
+    """The contact damping ratio whose soft-contact spring returns ``restitution`` of the
+    approach speed: e = exp(-zeta pi / sqrt(1 - zeta^2)); e = 0 is MuJoCo's critical
+    damping (1)."""
+    if restitution <= 0:
+        return 1.0
+    log_e = np.log(restitution)
+    return float(-log_e / np.sqrt(np.pi ** 2 + log_e ** 2))
+
+
+def _add_props(mj, spec, model: Model, physics: PhysicsConfig, props) -> None:
+    """Each prop a body of its own with a free joint and one geom, named ``prop/<name>``.
+
+    Its contacts take its surface (``priority`` 1): its friction, its rolling friction
+    (condim 6: sliding, torsional 0, rolling) and a soft-contact damping ratio that
+    returns its restitution; with ``points`` the engine watches each robot link's
+    contacts with it."""
+    for p in props:
+        body = spec.worldbody.add_body(name=f"prop/{p.name}", pos=list(p.position))
+        body.add_freejoint(name=f"prop/{p.name}")
+        geom = body.add_geom(name=f"prop/{p.name}")
+        if p.shape == "sphere":
+            geom.type, geom.size = mj.mjtGeom.mjGEOM_SPHERE, [p.radius, 0, 0]
+        else:
+            geom.type, geom.size = mj.mjtGeom.mjGEOM_BOX, [x / 2 for x in p.size]
+        geom.mass = p.mass
+        geom.priority = 1
+        geom.condim = 6 if p.rolling_friction > 0 else 3
+        geom.friction = [p.friction, 0.0, p.rolling_friction]
+        geom.solref = [max(0.02, 2 * physics.dt), _prop_solref_dampratio(p.restitution)]
+
+
+def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_geoms=(), props=()):
     """The model in MuJoCo, as the module's docstring describes: ``(MjModel, MjSpec)``.
 
     Geoms are named ``link/box`` as evohum names them. With ``points`` (a list of
@@ -176,6 +208,7 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_ge
             if physics.self_collision_min_hops <= 0 or hops[a, b] < physics.self_collision_min_hops:
                 spec.add_exclude(bodyname1=model.link_names[a], bodyname2=model.link_names[b])
     _add_actuators(mj, spec, model, physics)
+    _add_props(mj, spec, model, physics, props)
     if points is not None:
         for p in points:
             site = spec.body(p.link).add_site(name=f"point/{p.name}", pos=list(p.xyz))
@@ -191,6 +224,11 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_ge
             spec.add_sensor(name=f"floor/{b.link}/{b.name}", type=mj.mjtSensor.mjSENS_CONTACT,
                             objtype=mj.mjtObj.mjOBJ_GEOM, objname=f"{b.link}/{b.name}",
                             reftype=mj.mjtObj.mjOBJ_GEOM, refname=FLOOR, intprm=[found, 0, 1])
+        for p in props:  # which link touches the prop
+            for link in model.link_names:
+                spec.add_sensor(name=f"touch/{p.name}/{link}", type=mj.mjtSensor.mjSENS_CONTACT,
+                                objtype=mj.mjtObj.mjOBJ_GEOM, objname=f"prop/{p.name}",
+                                reftype=mj.mjtObj.mjOBJ_BODY, refname=link, intprm=[found, 0, 1])
     for name in clearance_geoms:
         for kind, sensor in (("pos", mj.mjtSensor.mjSENS_FRAMEPOS), ("xaxis", mj.mjtSensor.mjSENS_FRAMEXAXIS),
                              ("yaxis", mj.mjtSensor.mjSENS_FRAMEYAXIS), ("zaxis", mj.mjtSensor.mjSENS_FRAMEZAXIS)):
@@ -240,7 +278,7 @@ class MujocoEngine:
         # the fall clearance's geoms: the fall geoms, each watched for its lowest point
         clearance_geoms = [g for g, f in zip(self.geom_names, self.fall_geoms) if f] if spec.fall_clearance > 0 else []
         self.m, _ = mujoco_model(model, physics, [model.reference_points[p] for p in self.point_names],
-                                 clearance_geoms)
+                                 clearance_geoms, spec.props)
         m = self.m
         self.d = mj.MjData(m)
         self.scratch = mj.MjData(m)
@@ -258,6 +296,13 @@ class MujocoEngine:
         self.up_adr = adr["torso_up"] + np.arange(3)
         self.com_z_adr = np.array([adr[f"com/{link}"] + 2 for link in model.link_names])
         self.contact_adr = np.array([adr[f"floor/{g}"] for g in self.geom_names])
+        # per prop: its free joint's 7 qpos (centre xyz, wxyz) and 3 linear-velocity entries
+        # in the state vector, and its contact sensors, one per link in link order
+        props = [m.joint(f"prop/{p.name}").id for p in spec.props]
+        self.prop_qpos = np.array([self.qpos0 + m.jnt_qposadr[j] + np.arange(7) for j in props], dtype=int).reshape(-1, 7)
+        self.prop_vel = np.array([self.qvel0 + m.jnt_dofadr[j] + np.arange(3) for j in props], dtype=int).reshape(-1, 3)
+        self.prop_touch_adr = np.array([[adr[f"touch/{p.name}/{link}"] for link in model.link_names]
+                                        for p in spec.props], dtype=int).reshape(-1, len(model.link_names))
         # per clearance geom: its centre's z, the z components of its x, y and z axes
         # (the third row of its rotation), and its half sizes
         self.clearance_adr = np.array([[adr[f"pos/{g}"] + 2, adr[f"xaxis/{g}"] + 2, adr[f"yaxis/{g}"] + 2,
@@ -294,6 +339,10 @@ class MujocoEngine:
             if not np.all(np.isfinite(state)):
                 raise RuntimeError("the robot became unstable while settling in its standby pose (MuJoCo)")
         state[0] = 0.0  # episodes count their time from the settled start
+        for p, qpos, vel in zip(self.spec.props, self.prop_qpos, self.prop_vel):  # at rest where placed
+            state[qpos] = (*p.position, 1.0, 0.0, 0.0, 0.0)
+            state[vel] = 0.0
+            state[vel + 3] = 0.0  # its angular velocity follows the linear one in qvel
         return state, warm
 
     def _rollout(self, state: np.ndarray, warm: np.ndarray, controls: np.ndarray):
@@ -369,7 +418,11 @@ class MujocoEngine:
         max_flight = self.spec.max_flight_steps
         contact = np.zeros(len(self.geom_names), dtype=bool)
         steps, fell, fall_step, unstable, reason = 0, False, -1, False, ""
-        rec: dict[str, list] = {"time": [], "q": [], "points": [], "links": [], "torque": []}
+        K = len(self.prop_qpos)
+        prop_peak = np.zeros(K)
+        prop_touch_step = np.full(K, -1, dtype=np.int64)
+        prop_touch_link = np.full(K, -1, dtype=np.int64)
+        rec: dict[str, list] = {"time": [], "q": [], "points": [], "links": [], "torque": [], "props": []}
 
         def record(at_state, at_points, torque, t):
             rec["time"].append(t)
@@ -377,6 +430,7 @@ class MujocoEngine:
             rec["points"].append(at_points)
             rec["links"].append(self._link_poses(at_state))
             rec["torque"].append(torque)
+            rec["props"].append(at_state[self.prop_qpos])
 
         if every:
             record(state, points, np.zeros(D), 0.0)
@@ -444,6 +498,13 @@ class MujocoEngine:
             states, pts, tilt, touch, demand, applied, runs = (a[:c] for a in (states, pts, tilt, touch, demand, applied,
                                                                               runs))
             peak = np.maximum(peak, np.abs(applied).max(axis=0))
+            if K:  # each prop's speed after each step, and the links touching it in each step
+                prop_peak = np.maximum(prop_peak, np.linalg.norm(states[:, self.prop_vel], axis=2).max(axis=0))
+                touching = sens[:c, self.prop_touch_adr] > 0                # (c, K, links)
+                for k in np.flatnonzero((prop_touch_step < 0) & touching.any(axis=(0, 2))):
+                    first = int(np.argmax(touching[:, k].any(axis=1)))
+                    prop_touch_step[k] = steps + first + 1
+                    prop_touch_link[k] = int(np.argmax(touching[first, k]))
             over += np.sum(np.abs(demand) > self.effort * (1 + 1e-9 if self.capped else 1.0), axis=0)
             min_z = np.minimum(min_z, pts[..., 2].min(axis=0))
             max_z = np.maximum(max_z, pts[..., 2].max(axis=0))
@@ -460,7 +521,8 @@ class MujocoEngine:
         recording = None
         if every:
             recording = {"time": np.array(rec["time"]), "q": np.array(rec["q"]), "points": np.array(rec["points"]),
-                         "links": np.array(rec["links"]), "torque": np.array(rec["torque"])}
+                         "links": np.array(rec["links"]), "torque": np.array(rec["torque"]),
+                         "props": np.array(rec["props"]).reshape(len(rec["time"]), K, 7)}
         return BatchResult(
             point_names=self.point_names, steps=np.array([steps]), elapsed=np.array([steps * dt]),
             fell=np.array([fell]), fall_step=np.array([fall_step]), unstable=np.array([unstable]),
@@ -468,7 +530,9 @@ class MujocoEngine:
             min_point_z=min_z[None], max_point_z=max_z[None], final_links=self._link_poses(state)[None],
             final_q=state[self.qpos0 + self.qadr][None].copy(), final_ground_contact=contact[None].copy(),
             wall_seconds=np.array([time.perf_counter() - wall]), peak_torque=peak[None], over_effort_steps=over[None],
-            longest_flight_steps=np.array([longest_flight]), recordings=[recording],
+            longest_flight_steps=np.array([longest_flight]), final_props=state[self.prop_qpos][None].copy(),
+            prop_peak_speed=prop_peak[None], prop_first_contact_step=prop_touch_step[None],
+            prop_first_contact_link=prop_touch_link[None], recordings=[recording],
         )
 
 

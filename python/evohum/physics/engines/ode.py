@@ -61,6 +61,7 @@ class OdeEngine:
         if self.max_flight_steps is not None:
             s.max_flight_steps = self.max_flight_steps
         s.fall_clearance = float(self.spec.fall_clearance)
+        s.props = [p.to_core() for p in self.spec.props]
         return s
 
     def run_references(self, refs: np.ndarray, record_every: int = 0) -> BatchResult:
