@@ -531,3 +531,42 @@ def test_saturated_links_are_drawn_red_while_flagged_in_browser(browser, tmp_pat
     assert drv.execute_script("return evohum.litLinks(0)") == ["right_shin_link"]
     assert "saturated" in drv.find_element("id", "legend").text
     assert drv.execute_script("return evohum.errors") == []
+
+
+@pytest.mark.browser
+def test_the_ball_rolls_with_its_recorded_pose_in_browser(browser, tmp_path):
+    m, boxes = stick_humanoid(duration=2.0)
+    r = 0.0335
+    x = 0.15 + 0.4 * m.time / m.time[-1]
+    poses = np.zeros((m.n_frames, 1, 7))
+    poses[:, 0, 0], poses[:, 0, 1], poses[:, 0, 2] = x, -0.04, r
+    poses[:, 0, 3], poses[:, 0, 5] = np.cos((x - 0.15) / r / 2), np.sin((x - 0.15) / r / 2)  # rolling about +y
+    m = Motion(time=m.time, joint_names=m.joint_names, q=m.q, points=m.points, link_names=m.link_names,
+               link_poses=m.link_poses, prop_names=["ball"], prop_poses=poses)
+    props = PROPS + [{"kind": "ball", "prop": "ball", "radius": r}, {"kind": "prop_trace", "prop": "ball"}]
+    page = write_replay_html(tmp_path / "ball.html", [("GA", m)], boxes, props, title="ball")
+    drv = browser
+    _open(drv, page)
+    legend = drv.find_element("id", "legend").text
+    assert "ball" in legend and "ball (path)" in legend
+    shots = SHOTS or tmp_path
+    shots.mkdir(parents=True, exist_ok=True)
+    centres = []
+    for k in (0, 100):
+        _wait_render(drv, k)
+        np.testing.assert_allclose(drv.execute_script("return evohum.ballPosition(0, 'ball')"),
+                                   poses[2 * k, 0, :3], atol=1e-3)  # the page's 50 fps: frame k is row 2k
+        img = _screenshot(drv, shots / f"replay_ball_{k}.png")
+        x0, y0, x1, y1 = _region(drv.execute_script("return evohum.ballScreenBox(0, 'ball')"), img.shape, pad=0)
+        assert (x1 - x0) * (y1 - y0) > 30, (x0, y0, x1, y1)
+        # the ball's optic yellow (lit or in shade) is drawn there, centred in its box
+        r_, g_, b_ = (img[y0:y1, x0:x1, c] for c in range(3))
+        yellow = (g_ > 90) & (r_ > 0.55 * g_) & (g_ >= r_ - 10) & (b_ < 0.45 * g_)
+        assert yellow.sum() > 0.15 * yellow.size, (yellow.sum(), yellow.size)
+        cy, cx = np.argwhere(yellow).mean(axis=0)
+        assert abs(cx / (x1 - x0) - 0.5) < 0.2 and abs(cy / (y1 - y0) - 0.5) < 0.2, (cx, cy, x0, y0, x1, y1)
+        centres.append((x0 + cx, y0 + cy))
+    assert np.hypot(*np.subtract(centres[1], centres[0])) > 40, centres  # it rolled on the screen too
+    assert drv.execute_script("return evohum.ballPosition(0, 'nothing')") is None
+    assert drv.execute_script("return evohum.errors") == []
+    assert _severe_logs(drv) == []

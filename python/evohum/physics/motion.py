@@ -3,7 +3,11 @@
 Layout (docs/architecture.md, "Motion (recording) layout"): columns ``time``, then
 ``q_<joint>`` for each joint (rad), then ``<point>_x,<point>_y,<point>_z`` for each
 reference point (m), then ``<link>_x,<link>_y,<link>_z,<link>_qw,<link>_qx,<link>_qy,
-<link>_qz`` for every link (the link frame's world pose, quaternion w first).
+<link>_qz`` for every link (the link frame's world pose, quaternion w first), then
+``prop:<prop>_x, ..., prop:<prop>_qz`` (the same seven) for every prop of the scene (a
+ball: its centre's world pose). The ``prop:`` prefix keeps a prop's columns apart from
+the points' and links' (no point or link name may start with it); a recording without
+props has no such columns, so its file is what it was before props existed.
 
 Pure numpy: this module must not import ``evohum._core``.
 """
@@ -24,6 +28,7 @@ __all__ = ["Motion", "read_motion_csv", "write_motion_csv", "sample_times"]
 
 POINT_SUFFIXES = ("_x", "_y", "_z")
 LINK_SUFFIXES = ("_x", "_y", "_z", "_qw", "_qx", "_qy", "_qz")
+PROP_PREFIX = "prop:"  # a prop's columns: PROP_PREFIX + name + each of LINK_SUFFIXES
 
 
 def sample_times(t0: float, t1: float, fps: float) -> np.ndarray:
@@ -46,7 +51,8 @@ class Motion:
     ``time (F,)`` s, strictly increasing; ``joint_names`` (J names, HOAP order);
     ``q (F, J)`` rad; ``points``: reference point name -> ``(F, 3)`` world position (m);
     ``link_names`` (L names); ``link_poses (F, L, 7)``: ``[x, y, z, qw, qx, qy, qz]`` of
-    each link frame in the world.
+    each link frame in the world; ``prop_names`` (K names) and ``prop_poses (F, K, 7)``:
+    the same for each prop's centre (the scene's free bodies, e.g. a ball).
     """
 
     time: np.ndarray
@@ -55,6 +61,8 @@ class Motion:
     points: dict[str, np.ndarray] = field(default_factory=dict)
     link_names: list[str] = field(default_factory=list)
     link_poses: np.ndarray | None = None
+    prop_names: list[str] = field(default_factory=list)
+    prop_poses: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.time = np.array(self.time, dtype=float).reshape(-1)
@@ -83,6 +91,7 @@ class Motion:
         for name, arr in dict(self.points).items():
             if not isinstance(name, str) or not name:
                 raise ValueError(f"Motion: point names must be non-empty strings, got {name!r}")
+            _not_prop_like(name, "point")
             arr = np.array(arr, dtype=float)
             if arr.shape != (n, 3):
                 raise ValueError(
@@ -91,24 +100,18 @@ class Motion:
             points[name] = arr
         self.points = points
         self.link_names = _names(self.link_names, "link_names")
-        if self.link_poses is None:
-            self.link_poses = np.zeros((n, len(self.link_names), 7))
-            self.link_poses[:, :, 3] = 1.0
-        self.link_poses = np.array(self.link_poses, dtype=float)
-        if self.link_poses.size == 0 and len(self.link_names) == 0:
-            self.link_poses = self.link_poses.reshape(n, 0, 7)
-        if self.link_poses.shape != (n, len(self.link_names), 7):
-            raise ValueError(
-                f"Motion: link_poses must have shape (F, L, 7) = ({n}, "
-                f"{len(self.link_names)}, 7), got {self.link_poses.shape}"
-            )
+        for name in self.link_names:
+            _not_prop_like(name, "link")
+        self.link_poses = _poses(self.link_poses, n, self.link_names, "link_poses", "L")
+        self.prop_names = _names(self.prop_names, "prop_names")
+        self.prop_poses = _poses(self.prop_poses, n, self.prop_names, "prop_poses", "K")
         clash = set(self.points) & set(self.link_names)
         if clash:
             raise ValueError(
                 f"Motion: names used both as point and as link: {sorted(clash)} "
                 "(their CSV columns would collide)"
             )
-        for what, arr in (("q", self.q), ("link_poses", self.link_poses)):
+        for what, arr in (("q", self.q), ("link_poses", self.link_poses), ("prop_poses", self.prop_poses)):
             if not np.all(np.isfinite(arr)):
                 raise ValueError(f"Motion: {what} has non-finite values")
         for name, arr in self.points.items():
@@ -134,6 +137,16 @@ class Motion:
             ) from None
         return self.link_poses[:, i, :]
 
+    def prop_pose(self, name: str) -> np.ndarray:
+        """``(F, 7)`` world poses of prop ``name``'s centre."""
+        try:
+            i = self.prop_names.index(name)
+        except ValueError:
+            raise KeyError(
+                f"motion has no prop {name!r} (props: {', '.join(self.prop_names) or 'none'})"
+            ) from None
+        return self.prop_poses[:, i, :]
+
     def columns(self) -> list[str]:
         """The CSV header of this motion."""
         cols = ["time"] + [f"q_{j}" for j in self.joint_names]
@@ -141,6 +154,8 @@ class Motion:
             cols += [p + s for s in POINT_SUFFIXES]
         for link in self.link_names:
             cols += [link + s for s in LINK_SUFFIXES]
+        for prop in self.prop_names:
+            cols += [PROP_PREFIX + prop + s for s in LINK_SUFFIXES]
         return cols
 
     def resample(self, fps: float) -> "Motion":
@@ -163,19 +178,24 @@ class Motion:
             ww = w.reshape(shape)
             return a[idx] * (1 - ww) + a[nxt] * ww
 
-        poses = lerp(self.link_poses)
-        if self.link_poses.shape[1]:
-            qa, qb = self.link_poses[idx, :, 3:7], self.link_poses[nxt, :, 3:7]
-            sign = np.where(np.sum(qa * qb, axis=-1, keepdims=True) < 0, -1.0, 1.0)
-            ww = w[:, None, None]
-            poses[:, :, 3:7] = quat_normalize(qa * (1 - ww) + qb * sign * ww)
+        def lerp_poses(a: np.ndarray) -> np.ndarray:
+            poses = lerp(a)
+            if a.shape[1]:
+                qa, qb = a[idx, :, 3:7], a[nxt, :, 3:7]
+                sign = np.where(np.sum(qa * qb, axis=-1, keepdims=True) < 0, -1.0, 1.0)
+                ww = w[:, None, None]
+                poses[:, :, 3:7] = quat_normalize(qa * (1 - ww) + qb * sign * ww)
+            return poses
+
         return Motion(
             time=t,
             joint_names=list(self.joint_names),
             q=lerp(self.q),
             points={k: lerp(v) for k, v in self.points.items()},
             link_names=list(self.link_names),
-            link_poses=poses,
+            link_poses=lerp_poses(self.link_poses),
+            prop_names=list(self.prop_names),
+            prop_poses=lerp_poses(self.prop_poses),
         )
 
 
@@ -188,6 +208,30 @@ def _names(names, what: str) -> list[str]:
         dup = sorted({n for n in names if names.count(n) > 1})
         raise ValueError(f"Motion: duplicate {what}: {dup}")
     return names
+
+
+def _not_prop_like(name: str, what: str) -> None:
+    if name.startswith(PROP_PREFIX):
+        raise ValueError(
+            f"Motion: {what} name {name!r} starts with {PROP_PREFIX!r}, which marks a prop's "
+            "CSV columns"
+        )
+
+
+def _poses(poses, n: int, names: list[str], what: str, letter: str) -> np.ndarray:
+    """``poses`` as an ``(n, len(names), 7)`` float array (None: identity poses at 0)."""
+    if poses is None:
+        poses = np.zeros((n, len(names), 7))
+        poses[:, :, 3] = 1.0
+    poses = np.array(poses, dtype=float)
+    if poses.size == 0 and len(names) == 0:
+        poses = poses.reshape(n, 0, 7)
+    if poses.shape != (n, len(names), 7):
+        raise ValueError(
+            f"Motion: {what} must have shape (F, {letter}, 7) = ({n}, {len(names)}, 7), "
+            f"got {poses.shape}"
+        )
+    return poses
 
 
 # ---------------------------------------------------------------------------------
@@ -204,7 +248,8 @@ def write_motion_csv(path, motion: Motion) -> Path:
     data = np.concatenate(
         [motion.time[:, None], motion.q]
         + [motion.points[p] for p in motion.points]
-        + [motion.link_poses.reshape(motion.n_frames, -1)],
+        + [motion.link_poses.reshape(motion.n_frames, -1)]
+        + [motion.prop_poses.reshape(motion.n_frames, -1)],
         axis=1,
     )
     assert data.shape[1] == len(cols)
@@ -217,7 +262,7 @@ def write_motion_csv(path, motion: Motion) -> Path:
 
 
 def _parse_header(cols: list[str], where: str):
-    """-> (joint_names, [(point, first_col)], [(link, first_col)])."""
+    """-> (joint_names, [(point, first_col)], [(link, first_col)], [(prop, first_col)])."""
     if not cols or cols[0] != "time":
         raise ValueError(
             f"{where}: line 1: the first column must be 'time', got {cols[0]!r} "
@@ -242,8 +287,25 @@ def _parse_header(cols: list[str], where: str):
         i += 1
     points: list[tuple[str, int]] = []
     links: list[tuple[str, int]] = []
+    props: list[tuple[str, int]] = []
     while i < n:
         c = cols[i]
+        if c.startswith(PROP_PREFIX):
+            name = c[len(PROP_PREFIX) : -2]
+            if not c.endswith("_x") or not name:
+                raise ValueError(
+                    f"{where}: line 1: bad column {i + 1} {c!r}: expected "
+                    f"'{PROP_PREFIX}<name>_x' starting a prop group (_x,_y,_z,_qw,_qx,_qy,_qz)"
+                )
+            _check_group(cols, i, PROP_PREFIX + name, LINK_SUFFIXES, "prop", name, where)
+            props.append((name, i))
+            i += len(LINK_SUFFIXES)
+            continue
+        if props:  # the writer puts the props last; anything else after them is damage
+            raise ValueError(
+                f"{where}: line 1: bad column {i + 1} {c!r}: expected "
+                f"'{PROP_PREFIX}<name>_x' (the props' columns come last, after the links')"
+            )
         if not c.endswith("_x") or len(c) <= 2:
             hint = (
                 " (joint columns q_<joint> must come right after 'time')"
@@ -257,21 +319,28 @@ def _parse_header(cols: list[str], where: str):
         name = c[:-2]
         is_link = i + 3 < n and cols[i + 3] == name + "_qw"
         suffixes = LINK_SUFFIXES if is_link else POINT_SUFFIXES
-        for k, s in enumerate(suffixes):
-            expected = name + s
-            if i + k >= n:
-                raise ValueError(
-                    f"{where}: line 1: missing column {expected!r} after column {i + k} "
-                    f"{cols[i + k - 1]!r} (header truncated?)"
-                )
-            if cols[i + k] != expected:
-                raise ValueError(
-                    f"{where}: line 1: bad column {i + k + 1} {cols[i + k]!r}: expected "
-                    f"{expected!r} in the {'link' if is_link else 'point'} group {name!r}"
-                )
+        _check_group(cols, i, name, suffixes, "link" if is_link else "point", name, where)
         (links if is_link else points).append((name, i))
         i += len(suffixes)
-    return joints, points, links
+    return joints, points, links, props
+
+
+def _check_group(cols: list[str], i: int, stem: str, suffixes, kind: str, name: str,
+                 where: str) -> None:
+    """The columns from ``i`` on are ``stem + s`` for each of ``suffixes``, or ValueError."""
+    n = len(cols)
+    for k, s in enumerate(suffixes):
+        expected = stem + s
+        if i + k >= n:
+            raise ValueError(
+                f"{where}: line 1: missing column {expected!r} after column {i + k} "
+                f"{cols[i + k - 1]!r} (header truncated?)"
+            )
+        if cols[i + k] != expected:
+            raise ValueError(
+                f"{where}: line 1: bad column {i + k + 1} {cols[i + k]!r}: expected "
+                f"{expected!r} in the {kind} group {name!r}"
+            )
 
 
 def read_motion_csv(path) -> Motion:
@@ -296,7 +365,7 @@ def read_motion_csv(path) -> Motion:
     if not lines:
         raise ValueError(f"{where}: empty file, expected a header line starting with 'time'")
     cols = [c.strip() for c in lines[0].split(",")]
-    joints, points, links = _parse_header(cols, where)
+    joints, points, links, props = _parse_header(cols, where)
     body = lines[1:]
     if not body:
         raise ValueError(f"{where}: no data rows after the header (truncated file?)")
@@ -329,14 +398,20 @@ def read_motion_csv(path) -> Motion:
             f"(previous row {float(t[r - 1])!r})"
         )
     nj = len(joints)
-    poses = np.stack([data[:, c : c + 7] for _, c in links], axis=1) if links else None
+    def poses(groups) -> np.ndarray:
+        if not groups:
+            return np.zeros((len(t), 0, 7))
+        return np.stack([data[:, c : c + 7] for _, c in groups], axis=1)
+
     return Motion(
         time=t,
         joint_names=joints,
         q=data[:, 1 : 1 + nj],
         points={name: data[:, c : c + 3].copy() for name, c in points},
         link_names=[name for name, _ in links],
-        link_poses=poses if poses is not None else np.zeros((len(t), 0, 7)),
+        link_poses=poses(links),
+        prop_names=[name for name, _ in props],
+        prop_poses=poses(props),
     )
 
 

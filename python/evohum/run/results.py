@@ -135,7 +135,8 @@ def replay_best(best: dict, model: Model, sim: Simulator, motion_hz: float) -> d
             keep = np.append(keep, len(rec["time"]) - 1)
         motion = Motion(time=rec["time"][keep], joint_names=list(model.joint_names), q=rec["q"][keep],
                         points={p: rec["points"][keep, i] for i, p in enumerate(result.point_names)},
-                        link_names=list(model.link_names), link_poses=rec["links"][keep])
+                        link_names=list(model.link_names), link_poses=rec["links"][keep],
+                        prop_names=list(sim.spec.prop_names), prop_poses=rec["props"][keep])
         # frame 0 is the start (no step before it); frame k > 0 holds step k's torque
         torques = TorqueTrace(time=rec["time"][1:], joint_names=list(model.joint_names), torque=rec["torque"][1:],
                               effort=np.asarray(model.effort) * sim.physics.effort_scale)

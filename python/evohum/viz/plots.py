@@ -17,6 +17,8 @@ from evohum.fileio import read_history  # noqa: E402,F401  (re-exported: plots.r
 from evohum.physics.geometry import BOX_FACES, Box, box_world_vertices  # noqa: E402
 from evohum.physics.motion import Motion  # noqa: E402
 from evohum.physics.torques import TorqueTrace  # noqa: E402
+from evohum.viz.video import ball_faces  # noqa: E402
+from evohum.viz.viewer import check_prop_refs, check_props  # noqa: E402
 
 __all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip", "plot_torques"]
 
@@ -65,16 +67,27 @@ def plot_fall_rate(history: dict, path: str | Path, task: str) -> Path:
     return _save(fig, path)
 
 
-def _draw_robot(ax, corners: np.ndarray, boxes: Sequence[Box], color: str) -> None:
+def _draw_robot(ax, corners: np.ndarray, boxes: Sequence[Box], color: str, balls: Sequence[tuple] = ()) -> None:
+    """The robot's boxes, and each ``(pose (7,), radius m, "#rrggbb")`` of ``balls`` as a
+    shaded sphere, in one collection, so that mplot3d's depth sort orders their faces."""
     faces = [corners[b][face] for b in range(len(boxes)) for face in BOX_FACES]
     shade = []
+    edges = [(0, 0, 0, 0.35)] * len(faces)
     for b in range(len(boxes)):
         base = np.array(matplotlib.colors.to_rgb(color))
         if boxes[b].link.startswith("left_"):
             base = 0.65 * base + 0.35
         for k in range(len(BOX_FACES)):
             shade.append((*(base * (0.75 + 0.25 * (k % 2))), 1.0))
-    ax.add_collection3d(Poly3DCollection(faces, facecolors=shade, edgecolors=(0, 0, 0, 0.35), linewidths=0.3))
+    light = np.array([0.45, -0.35, 1.0]) / np.linalg.norm([0.45, -0.35, 1.0])  # the video's light
+    for pose, radius, ball_color in balls:
+        quads, nrm, rgbs = ball_faces(pose, radius, matplotlib.colors.to_rgb(ball_color))
+        lit = 0.55 + 0.45 * np.clip(nrm @ light, 0, 1)
+        faces += list(quads)
+        rgba = [(*(c * v), 1.0) for c, v in zip(rgbs, lit)]
+        shade += rgba
+        edges += rgba  # no edge lines: a ball, not a box
+    ax.add_collection3d(Poly3DCollection(faces, facecolors=shade, edgecolors=edges, linewidths=0.3))
 
 
 def plot_filmstrip(
@@ -86,28 +99,43 @@ def plot_filmstrip(
     title: str = "",
 ) -> Path:
     """Snapshots of each motion (one row per motion) at ``times`` (s; default six evenly
-    spaced over the longest motion: 0, 4, ... 20 s for the paper's 20 s), drawn in 3D."""
+    spaced over the longest motion: 0, 4, ... 20 s for the paper's 20 s), drawn in 3D.
+
+    ``props``: as for :func:`evohum.viz.viewer.write_replay_html`; a ``"ball"`` is drawn
+    at its pose in each snapshot, a ``"prop_trace"`` as its path so far."""
+    props = check_props(props)
     if times is None:
         end = max(float(m.time[-1]) for _, m in motions)
         times = [end * k / 5 for k in range(6)]
     n_rows, n_cols = len(motions), len(times)
     fig = plt.figure(figsize=(2.2 * n_cols, 2.6 * n_rows))
     for r, (label, motion) in enumerate(motions):
+        check_prop_refs(props, motion, f"filmstrip row {label!r}: ")
         frames = [int(np.argmin(np.abs(motion.time - t))) for t in times]
         corners = box_world_vertices(motion.link_poses[frames], motion.link_names, boxes)
-        # One fixed camera per row, framing everywhere the robot goes (as the paper's figures).
+        # One fixed camera per row, framing everywhere the robot goes (as the paper's
+        # figures) and the ball too, up to 3 m beyond the robot (a ball that flew off must
+        # not shrink the robot to a dot).
         xy = motion.link_poses[:, :, :2].reshape(-1, 2)
+        ball_xy = [motion.prop_pose(p["prop"])[: max(frames) + 1, :2] for p in props
+                   if p["kind"] in ("ball", "prop_trace")]
+        if ball_xy:
+            xy = np.concatenate([xy] + [np.clip(b, xy.min(axis=0) - 3.0, xy.max(axis=0) + 3.0) for b in ball_xy])
         centre = 0.5 * (xy.min(axis=0) + xy.max(axis=0))
         half = max(0.32, 0.5 * float(np.max(xy.max(axis=0) - xy.min(axis=0))) + 0.12)
         for c, (t, k) in enumerate(zip(times, frames)):
             ax = fig.add_subplot(n_rows, n_cols, r * n_cols + c + 1, projection="3d")
-            _draw_robot(ax, corners[c], boxes, COLORS.get(label, "#1f5fa8"))
+            balls = [(motion.prop_pose(p["prop"])[k], p["radius"], p["color"]) for p in props if p["kind"] == "ball"]
+            _draw_robot(ax, corners[c], boxes, COLORS.get(label, "#1f5fa8"), balls)
             for prop in props:
                 if prop.get("kind") == "bar":
                     ax.plot([prop.get("x", 0.0)] * 2, [-0.3, 0.3], [prop["height"]] * 2, color="#a02020", lw=2)
                 elif prop.get("kind") == "point":
                     x, y, z = prop["xyz"]
                     ax.scatter([x], [y], [z], color="#20a040", s=12)
+                elif prop["kind"] == "prop_trace":  # the path so far, on the floor
+                    so_far = motion.prop_pose(prop["prop"])[: k + 1, :3]
+                    ax.plot(so_far[:, 0], so_far[:, 1], so_far[:, 2], color=prop["color"], lw=1.0, alpha=0.9)
             ax.set_xlim(centre[0] - half, centre[0] + half)
             ax.set_ylim(centre[1] - half, centre[1] + half)
             ax.set_zlim(0, 2 * half)

@@ -29,11 +29,12 @@ from evohum.physics.geometry import (
     box_side,
     box_world_vertices,
     check_boxes,
+    quat_to_matrix,
 )
 from evohum.physics.motion import Motion, read_motion_csv
-from evohum.viz.viewer import TRACK_COLORS, check_props
+from evohum.viz.viewer import TRACK_COLORS, check_prop_refs, check_props
 
-__all__ = ["write_video", "Box"]
+__all__ = ["write_video", "Box", "sphere_quads", "ball_faces"]
 
 _AZIM_DEG = 43.0  # the same start view as replay.html: from the robot's front-left
 _ELEV_DEG = 17.0
@@ -73,6 +74,37 @@ def _hull2d(p: np.ndarray) -> np.ndarray:
             upper.pop()
         upper.append(q)
     return np.asarray(lower[:-1] + upper[:-1])
+
+
+def sphere_quads(n_lon: int = 24, n_lat: int = 12) -> tuple[np.ndarray, np.ndarray]:
+    """A unit sphere as ``n_lon * n_lat`` quads ``(M, 4, 3)`` (the poles' are triangles
+    with a repeated corner) and which of them lie on its seam ``(M,)`` bool: a band
+    around a great circle tilted 0.5 rad about x, as replay.html's ball has, so that a
+    roll in any direction shows."""
+    lon = np.linspace(0, 2 * np.pi, n_lon + 1)
+    lat = np.linspace(-np.pi / 2, np.pi / 2, n_lat + 1)
+    v = np.stack([np.cos(lat)[None, :] * np.cos(lon)[:, None], np.cos(lat)[None, :] * np.sin(lon)[:, None],
+                  np.broadcast_to(np.sin(lat)[None, :], (n_lon + 1, n_lat + 1))], axis=-1)  # (lon, lat, 3)
+    quads = np.stack([v[:-1, :-1], v[1:, :-1], v[1:, 1:], v[:-1, 1:]], axis=2).reshape(-1, 4, 3)
+    axis = np.array([0.0, -np.sin(0.5), np.cos(0.5)])
+    centre = quads.mean(axis=1)
+    seam = np.abs(centre @ axis) < 0.13 * np.linalg.norm(centre, axis=1)
+    return quads, seam
+
+
+_SPHERE, _SEAM = sphere_quads()
+_SEAM_RGB = np.array([0.96, 0.96, 0.93])
+
+
+def ball_faces(pose: np.ndarray, radius: float, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A ball at ``pose`` (``[x, y, z, qw, qx, qy, qz]``, m) as world quads ``(M, 4, 3)``,
+    their outward unit normals ``(M, 3)`` and colours ``(M, 3)`` (the seam lighter)."""
+    rot = quat_to_matrix(np.asarray(pose[3:7], float))
+    quads = np.asarray(pose[:3], float) + radius * _SPHERE @ rot.T
+    nrm = _SPHERE.mean(axis=1) @ rot.T
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    colors = np.where(_SEAM[:, None], _SEAM_RGB, np.asarray(rgb, float))
+    return quads, nrm, colors
 
 
 def _prop_boxes(props) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -133,6 +165,7 @@ def write_video(path, motion, boxes, props=None, fps: float = 25, size=(640, 480
                 f"trace of reference point {p['point']!r}, but the motion has only "
                 f"{sorted(motion.points) or 'no points'}"
             )
+    check_prop_refs(props, motion)
     m = motion.resample(fps)
     verts = box_world_vertices(m.link_poses, m.link_names, boxes)  # (F, nb, 8, 3)
     n_frames = m.n_frames
@@ -197,6 +230,17 @@ def _write_gif(tmp: str, renderer, n: int, fps: float, bar) -> None:
                    duration=duration, loop=0, optimize=False, disposal=1)
 
 
+def _padded(polys: list[np.ndarray]) -> np.ndarray:
+    """Polygons of different lengths as one ``(n, max_len, 3)`` array, each padded with
+    its last vertex. Why: mplot3d pads a ragged list with uninitialised memory, which it
+    masks but still projects, and that can overflow (a RuntimeWarning) once a ball's
+    many-cornered shadow makes the padding long."""
+    if not polys:
+        return np.zeros((0, 3, 3))
+    n = max(len(q) for q in polys)
+    return np.stack([np.concatenate([q, np.repeat(q[-1:], n - len(q), axis=0)]) for q in polys])
+
+
 class _Renderer:
     """One matplotlib figure, re-posed for every frame."""
 
@@ -231,6 +275,16 @@ class _Renderer:
         pts += [c for c, _, _ in self.static]
         pts += [np.asarray(p["xyz"])[None] for p in props if p["kind"] == "point"]
         pts += [m.points[p["point"]] for p in props if p["kind"] == "trace"]
+        # a ball: in the picture wherever it rolls (up to 3 m beyond the robot's reach, so a
+        # ball that flew off does not shrink the robot to a dot)
+        rlo, rhi = pts[0].min(axis=0), pts[0].max(axis=0)
+        self.balls = [(m.prop_pose(p["prop"]), p["radius"], _hex_rgb(p["color"]))
+                      for p in props if p["kind"] == "ball"]
+        for poses, radius, _ in self.balls:
+            xyz = np.clip(poses[:, :3], rlo - 3.0, rhi + 3.0)
+            pts += [xyz - radius, xyz + radius]
+        pts += [np.clip(m.prop_pose(p["prop"])[:, :3], rlo - 3.0, rhi + 3.0)
+                for p in props if p["kind"] == "prop_trace"]
         allp = np.concatenate(pts)
         lo, hi = allp.min(axis=0), allp.max(axis=0)
         lo[2] = 0.0
@@ -285,6 +339,12 @@ class _Renderer:
                 dot = ax.scatter(xyz[:1, 0], xyz[:1, 1], xyz[:1, 2], color=rgb, s=18,
                                  depthshade=False, zorder=5)
                 self.traces.append((xyz, line if p["path"] else None, dot))
+            elif p["kind"] == "prop_trace":
+                # under the robot and the ball (zorder 1.5): the path is on the floor
+                xyz = m.prop_pose(p["prop"])[:, :3]
+                (line,) = ax.plot(xyz[:1, 0], xyz[:1, 1], xyz[:1, 2], color=rgb, lw=1.2,
+                                  alpha=0.85, zorder=1.5)
+                self.traces.append((xyz, line, None))
         if title:
             self.fig.text(0.015, 0.975, title, ha="left", va="top", fontsize=10,
                           color="#1d2430", weight="bold")
@@ -310,6 +370,18 @@ class _Renderer:
             hull = _hull2d(flat)
             if len(hull) >= 3:
                 shadows.append(np.column_stack([hull, np.full(len(hull), 0.0005)]))
+        for poses, radius, rgb in self.balls:
+            quads, nrm, rgbs = ball_faces(poses[k], radius, rgb)
+            lit = 0.5 + 0.5 * np.clip(nrm @ _LIGHT, 0, 1)
+            for f in np.nonzero(nrm @ self.view > 1e-9)[0]:
+                polys.append(quads[f])
+                colors.append((*(rgbs[f] * lit[f]), 1.0))
+                edges.append((*(rgbs[f] * lit[f]), 1.0))  # no edge lines: a ball, not a box
+            corners = quads.reshape(-1, 3)
+            flat = corners[:, :2] - _LIGHT[None, :2] * (np.clip(corners[:, 2], 0, None) / _LIGHT[2])[:, None]
+            hull = _hull2d(flat)
+            if len(hull) >= 3:
+                shadows.append(np.column_stack([hull, np.full(len(hull), 0.0005)]))
         return polys, colors, edges, shadows
 
     def frame(self, k: int) -> np.ndarray:
@@ -317,11 +389,12 @@ class _Renderer:
         self.solid.set_verts(polys)
         self.solid.set_facecolor(colors)
         self.solid.set_edgecolor(edges)
-        self.shadow.set_verts(shadows)
+        self.shadow.set_verts(_padded(shadows))
         for xyz, line, dot in self.traces:
             if line is not None:
                 line.set_data_3d(xyz[: k + 1, 0], xyz[: k + 1, 1], xyz[: k + 1, 2])
-            dot._offsets3d = (xyz[k : k + 1, 0], xyz[k : k + 1, 1], xyz[k : k + 1, 2])
+            if dot is not None:
+                dot._offsets3d = (xyz[k : k + 1, 0], xyz[k : k + 1, 1], xyz[k : k + 1, 2])
         self.clock.set_text(f"t = {self.m.time[k]:6.2f} s")
         self.canvas.draw()
         img = np.asarray(self.canvas.buffer_rgba())[..., :3]
@@ -333,8 +406,8 @@ class _Renderer:
         return np.ascontiguousarray(img)
 
     def key_colors(self) -> list[np.ndarray]:
-        """Colours of the point and trace props (RGB in 0..1)."""
-        return [_hex_rgb(p["color"]) for p in self.props if p["kind"] in ("point", "trace")]
+        """Colours of the point, trace, ball and prop path props (RGB in 0..1)."""
+        return [_hex_rgb(p["color"]) for p in self.props if p["kind"] in ("point", "trace", "ball", "prop_trace")]
 
     def close(self) -> None:
         self.fig.clear()

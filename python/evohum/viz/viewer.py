@@ -8,7 +8,8 @@ no server and no CDN.
 The page: floor grid with shadows, play/pause, time slider with the time shown, speed
 0.25x-4x, an orbiting camera (drag: orbit, right/shift-drag: pan, wheel: zoom), the
 task's props (limbo bar, target point, reference-point traces drawn live from
-``Motion.points``), and, with several tracks (GA and hill climbing), switching between
+``Motion.points``, a ball that moves with its recorded pose in ``Motion.prop_poses``
+and that pose's path), and, with several tracks (GA and hill climbing), switching between
 them or showing them side by side (the second robot offset in +y).
 
 Data is resampled to ``fps`` (default 50) and embedded as base64 int16 (positions
@@ -49,7 +50,8 @@ from evohum.physics.geometry import (
 from evohum.physics.motion import Motion
 from evohum.physics.torques import any_since_previous
 
-__all__ = ["Box", "LinkHighlight", "write_replay_html", "three_js_source", "asset"]
+__all__ = ["Box", "LinkHighlight", "write_replay_html", "three_js_source", "asset", "check_props",
+           "check_prop_refs"]
 
 TRACK_COLORS = ["#e07b39", "#3a7bd5", "#4caf50", "#9b59b6", "#c0a000"]
 POINT_COLORS = {
@@ -63,12 +65,15 @@ POINT_COLORS = {
     "left_hand": "#7fd8e3",
     "target": "#ff00aa",
 }
+BALL_COLOR = "#c8dc00"  # a tennis ball's optic yellow, a little darker to stand out on the floor
 OTHER_COLORS = ["#d62728", "#2ca02c", "#9467bd", "#17becf", "#8c564b", "#bcbd22", "#7f7f7f"]
 
 _PROP_KEYS = {
     "bar": {"kind", "height", "x", "y", "width", "radius", "color", "name", "posts"},
     "point": {"kind", "name", "xyz", "color", "radius"},
     "trace": {"kind", "point", "name", "color", "path"},
+    "ball": {"kind", "prop", "name", "radius", "color"},
+    "prop_trace": {"kind", "prop", "name", "color"},
 }
 
 
@@ -172,7 +177,9 @@ def check_props(props) -> list[dict]:
             raise ValueError(f"{where}: expected a dict, got {type(p).__name__}")
         kind = p.get("kind")
         if kind not in _PROP_KEYS:
-            raise ValueError(f"{where}: unknown kind {kind!r}; known: {sorted(_PROP_KEYS)}")
+            close = difflib.get_close_matches(str(kind), sorted(_PROP_KEYS), n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(f"{where}: unknown kind {kind!r}{hint}; known: {sorted(_PROP_KEYS)}")
         where = f"prop {i} ({kind})"
         for k in p:
             if k not in _PROP_KEYS[kind]:
@@ -214,6 +221,17 @@ def check_props(props) -> list[dict]:
                 "radius": _float(p, "radius", 0.015, where),
                 "color": _color(p.get("color"), default, where),
             }
+        elif kind in ("ball", "prop_trace"):
+            prop = p.get("prop")
+            if not isinstance(prop, str) or not prop:
+                raise ValueError(f"{where}: 'prop' must name one of the scene's props (Motion.prop_names), "
+                                 f"got {prop!r}")
+            q = {"kind": kind, "prop": prop, "name": str(p.get("name", prop)),
+                 "color": _color(p.get("color"), BALL_COLOR if kind == "ball" else "#8a9a00", where)}
+            if kind == "ball":
+                q["radius"] = _float(p, "radius", None, where)
+                if q["radius"] <= 0:
+                    raise ValueError(f"{where}: radius must be positive, got {q['radius']!r}")
         else:
             if not isinstance(p.get("point"), str):
                 raise ValueError(f"{where}: 'point' must name a reference point, got {p.get('point')!r}")
@@ -229,6 +247,17 @@ def check_props(props) -> list[dict]:
             }
         out.append(q)
     return out
+
+
+def check_prop_refs(props: list[dict], motion: Motion, where: str = "") -> None:
+    """Every ball and prop path of ``props`` names a prop of ``motion``, or ValueError."""
+    for p in props:
+        if p["kind"] in ("ball", "prop_trace") and p["prop"] not in motion.prop_names:
+            raise ValueError(
+                f"{where}{'a ball' if p['kind'] == 'ball' else 'the path'} of prop {p['prop']!r}, but the "
+                f"motion has {'only ' + str(motion.prop_names) if motion.prop_names else 'no props'} "
+                "(Motion.prop_names)"
+            )
 
 
 # ---------------------------------------------------------------------------------
@@ -257,6 +286,7 @@ def _build_payload(tracks, boxes, props, fps: float, title: str) -> dict:
     """One function because the page's data is one JSON document built field by field."""
     links = list(dict.fromkeys(b.link for b in boxes))
     traces = [p["point"] for p in props if p["kind"] == "trace"]
+    prop_names = list(dict.fromkeys(p["prop"] for p in props if p["kind"] in ("ball", "prop_trace")))
     sampled = []
     for label, m in tracks:
         missing = [lk for lk in links if lk not in m.link_names]
@@ -271,20 +301,28 @@ def _build_payload(tracks, boxes, props, fps: float, title: str) -> dict:
                     f"track {label!r}: trace of reference point {pt!r}, but the motion has "
                     f"only {sorted(m.points) or 'no points'}"
                 )
+        check_prop_refs(props, m, f"track {label!r}: ")
         sampled.append(m.resample(fps))
 
     t0 = min(float(m.time[0]) for m in sampled)
     offsets = [int(round((float(m.time[0]) - t0) * fps)) for m in sampled]
     n_frames = max(o + m.n_frames for o, m in zip(offsets, sampled))
 
-    # scene extents: robot boxes over time (a subsample of frames is plenty)
+    # scene extents: robot boxes over time (a subsample of frames is plenty), and the
+    # balls, so that the camera frames where they roll (up to 3 m beyond the robot: a
+    # ball that flew off must not shrink the robot to a dot)
+    radius = max([p["radius"] for p in props if p["kind"] == "ball"] + [0.0])
     bounds = []
     for m in sampled:
         idx = [m.link_names.index(lk) for lk in links]
         step = max(1, m.n_frames // 200)
         poses = m.link_poses[::step][:, idx]
         v = box_world_vertices(poses, links, boxes).reshape(-1, 3)
-        bounds.append((v.min(axis=0), v.max(axis=0)))
+        blo, bhi = v.min(axis=0), v.max(axis=0)
+        for pr in prop_names:
+            xyz = np.clip(m.prop_pose(pr)[:, :3], blo - 3.0, bhi + 3.0)
+            blo, bhi = np.minimum(blo, xyz.min(axis=0) - radius), np.maximum(bhi, xyz.max(axis=0) + radius)
+        bounds.append((blo, bhi))
     lo = np.min([b[0] for b in bounds], axis=0)
     hi = np.max([b[1] for b in bounds], axis=0)
     width_y = max(float(b[1][1] - b[0][1]) for b in bounds)
@@ -297,6 +335,12 @@ def _build_payload(tracks, boxes, props, fps: float, title: str) -> dict:
         if p["kind"] == "bar":
             extra += [[p["x"], p["y"] - p["width"] / 2, p["height"]],
                       [p["x"], p["y"] + p["width"] / 2, p["height"]]]
+    # the floor reaches wherever a ball rolls (within 10 m: a ball that flew off must not
+    # blow the floor grid up)
+    for m in sampled:
+        for pr in prop_names:
+            xyz = np.clip(m.prop_pose(pr)[:, :3], lo - 10.0, hi + 10.0)
+            extra += [xyz.min(axis=0) - radius, xyz.max(axis=0) + radius]
     if extra:
         e = np.asarray(extra)
         lo, hi = np.minimum(lo, e.min(axis=0)), np.maximum(hi, e.max(axis=0))
@@ -326,6 +370,7 @@ def _build_payload(tracks, boxes, props, fps: float, title: str) -> dict:
         pnames = list(dict.fromkeys(traces))
         pts = (np.stack([m.points[p] for p in pnames], axis=1) if pnames
                else np.zeros((m.n_frames, 0, 3)))
+        prop_poses = m.prop_poses[:, [m.prop_names.index(pr) for pr in prop_names]]
         track_data.append({
             "label": label,
             "color": TRACK_COLORS[k % len(TRACK_COLORS)],
@@ -335,6 +380,9 @@ def _build_payload(tracks, boxes, props, fps: float, title: str) -> dict:
             "quat": _encode_quat(poses[:, :, 3:7]),
             "point_names": pnames,
             "points": _encode_vec3(pts),
+            "prop_names": prop_names,
+            "prop_pos": _encode_vec3(prop_poses[:, :, 0:3]),
+            "prop_quat": _encode_quat(prop_poses[:, :, 3:7]),
             "duration": float(m.time[-1] - m.time[0]),
         })
 
@@ -410,8 +458,11 @@ def write_replay_html(path, tracks, boxes, props=None, fps: float = 50,
     ``{"kind": "bar", "height": 0.30, "x": -0.05, "width": 0.6}`` (limbo bar: axis at
     ``height`` m, across y, centred at ``y`` = 0), ``{"kind": "point", "name": "target",
     "xyz": [x, y, z]}``, ``{"kind": "trace", "point": "waist"}`` (the live position of a
-    reference point from ``Motion.points``, with its path). Optional keys: ``color``
-    (``"#rrggbb"``), ``name``, bar ``radius``/``posts``, point ``radius``, trace ``path``.
+    reference point from ``Motion.points``, with its path), ``{"kind": "ball", "prop":
+    "ball", "radius": 0.0335}`` (a sphere of ``radius`` m that moves and turns with prop
+    ``"ball"``'s pose in ``Motion.prop_poses``), ``{"kind": "prop_trace", "prop": "ball"}``
+    (the path of that prop's centre). Optional keys: ``color`` (``"#rrggbb"``), ``name``,
+    bar ``radius``/``posts``, point ``radius``, trace ``path``.
     Motions are resampled to ``fps``. ``highlights``: per track, a
     :class:`LinkHighlight` (or None): links drawn red while flagged (evohum's runs: a
     joint's motor saturated). The file is written atomically. Returns its path.

@@ -95,8 +95,11 @@ var tracks = D.tracks.map(function (tr, ti) {
   var T = { label: tr.label, color: tr.color, n: tr.n, offset: tr.offset,
             pos: vec3(tr.pos), quat: quats(tr.quat), pnames: tr.point_names,
             pts: tr.point_names.length ? vec3(tr.points) : new Float32Array(0),
+            prnames: tr.prop_names,
+            ppos: tr.prop_names.length ? vec3(tr.prop_pos) : new Float32Array(0),
+            pquat: tr.prop_names.length ? quats(tr.prop_quat) : new Float32Array(0),
             root: new THREE.Group(), robot: new THREE.Group(), links: [], traces: [], paths: [],
-            meshes: [], hl: null };
+            balls: [], meshes: [], hl: null };
   T.root.add(T.robot);
   scene.add(T.root);
   for (var l = 0; l < NL; l++) { var g = new THREE.Group(); T.robot.add(g); T.links.push(g); T.meshes.push([]); }
@@ -119,7 +122,7 @@ var tracks = D.tracks.map(function (tr, ti) {
     for (var hi = 0; hi < hs.length; hi++) hb[hi] = hs.charCodeAt(hi);
     T.hl = { links: tr.highlight.links, bits: hb, lit: tr.highlight.links.map(function () { return false; }) };
   }
-  var np_ = T.pnames.length;
+  var np_ = T.pnames.length, nk = T.prnames.length;
   D.props.forEach(function (p) {
     if (p.kind === "bar") {
       var bar = new THREE.Mesh(new THREE.CylinderGeometry(p.radius, p.radius, p.width, 24),
@@ -158,6 +161,31 @@ var tracks = D.tracks.map(function (tr, ti) {
         T.root.add(line);
         T.paths.push(line);
       }
+    } else if (p.kind === "ball") {
+      // a sphere that moves and turns with the prop's recorded pose; a white seam ring,
+      // tilted so that a roll in any direction shows
+      var ball = new THREE.Group();
+      var sph = new THREE.Mesh(new THREE.SphereGeometry(p.radius, 24, 16),
+        new THREE.MeshStandardMaterial({ color: p.color, roughness: 0.8, metalness: 0.0 }));
+      sph.castShadow = true; sph.receiveShadow = true;
+      sph.name = p.name;
+      ball.add(sph);
+      var seam = new THREE.Mesh(new THREE.TorusGeometry(p.radius * 1.002, p.radius * 0.07, 6, 48),
+        new THREE.MeshStandardMaterial({ color: 0xf4f4ee, roughness: 0.8 }));
+      seam.rotation.x = 0.5;
+      ball.add(seam);
+      T.root.add(ball);
+      T.balls.push({ group: ball, j: T.prnames.indexOf(p.prop), prop: p.prop });
+    } else if (p.kind === "prop_trace") {
+      var jp = T.prnames.indexOf(p.prop);
+      var parr = new Float32Array(T.n * 3);
+      for (var fp = 0; fp < T.n; fp++)
+        for (var ap = 0; ap < 3; ap++) parr[3 * fp + ap] = T.ppos[(fp * nk + jp) * 3 + ap];
+      var ppg = new THREE.BufferGeometry();
+      ppg.setAttribute("position", new THREE.BufferAttribute(parr, 3));
+      var pline = new THREE.Line(ppg, new THREE.LineBasicMaterial({ color: p.color, transparent: true, opacity: 0.7 }));
+      T.root.add(pline);
+      T.paths.push(pline);
     }
   });
   var lab = document.createElement("div");
@@ -180,6 +208,8 @@ var tracks = D.tracks.map(function (tr, ti) {
   D.props.forEach(function (p) {
     if (p.kind === "bar") add(p.color, p.name + " (" + (p.height * 100).toFixed(1) + " cm)");
     else if (p.kind === "point") add(p.color, p.name);
+    else if (p.kind === "ball") add(p.color, p.name);
+    else if (p.kind === "prop_trace") add(p.color, p.name + " (path)");
     else add(p.color, p.name + " (live)");
   });
   lg.appendChild(document.createTextNode("  \u00b7 lighter boxes: left side"));
@@ -220,6 +250,12 @@ function applyFrame(k) {
     T.traces.forEach(function (tr) {
       var o = 3 * (f * np_ + tr.j);
       tr.mesh.position.set(T.pts[o], T.pts[o + 1], T.pts[o + 2]);
+    });
+    var nk = T.prnames.length;
+    T.balls.forEach(function (b) {
+      var p = 3 * (f * nk + b.j), q = 4 * (f * nk + b.j);
+      b.group.position.set(T.ppos[p], T.ppos[p + 1], T.ppos[p + 2]);
+      b.group.quaternion.set(T.pquat[q + 1], T.pquat[q + 2], T.pquat[q + 3], T.pquat[q]).normalize();
     });
   });
   slider.value = String(k);
@@ -386,8 +422,8 @@ api.setSpeed = function (s) { speed = s; document.getElementById("speed").value 
 api.setView = function (m) { setMode(m); };
 api.view = function () { return mode; };
 api.setRobotVisible = function (v) { tracks.forEach(function (T) { T.robot.visible = !!v; }); dirty = true; };
-api.robotScreenBox = function (i) {
-  var box = new THREE.Box3().setFromObject(tracks[i || 0].robot), r = null;
+function screenBox(obj) {  // an object's projected bounding box in pixels
+  var box = new THREE.Box3().setFromObject(obj), r = null;
   for (var c = 0; c < 8; c++) {
     v3.set(c & 1 ? box.max.x : box.min.x, c & 2 ? box.max.y : box.min.y, c & 4 ? box.max.z : box.min.z).project(camera);
     var x = (v3.x + 1) / 2 * window.innerWidth, y = (1 - v3.y) / 2 * window.innerHeight;
@@ -395,10 +431,19 @@ api.robotScreenBox = function (i) {
           : { x0: x, y0: y, x1: x, y1: y };
   }
   return r;
-};
+}
+api.robotScreenBox = function (i) { return screenBox(tracks[i || 0].robot); };
 api.linkPosition = function (i, name) {
   var l = D.links.indexOf(name); if (l < 0) return null;
   var w = new THREE.Vector3(); tracks[i || 0].links[l].getWorldPosition(w); return [w.x, w.y, w.z];
+};
+api.ballPosition = function (i, prop) {  // world centre of track i's ball of that prop, or null
+  var b = ballOf(i, prop); if (!b) return null;
+  var w = new THREE.Vector3(); b.group.getWorldPosition(w); return [w.x, w.y, w.z];
+};
+function ballOf(i, prop) { return tracks[i || 0].balls.filter(function (x) { return x.prop === prop; })[0]; }
+api.ballScreenBox = function (i, prop) {  // the ball's projected bounding box in pixels, or null
+  var b = ballOf(i, prop); return b ? screenBox(b.group) : null;
 };
 
 setMode(0);
