@@ -36,7 +36,7 @@ import numpy as np
 from evohum.fileio import atomic_write_json
 from evohum.physics.engines import EngineUnavailable, other_engine
 from evohum.physics.model import Model, load_model
-from evohum.physics.perturb import KINDS, RANGES, UNITS, World, draw
+from evohum.physics.perturb import RANGES, UNITS, World, default_kinds, draw
 from evohum.physics.simulator import Simulator
 from evohum.run.replay import open_best
 from evohum.run.results import versions_json
@@ -90,14 +90,15 @@ def _stats(values: np.ndarray) -> dict:
             "median": float(q[2]), "p75": float(q[3]), "p95": float(q[4]), "max": float(values.max())}
 
 
-def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS, full_range: bool = False,
+def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=None, full_range: bool = False,
                hold_seconds: float = 5.0, other: bool = True, algorithms: list[str] | None = None,
                workers: int | None = None, model: Model | str | Path | None = None,
                task_file: str | Path | None = None) -> dict:
     """The robustness report of the genomes of a best.json (the content of
     robustness.json). ``worlds``: perturbed worlds per genome, world k drawn from
     ``[seed, k]`` (the same worlds for every genome of the file). ``kinds``: what is
-    perturbed. ``full_range``: every world at the full range of every kind (default:
+    perturbed (None: :func:`evohum.physics.perturb.default_kinds`, the props too for a
+    task that has them). ``full_range``: every world at the full range of every kind (default:
     a size in [0, 1] of the range per world and kind). ``hold_seconds``: how long the
     final pose must hold after the motion. ``other``: also replay in the other engine."""
     if worlds < 1:
@@ -111,6 +112,7 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=KINDS
     spec = task.episode_spec(physics.dt)
     extra = max(0, int(round((hold_seconds - task.hold_seconds()) / physics.dt)))
     names = algorithms or opened.algorithms
+    kinds = default_kinds(spec) if kinds is None else kinds
     drawn = [draw([seed, k], model, spec, physics, kinds, full_range=full_range) for k in range(worlds)]
     used = list(drawn[0].kinds)
     report = {

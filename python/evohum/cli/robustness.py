@@ -32,9 +32,10 @@ def main(argv: list[str] | None = None) -> int:
                    "other than 0, DIR/robustness-seedS.*; resumable)")
     p.add_argument("--worlds", type=int, default=20, help="perturbed worlds per genome (default 20)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbed worlds (default 0)")
-    p.add_argument("--perturb", default=",".join(KINDS),
-                   help=f"what to perturb, comma-separated (default: {','.join(KINDS)}; gains only with pd servos; "
-                        f"also {','.join(EXTRA_KINDS)}, ODE's contact softness, when named)")
+    p.add_argument("--perturb", default=None,
+                   help=f"what to perturb, comma-separated (default: {','.join(KINDS)}, and prop for a task with "
+                        f"props such as kick's ball; gains only with pd servos; also contact, ODE's contact softness, "
+                        f"when named; known: {','.join(KINDS + EXTRA_KINDS)})")
     p.add_argument("--full-range", action="store_true",
                    help="every world at the full range of every perturbation (default: sizes spread over the ranges)")
     p.add_argument("--hold", type=float, default=5.0,
@@ -49,9 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if (args.file is None) == (args.study is None):
         p.error("give a FILE or --study DIR (one of them)")
-    kinds = [k.strip() for k in args.perturb.split(",") if k.strip()]
+    kinds = None if args.perturb is None else [k.strip() for k in args.perturb.split(",") if k.strip()]
     if args.study:
-        if kinds != list(KINDS) or args.full_range or args.hold != 5.0:
+        if kinds is not None or args.full_range or args.hold != 5.0:
             p.error("--study uses the default perturbations, sizes and hold (so that its runs compare)")
         try:
             rows = study_robustness(args.study, worlds=args.worlds, seed=args.seed, algorithms=args.algorithm,

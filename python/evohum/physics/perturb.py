@@ -26,10 +26,16 @@ and one kind outside the default set (:data:`EXTRA_KINDS`), asked for by name:
     contact   ODE's contact softness: CFM x 10^U(-1, 1), ERP x U(1 - 50 %, 1 + 50 %)
               (the ODE engine's physics; MuJoCo's contacts have no such setting)
 
+    prop      each scene prop (a task's ball): mass x U(1 - 10 %, 1 + 10 %), friction
+              x U(1 - 30 %, 1 + 30 %), rolling friction x U(1 - 50 %, 1 + 50 %), and
+              its start moved by U(-1, 1) cm along x and y (a task without props: none)
+
 A contact change reproduces how some evolved bests fail in MuJoCo, whose contacts are
 soft (docs/guide/robustness.md), so a robust run may train against it
-(``robust_perturb``) and keep MuJoCo as the held-out check. It is drawn after every
-default kind, so the default kinds' values of a seed are the same with or without it.
+(``robust_perturb``) and keep MuJoCo as the held-out check. The extra kinds are drawn
+after every default kind, in the order above, so the default kinds' values of a seed
+are the same with or without them. The robustness report perturbs the props of a task
+that has them unless told otherwise (:func:`default_kinds`).
 
 A world has a *size* per kind, u in [0, 1], drawn uniformly (``full_range=False``) or
 1 (``full_range=True``): that kind's values are drawn within u times the full range,
@@ -58,13 +64,14 @@ if TYPE_CHECKING:
     from evohum.physics.config import PhysicsConfig
     from evohum.physics.spec import EpisodeSpec
 
-__all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "World", "draw", "genome_seed", "strata",
+__all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "World", "draw", "default_kinds", "genome_seed",
+           "strata",
            "robust_worlds", "worlds_per_genome", "evaluate"]
 
 #: The kinds a report and a robust run perturb unless told otherwise.
 KINDS = ("mass", "com", "friction", "gains", "start", "timing")
 #: Kinds only used when named (``--perturb``, ``robust_perturb``).
-EXTRA_KINDS = ("contact",)
+EXTRA_KINDS = ("contact", "prop")
 ALL_KINDS = KINDS + EXTRA_KINDS
 
 #: The full range of every kind (docs/guide/robustness.md).
@@ -76,7 +83,10 @@ RANGES = {
     "start": math.radians(1.0),  # rad, each joint's start pose (and zero) offset
     "timing": 0.10,             # slots, each slot boundary of the references
     "contact": 1.0,             # decades of ODE's contact CFM (ERP: +- 50 % of it at full range)
+    "prop": 0.01,               # m, each prop's start along x and y (its mass, friction: PROP_RANGES)
 }
+#: The relative ranges of a prop's mass, friction and rolling friction at a world's full range.
+PROP_RANGES = {"mass": 0.10, "friction": 0.30, "rolling_friction": 0.50}
 CONTACT_ERP_RANGE = 0.5  # relative change of the contact ERP at the full range
 
 #: How the report shows each kind's size: (label, unit, factor from the world's size).
@@ -88,7 +98,14 @@ UNITS = {
     "start": ("start pose", "± deg", 1.0),
     "timing": ("reference timing", "± % of a slot", 100 * RANGES["timing"]),
     "contact": ("contact softness", "± decades of CFM", RANGES["contact"]),
+    "prop": ("props (mass ± 10 %, friction ± 30 %, start)", "± cm", 100 * RANGES["prop"]),
 }
+
+
+def default_kinds(spec: "EpisodeSpec") -> tuple[str, ...]:
+    """What a report perturbs unless told: :data:`KINDS`, and ``"prop"`` when the
+    episode has props."""
+    return KINDS + (("prop",) if spec.props else ())
 
 
 @dataclass(frozen=True)
@@ -100,7 +117,9 @@ class World:
     com_shift: per link, (dx, dy, dz) m in the link's inertial frame. mu: the floor's
     friction. kp_scale, kd_scale: per joint. start_offset: per joint, rad.
     timing: per inner slot boundary (n_slots - 1 of them), its shift in s.
-    contact_cfm_scale, contact_erp_scale: factors on the physics' contact CFM and ERP."""
+    contact_cfm_scale, contact_erp_scale: factors on the physics' contact CFM and ERP.
+    prop_change: per scene prop, (mass, friction, rolling friction) factors and its
+    start's (dx, dy) m."""
 
     seed: tuple[int, ...]
     size: tuple[tuple[str, float], ...]
@@ -113,6 +132,7 @@ class World:
     timing: tuple[float, ...] | None = None
     contact_cfm_scale: float | None = None
     contact_erp_scale: float | None = None
+    prop_change: tuple[tuple[float, float, float, float, float], ...] | None = None
 
     @property
     def kinds(self) -> tuple[str, ...]:
@@ -158,6 +178,17 @@ class World:
             return physics
         return replace(physics, contact_cfm=float(physics.contact_cfm * self.contact_cfm_scale),
                        contact_erp=float(min(1.0, physics.contact_erp * self.contact_erp_scale)))
+
+    # -- the scene -----------------------------------------------------------------------
+    def apply_spec(self, spec: "EpisodeSpec") -> "EpisodeSpec":
+        """The episode of this world: its props' masses, friction and starts changed
+        (the nominal spec when they are not perturbed)."""
+        if self.prop_change is None or not spec.props:
+            return spec
+        props = tuple(replace(p.moved(dx, dy), mass=p.mass * m, friction=p.friction * f,
+                              rolling_friction=p.rolling_friction * r)
+                      for p, (m, f, r, dx, dy) in zip(spec.props, self.prop_change))
+        return replace(spec, props=props)
 
     # -- the references ------------------------------------------------------------------
     def apply_references(self, refs: np.ndarray, model: Model, spec: "EpisodeSpec") -> np.ndarray:
@@ -265,7 +296,13 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
     u["contact"] = 1.0 if full_range else strata.get("contact", float(rng.random()))
     values["contact"] = (10.0 ** (u["contact"] * RANGES["contact"] * rng.uniform(-1, 1)),
                          1.0 + u["contact"] * CONTACT_ERP_RANGE * rng.uniform(-1, 1))
-    use = [k for k in ALL_KINDS if k in kinds and not (k == "gains" and physics.servo != "pd")]
+    u["prop"] = 1.0 if full_range else strata.get("prop", float(rng.random()))
+    n_props = len(spec.props)
+    factors = 1.0 + u["prop"] * np.array([PROP_RANGES[k] for k in ("mass", "friction", "rolling_friction")]) \
+        * rng.uniform(-1, 1, (n_props, 3))
+    values["prop"] = np.concatenate([factors, u["prop"] * RANGES["prop"] * rng.uniform(-1, 1, (n_props, 2))], axis=1)
+    use = [k for k in ALL_KINDS if k in kinds and not (k == "gains" and physics.servo != "pd")
+           and not (k == "prop" and not n_props)]
     size = tuple((k, float(values["friction"]) if k == "friction" else float(u[k])) for k in use)
 
     def tup(a):
@@ -282,6 +319,7 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
         timing=tup(values["timing"]) if "timing" in use else None,
         contact_cfm_scale=float(values["contact"][0]) if "contact" in use else None,
         contact_erp_scale=float(values["contact"][1]) if "contact" in use else None,
+        prop_change=tuple(tuple(float(x) for x in row) for row in values["prop"]) if "prop" in use else None,
     )
 
 

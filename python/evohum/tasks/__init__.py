@@ -18,9 +18,10 @@ from pathlib import Path
 
 from evohum.tasks.base import Scores, Task, TaskOptions
 from evohum.tasks.handstand import Handstand, HandstandV2, HandstandV3
+from evohum.tasks.kick import Kick
 from evohum.tasks.limbo import Limbo, LimboV2, LimboV3
 
-__all__ = ["Task", "TaskOptions", "Scores", "Handstand", "HandstandV2", "Limbo", "LimboV2", "HandstandV3", "LimboV3", "register", "get_task",
+__all__ = ["Task", "TaskOptions", "Scores", "Handstand", "HandstandV2", "Limbo", "LimboV2", "HandstandV3", "LimboV3", "Kick", "register", "get_task",
            "parse_task_id", "task_names", "task_ids", "load_task_file"]
 
 _REGISTRY: dict[str, dict[int, type[Task]]] = {}
@@ -90,3 +91,4 @@ register(HandstandV2)
 register(LimboV2)
 register(HandstandV3)
 register(LimboV3)
+register(Kick)

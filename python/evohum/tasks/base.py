@@ -12,7 +12,7 @@ import numpy as np
 from evohum.options import Options
 from evohum.physics.model import Model
 from evohum.physics.perturb import KINDS
-from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup
+from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup, Prop
 
 __all__ = ["Task", "TaskOptions", "Scores", "RobustScoring", "mirrored", "torque_metrics"]
 
@@ -135,8 +135,14 @@ class Task:
         raise NotImplementedError
 
     def props(self) -> list[dict]:
-        """Scene props for the viewers (docs: evohum.viewer)."""
+        """What the viewers draw besides the robot (docs: evohum.viewer): a bar, a
+        target point, a point's trace, a physical prop and its path."""
         return []
+
+    def scene_props(self) -> tuple[Prop, ...]:
+        """The free bodies in the task's scene (a ball to kick), each at rest at its
+        position as every episode starts (:class:`~evohum.physics.Prop`). Default: none."""
+        return ()
 
     def hold_seconds(self) -> float:
         """Seconds the final reference is held after the motion (0: none). A task that
@@ -171,6 +177,7 @@ class Task:
             max_flight_seconds=float(self.flight_failure_after()),
             fall_clearance=float(self.fall_clearance()),
             dt=float(dt),
+            props=tuple(self.scene_props()),
         )
 
     def robust_scoring(self) -> RobustScoring:
