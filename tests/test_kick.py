@@ -194,3 +194,25 @@ def test_a_killed_kick_run_resumes_to_the_bytes_of_an_uninterrupted_one(tmp_path
     assert main(["--resume", str(out), "--no-progress"]) == 0
     for name in ("history.csv", "best.json", "motion.csv"):
         assert (out / name).read_bytes() == (whole / name).read_bytes(), name
+
+
+def test_a_kick_run_with_speed_genes_gives_the_same_bytes_on_one_and_two_workers_and_replays(tmp_path):
+    from evohum.run.replay import replay
+
+    config = {"task": {"duration": 2.0, "hold_seconds": 0.5, "speed_gene": True}, "ga": {"chromosome_length": 6},
+              "hillclimb": {"chromosome_length": 6, "batch_size": 3}}
+    cfg = tmp_path / "kick.json"
+    cfg.write_text(json.dumps(config))
+    outs = []
+    for workers in ("1", "2"):
+        out = tmp_path / f"w{workers}"
+        assert main(["kick", "--population", "6", "--generations", "2", "--workers", workers, "--seed", "8",
+                     "--config", str(cfg), "--out", str(out), "--no-progress"]) == 0
+        outs.append(out)
+    for name in ("history.csv", "best.json", "motion.csv"):
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
+    best = json.loads((outs[0] / "best.json").read_text())["algorithms"]["ga"]
+    speeds = [genes[-1] for genes in best["genome"].values()]
+    assert all(p == 2 and 0 <= level < 5 for level, p in speeds)  # one speed gene per chromosome, last
+    replayed = replay(outs[0] / "best.json", tmp_path / "replay", algorithms=["ga"], progress=False)
+    assert replayed["ga"]["fitness"] == best["fitness"]  # the same bits, speed genes decoded alike

@@ -92,6 +92,30 @@ class GenomeDecoder:
 
     def __call__(self, genome: np.ndarray) -> np.ndarray:
         s = self.spec
+        genome = np.ascontiguousarray(genome, dtype=np.int64)
+        groups = self.groups
+        if s.speed_levels:
+            genome, groups = self._apply_speed_genes(genome)
+        elif genome.ndim == 3 and genome.shape[-1] == 2 and (genome[..., 1] == 2).any():
+            raise ValueError("the genome carries speed genes (type 2), but this episode evolves no speed "
+                             "(its spec has no speed_levels): was it evolved with another task option?")
         return np.asarray(_core.genome_to_reference(
-            self.model.core, self._standby, np.ascontiguousarray(genome, dtype=np.int64), self.groups,
+            self.model.core, self._standby, genome, groups,
             int(s.n_slots), int(s.steps_per_slot), self.dt, float(s.speed), int(s.hold_steps)))
+
+    def _apply_speed_genes(self, genome: np.ndarray) -> tuple[np.ndarray, list]:
+        """The transitions ``(n_groups, L, 2)`` of a genome with speed genes, and the
+        groups with each chromosome's speed, ``speed_levels[level]``."""
+        from evohum.search.genome import TIME, speed_rows
+
+        levels = self.spec.speed_levels
+        speed = speed_rows(genome) if genome.ndim == 3 else np.zeros(0, dtype=bool)
+        if genome.ndim != 3 or genome.shape[1] < 2 or not (speed.sum(axis=1) == 1).all():
+            raise ValueError(f"a genome of this task carries one speed gene (type 2) per chromosome "
+                             f"(speed_levels {list(levels)}), got shape {genome.shape}")
+        level = genome[..., TIME][speed]
+        if ((level < 0) | (level >= len(levels))).any():
+            raise ValueError(f"speed levels {level.tolist()} should be in [0, {len(levels)})")
+        transitions = np.ascontiguousarray(genome[~speed].reshape(genome.shape[0], genome.shape[1] - 1, 2))
+        groups = [(j, signs, offsets, float(levels[k])) for (j, signs, offsets, _), k in zip(self.groups, level)]
+        return transitions, groups

@@ -129,6 +129,11 @@ class EpisodeSpec:
     fall_clearance: a ``fall_on_contact`` geom whose lowest point comes within this
         distance (m) of the floor counts as touching it (0: only a contact does),
         checked from the geom's pose after each step, in both engines.
+    speed_levels: the primitive speeds (rad/s) a chromosome's speed gene chooses from,
+        level k meaning ``speed_levels[k]``; empty (the paper's): no speed genes, every
+        chromosome moves at its group's ``speed`` or the episode's. With levels, every
+        chromosome carries one speed gene (:mod:`evohum.search.genome`), which sets its
+        speed whatever its group's.
     props: the free bodies in the scene (:class:`Prop`), each at rest at its position as
         the episode starts; the results report each one's course (``BatchResult``'s
         prop fields, recordings' ``"props"``). Their names must differ.
@@ -150,6 +155,7 @@ class EpisodeSpec:
     fall_clearance: float = 0.0
     dt: float = 0.001
     props: tuple[Prop, ...] = ()
+    speed_levels: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
@@ -158,6 +164,9 @@ class EpisodeSpec:
         names = [p.name for p in self.props]
         if len(set(names)) != len(names):
             raise ValueError(f"the props' names should differ, got {names}")
+        object.__setattr__(self, "speed_levels", tuple(float(v) for v in self.speed_levels))
+        if not all(v > 0 and math.isfinite(v) for v in self.speed_levels):
+            raise ValueError(f"EpisodeSpec speed_levels should be speeds > 0 rad/s, got {list(self.speed_levels)}")
 
     @property
     def prop_names(self) -> list[str]:

@@ -228,15 +228,18 @@ class Experiment:
         seeds = np.random.SeedSequence(self.config["run"].seed).spawn(len(ALGORITHMS))
         rngs = dict(zip(ALGORITHMS, (np.random.default_rng(s) for s in seeds)))
         n_groups = len(self.spec.groups)
+        speed_levels = len(self.spec.speed_levels)  # > 0: every chromosome evolves its speed too
         self.start = self._start_genome()
         self.tracks: dict[str, _Track] = {}
         for name in self.config["run"].algorithms:
             if name == "ga":
                 search = GeneticAlgorithm(self.config["ga"], n_groups, self.spec.n_slots, rngs["ga"],
-                                          start=None if self.start is None else self.start[0])
+                                          start=None if self.start is None else self.start[0],
+                                          speed_levels=speed_levels)
                 population = self.config["ga"].population
             else:
-                search = NextAscentHillClimber(self.config["hillclimb"], n_groups, self.spec.n_slots, rngs["hillclimb"])
+                search = NextAscentHillClimber(self.config["hillclimb"], n_groups, self.spec.n_slots,
+                                               rngs["hillclimb"], speed_levels=speed_levels)
                 population = self.config["hillclimb"].population
             self.tracks[name] = _Track(name, search, population)
 

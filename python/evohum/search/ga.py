@@ -62,6 +62,10 @@ class GeneticAlgorithm(SearchRecord):
         A genome to start from (a warm start, e.g. another run's best): generation 0
         is then this genome and ``population - 1`` mutants of it (the GA's own
         mutation), instead of random genomes.
+    speed_levels : int
+        0 (the paper's): no speed genes. K > 0: every chromosome also evolves its
+        primitive speed as one of K levels, a speed gene (:mod:`evohum.search.genome`;
+        genomes are then ``(n_groups, L + 1, 2)``).
 
     Generation 0 is ``population`` random genomes (quiet ones with the
     ``initial_change_prob`` option).  Each later generation is the
@@ -75,16 +79,17 @@ class GeneticAlgorithm(SearchRecord):
     algorithm = "ga"
 
     def __init__(self, options: GAOptions | Mapping[str, Any] | None, n_groups: int,
-                 n_slots: int, rng: np.random.Generator, start: np.ndarray | None = None) -> None:
-        self._setup(GAOptions, options, n_groups, n_slots, rng)
-        shape = (self.n_groups, self.options.chromosome_length, 2)
+                 n_slots: int, rng: np.random.Generator, start: np.ndarray | None = None,
+                 speed_levels: int = 0) -> None:
+        self._setup(GAOptions, options, n_groups, n_slots, rng, speed_levels)
+        shape = self.genome_shape
         if start is not None:
             start = np.asarray(start, dtype=np.int64)
             if start.shape != shape:
                 raise ValueError(f"the start genome should have shape {shape} (groups, chromosome_length, 2), "
                                  f"got {start.shape}")
             try:
-                validate_genome(start, n_slots)  # the decoding contract: times, types, order
+                validate_genome(start, n_slots, speed_levels=self.speed_levels)  # the decoding contract
             except ValueError as e:
                 raise ValueError(f"the start genome breaks the genome contract: {e}") from None
         self.start = start
@@ -117,7 +122,8 @@ class GeneticAlgorithm(SearchRecord):
                 self._population = [self.start.copy()] + [self._mutate(self.start) for _ in range(o.population - 1)]
             else:
                 self._population = [
-                    initial_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots, o.initial_change_prob)
+                    initial_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots, o.initial_change_prob,
+                                   self.speed_levels)
                     for _ in range(o.population)
                 ]
         return [g.copy() for g in self._population]
@@ -149,7 +155,7 @@ class GeneticAlgorithm(SearchRecord):
         o, out = self.options, genome.copy()
         for g in range(self.n_groups):
             out[g] = range_mutation(
-                self.rng, out[g], o.p_mut, o.mutation_lower, o.mutation_upper, self.n_slots
+                self.rng, out[g], o.p_mut, o.mutation_lower, o.mutation_upper, self.n_slots, self.speed_levels
             )
             if o.p_flip > 0:  # no draws at 0, so the paper's setting is unaffected
                 out[g] = flip_mutation(self.rng, out[g], o.p_flip)

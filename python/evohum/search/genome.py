@@ -8,6 +8,13 @@ Within a chromosome the times are distinct and the smallest is 0 (docs/guide/dec
 that differ only in gene order are the same individual: :func:`genome_key` gives
 them one identity for caching.
 
+A search with ``speed_levels`` K > 0 evolves each chromosome's primitive speed too:
+every chromosome then carries one more gene, its *speed gene* ``(level, 2)``, with
+type :data:`SPEED_TYPE` (2) and a level in ``[0, K)`` that the task maps to a speed
+(``EpisodeSpec.speed_levels``); the array is ``(n_groups, L + 1, 2)``. It is no
+transition: post-processing, the time rules and the decoder's transitions leave it
+out (docs/guide/decoding.md, "The speed gene").
+
 >>> import numpy as np
 >>> g = random_genome(np.random.default_rng(1), n_groups=2, length=4, n_slots=10)
 >>> g.shape, g.dtype.name
@@ -26,10 +33,14 @@ import numpy as np
 
 TIME = 0
 TYPE = 1
+#: the type that marks a chromosome's speed gene (its time column holds the level)
+SPEED_TYPE = 2
 
 __all__ = [
     "TIME",
     "TYPE",
+    "SPEED_TYPE",
+    "speed_rows",
     "from_json",
     "genome_key",
     "postprocess",
@@ -52,14 +63,30 @@ def _check_sizes(n_groups: int, length: int, n_slots: int) -> None:
         raise ValueError(f"length should be <= n_slots ({n_slots}), got {length}")
 
 
+def speed_rows(genome: np.ndarray) -> np.ndarray:
+    """Bool ``(..., L)``: which genes are speed genes (type :data:`SPEED_TYPE`)."""
+    return np.asarray(genome)[..., TYPE] == SPEED_TYPE
+
+
+def _with_speed_genes(rng: np.random.Generator, genome: np.ndarray, speed_levels: int) -> np.ndarray:
+    """``genome`` with a uniformly random speed gene appended to each chromosome
+    (drawn after everything else, so a genome without them draws as before)."""
+    if speed_levels <= 0:
+        return genome
+    levels = rng.integers(0, speed_levels, size=len(genome))
+    speed = np.stack([levels, np.full(len(genome), SPEED_TYPE)], axis=1)[:, None, :]
+    return np.concatenate([genome, speed.astype(np.int64)], axis=1)
+
+
 def random_genome(
-    rng: np.random.Generator, n_groups: int, length: int, n_slots: int
+    rng: np.random.Generator, n_groups: int, length: int, n_slots: int, speed_levels: int = 0
 ) -> np.ndarray:
-    """A uniformly random valid genome, shape ``(n_groups, length, 2)``, int64.
+    """A uniformly random valid genome, shape ``(n_groups, length, 2)``, int64
+    (``(n_groups, length + 1, 2)`` with ``speed_levels`` > 0: a speed gene each).
 
     Per chromosome: time 0 plus ``length - 1`` distinct times drawn without
     replacement from ``1 .. n_slots - 1``, in random gene order; types uniform in
-    {0, 1}.
+    {0, 1}; a speed level uniform in ``[0, speed_levels)``.
     """
     _check_sizes(n_groups, length, n_slots)
     genome = np.empty((n_groups, length, 2), dtype=np.int64)
@@ -70,11 +97,11 @@ def random_genome(
         # Shuffled so that nothing downstream can rely on gene 0 holding time 0.
         genome[g, :, TIME] = rng.permutation(times)
         genome[g, :, TYPE] = rng.integers(0, 2, size=length)
-    return genome
+    return _with_speed_genes(rng, genome, speed_levels)
 
 
 def quiet_genome(
-    rng: np.random.Generator, n_groups: int, length: int, n_slots: int, p_change: float
+    rng: np.random.Generator, n_groups: int, length: int, n_slots: int, p_change: float, speed_levels: int = 0
 ) -> np.ndarray:
     """A random valid genome whose joints move little, shape ``(n_groups, length, 2)``.
 
@@ -94,16 +121,17 @@ def quiet_genome(
         for k in range(1, length):
             types[k] = 1 - types[k - 1] if rng.random() < p_change else types[k - 1]
         genome[g, order, TYPE] = types
-    return genome
+    return _with_speed_genes(rng, genome, speed_levels)
 
 
 def initial_genome(rng: np.random.Generator, n_groups: int, length: int, n_slots: int,
-                   change_prob: float | None) -> np.ndarray:
+                   change_prob: float | None, speed_levels: int = 0) -> np.ndarray:
     """A search's starting genome: :func:`random_genome` when ``change_prob`` is None
-    (the paper's reading), else :func:`quiet_genome` with that change probability."""
+    (the paper's reading), else :func:`quiet_genome` with that change probability;
+    with a speed gene per chromosome when ``speed_levels`` > 0."""
     if change_prob is None:
-        return random_genome(rng, n_groups, length, n_slots)
-    return quiet_genome(rng, n_groups, length, n_slots, change_prob)
+        return random_genome(rng, n_groups, length, n_slots, speed_levels)
+    return quiet_genome(rng, n_groups, length, n_slots, change_prob, speed_levels)
 
 
 def postprocess(genome: np.ndarray, n_slots: int) -> np.ndarray:
@@ -114,10 +142,18 @@ def postprocess(genome: np.ndarray, n_slots: int) -> np.ndarray:
     joint has a first primitive action.  Works on one chromosome ``(L, 2)`` or a
     genome ``(n_groups, L, 2)``; returns a new int64 array of the same shape.
     Duplicate times are not repaired here: the operators never create them.
+    Speed genes (type :data:`SPEED_TYPE`) are left as they are.
     """
     out = np.array(genome, dtype=np.int64, copy=True)
     if out.ndim < 2 or out.shape[-1] != 2 or out.shape[-2] < 1:
         raise ValueError(f"expected shape (..., L, 2) with L >= 1, got shape {out.shape}")
+    speed = speed_rows(out)
+    if speed.any():
+        wrapped = np.where(speed, out[..., TIME], out[..., TIME] % n_slots)
+        first = np.argmin(np.where(speed, np.iinfo(np.int64).max, wrapped), axis=-1)[..., None]
+        np.put_along_axis(wrapped, first, 0, axis=-1)
+        out[..., TIME] = wrapped
+        return out
     times = out[..., TIME] % n_slots
     first = np.argmin(times, axis=-1)[..., None]
     np.put_along_axis(times, first, 0, axis=-1)
@@ -126,21 +162,41 @@ def postprocess(genome: np.ndarray, n_slots: int) -> np.ndarray:
 
 
 def validate_genome(
-    genome, n_slots: int, n_groups: int | None = None, length: int | None = None
+    genome, n_slots: int, n_groups: int | None = None, length: int | None = None, speed_levels: int = 0
 ) -> np.ndarray:
     """Check ``genome`` against the contract; return it as an int64 array.
 
     Raises ``ValueError`` naming the first problem found: shape, dtype, a time out
     of ``[0, n_slots)``, duplicate times in a group, a smallest time other than 0,
-    or a type other than 0/1.
+    or a type other than 0/1. With ``speed_levels`` K > 0 every chromosome must carry
+    exactly one speed gene ``(level, 2)`` with ``0 <= level < K`` (``length`` counts
+    the transition genes, without it); with K = 0 a speed gene is refused.
     """
     arr = np.asarray(genome)
     if arr.ndim != 3 or arr.shape[2] != 2:
         raise ValueError(f"genome should have shape (n_groups, L, 2), got shape {arr.shape}")
     if n_groups is not None and arr.shape[0] != n_groups:
         raise ValueError(f"genome should have {n_groups} groups, got {arr.shape[0]}")
-    if length is not None and arr.shape[1] != length:
-        raise ValueError(f"chromosome length should be {length}, got {arr.shape[1]}")
+    if length is not None and arr.shape[1] != length + (1 if speed_levels > 0 else 0):
+        raise ValueError(f"chromosome length should be {length}" + (" transition genes and a speed gene"
+                                                                    if speed_levels > 0 else "")
+                         + f", got {arr.shape[1]} genes")
+    if arr.dtype.kind in "iu" and speed_levels > 0 and arr.size:
+        arr = arr.astype(np.int64, copy=False)
+        speed = speed_rows(arr)
+        counts = speed.sum(axis=1)
+        if (counts != 1).any():
+            g = int(np.argmax(counts != 1))
+            raise ValueError(f"group {g} has {counts[g]} speed genes (type {SPEED_TYPE}), should have 1")
+        levels = arr[..., TIME][speed]
+        if ((levels < 0) | (levels >= speed_levels)).any():
+            g = int(np.argmax((levels < 0) | (levels >= speed_levels)))
+            raise ValueError(f"speed level of group {g} is {levels[g]}, should be in [0, {speed_levels})")
+        if arr.shape[1] < 2:
+            raise ValueError("a chromosome with a speed gene needs at least one transition gene")
+        transitions = arr[~speed].reshape(arr.shape[0], arr.shape[1] - 1, 2)
+        validate_genome(transitions, n_slots)
+        return arr
     if arr.shape[0] < 1 or arr.shape[1] < 1:
         raise ValueError(f"genome needs at least one group and one gene, got shape {arr.shape}")
     if arr.dtype.kind not in "iu":
@@ -156,7 +212,8 @@ def validate_genome(
     bad = np.argwhere((types != 0) & (types != 1))
     if bad.size:
         g, k = bad[0]
-        raise ValueError(f"type of group {g} gene {k} is {types[g, k]}, should be 0 or 1")
+        hint = " (a speed gene, but this search evolves no speed)" if types[g, k] == SPEED_TYPE else ""
+        raise ValueError(f"type of group {g} gene {k} is {types[g, k]}, should be 0 or 1{hint}")
     for g in range(arr.shape[0]):
         uniq, counts = np.unique(times[g], return_counts=True)
         if (counts > 1).any():

@@ -43,6 +43,7 @@ from evohum.search.genome import (
     genome_key,
     initial_genome,
     postprocess,
+    speed_rows,
     to_json,
 )
 from evohum.search.operators import nonzero_offsets
@@ -56,7 +57,7 @@ from evohum.search.record import (
 __all__ = ["NextAscentHillClimber", "apply_move", "neighbour_moves"]
 
 
-def neighbour_moves(genome: np.ndarray, n_slots: int, lower: int, upper: int) -> np.ndarray:
+def neighbour_moves(genome: np.ndarray, n_slots: int, lower: int, upper: int, speed_levels: int = 0) -> np.ndarray:
     """All single-gene moves of ``genome``, int64 ``(M, 3)`` rows ``(group, gene, new_time)``.
 
     ``new_time = -1`` means "flip the type".  Time moves land on free slots only
@@ -64,23 +65,30 @@ def neighbour_moves(genome: np.ndarray, n_slots: int, lower: int, upper: int) ->
     ``genome``: offsets landing on one slot count once; the gene at time 0 may
     only move past the next-earliest time (else post-processing puts it back at
     0); and when moving it equals moving the next-earliest gene (same type, which
-    post-processing pulls to 0) only the first move in order is kept.  Ordered by
-    group, then gene.
+    post-processing pulls to 0) only the first move in order is kept.  A speed gene
+    (``speed_levels`` K > 0) moves to the level one up or down within ``[0, K)``
+    (``new_time`` is the new level) and is never flipped.  Ordered by group, then gene.
     """
     genome = np.asarray(genome, dtype=np.int64)
     offsets = nonzero_offsets(lower, upper, n_slots)
     n_groups, length, _ = genome.shape
     rows = []
     for g in range(n_groups):
+        speed = speed_rows(genome[g])
         times = genome[g, :, TIME]
+        transition_times = times[~speed]
         for k in range(length):
-            new = np.unique((times[k] + offsets) % n_slots)
-            new = new[~np.isin(new, times)]
-            if times[k] == 0:
-                others = np.delete(times, k)
-                new = new[new > others.min()] if others.size else new[:0]
+            if speed[k]:
+                new = np.array([lv for lv in (times[k] - 1, times[k] + 1) if 0 <= lv < speed_levels], dtype=np.int64)
+            else:
+                new = np.unique((times[k] + offsets) % n_slots)
+                new = new[~np.isin(new, transition_times)]
+                if times[k] == 0:
+                    others = transition_times[transition_times != 0]
+                    new = new[new > others.min()] if others.size else new[:0]
             rows.append(np.column_stack([np.full(new.size, g), np.full(new.size, k), new]))
-        rows.append(np.column_stack([np.full(length, g), np.arange(length), np.full(length, -1)]))
+        flips = np.flatnonzero(~speed)
+        rows.append(np.column_stack([np.full(flips.size, g), flips, np.full(flips.size, -1)]))
     moves = np.concatenate(rows).astype(np.int64)
     # drop moves giving a genome already listed (order-free identity)
     seen: set[tuple[int, bytes]] = set()
@@ -139,8 +147,8 @@ class NextAscentHillClimber(SearchRecord):
     _unit = "batch"
 
     def __init__(self, options: HillClimbOptions | Mapping[str, Any] | None, n_groups: int,
-                 n_slots: int, rng: np.random.Generator) -> None:
-        self._setup(HillClimbOptions, options, n_groups, n_slots, rng)
+                 n_slots: int, rng: np.random.Generator, speed_levels: int = 0) -> None:
+        self._setup(HillClimbOptions, options, n_groups, n_slots, rng, speed_levels)
         nonzero_offsets(self.options.mutation_lower, self.options.mutation_upper, n_slots)
         self.batch_size = self.options.batch_size or self.options.population
         #: index of the batch the next ask() returns
@@ -213,12 +221,13 @@ class NextAscentHillClimber(SearchRecord):
 
     def _moves(self, genome: np.ndarray) -> np.ndarray:
         o = self.options
-        moves = neighbour_moves(genome, self.n_slots, o.mutation_lower, o.mutation_upper)
+        moves = neighbour_moves(genome, self.n_slots, o.mutation_lower, o.mutation_upper, self.speed_levels)
         return moves[self.rng.permutation(len(moves))]
 
     def _new_frame(self) -> _Frame:
         o = self.options
-        genome = initial_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots, o.initial_change_prob)
+        genome = initial_genome(self.rng, self.n_groups, o.chromosome_length, self.n_slots, o.initial_change_prob,
+                                self.speed_levels)
         return _Frame(genome, None, self._moves(genome), 0)
 
     def _plan(self):
@@ -278,7 +287,8 @@ class NextAscentHillClimber(SearchRecord):
             g = genome(obj["genome"])
             moves = np.array(obj["moves"], dtype=np.int64).reshape(-1, 3)
             # a frame's moves are its genome's neighbour moves in a shuffled order
-            every = neighbour_moves(g, self.n_slots, self.options.mutation_lower, self.options.mutation_upper)
+            every = neighbour_moves(g, self.n_slots, self.options.mutation_lower, self.options.mutation_upper,
+                                    self.speed_levels)
             if sorted(map(tuple, moves.tolist())) != sorted(map(tuple, every.tolist())):
                 raise ValueError("state moves of a frame are not its genome's neighbour moves")
             cursor, fit = int(obj["cursor"]), obj["fitness"]

@@ -3,6 +3,8 @@
 Mutation and crossover act on one chromosome, an int64 ``(L, 2)`` array of
 ``(t, p)`` genes (see :mod:`evohum.genome`), and return post-processed copies: the
 times stay distinct, in ``[0, n_slots)``, with smallest 0, and ``L`` is kept.
+A chromosome's speed gene, if it has one, is mutated by a level up or down and
+inherited whole (:func:`range_mutation`, :func:`crossover`).
 Every random draw comes from the ``numpy.random.Generator`` passed in.
 
 >>> import numpy as np
@@ -22,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from evohum.search.genome import TIME, TYPE, postprocess
+from evohum.search.genome import TIME, TYPE, postprocess, speed_rows
 
 __all__ = [
     "check_fitness",
@@ -68,6 +70,7 @@ def range_mutation(
     lower: int,
     upper: int,
     n_slots: int,
+    speed_levels: int = 0,
 ) -> np.ndarray:
     """Range mutation of paper section 3.2, on a copy; returns ``(L, 2)`` int64.
 
@@ -90,15 +93,24 @@ def range_mutation(
     Post-processing then resets the smallest time to 0.  As in the paper, moving
     the gene at time 0 therefore either cancels out (it is still the smallest) or
     pulls the next-earliest gene back to 0.
+
+    A speed gene (a search with ``speed_levels`` K) mutates with the same
+    probability, to the level one up or down (equally likely; at an end of
+    ``[0, K)`` it stays).
     """
     chrom = _chromosome(chromosome).copy()
     if not 0.0 <= p_mut <= 1.0:
         raise ValueError(f"p_mut should be in [0, 1], got {p_mut}")
     offsets = nonzero_offsets(lower, upper, n_slots)
     times = chrom[:, TIME]
+    speed = speed_rows(chrom)
+    transitions = ~speed
     for i in np.flatnonzero(rng.random(len(chrom)) < p_mut):
+        if speed[i]:
+            times[i] = min(max(times[i] + (1 if rng.integers(2) else -1), 0), max(speed_levels - 1, 0))
+            continue
         landing = (times[i] + offsets) % n_slots
-        free = offsets[~np.isin(landing, times)]  # times[i] itself is never a landing slot
+        free = offsets[~np.isin(landing, times[transitions])]  # times[i] itself is never a landing slot
         if free.size:
             times[i] = (times[i] + free[rng.integers(free.size)]) % n_slots
     return postprocess(chrom, n_slots)
@@ -113,7 +125,7 @@ def flip_mutation(rng: np.random.Generator, chromosome: np.ndarray, p_flip: floa
     chrom = _chromosome(chromosome).copy()
     if not 0.0 <= p_flip <= 1.0:
         raise ValueError(f"p_flip should be in [0, 1], got {p_flip}")
-    chrom[rng.random(len(chrom)) < p_flip, TYPE] ^= 1
+    chrom[(rng.random(len(chrom)) < p_flip) & ~speed_rows(chrom), TYPE] ^= 1  # a speed gene is not a type
     return chrom
 
 
@@ -159,6 +171,9 @@ def crossover(
     Children are returned sorted by time.  Across the cut the decoded direction of
     the first later gene is relative to the new predecessor's type
     (docs/guide/decoding.md, "Decoding"), so the motion is spliced, not copied, at ``c``.
+
+    Speed genes: each child keeps the speed of the parent its motion starts with
+    (child 1 ``a``'s, child 2 ``b``'s), after its transitions.
     """
     a = _chromosome(a, "a")
     b = _chromosome(b, "b")
@@ -167,6 +182,13 @@ def crossover(
     if n_slots < 2:
         return postprocess(a, n_slots), postprocess(b, n_slots)
     cut = int(rng.integers(1, n_slots))
+    sa, sb = speed_rows(a), speed_rows(b)
+    if sa.any() or sb.any():
+        ta, tb = a[~sa], b[~sb]
+        return (
+            postprocess(np.concatenate([_cut_child(rng, ta, tb, cut), a[sa]]), n_slots),
+            postprocess(np.concatenate([_cut_child(rng, tb, ta, cut), b[sb]]), n_slots),
+        )
     return (
         postprocess(_cut_child(rng, a, b, cut), n_slots),
         postprocess(_cut_child(rng, b, a, cut), n_slots),

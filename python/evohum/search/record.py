@@ -11,7 +11,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from evohum.search.genome import from_json
+from evohum.search.genome import from_json, validate_genome
 from evohum.search.operators import check_fitness
 
 __all__ = ["HISTORY_FIELDS", "STATE_VERSION", "Summary", "SearchRecord", "check_results", "check_state"]
@@ -108,9 +108,12 @@ class SearchRecord:
     def _state_header(self) -> dict[str, Any]:
         """What every saved state starts with: the algorithm, the state version, the
         options, the sizes and the counters (:func:`check_state` checks the first five)."""
-        return {"algorithm": self.algorithm, "version": STATE_VERSION, "options": self.options.to_dict(),
-                "n_groups": self.n_groups, "n_slots": self.n_slots, "generation": self.generation,
-                "evaluations": self.evaluations}
+        header = {"algorithm": self.algorithm, "version": STATE_VERSION, "options": self.options.to_dict(),
+                  "n_groups": self.n_groups, "n_slots": self.n_slots, "generation": self.generation,
+                  "evaluations": self.evaluations}
+        if self.speed_levels:  # only then, so that a state without speed genes reads as before
+            header["speed_levels"] = self.speed_levels
+        return header
 
     def _check_state(self, state: Mapping[str, Any]) -> Callable[[Any], np.ndarray]:
         """Check a saved state against this search (:func:`check_state`: algorithm,
@@ -118,20 +121,23 @@ class SearchRecord:
         refuses one of another shape."""
         check_state(state, self.algorithm, {
             "options": self.options.to_dict(), "n_groups": self.n_groups, "n_slots": self.n_slots,
+            "speed_levels": self.speed_levels or None,
         }, self.rng)
-        shape = (self.n_groups, self.options.chromosome_length, 2)
+        shape = self.genome_shape
 
         def genome(obj) -> np.ndarray:
-            g = from_json(obj, self.n_slots)
+            g = from_json(obj)
             if g.shape != shape:
                 raise ValueError(f"state genome should have shape {shape}, got {g.shape}")
-            return g
+            return validate_genome(g, self.n_slots, speed_levels=self.speed_levels)
 
         return genome
 
-    def _setup(self, options_type, options, n_groups: int, n_slots: int, rng: np.random.Generator) -> None:
+    def _setup(self, options_type, options, n_groups: int, n_slots: int, rng: np.random.Generator,
+               speed_levels: int = 0) -> None:
         """The constructor checks both searches share: the generator, the options table,
-        and that a chromosome's distinct times fit in the slots."""
+        that a chromosome's distinct times fit in the slots, and the speed levels (0: no
+        speed genes; K: every chromosome carries one, :mod:`evohum.search.genome`)."""
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng should be a numpy.random.Generator, got {type(rng).__name__}")
         self.options = options_type.coerce(options)
@@ -142,7 +148,15 @@ class SearchRecord:
             )
         self.n_groups = int(n_groups)
         self.n_slots = int(n_slots)
+        if isinstance(speed_levels, bool) or not isinstance(speed_levels, (int, np.integer)) or speed_levels < 0:
+            raise ValueError(f"speed_levels should be an int >= 0 (0: no speed genes), got {speed_levels!r}")
+        self.speed_levels = int(speed_levels)
         self.rng = rng
+
+    @property
+    def genome_shape(self) -> tuple[int, int, int]:
+        """``(n_groups, L, 2)``, ``L`` the chromosome length plus its speed gene if any."""
+        return (self.n_groups, self.options.chromosome_length + (1 if self.speed_levels else 0), 2)
 
     def _record(self, genomes, f: np.ndarray, fl: np.ndarray) -> Summary:
         """Count a told batch: best so far (first found wins ties), summary, history."""

@@ -28,6 +28,7 @@ failure), so the kick is one the robot could perform (``torque_feasible``).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import ClassVar, Literal
 
@@ -41,7 +42,7 @@ from evohum.physics.spec import BatchResult, JointGroup, Prop
 from evohum.tasks.base import Scores, Task, TaskOptions
 from evohum.tasks.common import CM, V3Task, floor_contacts, geom_names
 
-__all__ = ["TENNIS_BALL", "KICK_LEG_JOINTS", "KICK_SWING_JOINTS", "KickOptions", "Kick", "BallOptions"]
+__all__ = ["TENNIS_BALL", "KICK_LEG_JOINTS", "KICK_SWING_JOINTS", "SPEED_LEVELS", "KickOptions", "Kick", "BallOptions"]
 
 #: A tennis ball (ITF rules: 6.54-6.86 cm across, 56.0-59.4 g, dropped from 254 cm it
 #: rebounds 135-147 cm, so its restitution is sqrt(141 / 254) = 0.745), about the size
@@ -55,6 +56,10 @@ TENNIS_BALL = {"radius": 0.0335, "mass": 0.058, "friction": 0.6, "rolling_fricti
 #: Each leg's joints a kick may evolve, hip to ankle (the hip yaw turns the leg about
 #: its own axis, which a kick forward does not need).
 KICK_LEG_JOINTS = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+#: rad/s: the primitive speeds a chromosome's evolved speed gene chooses from
+#: (``speed_gene = true``): the paper's 0.27 up to 4 rad/s, within the joints' 5.
+SPEED_LEVELS = (0.27, 0.5, 1.0, 2.0, 4.0)
+
 #: The kicking leg's joints ``kick_speed`` drives by default (option ``swing_joints``):
 #: the hip pitch, which swings the leg. Its knee and ankle at 1 rad/s topple the robot
 #: in their first moves (3 of 30 quiet genomes stand, against 16 of 30 with the hip
@@ -106,7 +111,9 @@ class KickOptions(TaskOptions):
     lies before. ``kick_speed`` (rad/s): the primitive speed of the kicking leg's
     ``swing_joints`` (default its hip pitch, :data:`KICK_SWING_JOINTS`; names without
     the side, from :data:`KICK_LEG_JOINTS`); the other joints move at ``speed``, the
-    paper's 0.27. ``ball``: the ball
+    paper's 0.27. ``speed_gene``: instead, every chromosome evolves its own primitive
+    speed, one of ``speed_levels`` (rad/s; a speed gene, docs/guide/decoding.md), and
+    ``kick_speed`` and ``swing_joints`` are not used. ``ball``: the ball
     (:class:`BallOptions`). ``k2``, ``k3`` as the limbo's; ``miss_weight``: cm of
     forward travel a cm of sideways miss costs. ``success_distance`` (m) and
     ``success_angle_deg``: the kick verdict. ``robust``, ``robust_perturb``,
@@ -122,6 +129,8 @@ class KickOptions(TaskOptions):
     kicking_leg: Literal["right", "left"] = "right"
     kick_speed: float = 1.0
     swing_joints: tuple[str, ...] = KICK_SWING_JOINTS
+    speed_gene: bool = False
+    speed_levels: tuple[float, ...] = SPEED_LEVELS
     ball: BallOptions = BallOptions()
     k2: float = 20.0
     k3: float = 1.0
@@ -155,6 +164,8 @@ class KickOptions(TaskOptions):
             self._fail("robust_perturb", f"distinct perturbation kinds from {', '.join(ALL_KINDS)}")
         if not self.groups or len(set(self.groups)) != len(self.groups):
             self._fail("groups", "distinct joint names")
+        if not self.speed_levels or not all(0 < v <= 5.0 for v in self.speed_levels):
+            self._fail("speed_levels", "speeds in (0, 5] rad/s (the joints' speed limit)")
         bad = [j for j in self.swing_joints if j not in KICK_LEG_JOINTS]
         if bad or len(set(self.swing_joints)) != len(self.swing_joints):
             self._fail("swing_joints", f"distinct leg joints from {', '.join(KICK_LEG_JOINTS)}")
@@ -179,11 +190,17 @@ class Kick(V3Task, Task):
 
     def groups(self) -> tuple[JointGroup, ...]:
         o = self.options
-        swing = {f"{o.kicking_leg}_{j}" for j in o.swing_joints}
+        swing = set() if o.speed_gene else {f"{o.kicking_leg}_{j}" for j in o.swing_joints}
         return tuple(JointGroup(name, (name,), speed=o.kick_speed if name in swing else None) for name in o.groups)
 
     def fall_on_contact(self) -> tuple[str, ...]:
         return ("*", "!right_foot", "!left_foot")
+
+    def episode_spec(self, dt: float):
+        spec = super().episode_spec(dt)
+        if self.options.speed_gene:
+            return dataclasses.replace(spec, speed_levels=tuple(self.options.speed_levels))
+        return spec
 
     def scene_props(self) -> tuple[Prop, ...]:
         return (self.options.ball.prop(self.options.kicking_leg),)
