@@ -59,3 +59,18 @@ def wait_for_history_rows(out, rows: int = 4, timeout: float = 120.0) -> None:
         if history.exists() and len(history.read_text().splitlines()) >= rows:
             return
         time.sleep(0.05)
+
+
+def short_kick_batch(n: int, seed: int = 4):
+    """kick-v1 in 2 s with a 0.5 s hold, its physics and spec, and ``n`` quiet genomes
+    (6 genes): episodes in which the ball is often touched, for determinism tests."""
+    from evohum.physics.config import PhysicsConfig
+    from evohum.search.genome import quiet_genome
+    from evohum.tasks import get_task
+
+    task = get_task("kick")({"duration": 2.0, "hold_seconds": 0.5})
+    physics = PhysicsConfig.from_dict(task.physics_defaults)
+    spec = task.episode_spec(physics.dt)
+    rng = np.random.default_rng(seed)
+    genomes = np.stack([quiet_genome(rng, len(spec.groups), 6, spec.n_slots, 0.2) for _ in range(n)])
+    return task, physics, spec, genomes

@@ -9,7 +9,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import wait_for_history_rows
+from conftest import short_kick_batch, wait_for_history_rows
 
 from evohum.cli.run import main
 from evohum.physics import EpisodeSpec, JointGroup, Prop, Simulator
@@ -89,12 +89,7 @@ def test_a_ball_hit_by_a_swinging_foot_gains_momentum_in_its_direction(model, en
 
 
 def test_a_prop_changes_no_bit_with_workers_or_the_prefix_cache(model, monkeypatch):
-    task = get_task("kick")({"duration": 2.0, "hold_seconds": 0.5})
-    phys = PhysicsConfig.from_dict(task.physics_defaults)
-    spec = task.episode_spec(phys.dt)
-    rng = np.random.default_rng(4)
-    from evohum.search.genome import quiet_genome
-    genomes = np.stack([quiet_genome(rng, len(spec.groups), 6, spec.n_slots, 0.2) for _ in range(6)])
+    task, phys, spec, genomes = short_kick_batch(6)
     genomes = np.concatenate([genomes, genomes[:2]])  # repeats: served from the prefix cache
     with Simulator(model, spec, phys, workers=1, points=task.points) as sim:
         one = sim.run_genomes(genomes)

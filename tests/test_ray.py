@@ -128,15 +128,9 @@ def test_batches_on_ray_are_local_batches_in_episode_order_for_any_actor_count(c
 
 def test_episodes_with_a_prop_on_ray_are_the_local_episodes(cluster, model):
     """kick-v1's ball travels to the actors inside the episode spec: the same bits."""
-    from evohum.physics.config import PhysicsConfig
-    from evohum.search.genome import quiet_genome
-    from evohum.tasks import get_task
+    from conftest import short_kick_batch
 
-    task = get_task("kick")({"duration": 2.0, "hold_seconds": 0.5})
-    phys = PhysicsConfig.from_dict(task.physics_defaults)
-    spec = task.episode_spec(phys.dt)
-    rng = np.random.default_rng(4)
-    batch = np.stack([quiet_genome(rng, len(spec.groups), 6, spec.n_slots, 0.2) for _ in range(5)])
+    task, phys, spec, batch = short_kick_batch(5)
     with evohum.Simulator(model, spec, phys, workers=1, points=task.points) as sim:
         expected = sim.run_genomes(batch, record_every=100)
     with evohum.Simulator(model, spec, phys, workers=2, points=task.points, executor="ray",
