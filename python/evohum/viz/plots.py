@@ -144,7 +144,8 @@ def plot_filmstrip(
             xx, yy = np.meshgrid(np.linspace(centre[0] - half, centre[0] + half, 2), np.linspace(centre[1] - half, centre[1] + half, 2))
             ax.plot_surface(xx, yy, np.zeros_like(xx), color="#cccccc", alpha=0.3)
             ax.set_xticks([]), ax.set_yticks([]), ax.set_zticks([])
-            ax.set_title(f"{motion.time[k]:.0f} s", fontsize=9)
+            at = float(motion.time[k])  # whole seconds as the paper's, tenths for a short motion
+            ax.set_title(f"{at:.0f} s" if abs(at - round(at)) < 0.05 else f"{at:.1f} s", fontsize=9)
             if c == 0:
                 ax.text2D(-0.1, 0.5, LABELS.get(label, label), transform=ax.transAxes, rotation=90, va="center", fontsize=8)
     if title:
