@@ -23,6 +23,14 @@ over the seeds, with intervals.
 - C6 (limbo): the robot first bends forward, then leans back: in the GA's best of each
   seed, the trunk's most forward pitch before its final lean back (re-simulated).
 
+And on a kick-v1 study the claims of evohum's study K (docs/research/reproduction.md),
+the paper's generality claim put to a third behaviour:
+
+- K1 (kick): the GA evolves a kick (the ``kick`` verdict): its success rate (Wilson
+  interval) and the ball's forward distance over the seeds (median, bootstrap interval).
+- K2: GA against hill climbing: the paired difference of the success rates (sign test)
+  and of the distances (Wilcoxon).
+
 A verdict is "reproduced", "not reproduced" or "reversed" only where the numbers say so
 at the 95 % level; otherwise "inconclusive" with the numbers.
 """
@@ -33,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from evohum.analysis.stats import paired_comparison, success_rate
+from evohum.analysis.stats import bootstrap_ci, paired_comparison, success_rate
 from evohum.tasks import parse_task_id
 
 __all__ = ["analyse", "main"]
@@ -141,7 +149,7 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
         ga = [r.best["ga"] for r in runs]
         hc = [r.best["hillclimb"] for r in runs]
         entry = {"variant": variant, "task": task_id, "seeds": [r.run.job.seed for r in runs]}
-        verdict = "handstand" if name == "handstand" else "limbo_posture" if name == "limbo" else None
+        verdict = {"handstand": "handstand", "limbo": "limbo_posture", "kick": "kick"}.get(name)
         if verdict:
             ga_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in ga]
             hc_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in hc]
@@ -162,6 +170,13 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
                 entry["C1_course"] = [c for c in (knee_course(r.run.out / "best.json", "ga")
                                                   for r in runs if r.best["ga"]["metrics"].get("handstand")
                                                   and not r.best["ga"]["fell"]) if c]
+        if name == "kick":
+            distance = {alg: [float(b["metrics"]["ball_forward_cm"]) for b in bests] for alg, bests in
+                        (("ga", ga), ("hillclimb", hc))}
+            entry["K_distance_cm"] = {
+                **{alg: {"median": float(np.median(d)), "ci95": list(bootstrap_ci(d, np.median))}
+                   for alg, d in distance.items()},
+                "paired_ga_minus_hc": paired(distance["ga"], distance["hillclimb"])}
         if name == "limbo":
             n = min(len(h["best_so_far"]) for h in h_ga + h_hc)
             at = min(20, n - 1)
@@ -205,9 +220,21 @@ def markdown(report: dict) -> str:
             s = g["success"]
             for alg in ("ga", "hillclimb"):
                 r = s[alg]
-                lines.append(f"| {'C1' if g['task'].startswith('handstand') else 'C2'} ({alg}) | {s['verdict']}: "
+                claim = {"handstand": "C1", "limbo": "C2", "kick": "K1"}[parse_task_id(g["task"])[0]]
+                lines.append(f"| {claim} ({alg}) | {s['verdict']}: "
                              f"{r['k']}/{r['n']} seeds, Wilson 95 % [{r['wilson95'][0]:.2f}, {r['wilson95'][1]:.2f}] | "
                              f"{'reproduced' if r['wilson95'][0] >= 0.5 else 'not reproduced' if r['wilson95'][1] < 0.5 else 'inconclusive'} |")
+        if "K_distance_cm" in g:
+            k, d = g["K_distance_cm"], g["success"]["paired"]
+            for alg in ("ga", "hillclimb"):
+                lines.append(f"| K1 ({alg}) | the ball's forward travel: median {k[alg]['median']:.0f} cm "
+                             f"[{k[alg]['ci95'][0]:.0f}, {k[alg]['ci95'][1]:.0f}] | (the kick needs >= 100 cm) |")
+            p = k["paired_ga_minus_hc"]
+            lines.append(f"| K2 | GA - HC kick rate {100 * d['effect']:.0f} points [{100 * d['ci95'][0]:.0f}, "
+                         f"{100 * d['ci95'][1]:.0f}], sign test p = {d['p']:.3g}; distance median {p['effect']:.0f} cm "
+                         f"[{p['ci95'][0]:.0f}, {p['ci95'][1]:.0f}], p = {p['p']:.3g} | rate: "
+                         f"{direction_verdict(d, 'GA ahead', 'HC ahead')}; distance: "
+                         f"{direction_verdict(p, 'GA ahead', 'HC ahead')} |")
         if g.get("C1_course"):
             cs = g["C1_course"]
             k = sum(c["bend_then_stretch"] for c in cs)

@@ -120,7 +120,10 @@ class KickOptions(TaskOptions):
     ``robust_draw`` and ``jump`` as handstand-v3's (``robust_perturb`` also perturbs the
     ball by default: kind ``"prop"``)."""
 
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw")
+    # speed_gene and speed_levels came after the first kick-v1 runs: left out at their
+    # defaults, so that those runs' configurations read the same
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "speed_gene",
+                                                  "speed_levels")
     task_id: ClassVar[str] = "kick-v1"
 
     duration: float = 4.0

@@ -67,6 +67,10 @@ def plot_fall_rate(history: dict, path: str | Path, task: str) -> Path:
     return _save(fig, path)
 
 
+#: m: how far beyond the robot's reach a filmstrip still frames a ball
+BALL_VIEW = 0.5
+
+
 def _draw_robot(ax, corners: np.ndarray, boxes: Sequence[Box], color: str, balls: Sequence[tuple] = ()) -> None:
     """The robot's boxes, and each ``(pose (7,), radius m, "#rrggbb")`` of ``balls`` as a
     shaded sphere, in one collection, so that mplot3d's depth sort orders their faces."""
@@ -114,18 +118,22 @@ def plot_filmstrip(
         frames = [int(np.argmin(np.abs(motion.time - t))) for t in times]
         corners = box_world_vertices(motion.link_poses[frames], motion.link_names, boxes)
         # One fixed camera per row, framing everywhere the robot goes (as the paper's
-        # figures) and the ball too, up to 3 m beyond the robot (a ball that flew off must
-        # not shrink the robot to a dot).
+        # figures) and the ball while it stays within BALL_VIEW m of that: a kicked ball
+        # that rolls metres away must not shrink the robot to a dot. Its path is clipped
+        # to the view, and the title says how far it went.
         xy = motion.link_poses[:, :, :2].reshape(-1, 2)
+        lo, hi = xy.min(axis=0) - BALL_VIEW, xy.max(axis=0) + BALL_VIEW
         ball_xy = [motion.prop_pose(p["prop"])[: max(frames) + 1, :2] for p in props
                    if p["kind"] in ("ball", "prop_trace")]
         if ball_xy:
-            xy = np.concatenate([xy] + [np.clip(b, xy.min(axis=0) - 3.0, xy.max(axis=0) + 3.0) for b in ball_xy])
+            xy = np.concatenate([xy] + [b[np.all((b >= lo) & (b <= hi), axis=1)] for b in ball_xy])
         centre = 0.5 * (xy.min(axis=0) + xy.max(axis=0))
         half = max(0.32, 0.5 * float(np.max(xy.max(axis=0) - xy.min(axis=0))) + 0.12)
+        inside = (lambda p: np.all(np.abs(p[..., :2] - centre) <= half, axis=-1))
         for c, (t, k) in enumerate(zip(times, frames)):
             ax = fig.add_subplot(n_rows, n_cols, r * n_cols + c + 1, projection="3d")
-            balls = [(motion.prop_pose(p["prop"])[k], p["radius"], p["color"]) for p in props if p["kind"] == "ball"]
+            balls = [(motion.prop_pose(p["prop"])[k], p["radius"], p["color"]) for p in props if p["kind"] == "ball"
+                     and inside(motion.prop_pose(p["prop"])[k])]
             _draw_robot(ax, corners[c], boxes, COLORS.get(label, "#1f5fa8"), balls)
             for prop in props:
                 if prop.get("kind") == "bar":
@@ -135,6 +143,7 @@ def plot_filmstrip(
                     ax.scatter([x], [y], [z], color="#20a040", s=12)
                 elif prop["kind"] == "prop_trace":  # the path so far, on the floor
                     so_far = motion.prop_pose(prop["prop"])[: k + 1, :3]
+                    so_far = so_far[inside(so_far)]
                     ax.plot(so_far[:, 0], so_far[:, 1], so_far[:, 2], color=prop["color"], lw=1.0, alpha=0.9)
             ax.set_xlim(centre[0] - half, centre[0] + half)
             ax.set_ylim(centre[1] - half, centre[1] + half)
@@ -145,7 +154,12 @@ def plot_filmstrip(
             ax.plot_surface(xx, yy, np.zeros_like(xx), color="#cccccc", alpha=0.3)
             ax.set_xticks([]), ax.set_yticks([]), ax.set_zticks([])
             at = float(motion.time[k])  # whole seconds as the paper's, tenths for a short motion
-            ax.set_title(f"{at:.0f} s" if abs(at - round(at)) < 0.05 else f"{at:.1f} s", fontsize=9)
+            heading = f"{at:.0f} s" if abs(at - round(at)) < 0.05 else f"{at:.1f} s"
+            for p in props:
+                if p["kind"] == "ball":  # how far the ball has gone along x from its start
+                    course = motion.prop_pose(p["prop"])
+                    heading += f", ball {course[k, 0] - course[0, 0]:+.2f} m"
+            ax.set_title(heading, fontsize=9)
             if c == 0:
                 ax.text2D(-0.1, 0.5, LABELS.get(label, label), transform=ax.transAxes, rotation=90, va="center", fontsize=8)
     if title:
