@@ -3,12 +3,13 @@ motivates but does not evolve).
 
 A tennis ball (:data:`TENNIS_BALL`: 6.7 cm, 58 g, the ITF's rebound) rests on the floor
 1 cm in front of the kicking foot's toe. Each leg joint is a chromosome of its own (the
-legs are not mirrored: a kick needs them to act differently), and the kicking leg's
-primitive action is faster than the paper's 0.27 rad/s (``kick_speed``, 1 rad/s by
-default, within the joints' 5 rad/s; a provisional choice, docs/guide/tasks.md)
-for its hip pitch, the joint that swings it: at 0.27 rad/s a foot moves a few cm/s, a push,
-not a kick. The motion lasts ``duration`` (4 s), then its last reference is held
-``hold_seconds`` (5 s); the ball rolls on the floor until the episode's end.
+legs are not mirrored: a kick needs them to act differently). Every joint's primitive
+action is the paper's 0.27 rad/s, chosen by study K0 over faster ones for the kicking
+hip (``kick_speed``) and an evolved speed (``speed_gene``): on the torque-limited motors
+a loaded hip lags its reference and catches up at up to its 5 rad/s speed limit when
+the load goes, which is the kick (docs/research/reproduction.md, "Study K"). The motion
+lasts ``duration`` (4 s), then its last reference is held ``hold_seconds`` (5 s); the
+ball rolls on the floor until the episode's end.
 
 Fitness, distances in cm at the episode's end, elapsed in s:
 
@@ -60,10 +61,10 @@ KICK_LEG_JOINTS = ("hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 #: (``speed_gene = true``): the paper's 0.27 up to 4 rad/s, within the joints' 5.
 SPEED_LEVELS = (0.27, 0.5, 1.0, 2.0, 4.0)
 
-#: The kicking leg's joints ``kick_speed`` drives by default (option ``swing_joints``):
-#: the hip pitch, which swings the leg. Its knee and ankle at 1 rad/s topple the robot
-#: in their first moves (3 of 30 quiet genomes stand, against 16 of 30 with the hip
-#: alone: docs/research/reproduction.md, "Study K").
+#: The kicking leg's joints ``kick_speed`` drives (option ``swing_joints``): the hip
+#: pitch, which swings the leg. Its knee and ankle at 1 rad/s topple the robot in their
+#: first moves (3 of 30 quiet genomes stand, against 16 of 30 with the hip alone:
+#: docs/research/reproduction.md, "Study K").
 KICK_SWING_JOINTS = ("hip_pitch",)
 
 _FOOT_TOE_X = 0.0565   # m: the foot box's front edge ahead of the ankle axis (models/hoap1.urdf)
@@ -108,10 +109,10 @@ class KickOptions(TaskOptions):
     ``groups``: the evolved joints, one chromosome each, named as in the model (default:
     hip roll and pitch, knee, ankle pitch and roll of both legs, 10 chromosomes; add
     e.g. ``"right_shoulder_pitch"`` for the arms). ``kicking_leg``: the foot the ball
-    lies before. ``kick_speed`` (rad/s): the primitive speed of the kicking leg's
-    ``swing_joints`` (default its hip pitch, :data:`KICK_SWING_JOINTS`; names without
-    the side, from :data:`KICK_LEG_JOINTS`); the other joints move at ``speed``, the
-    paper's 0.27. ``speed_gene``: instead, every chromosome evolves its own primitive
+    lies before. ``kick_speed`` (rad/s, default the paper's 0.27, study K0's choice):
+    the primitive speed of the kicking leg's ``swing_joints`` (default its hip pitch,
+    :data:`KICK_SWING_JOINTS`; names without the side, from :data:`KICK_LEG_JOINTS`);
+    the other joints move at ``speed``, the paper's 0.27. ``speed_gene``: instead, every chromosome evolves its own primitive
     speed, one of ``speed_levels`` (rad/s; a speed gene, docs/guide/decoding.md), and
     ``kick_speed`` and ``swing_joints`` are not used. ``ball``: the ball
     (:class:`BallOptions`). ``k2``, ``k3`` as the limbo's; ``miss_weight``: cm of
@@ -120,17 +121,14 @@ class KickOptions(TaskOptions):
     ``robust_draw`` and ``jump`` as handstand-v3's (``robust_perturb`` also perturbs the
     ball by default: kind ``"prop"``)."""
 
-    # speed_gene and speed_levels came after the first kick-v1 runs: left out at their
-    # defaults, so that those runs' configurations read the same
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "speed_gene",
-                                                  "speed_levels")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw")
     task_id: ClassVar[str] = "kick-v1"
 
     duration: float = 4.0
     hold_seconds: float = 5.0
     groups: tuple[str, ...] = tuple(f"{side}_{j}" for side in ("right", "left") for j in KICK_LEG_JOINTS)
     kicking_leg: Literal["right", "left"] = "right"
-    kick_speed: float = 1.0
+    kick_speed: float = 0.27
     swing_joints: tuple[str, ...] = KICK_SWING_JOINTS
     speed_gene: bool = False
     speed_levels: tuple[float, ...] = SPEED_LEVELS
@@ -144,6 +142,15 @@ class KickOptions(TaskOptions):
     robust_perturb: tuple[str, ...] = ROBUST_KINDS + ("prop",)
     robust_draw: Literal["genome", "run", "stratified"] = "genome"
     jump: Literal["verdict", "failure"] = "failure"
+
+    def to_dict(self) -> dict:
+        """The table, without ``speed_gene`` and ``speed_levels`` while there is no speed
+        gene (they came after the first kick-v1 runs, whose tables read the same)."""
+        out = super().to_dict()
+        if not self.speed_gene:
+            out.pop("speed_gene")
+            out.pop("speed_levels")
+        return out
 
     def check(self) -> None:
         super().check()
