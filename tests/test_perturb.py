@@ -245,3 +245,28 @@ def test_worlds_per_genome_counts_the_nominal_world_and_the_robust_ones():
 
     assert worlds_per_genome(get_task("limbo-v2")()) == 1
     assert worlds_per_genome(get_task("limbo-v2")({"robust": 12})) == 13
+
+
+def test_the_armature_kind_scales_mujocos_joint_armature_and_leaves_every_other_value(model):
+    """The HOAP-1's rotor inertia is not known: the robustness report can perturb the
+    armature MuJoCo's capped servos stand on (issue #20), drawn after every other kind."""
+    from evohum.physics.config import PhysicsConfig
+    from evohum.physics.perturb import KINDS, draw
+    from evohum.tasks import get_task
+
+    task = get_task("limbo")()
+    physics = PhysicsConfig.from_dict(task.physics_defaults)
+    spec = task.episode_spec(physics.dt)
+    with_it = draw([3, 1], model, spec, physics, KINDS + ("armature",), full_range=True)
+    without = draw([3, 1], model, spec, physics, KINDS, full_range=True)
+    assert without.armature_scale is None and without.apply_physics(physics) == physics
+    assert 10 ** -0.5 <= with_it.armature_scale <= 10 ** 0.5
+    assert with_it.apply_physics(physics).armature == pytest.approx(0.01 * with_it.armature_scale)
+    for field in ("mass_scale", "com_shift", "mu", "start_offset", "timing"):
+        assert getattr(with_it, field) == getattr(without, field), field
+    pytest.importorskip("mujoco")
+    from evohum.physics.engines.mujoco import mujoco_model
+
+    m, _ = mujoco_model(model, with_it.apply_physics(physics.replace(engine="mujoco")))
+    knee = m.jnt_dofadr[m.joint("right_knee").id]
+    assert m.dof_armature[knee] == pytest.approx(0.01 * with_it.armature_scale)

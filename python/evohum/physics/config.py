@@ -70,6 +70,11 @@ PYTHON_SETTINGS: tuple[tuple[str | None, Setting], ...] = (
     ("contact_max_correcting_vel", Setting("drop_height", 0.001, None,
                                            "m: the lowest box corner above the floor when the robot is set down",
                                            core=False)),
+    ("effort_scale", Setting("armature", 0.01, None,
+                             "kg m^2: the MuJoCo engine's joint armature under the capped servos "
+                             "(high_gain_effort_limit, the v3 tasks): the reflected rotor inertia, which the "
+                             "HOAP-1's data do not give (docs/guide/engines.md); ODE's joints have none",
+                             core=False)),
 )
 
 
@@ -93,7 +98,7 @@ class _PhysicsChecks(Options):
     omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit",
                                                   "high_gain_velocity_limit", "effort_weld", "effort_weld_rejoin_steps",
                                                   "effort_weld_rejoin_ratio", "effort_weld_rejoin_tolerance",
-                                                  "effort_scale")
+                                                  "effort_scale", "armature")
 
     def check(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
@@ -125,6 +130,8 @@ class _PhysicsChecks(Options):
             self._fail("effort_scale", "finite and > 0 (times every joint's effort)")
         if not (self.drop_height >= 0 and math.isfinite(self.drop_height)):
             self._fail("drop_height", "finite and >= 0 (m)")
+        if not (self.armature >= 0 and math.isfinite(self.armature)):
+            self._fail("armature", "finite and >= 0 (kg m^2)")
 
     def to_core(self, mu: float) -> "_core.PhysicsParams":
         """The core's settings of this configuration, with the model's friction ``mu``."""

@@ -29,6 +29,9 @@ and one kind outside the default set (:data:`EXTRA_KINDS`), asked for by name:
     prop      each scene prop (a task's ball): mass x U(1 - 10 %, 1 + 10 %), friction
               x U(1 - 30 %, 1 + 30 %), rolling friction x U(1 - 50 %, 1 + 50 %), and
               its start moved by U(-1, 1) cm along x and y (a task without props: none)
+    armature  the MuJoCo engine's joint armature under the capped servos x 10^U(-0.5, 0.5)
+              (0.003-0.03 kg m^2 about its 0.01: the HOAP-1's rotor inertia is not known;
+              it acts in worlds MuJoCo simulates, ODE's joints have none)
 
 A contact change reproduces how some evolved bests fail in MuJoCo, whose contacts are
 soft (docs/guide/robustness.md), so a robust run may train against it
@@ -71,7 +74,7 @@ __all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "World", "dra
 #: The kinds a report and a robust run perturb unless told otherwise.
 KINDS = ("mass", "com", "friction", "gains", "start", "timing")
 #: Kinds only used when named (``--perturb``, ``robust_perturb``).
-EXTRA_KINDS = ("contact", "prop")
+EXTRA_KINDS = ("contact", "prop", "armature")
 ALL_KINDS = KINDS + EXTRA_KINDS
 
 #: The full range of every kind (docs/guide/robustness.md).
@@ -84,6 +87,7 @@ RANGES = {
     "timing": 0.10,             # slots, each slot boundary of the references
     "contact": 1.0,             # decades of ODE's contact CFM (ERP: +- 50 % of it at full range)
     "prop": 0.01,               # m, each prop's start along x and y (its mass, friction: PROP_RANGES)
+    "armature": 0.5,            # decades of the MuJoCo engine's joint armature (the capped servos')
 }
 #: The relative ranges of a prop's mass, friction and rolling friction at a world's full range.
 PROP_RANGES = {"mass": 0.10, "friction": 0.30, "rolling_friction": 0.50}
@@ -99,6 +103,7 @@ UNITS = {
     "timing": ("reference timing", "± % of a slot", 100 * RANGES["timing"]),
     "contact": ("contact softness", "± decades of CFM", RANGES["contact"]),
     "prop": ("props (mass ± 10 %, friction ± 30 %, start)", "± cm", 100 * RANGES["prop"]),
+    "armature": ("MuJoCo joint armature", "± decades", RANGES["armature"]),
 }
 
 
@@ -119,7 +124,7 @@ class World:
     timing: per inner slot boundary (n_slots - 1 of them), its shift in s.
     contact_cfm_scale, contact_erp_scale: factors on the physics' contact CFM and ERP.
     prop_change: per scene prop, (mass, friction, rolling friction) factors and its
-    start's (dx, dy) m."""
+    start's (dx, dy) m. armature_scale: a factor on the physics' ``armature``."""
 
     seed: tuple[int, ...]
     size: tuple[tuple[str, float], ...]
@@ -133,6 +138,7 @@ class World:
     contact_cfm_scale: float | None = None
     contact_erp_scale: float | None = None
     prop_change: tuple[tuple[float, float, float, float, float], ...] | None = None
+    armature_scale: float | None = None
 
     @property
     def kinds(self) -> tuple[str, ...]:
@@ -172,8 +178,10 @@ class World:
 
     # -- the physics ---------------------------------------------------------------------
     def apply_physics(self, physics: "PhysicsConfig") -> "PhysicsConfig":
-        """The physics of this world: the contact softness changed (the nominal physics
-        when it is not perturbed)."""
+        """The physics of this world: the contact softness and the MuJoCo armature changed
+        (the nominal physics when neither is perturbed)."""
+        if self.armature_scale is not None:
+            physics = replace(physics, armature=float(physics.armature * self.armature_scale))
         if self.contact_cfm_scale is None:
             return physics
         return replace(physics, contact_cfm=float(physics.contact_cfm * self.contact_cfm_scale),
@@ -301,6 +309,8 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
     factors = 1.0 + u["prop"] * np.array([PROP_RANGES[k] for k in ("mass", "friction", "rolling_friction")]) \
         * rng.uniform(-1, 1, (n_props, 3))
     values["prop"] = np.concatenate([factors, u["prop"] * RANGES["prop"] * rng.uniform(-1, 1, (n_props, 2))], axis=1)
+    u["armature"] = 1.0 if full_range else strata.get("armature", float(rng.random()))
+    values["armature"] = 10.0 ** (u["armature"] * RANGES["armature"] * rng.uniform(-1, 1))
     use = [k for k in ALL_KINDS if k in kinds and not (k == "gains" and physics.servo != "pd")
            and not (k == "prop" and not n_props)]
     size = tuple((k, float(values["friction"]) if k == "friction" else float(u[k])) for k in use)
@@ -320,6 +330,7 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
         contact_cfm_scale=float(values["contact"][0]) if "contact" in use else None,
         contact_erp_scale=float(values["contact"][1]) if "contact" in use else None,
         prop_change=tuple(tuple(float(x) for x in row) for row in values["prop"]) if "prop" in use else None,
+        armature_scale=float(values["armature"]) if "armature" in use else None,
     )
 
 

@@ -56,9 +56,11 @@ MUJOCO_HIGH_GAIN = f"position actuators, kp {MUJOCO_HIGH_GAIN_KP:g} N m/rad, kv 
 # armature 0.012-0.045 kg m^2; these are stiffer, to stay near ODE's exact high-gain joints).
 MUJOCO_CAPPED_KP = 1000.0  # N m/rad
 MUJOCO_CAPPED_KV = 10.0  # N m s/rad, on (reference speed - joint speed)
-# kg m^2: the reflected rotor inertia added to every joint. The HOAP-1's rotor inertia and
-# gear ratios are not known (models/README.md); 0.01 is within the 0.005-0.045 range that
-# held the capped limbo (shared measurements) and of the small servos Menagerie models.
+# kg m^2: the reflected rotor inertia added to every joint (the physics setting
+# ``armature``'s default, which the robustness kind "armature" perturbs). The HOAP-1's
+# rotor inertia and gear ratios are not known (models/README.md); 0.01 is within the
+# 0.005-0.045 range that held the capped limbo (shared measurements) and of the small
+# servos Menagerie models.
 MUJOCO_CAPPED_ARMATURE = 0.01
 MUJOCO_CAPPED = (f"position servos capped at the efforts, kp {MUJOCO_CAPPED_KP:g} N m/rad, kv {MUJOCO_CAPPED_KV:g} "
                  f"N m s/rad with the reference's speed fed forward, armature {MUJOCO_CAPPED_ARMATURE:g} kg m^2")
@@ -104,7 +106,7 @@ def _add_actuators(mj, spec, model: Model, physics: PhysicsConfig) -> None:
         for i, name in enumerate(model.joint_names):
             joint = spec.joint(name)
             joint.actfrclimited = mj.mjtLimited.mjLIMITED_FALSE
-            joint.armature = MUJOCO_CAPPED_ARMATURE
+            joint.armature = physics.armature  # MUJOCO_CAPPED_ARMATURE unless a world perturbs it
             effort = float(model.effort[i]) * physics.effort_scale
             actuator = spec.add_actuator(name=name, target=name, trntype=mj.mjtTrn.mjTRN_JOINT)
             actuator.set_to_position(kp=MUJOCO_CAPPED_KP, kv=MUJOCO_CAPPED_KV)
