@@ -29,6 +29,7 @@ from evohum.diagnostics.bench import (
     one_episode,
     run_mujoco,
     scenarios,
+    props_table,
     servo_v3_table,
 )
 from evohum.fileio import atomic_write_json
@@ -71,6 +72,9 @@ def _parser() -> argparse.ArgumentParser:
                         help="time the v3 servos instead: each BEST's GA genome (default: the shipped v2 examples) and "
                              "--batch random and quiet genomes per task, under v2, the capped motors, v3's exact "
                              "solution and v3, on one core (BENCHMARKS.md)")
+    parser.add_argument("--props", action="store_true",
+                        help="time a prop instead: --batch quiet kick-v1 genomes with its ball and without, on one "
+                             "core (BENCHMARKS.md, \"Props\")")
     parser.add_argument("--episode", metavar="FILE",
                         help="only simulate FILE's GA genome once (a best.json or examples/ file, or random:TASK:SEED, "
                              "quiet:TASK:SEED), for timing the whole process with hyperfine or /usr/bin/time -v")
@@ -89,6 +93,11 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as e:
             parser.error(str(e))
         print(f"{args.episode}: {r['steps']} steps, {'fell' if r['fell'] else 'stable'}")
+        return 0
+    if args.props:
+        report = props_table(batch=args.batch, repeats=args.repeats, model=load_model())
+        if args.json:
+            atomic_write_json(args.json, report)
         return 0
     if args.servo_v3 is not None:
         report = servo_v3_table(args.servo_v3, batch=args.batch, repeats=args.repeats, model=load_model())

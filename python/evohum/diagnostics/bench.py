@@ -292,3 +292,35 @@ def servo_v3_table(paths: list[Path], *, batch: int, repeats: int, model: Model,
         echo(f"{label:<10} {summary[label]['us_per_step']:7.1f} µs/step overall; episode cost over v2: median "
               f"x{np.median(ratios):.2f}, max x{np.max(ratios):.2f}; all episodes x{summary[label]['total_cost_over_v2']:.2f}")
     return {"episodes": table, "summary": summary, "repeats": repeats}
+
+
+def props_table(*, batch: int, repeats: int, model: Model, echo=print) -> dict:
+    """What a prop costs (BENCHMARKS.md, "Props"): ``batch`` quiet kick-v1 genomes, each
+    simulated with kick-v1's ball and with the same episode spec but no props, on one
+    core, the prefix cache off, best of ``repeats``. Per-step costs, since the ball
+    changes how long an episode lasts (a fall ends it). Returns {"with_ball", "without"}:
+    {"us_per_step", "steps", "falls"}, printing one line each with ``echo``."""
+    import dataclasses
+
+    from evohum.search.genome import quiet_genome
+    from evohum.tasks import get_task
+
+    os.environ["EVOHUM_PREFIX_CACHE"] = "0"  # the same episodes are timed repeatedly
+    task = get_task("kick")()
+    physics = PhysicsConfig.from_dict(task.physics_defaults)
+    spec = task.episode_spec(physics.dt)
+    rng = np.random.default_rng(0)
+    genomes = np.stack([quiet_genome(rng, len(spec.groups), 8, spec.n_slots, 0.1) for _ in range(batch)])
+    out = {}
+    for label, s in (("with_ball", spec), ("without", dataclasses.replace(spec, props=()))):
+        with Simulator(model, s, physics, workers=1, points=task.points) as sim:
+            best = None
+            for _ in range(max(1, repeats)):
+                r = sim.run_genomes(genomes)
+                us = float(r.wall_seconds.sum() / max(1, r.steps.sum()) * 1e6)
+                best = us if best is None else min(best, us)
+        out[label] = {"us_per_step": round(best, 2), "steps": int(r.steps.sum()), "falls": int(r.fell.sum())}
+        echo(f"kick-v1, {label.replace('_', ' ')}: {best:.1f} us per step over {out[label]['steps']} steps, "
+             f"{out[label]['falls']} of {batch} fell")
+    echo(f"the ball costs x{out['with_ball']['us_per_step'] / out['without']['us_per_step']:.2f} per step")
+    return out
