@@ -36,3 +36,15 @@ def test_mujoco_high_gain_tracks_the_bench_references_within_1e_3_rad(model, dt)
     standing = mj.run(refs["standing"])
     assert abs(standing[-1, 1 + 2] - start[0][2]) < 5e-3
     assert np.max(np.abs(standing[:, 1 + mj.m.nq:1 + mj.m.nq + 6])) < 0.05  # root speeds, m/s and rad/s
+
+
+def test_the_props_bench_times_the_same_genomes_with_and_without_the_ball(model, monkeypatch):
+    from evohum.diagnostics.bench import props_table
+
+    monkeypatch.setenv("EVOHUM_PREFIX_CACHE", "")  # props_table turns the cache off itself
+    lines = []
+    report = props_table(batch=2, repeats=1, model=model, echo=lines.append)
+    assert set(report) == {"with_ball", "without"}
+    for r in report.values():
+        assert r["us_per_step"] > 0 and r["steps"] > 0 and 0 <= r["falls"] <= 2
+    assert lines[-1].startswith("the ball costs x")
