@@ -23,6 +23,8 @@ import evohum
 from evohum.analysis import study
 from evohum.cli import run as experiment
 from evohum.cli import study as study_cli
+from evohum.parallel import ClusterError
+from evohum.parallel import ray as ray_backend
 
 # its module-scoped fixtures are built once: the whole module runs on one test worker
 pytestmark = pytest.mark.xdist_group("test_ray")
@@ -169,6 +171,7 @@ def test_a_cluster_that_goes_away_stops_the_run_clearly_and_it_resumes(cluster, 
         [sys.executable, "-c", "import ray, sys, time; ray.init(address='local', num_cpus=2, include_dashboard=False);"
          "print(ray.get_runtime_context().gcs_address.rsplit(':', 1)[1], flush=True); time.sleep(600)"],
         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    run = None
     try:
         port = head.stdout.readline().strip()
         cfg, reference = local_run
@@ -176,23 +179,49 @@ def test_a_cluster_that_goes_away_stops_the_run_clearly_and_it_resumes(cluster, 
         run = subprocess.Popen([sys.executable, "-m", "evohum.experiment", *RUN, "--config", str(cfg), "--out", str(out),
                                 "--workers", "1", "--executor", "ray", "--ray-address", f"127.0.0.1:{port}"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 60
+        # Mid-run: after its first generation (a loaded machine may take long to start the actors).
+        deadline = time.monotonic() + 180
         while not (out / "history.csv").exists() and run.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
+        assert run.poll() is None and (out / "history.csv").exists(), "the run did not get under way on the cluster"
         t_kill = time.monotonic()
         head.kill()
         head.wait()
-        _, stderr = run.communicate(timeout=60)
+        # Well inside the minute after which Ray's own client would end the process.
+        _, stderr = run.communicate(timeout=45)
         print(f"stopped {time.monotonic() - t_kill:.1f} s after the head was killed")
     finally:
         head.kill()
         head.wait()
         head.stdout.close()
+        if run is not None and run.poll() is None:  # never leave it to the next test
+            run.kill()
+            run.communicate()
     assert run.returncode == 1, stderr[-2000:]
     assert "Ray cluster at" in stderr and "went away" in stderr and f"--resume {out}" in stderr
     assert not (out / "best.json").exists()  # stopped mid-run ...
     assert experiment.main(["--resume", str(out), "--no-progress"]) == 0  # ... and it resumes, here locally
     same_bytes(out, reference)
+
+
+def test_a_head_that_goes_away_while_the_workers_start_stops_the_run_clearly(monkeypatch):
+    # Ray's cluster queries wait a minute on a head that went away, then end the process
+    # with Ray's own message: evohum asks them while probing the head.
+    pytest.importorskip("ray", reason=NO_RAY)
+    started = threading.Event()
+
+    def waits_for_ever():
+        started.set()
+        time.sleep(600)
+
+    monkeypatch.setattr(ray_backend, "cluster_answers", lambda timeout=2.0: not started.is_set())
+    t0 = time.monotonic()
+    with pytest.raises(ClusterError, match="went away.*the simulation workers were not started.*--resume"):
+        ray_backend.ask_head(waits_for_ever, "the simulation workers were not started")
+    assert time.monotonic() - t0 < 5 * ray_backend.PROBE_SECONDS
+    assert ray_backend.ask_head(lambda: 42, "nothing") == 42
+    with pytest.raises(ZeroDivisionError):  # the call's own error, as itself
+        ray_backend.ask_head(lambda: 1 / 0, "nothing")
 
 
 # -- the study tool -----------------------------------------------------------------------

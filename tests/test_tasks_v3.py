@@ -164,3 +164,32 @@ def test_the_shipped_v2_handstand_is_not_torque_feasible_and_so_not_sendable(mod
         m = evaluate(opened.task, model, sim, [opened.genome("ga")]).metrics[0]
     assert m["handstand"] and not m["torque"]["within_limits"]
     assert "torque_feasible" not in m  # a v2 metric set is what it was
+
+
+
+@pytest.mark.parametrize("physics, feasible", [
+    ({"servo": "pd", "high_gain_effort_limit": False, "high_gain_velocity_limit": False, "effort_weld": "never"}, True),  # clamped at the effort by the engine: a saturation, as the robot's servo has
+    ({"high_gain_effort_limit": False, "high_gain_velocity_limit": False, "effort_weld": "never"}, False),  # unbounded high-gain: beyond the motor
+    ({}, True),  # v3's capped motors
+])
+def test_the_task_and_the_robustness_report_judge_torque_feasibility_by_one_rule(model, physics, feasible):
+    from evohum.analysis.robustness import _assess
+
+    # A raised arm on a shoulder weaker than it needs: a demand above its effort at most steps.
+    arm_model = with_joint_effort(model, "right_shoulder_pitch", 0.12)
+    task = HandstandV3({"duration": 2.0, "hold_seconds": 0.0})
+    spec = task.episode_spec(0.001)
+    j = arm_model.joint_index("right_shoulder_pitch")
+    refs = np.tile(arm_model.standby, (spec.n_steps, 1))
+    refs[:, j] = 0.0
+    genome = random_genome(np.random.default_rng(3), len(task.groups()), 6, spec.n_slots)
+    with Simulator(arm_model, spec, v3_physics(**physics), workers=1, points=task.points) as sim:
+        result = sim.run_references(refs[None])
+        m = task.evaluate(result, arm_model).metrics[0]
+        on_genome = task.evaluate(sim.run_genomes(genome[None]), arm_model).metrics[0]["torque_feasible"]
+        assessed = _assess(sim, None, task, arm_model, genome, [None], 0)[0]["torque_feasible"]
+    assert result.servo == sim.physics.servo
+    assert m["torque_feasible"] is feasible
+    if physics.get("servo") == "pd":
+        assert m["torque"]["over_effort_share"]["right_shoulder_pitch"] > 0.5  # saturated, yet feasible
+    assert assessed is on_genome  # the report says what the task says

@@ -40,6 +40,7 @@ from evohum.physics.perturb import RANGES, UNITS, World, default_kinds, draw
 from evohum.physics.simulator import Simulator
 from evohum.run.replay import open_best
 from evohum.run.results import versions_json
+from evohum.tasks.base import torque_feasible
 
 __all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
            "study_robustness", "study_robustness_markdown", "main"]
@@ -69,9 +70,8 @@ def _assess(sim: Simulator, hold_sim: Simulator | None, task, model: Model, geno
         # A verdict counts only for a genome that also stays up through the hold.
         out.append({"fitness": float(scores.fitness[e]), "fell": bool(scores.fell[e]), "survived": bool(survived[e]),
                     **{v: bool(m.get(v, False)) and bool(survived[e]) for v in task.verdicts},
-                    # the motion asked no joint for more than its effort (the model's, unperturbed);
-                    # pd servos are clamped at the efforts in the simulation itself
-                    "torque_feasible": sim.physics.servo == "pd" or bool(m["torque"]["within_limits"])})
+                    # the motion asked no joint for more than its effort (the model's, unperturbed)
+                    "torque_feasible": torque_feasible(sim.physics.servo, m["torque"])})
     return out
 
 

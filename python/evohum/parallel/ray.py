@@ -75,7 +75,7 @@ def connect(address: str | None = None) -> bool:
                                "or check --ray-address (ip:port of its head, or auto)") from e
     try:
         ray.init(address=address)
-    except (ConnectionError, TimeoutError) as e:
+    except (ConnectionError, TimeoutError, ray.exceptions.RaySystemError) as e:
         raise ClusterError(f"cannot connect to the Ray cluster at {address}: {e} Start one with `ray start --head`, "
                            "or check --ray-address") from e
     return True
@@ -103,6 +103,39 @@ def cluster_answers(timeout: float = 2.0) -> bool:
     except OSError:
         return False
     return True
+
+
+def ask_head(call: Callable[[], Any], what: str) -> Any:
+    """``call()``: a Ray call that waits on the cluster's head (its GCS), such as
+    ``ray.cluster_resources`` or the first ``.remote()`` of a class, which registers it
+    there. Ray's client retries a head that went away for a minute and then ends the
+    process with its own message; here the call runs in a thread of its own while this
+    one checks every :data:`PROBE_SECONDS` that the head answers, and a head that stops
+    answering raises :class:`~evohum.parallel.ClusterError` (``what`` says what was not
+    done)."""
+    outcome: dict[str, Any] = {}
+
+    def attempt() -> None:
+        try:
+            outcome["value"] = call()
+        except BaseException as e:  # noqa: BLE001 - raised again in the caller's thread
+            outcome["error"] = e
+
+    thread = threading.Thread(target=attempt, name="evohum-ray-call", daemon=True)
+    thread.start()
+    while True:
+        thread.join(PROBE_SECONDS)
+        if not thread.is_alive():
+            break
+        if not cluster_answers():
+            raise _cluster_gone(what)
+    if "error" in outcome:
+        import ray
+
+        if isinstance(outcome["error"], ray.exceptions.RaySystemError):  # Ray's own: its head is gone
+            raise _cluster_gone(f"{what} ({outcome['error']})") from outcome["error"]
+        raise outcome["error"]
+    return outcome["value"]
 
 
 def _cluster_gone(what: str) -> ClusterError:
@@ -175,7 +208,12 @@ class RayActorPool:
                  workers: int | None = None, address: str | None = None):
         ray = import_ray()
         self.owns_ray = connect(address)
-        cpus = int(ray.cluster_resources().get("CPU", 0))
+        self.lost = False
+        try:
+            cpus = int(ask_head(ray.cluster_resources, "the simulation workers were not started").get("CPU", 0))
+        except ClusterError:
+            self.lost = True
+            raise
         if workers is None:
             workers = max(1, cpus)
         elif workers > cpus:  # one CPU per actor: the rest would wait for ever
@@ -183,15 +221,20 @@ class RayActorPool:
                                f"{cpus}; ask for fewer with --workers, or add nodes")
         self.workers = int(workers)
         self.reruns = 0
-        self.lost = False
         self._start_failures = 0
         # Put once in the object store, the initializer's arguments reach every actor (and
         # every replacement) from there.
         self._init, self._method, self._software = init, method, software
-        self._args = ray.put(tuple(init_args))
         self._expected = software()
-        self._slots = [self._new_slot() for _ in range(self.workers)]
+        self._slots: list[_Slot] = []
         try:
+            self._args = ray.put(tuple(init_args))
+            try:
+                self._slots = ask_head(lambda: [self._new_slot() for _ in range(self.workers)],
+                                       "the simulation workers were not started")
+            except ClusterError:
+                self.lost = True
+                raise
             self._wait_started()
         except BaseException:
             self.close()
@@ -221,9 +264,10 @@ class RayActorPool:
                 self.lost = True
                 raise _cluster_gone("the simulation workers could not be started")
             if refs and time.monotonic() > deadline:
+                cpus = ask_head(ray.cluster_resources, "the simulation workers were not started").get("CPU", 0)
                 raise ClusterError(f"the Ray cluster started {self.workers - len(refs)} of {self.workers} simulation "
                                    f"workers in {START_TIMEOUT:.0f} s (one CPU each, and it has "
-                                   f"{ray.cluster_resources().get('CPU', 0):g}); ask for fewer with --workers")
+                                   f"{cpus:g}); ask for fewer with --workers")
 
     def _start_failed(self, error: BaseException) -> None:
         """Count an actor that died before its first call; too many means none can start."""
@@ -393,7 +437,11 @@ class RayRuns(cf.Executor):
                 return
 
     def submit(self, fn: Callable, /, *args, **kwargs) -> cf.Future:
-        ref = self._task.remote(fn, args, kwargs)
+        try:  # the first submission registers the task with the head
+            ref = ask_head(lambda: self._task.remote(fn, args, kwargs), "the run was not submitted")
+        except ClusterError:
+            self.lost = True
+            raise
         future = _RayFuture(ref)
         with self._lock:
             self._futures.add(future)

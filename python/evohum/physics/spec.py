@@ -218,6 +218,7 @@ class BatchResult:
     prop_first_contact_step: np.ndarray  # (E, K) int, the step after which the robot first touched it, -1: never
     prop_first_contact_link: np.ndarray  # (E, K) int, the link (index) that touched it then, -1: never
     recordings: list = field(default_factory=list)  # per episode: dict(time, q, points, links, torque, props) or None
+    servo: str = ""              # the physics' servo ("pd", "high_gain"): what a torque above an effort means
 
     def __len__(self) -> int:
         return len(self.steps)
@@ -232,8 +233,8 @@ class BatchResult:
         out = {}
         for key in first.__dataclass_fields__:
             values = [getattr(p, key) for p in parts]
-            if key == "point_names":
-                out[key] = first.point_names
+            if key in ("point_names", "servo"):  # the batch's, the same in every part
+                out[key] = getattr(first, key)
             elif isinstance(values[0], list):
                 out[key] = [v for part in values for v in part]
             else:

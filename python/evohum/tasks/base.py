@@ -14,7 +14,7 @@ from evohum.physics.model import Model
 from evohum.physics.perturb import KINDS
 from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup, Prop
 
-__all__ = ["Task", "TaskOptions", "Scores", "RobustScoring", "mirrored", "torque_metrics"]
+__all__ = ["Task", "TaskOptions", "Scores", "RobustScoring", "mirrored", "torque_metrics", "torque_feasible"]
 
 
 @dataclass(frozen=True)
@@ -237,3 +237,13 @@ def torque_metrics(result: BatchResult, model: Model, episode: int) -> dict[str,
         "over_effort_share": {j: round(float(over[i]) / steps, 4) for i, j in enumerate(model.joint_names) if over[i]},
         "within_limits": bool(not over.any()),
     }
+
+
+
+def torque_feasible(servo: str, torque: dict[str, Any]) -> bool:
+    """The one rule for ``torque_feasible``: the motion asks no motor for more than its
+    effort. pd servos are feasible by construction (the engine clamps their torque at
+    the efforts, so a demand above one is a saturation the robot's servo has too); any
+    other servo is judged by its steps above an effort (``torque``: :func:`torque_metrics`;
+    a high-gain servo's range-stop forces count, conservatively)."""
+    return servo == "pd" or bool(torque["within_limits"])

@@ -10,7 +10,7 @@ from evohum.physics.geometry import box_world_vertices
 from evohum.physics.model import Model
 from evohum.physics.perturb import ALL_KINDS
 from evohum.physics.spec import BatchResult, JointGroup
-from evohum.tasks.base import RobustScoring
+from evohum.tasks.base import RobustScoring, torque_feasible
 
 CM = 100.0  # the paper's fitness is in centimetres
 
@@ -83,9 +83,9 @@ def trunk_pitch_deg(result: BatchResult, model: Model) -> np.ndarray:
     return np.degrees(np.arctan2(-up_x, up_z))
 
 
-def check_v2_options(options, task: str) -> None:
-    """The checks every v2 task's options share: ``hold_seconds``, ``robust``,
-    ``robust_perturb`` and ``groups``."""
+def check_hold_and_robust_options(options) -> None:
+    """The checks of ``hold_seconds``, ``robust`` and ``robust_perturb``, options every
+    task from v2 on has (the v2 and v3 tasks, kick-v1)."""
     if not options.hold_seconds >= 0:
         options._fail("hold_seconds", ">= 0")
     if options.robust < 0:
@@ -94,6 +94,12 @@ def check_v2_options(options, task: str) -> None:
     bad = [k for k in kinds if k not in ALL_KINDS]
     if not kinds or bad or len(set(kinds)) != len(kinds):
         options._fail("robust_perturb", f"distinct perturbation kinds from {', '.join(ALL_KINDS)}")
+
+
+def check_v2_options(options, task: str) -> None:
+    """The checks every v2 task's options share: :func:`check_hold_and_robust_options`,
+    and ``groups`` among the mirrored HOAP-1 groups."""
+    check_hold_and_robust_options(options)
     select_groups(options.groups, task)
 
 
@@ -140,5 +146,5 @@ class V3Task(V2Task):
     def evaluate(self, result: BatchResult, model: Model):
         scores = super().evaluate(result, model)
         for m in scores.metrics:
-            m["torque_feasible"] = bool(m["torque"]["within_limits"])
+            m["torque_feasible"] = torque_feasible(result.servo, m["torque"])
         return scores

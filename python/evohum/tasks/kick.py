@@ -37,11 +37,10 @@ import numpy as np
 
 from evohum.options import Options
 from evohum.physics.model import Model
-from evohum.physics.perturb import ALL_KINDS
 from evohum.physics.perturb import KINDS as ROBUST_KINDS
 from evohum.physics.spec import BatchResult, JointGroup, Prop
 from evohum.tasks.base import Scores, Task, TaskOptions
-from evohum.tasks.common import CM, V3Task, floor_contacts, geom_names
+from evohum.tasks.common import CM, V3Task, check_hold_and_robust_options, floor_contacts, geom_names
 
 __all__ = ["TENNIS_BALL", "KICK_LEG_JOINTS", "KICK_SWING_JOINTS", "SPEED_LEVELS", "KickOptions", "Kick", "BallOptions"]
 
@@ -154,8 +153,7 @@ class KickOptions(TaskOptions):
 
     def check(self) -> None:
         super().check()
-        if not self.hold_seconds >= 0:
-            self._fail("hold_seconds", ">= 0")
+        check_hold_and_robust_options(self)
         if not 0 < self.kick_speed <= 5.0:
             self._fail("kick_speed", "in (0, 5] rad/s (the joints' speed limit)")
         survived = (self.duration + self.hold_seconds) * self.k3
@@ -167,11 +165,6 @@ class KickOptions(TaskOptions):
             self._fail("success_distance", "> 0 m")
         if not 0 < self.success_angle_deg < 90:
             self._fail("success_angle_deg", "in (0, 90) degrees")
-        if self.robust < 0:
-            self._fail("robust", ">= 0 (perturbed worlds per genome)")
-        kinds = tuple(self.robust_perturb)
-        if not kinds or any(k not in ALL_KINDS for k in kinds) or len(set(kinds)) != len(kinds):
-            self._fail("robust_perturb", f"distinct perturbation kinds from {', '.join(ALL_KINDS)}")
         if not self.groups or len(set(self.groups)) != len(self.groups):
             self._fail("groups", "distinct joint names")
         if not self.speed_levels or not all(0 < v <= 5.0 for v in self.speed_levels):

@@ -534,7 +534,7 @@ class MujocoEngine:
             wall_seconds=np.array([time.perf_counter() - wall]), peak_torque=peak[None], over_effort_steps=over[None],
             longest_flight_steps=np.array([longest_flight]), final_props=state[self.prop_qpos][None].copy(),
             prop_peak_speed=prop_peak[None], prop_first_contact_step=prop_touch_step[None],
-            prop_first_contact_link=prop_touch_link[None], recordings=[recording],
+            prop_first_contact_link=prop_touch_link[None], recordings=[recording], servo=self.physics.servo,
         )
 
 

@@ -38,6 +38,7 @@ class OdeEngine:
 
     def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
         self.model, self.spec, self.point_names = model, spec, point_names
+        self.servo = physics.servo
         self.max_flight_steps = spec.max_flight_steps
         self.core = _core.Simulator(
             model.core, physics.to_core(model.mu), model.kp.tolist(), model.kd.tolist(),
@@ -67,7 +68,7 @@ class OdeEngine:
     def run_references(self, refs: np.ndarray, record_every: int = 0) -> BatchResult:
         """Episodes of reference trajectories ``(E, steps, n_joints)`` rad."""
         raw = self.core.run_references(np.ascontiguousarray(refs, dtype=np.float64), self.settings(record_every))
-        return BatchResult(point_names=self.point_names, **raw)
+        return BatchResult(point_names=self.point_names, servo=self.servo, **raw)
 
     def initial_link_poses(self) -> np.ndarray:
         return np.asarray(self.core.initial_link_poses())
