@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from evohum.physics.motion import Motion, read_motion_csv, write_motion_csv
-from evohum.viz.viewer import BALL_COLOR, check_props, write_replay_html
+from evohum.viz.viewer import BALL_COLOR, check_prop_refs, check_props, write_replay_html
 
 _spec = importlib.util.spec_from_file_location(
     "_evohum_test_viewer_fixture", Path(__file__).with_name("test_viewer.py"))
@@ -283,3 +283,119 @@ def _plain_video(tmp_path, m, boxes) -> Path:
 
     write_video(tmp_path / "plain.gif", m, boxes, [], fps=5, size=(320, 240), progress=False)
     return tmp_path / "plain.gif"
+
+
+# ---------------------------------------------------------------------------------
+# a box prop ("block")
+# ---------------------------------------------------------------------------------
+CRATE = (0.08, 0.06, 0.05)  # m, full extents
+BLOCK_PROPS = [{"kind": "block", "prop": "crate", "size": list(CRATE)}, {"kind": "prop_trace", "prop": "crate"}]
+
+
+def sliding_crate(time: np.ndarray, x0: float = 0.15, x1: float = 0.55) -> np.ndarray:
+    """``(F, 1, 7)``: a crate resting on the floor at ``x0``, then sliding (turning a
+    quarter about z) to ``x1``."""
+    s = np.clip((time - time[-1] / 3) / (time[-1] * 2 / 3), 0, 1)
+    pose = np.zeros((len(time), 1, 7))
+    pose[:, 0, 0], pose[:, 0, 1], pose[:, 0, 2] = x0 + (x1 - x0) * s, -0.04, CRATE[2] / 2
+    yaw = 0.5 * np.pi * s
+    pose[:, 0, 3], pose[:, 0, 6] = np.cos(yaw / 2), np.sin(yaw / 2)
+    return pose
+
+
+def crate_motion(duration: float = 2.0):
+    m, boxes = stick_humanoid(duration=duration)
+    m = Motion(time=m.time, joint_names=m.joint_names, q=m.q, points=m.points, link_names=m.link_names,
+               link_poses=m.link_poses, prop_names=["crate"], prop_poses=sliding_crate(m.time))
+    return m, boxes
+
+
+def _crate_pixels(img: np.ndarray) -> np.ndarray:
+    """Where an RGB image shows the crate's tan (lit or in shade): red ahead of green
+    ahead of blue in its ratios; not the filmstrip robots' blue or orange, the ball or the
+    floor (the video's tan-brown robot passes)."""
+    r, g, b = (img[..., i].astype(float) for i in range(3))
+    return (r - b > 25) & (g > 0.74 * r) & (g < 0.92 * r) & (b > 0.42 * r) & (b < 0.78 * r)
+
+
+def test_block_keys_are_checked_and_a_task_s_box_prop_is_drawn_as_a_block():
+    from evohum.physics.spec import Prop
+    from evohum.tasks import get_task
+    from evohum.viz.viewer import BLOCK_COLOR
+
+    block = check_props(BLOCK_PROPS)[0]
+    assert block == {"kind": "block", "prop": "crate", "name": "crate", "color": BLOCK_COLOR, "size": list(CRATE)}
+    with pytest.raises(ValueError, match=r"prop 0 \(block\): unknown key 'szie'; did you mean 'size'\?"):
+        check_props([{"kind": "block", "prop": "crate", "szie": [0.1, 0.1, 0.1]}])
+    with pytest.raises(ValueError, match=r"prop 0 \(block\): missing 'size'"):
+        check_props([{"kind": "block", "prop": "crate"}])
+    for bad in ([0.1, 0.1], [0.1, 0.0, 0.1], [0.1, float("nan"), 0.1], "big"):
+        with pytest.raises(ValueError, match=r"'size' must be 3"):
+            check_props([{"kind": "block", "prop": "crate", "size": bad}])
+    plain, _ = stick_humanoid(duration=0.2)
+    with pytest.raises(ValueError, match=r"a block of prop 'crate', but the motion has no props"):
+        check_prop_refs(check_props(BLOCK_PROPS), plain)
+
+    # a task's scene props are drawn by default: a sphere as a ball, a box as a block
+    kick = get_task("kick")()
+    crate = Prop(name="crate", shape="box", size=CRATE, mass=0.2, position=(0.3, 0.0, CRATE[2] / 2))
+
+    class WithCrate(type(kick)):
+        def scene_props(self):
+            return (*super().scene_props(), crate)
+
+    drawn = check_props(WithCrate().props())
+    assert [(p["kind"], p["prop"]) for p in drawn] == [("ball", "ball"), ("prop_trace", "ball"),
+                                                        ("block", "crate"), ("prop_trace", "crate")]
+    assert drawn[2]["size"] == list(CRATE)
+
+
+def test_the_replay_page_carries_the_block_and_its_poses(tmp_path):
+    m, boxes = crate_motion()
+    data = _embedded(write_replay_html(tmp_path / "replay.html", [("GA", m)], boxes, BLOCK_PROPS, fps=50)
+                     .read_text(encoding="utf-8"))
+    assert data["props"][0]["kind"] == "block" and data["props"][0]["size"] == list(CRATE)
+    tr = data["tracks"][0]
+    assert tr["prop_names"] == ["crate"]
+    pos = _decode_vec3(tr["prop_pos"]).reshape(tr["n"], 1, 3)
+    np.testing.assert_allclose(pos, m.resample(50).prop_poses[:, :, :3], atol=2e-5)
+    js = (Path(__file__).parents[1] / "python/evohum/viz/assets/replay.js").read_text(encoding="utf-8")
+    assert 'p.kind === "block"' in js and "BoxGeometry(p.size[0], p.size[1], p.size[2])" in js
+
+
+def test_the_filmstrip_and_the_video_draw_the_block_where_it_slides(tmp_path):
+    import imageio.v3 as iio
+    from PIL import Image
+
+    from evohum.viz import plots
+    from evohum.viz.video import block_faces, write_video
+
+    # its faces: six quads around its centre, at its extents, turned with it
+    pose = sliding_crate(np.array([0.0, 1.0, 2.0]))[-1, 0]
+    quads, nrm, _ = block_faces(pose, CRATE, np.ones(3))
+    local = (quads.reshape(-1, 3) - pose[:3]) @ evohum_rot(pose).T.T
+    np.testing.assert_allclose(np.abs(local).max(axis=0), np.array(CRATE) / 2, atol=1e-12)
+    np.testing.assert_allclose(np.einsum("fj,fj->f", quads.mean(axis=1) - pose[:3], nrm) > 0, True)
+
+    m, boxes = crate_motion()
+    strip = plots.plot_filmstrip([("ga", m)], boxes, tmp_path / "crate.png", times=[0.0, 1.0, 2.0], props=BLOCK_PROPS)
+    plain = plots.plot_filmstrip([("ga", m)], boxes, tmp_path / "plain.png", times=[0.0, 1.0, 2.0], props=[])
+    tan = _crate_pixels(np.asarray(Image.open(strip).convert("RGB")))
+    assert _crate_pixels(np.asarray(Image.open(plain).convert("RGB"))).sum() == 0
+    thirds = np.array_split(np.arange(tan.shape[1]), 3)
+    assert all(tan[:, c].sum() > 30 for c in thirds), [int(tan[:, c].sum()) for c in thirds]
+
+    n = write_video(tmp_path / "crate.gif", m, boxes, BLOCK_PROPS, fps=5, size=(320, 240), progress=False)
+    frames = iio.imread(tmp_path / "crate.gif", index=None, plugin="pillow")[..., :3]
+    assert frames.shape[0] == n
+    # the video's robot is a tan-brown too: the crate is what differs from the same video without it
+    plain = iio.imread(_plain_video(tmp_path, m, boxes), index=None, plugin="pillow")[..., :3]
+    first, last = (_crate_pixels(frames[k]) & np.any(frames[k] != plain[k], axis=-1) for k in (0, -1))
+    assert first.sum() > 40 and last.sum() > 40, (first.sum(), last.sum())
+    assert np.hypot(*(np.argwhere(last).mean(axis=0) - np.argwhere(first).mean(axis=0))) > 20
+
+
+def evohum_rot(pose: np.ndarray) -> np.ndarray:
+    from evohum.physics.geometry import quat_to_matrix
+
+    return quat_to_matrix(np.asarray(pose[3:7], float))

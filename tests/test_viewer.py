@@ -570,3 +570,30 @@ def test_the_ball_rolls_with_its_recorded_pose_in_browser(browser, tmp_path):
     assert drv.execute_script("return evohum.ballPosition(0, 'nothing')") is None
     assert drv.execute_script("return evohum.errors") == []
     assert _severe_logs(drv) == []
+
+
+@pytest.mark.browser
+def test_a_box_prop_is_drawn_as_a_block_that_moves_with_its_pose_in_browser(browser, tmp_path):
+    m, boxes = stick_humanoid(duration=2.0)
+    size = (0.08, 0.06, 0.05)
+    poses = np.zeros((m.n_frames, 1, 7))
+    poses[:, 0, 0], poses[:, 0, 1], poses[:, 0, 2] = 0.15 + 0.4 * m.time / m.time[-1], -0.04, size[2] / 2
+    poses[:, 0, 3] = 1.0
+    m = Motion(time=m.time, joint_names=m.joint_names, q=m.q, points=m.points, link_names=m.link_names,
+               link_poses=m.link_poses, prop_names=["crate"], prop_poses=poses)
+    props = PROPS + [{"kind": "block", "prop": "crate", "size": list(size)}, {"kind": "prop_trace", "prop": "crate"}]
+    page = write_replay_html(tmp_path / "crate.html", [("GA", m)], boxes, props, title="crate")
+    drv = browser
+    _open(drv, page)
+    assert "crate" in drv.find_element("id", "legend").text
+    for k in (0, 100):
+        _wait_render(drv, k)
+        np.testing.assert_allclose(drv.execute_script("return evohum.ballPosition(0, 'crate')"),
+                                   poses[2 * k, 0, :3], atol=1e-3)
+        img = _screenshot(drv, (SHOTS or tmp_path) / f"replay_crate_{k}.png")
+        x0, y0, x1, y1 = _region(drv.execute_script("return evohum.ballScreenBox(0, 'crate')"), img.shape, pad=0)
+        r_, g_, b_ = (img[y0:y1, x0:x1, c].astype(float) for c in range(3))
+        tan = (r_ - b_ > 25) & (g_ > 0.7 * r_) & (g_ < 0.95 * r_)
+        assert tan.sum() > 0.3 * tan.size, (tan.sum(), tan.size)
+    assert drv.execute_script("return evohum.errors") == []
+    assert _severe_logs(drv) == []

@@ -136,8 +136,15 @@ class Task:
 
     def props(self) -> list[dict]:
         """What the viewers draw besides the robot (docs: evohum.viewer): a bar, a
-        target point, a point's trace, a physical prop and its path."""
-        return []
+        target point, a point's trace, a physical prop and its path. Default: each of
+        :meth:`scene_props` (a sphere as a ``"ball"``, a box as a ``"block"``) and its path;
+        a task that overrides this and keeps its scene props drawn extends ``super().props()``."""
+        out: list[dict] = []
+        for p in self.scene_props():
+            body = ({"kind": "ball", "radius": p.radius} if p.shape == "sphere"
+                    else {"kind": "block", "size": list(p.size)})
+            out += [{**body, "prop": p.name}, {"kind": "prop_trace", "prop": p.name}]
+        return out
 
     def scene_props(self) -> tuple[Prop, ...]:
         """The free bodies in the task's scene (a ball to kick), each at rest at its

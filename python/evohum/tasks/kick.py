@@ -238,7 +238,3 @@ class Kick(V3Task, Task):
             })
         return Scores(fitness=fitness, fell=fell, metrics=metrics)
 
-    def props(self) -> list[dict]:
-        ball = self.scene_props()[0]
-        return [{"kind": "ball", "prop": ball.name, "radius": ball.radius},
-                {"kind": "prop_trace", "prop": ball.name}]

@@ -17,8 +17,8 @@ from evohum.fileio import read_history  # noqa: E402,F401  (re-exported: plots.r
 from evohum.physics.geometry import BOX_FACES, Box, box_world_vertices  # noqa: E402
 from evohum.physics.motion import Motion  # noqa: E402
 from evohum.physics.torques import TorqueTrace  # noqa: E402
-from evohum.viz.video import ball_faces  # noqa: E402
-from evohum.viz.viewer import check_prop_refs, check_props  # noqa: E402
+from evohum.viz.video import ball_faces, block_faces  # noqa: E402
+from evohum.viz.viewer import PROP_BODY_KINDS, check_prop_refs, check_props  # noqa: E402
 
 __all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip", "plot_torques"]
 
@@ -71,9 +71,11 @@ def plot_fall_rate(history: dict, path: str | Path, task: str) -> Path:
 BALL_VIEW = 0.5
 
 
-def _draw_robot(ax, corners: np.ndarray, boxes: Sequence[Box], color: str, balls: Sequence[tuple] = ()) -> None:
-    """The robot's boxes, and each ``(pose (7,), radius m, "#rrggbb")`` of ``balls`` as a
-    shaded sphere, in one collection, so that mplot3d's depth sort orders their faces."""
+def _draw_robot(ax, corners: np.ndarray, boxes: Sequence[Box], color: str, balls: Sequence[tuple] = (),
+                blocks: Sequence[tuple] = ()) -> None:
+    """The robot's boxes, each ``(pose (7,), radius m, "#rrggbb")`` of ``balls`` as a
+    shaded sphere and each ``(pose (7,), size (3,) m, "#rrggbb")`` of ``blocks`` as a
+    shaded box, in one collection, so that mplot3d's depth sort orders their faces."""
     faces = [corners[b][face] for b in range(len(boxes)) for face in BOX_FACES]
     shade = []
     edges = [(0, 0, 0, 0.35)] * len(faces)
@@ -91,6 +93,12 @@ def _draw_robot(ax, corners: np.ndarray, boxes: Sequence[Box], color: str, balls
         rgba = [(*(c * v), 1.0) for c, v in zip(rgbs, lit)]
         shade += rgba
         edges += rgba  # no edge lines: a ball, not a box
+    for pose, size, block_color in blocks:
+        quads, nrm, rgbs = block_faces(pose, size, matplotlib.colors.to_rgb(block_color))
+        lit = 0.55 + 0.45 * np.clip(nrm @ light, 0, 1)
+        faces += list(quads)
+        shade += [(*(c * v), 1.0) for c, v in zip(rgbs, lit)]
+        edges += [(0, 0, 0, 0.35)] * len(quads)
     ax.add_collection3d(Poly3DCollection(faces, facecolors=shade, edgecolors=edges, linewidths=0.3))
 
 
@@ -105,8 +113,8 @@ def plot_filmstrip(
     """Snapshots of each motion (one row per motion) at ``times`` (s; default six evenly
     spaced over the longest motion: 0, 4, ... 20 s for the paper's 20 s), drawn in 3D.
 
-    ``props``: as for :func:`evohum.viz.viewer.write_replay_html`; a ``"ball"`` is drawn
-    at its pose in each snapshot, a ``"prop_trace"`` as its path so far."""
+    ``props``: as for :func:`evohum.viz.viewer.write_replay_html`; a ``"ball"`` or a
+    ``"block"`` is drawn at its pose in each snapshot, a ``"prop_trace"`` as its path so far."""
     props = check_props(props)
     if times is None:
         end = max(float(m.time[-1]) for _, m in motions)
@@ -124,7 +132,7 @@ def plot_filmstrip(
         xy = motion.link_poses[:, :, :2].reshape(-1, 2)
         lo, hi = xy.min(axis=0) - BALL_VIEW, xy.max(axis=0) + BALL_VIEW
         ball_xy = [motion.prop_pose(p["prop"])[: max(frames) + 1, :2] for p in props
-                   if p["kind"] in ("ball", "prop_trace")]
+                   if p["kind"] in PROP_BODY_KINDS]
         if ball_xy:
             xy = np.concatenate([xy] + [b[np.all((b >= lo) & (b <= hi), axis=1)] for b in ball_xy])
         centre = 0.5 * (xy.min(axis=0) + xy.max(axis=0))
@@ -132,9 +140,10 @@ def plot_filmstrip(
         inside = (lambda p: np.all(np.abs(p[..., :2] - centre) <= half, axis=-1))
         for c, (t, k) in enumerate(zip(times, frames)):
             ax = fig.add_subplot(n_rows, n_cols, r * n_cols + c + 1, projection="3d")
-            balls = [(motion.prop_pose(p["prop"])[k], p["radius"], p["color"]) for p in props if p["kind"] == "ball"
-                     and inside(motion.prop_pose(p["prop"])[k])]
-            _draw_robot(ax, corners[c], boxes, COLORS.get(label, "#1f5fa8"), balls)
+            shown = [p for p in props if p["kind"] in ("ball", "block") and inside(motion.prop_pose(p["prop"])[k])]
+            balls = [(motion.prop_pose(p["prop"])[k], p["radius"], p["color"]) for p in shown if p["kind"] == "ball"]
+            blocks = [(motion.prop_pose(p["prop"])[k], p["size"], p["color"]) for p in shown if p["kind"] == "block"]
+            _draw_robot(ax, corners[c], boxes, COLORS.get(label, "#1f5fa8"), balls, blocks)
             for prop in props:
                 if prop.get("kind") == "bar":
                     ax.plot([prop.get("x", 0.0)] * 2, [-0.3, 0.3], [prop["height"]] * 2, color="#a02020", lw=2)

@@ -34,7 +34,7 @@ from evohum.physics.geometry import (
 from evohum.physics.motion import Motion, read_motion_csv
 from evohum.viz.viewer import TRACK_COLORS, check_prop_refs, check_props
 
-__all__ = ["write_video", "Box", "sphere_quads", "ball_faces"]
+__all__ = ["write_video", "Box", "sphere_quads", "ball_faces", "block_faces"]
 
 _AZIM_DEG = 43.0  # the same start view as replay.html: from the robot's front-left
 _ELEV_DEG = 17.0
@@ -107,12 +107,28 @@ def ball_faces(pose: np.ndarray, radius: float, rgb: np.ndarray) -> tuple[np.nda
     return quads, nrm, colors
 
 
+#: a box's corners in units of its half extents, in the order of ``BOX_FACES``
+_UNIT_BOX = np.array([[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
+                      [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]], float)
+
+
+def block_faces(pose: np.ndarray, size, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A box prop at ``pose`` (``[x, y, z, qw, qx, qy, qz]``, m; its centre) of full
+    extents ``size`` (3,) m as world quads ``(6, 4, 3)``, their outward unit normals
+    ``(6, 3)`` and colours ``(6, 3)``."""
+    rot = quat_to_matrix(np.asarray(pose[3:7], float))
+    centre = np.asarray(pose[:3], float)
+    quads = (centre + (_UNIT_BOX * (0.5 * np.asarray(size, float))) @ rot.T)[BOX_FACES]
+    nrm = quads.mean(axis=1) - centre
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    return quads, nrm, np.tile(np.asarray(rgb, float), (6, 1))
+
+
 def _prop_boxes(props) -> list[tuple[np.ndarray, np.ndarray]]:
     """Static (corners (8,3), rgb, edges?) boxes for the bar props; the bar is cut in pieces so
     the painter's sort stays right next to the robot."""
     out = []
-    unit = np.array([[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
-                     [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]], float)
+    unit = _UNIT_BOX
     for p in props:
         if p["kind"] != "bar":
             continue
@@ -280,7 +296,11 @@ class _Renderer:
         rlo, rhi = pts[0].min(axis=0), pts[0].max(axis=0)
         self.balls = [(m.prop_pose(p["prop"]), p["radius"], _hex_rgb(p["color"]))
                       for p in props if p["kind"] == "ball"]
-        for poses, radius, _ in self.balls:
+        self.blocks = [(m.prop_pose(p["prop"]), p["size"], _hex_rgb(p["color"]))
+                       for p in props if p["kind"] == "block"]
+        reach = [(poses, radius) for poses, radius, _ in self.balls]
+        reach += [(poses, 0.5 * float(np.linalg.norm(size))) for poses, size, _ in self.blocks]
+        for poses, radius in reach:
             xyz = np.clip(poses[:, :3], rlo - 3.0, rhi + 3.0)
             pts += [xyz - radius, xyz + radius]
         pts += [np.clip(m.prop_pose(p["prop"])[:, :3], rlo - 3.0, rhi + 3.0)
@@ -370,13 +390,14 @@ class _Renderer:
             hull = _hull2d(flat)
             if len(hull) >= 3:
                 shadows.append(np.column_stack([hull, np.full(len(hull), 0.0005)]))
-        for poses, radius, rgb in self.balls:
-            quads, nrm, rgbs = ball_faces(poses[k], radius, rgb)
+        bodies = [(*ball_faces(poses[k], radius, rgb), False) for poses, radius, rgb in self.balls]
+        bodies += [(*block_faces(poses[k], size, rgb), True) for poses, size, rgb in self.blocks]
+        for quads, nrm, rgbs, edged in bodies:
             lit = 0.5 + 0.5 * np.clip(nrm @ _LIGHT, 0, 1)
             for f in np.nonzero(nrm @ self.view > 1e-9)[0]:
                 polys.append(quads[f])
                 colors.append((*(rgbs[f] * lit[f]), 1.0))
-                edges.append((*(rgbs[f] * lit[f]), 1.0))  # no edge lines: a ball, not a box
+                edges.append(_EDGE if edged else (*(rgbs[f] * lit[f]), 1.0))  # a ball has no edge lines
             corners = quads.reshape(-1, 3)
             flat = corners[:, :2] - _LIGHT[None, :2] * (np.clip(corners[:, 2], 0, None) / _LIGHT[2])[:, None]
             hull = _hull2d(flat)
@@ -406,8 +427,9 @@ class _Renderer:
         return np.ascontiguousarray(img)
 
     def key_colors(self) -> list[np.ndarray]:
-        """Colours of the point, trace, ball and prop path props (RGB in 0..1)."""
-        return [_hex_rgb(p["color"]) for p in self.props if p["kind"] in ("point", "trace", "ball", "prop_trace")]
+        """Colours of the point, trace, ball, block and prop path props (RGB in 0..1)."""
+        return [_hex_rgb(p["color"]) for p in self.props
+                if p["kind"] in ("point", "trace", "ball", "block", "prop_trace")]
 
     def close(self) -> None:
         self.fig.clear()

@@ -66,6 +66,9 @@ POINT_COLORS = {
     "target": "#ff00aa",
 }
 BALL_COLOR = "#c8dc00"  # a tennis ball's optic yellow, a little darker to stand out on the floor
+BLOCK_COLOR = "#c8a165"  # a box prop: a wooden tan, apart from the robots' blue and orange
+#: the prop kinds that draw a prop of the scene (``Motion.prop_names``) and its path
+PROP_BODY_KINDS = ("ball", "block", "prop_trace")
 OTHER_COLORS = ["#d62728", "#2ca02c", "#9467bd", "#17becf", "#8c564b", "#bcbd22", "#7f7f7f"]
 
 _PROP_KEYS = {
@@ -73,6 +76,7 @@ _PROP_KEYS = {
     "point": {"kind", "name", "xyz", "color", "radius"},
     "trace": {"kind", "point", "name", "color", "path"},
     "ball": {"kind", "prop", "name", "radius", "color"},
+    "block": {"kind", "prop", "name", "size", "color"},
     "prop_trace": {"kind", "prop", "name", "color"},
 }
 
@@ -221,17 +225,28 @@ def check_props(props) -> list[dict]:
                 "radius": _float(p, "radius", 0.015, where),
                 "color": _color(p.get("color"), default, where),
             }
-        elif kind in ("ball", "prop_trace"):
+        elif kind in PROP_BODY_KINDS:
             prop = p.get("prop")
             if not isinstance(prop, str) or not prop:
                 raise ValueError(f"{where}: 'prop' must name one of the scene's props (Motion.prop_names), "
                                  f"got {prop!r}")
+            default = {"ball": BALL_COLOR, "block": BLOCK_COLOR}.get(kind, "#8a9a00")
             q = {"kind": kind, "prop": prop, "name": str(p.get("name", prop)),
-                 "color": _color(p.get("color"), BALL_COLOR if kind == "ball" else "#8a9a00", where)}
+                 "color": _color(p.get("color"), default, where)}
             if kind == "ball":
                 q["radius"] = _float(p, "radius", None, where)
                 if q["radius"] <= 0:
                     raise ValueError(f"{where}: radius must be positive, got {q['radius']!r}")
+            elif kind == "block":
+                try:
+                    size = [float(v) for v in p["size"]]
+                except KeyError:
+                    raise ValueError(f"{where}: missing 'size'") from None
+                except (TypeError, ValueError):
+                    raise ValueError(f"{where}: 'size' must be 3 numbers (m), got {p['size']!r}") from None
+                if len(size) != 3 or not all(math.isfinite(v) and v > 0 for v in size):
+                    raise ValueError(f"{where}: 'size' must be 3 extents > 0 m, got {p['size']!r}")
+                q["size"] = size
         else:
             if not isinstance(p.get("point"), str):
                 raise ValueError(f"{where}: 'point' must name a reference point, got {p.get('point')!r}")
@@ -250,11 +265,12 @@ def check_props(props) -> list[dict]:
 
 
 def check_prop_refs(props: list[dict], motion: Motion, where: str = "") -> None:
-    """Every ball and prop path of ``props`` names a prop of ``motion``, or ValueError."""
+    """Every ball, block and prop path of ``props`` names a prop of ``motion``, or ValueError."""
+    what = {"ball": "a ball", "block": "a block", "prop_trace": "the path"}
     for p in props:
-        if p["kind"] in ("ball", "prop_trace") and p["prop"] not in motion.prop_names:
+        if p["kind"] in PROP_BODY_KINDS and p["prop"] not in motion.prop_names:
             raise ValueError(
-                f"{where}{'a ball' if p['kind'] == 'ball' else 'the path'} of prop {p['prop']!r}, but the "
+                f"{where}{what[p['kind']]} of prop {p['prop']!r}, but the "
                 f"motion has {'only ' + str(motion.prop_names) if motion.prop_names else 'no props'} "
                 "(Motion.prop_names)"
             )
@@ -286,7 +302,7 @@ def _build_payload(tracks, boxes, props, fps: float, title: str) -> dict:
     """One function because the page's data is one JSON document built field by field."""
     links = list(dict.fromkeys(b.link for b in boxes))
     traces = [p["point"] for p in props if p["kind"] == "trace"]
-    prop_names = list(dict.fromkeys(p["prop"] for p in props if p["kind"] in ("ball", "prop_trace")))
+    prop_names = list(dict.fromkeys(p["prop"] for p in props if p["kind"] in PROP_BODY_KINDS))
     sampled = []
     for label, m in tracks:
         missing = [lk for lk in links if lk not in m.link_names]
@@ -311,7 +327,8 @@ def _build_payload(tracks, boxes, props, fps: float, title: str) -> dict:
     # scene extents: robot boxes over time (a subsample of frames is plenty), and the
     # balls, so that the camera frames where they roll (up to 3 m beyond the robot: a
     # ball that flew off must not shrink the robot to a dot)
-    radius = max([p["radius"] for p in props if p["kind"] == "ball"] + [0.0])
+    radius = max([p["radius"] for p in props if p["kind"] == "ball"]
+                 + [0.5 * math.dist((0, 0, 0), p["size"]) for p in props if p["kind"] == "block"] + [0.0])
     bounds = []
     for m in sampled:
         idx = [m.link_names.index(lk) for lk in links]
@@ -460,7 +477,9 @@ def write_replay_html(path, tracks, boxes, props=None, fps: float = 50,
     "xyz": [x, y, z]}``, ``{"kind": "trace", "point": "waist"}`` (the live position of a
     reference point from ``Motion.points``, with its path), ``{"kind": "ball", "prop":
     "ball", "radius": 0.0335}`` (a sphere of ``radius`` m that moves and turns with prop
-    ``"ball"``'s pose in ``Motion.prop_poses``), ``{"kind": "prop_trace", "prop": "ball"}``
+    ``"ball"``'s pose in ``Motion.prop_poses``), ``{"kind": "block", "prop": "box", "size":
+    [0.1, 0.1, 0.05]}`` (a box of those full extents in m, posed the same way),
+    ``{"kind": "prop_trace", "prop": "ball"}``
     (the path of that prop's centre). Optional keys: ``color`` (``"#rrggbb"``), ``name``,
     bar ``radius``/``posts``, point ``radius``, trace ``path``.
     Motions are resampled to ``fps``. ``highlights``: per track, a

@@ -99,7 +99,7 @@ var tracks = D.tracks.map(function (tr, ti) {
             ppos: tr.prop_names.length ? vec3(tr.prop_pos) : new Float32Array(0),
             pquat: tr.prop_names.length ? quats(tr.prop_quat) : new Float32Array(0),
             root: new THREE.Group(), robot: new THREE.Group(), links: [], traces: [], paths: [],
-            balls: [], meshes: [], hl: null };
+            bodies: [], meshes: [], hl: null };
   T.root.add(T.robot);
   scene.add(T.root);
   for (var l = 0; l < NL; l++) { var g = new THREE.Group(); T.robot.add(g); T.links.push(g); T.meshes.push([]); }
@@ -175,7 +175,19 @@ var tracks = D.tracks.map(function (tr, ti) {
       seam.rotation.x = 0.5;
       ball.add(seam);
       T.root.add(ball);
-      T.balls.push({ group: ball, j: T.prnames.indexOf(p.prop), prop: p.prop });
+      T.bodies.push({ group: ball, j: T.prnames.indexOf(p.prop), prop: p.prop });
+    } else if (p.kind === "block") {
+      // a box prop of full extents p.size (m), posed as the prop (its centre frame)
+      var block = new THREE.Group();
+      var cube = new THREE.Mesh(new THREE.BoxGeometry(p.size[0], p.size[1], p.size[2]),
+        new THREE.MeshStandardMaterial({ color: p.color, roughness: 0.7, metalness: 0.0 }));
+      cube.castShadow = true; cube.receiveShadow = true;
+      cube.name = p.name;
+      block.add(cube);
+      block.add(new THREE.LineSegments(new THREE.EdgesGeometry(cube.geometry),
+        new THREE.LineBasicMaterial({ color: 0x000000, transparent: true, opacity: 0.35 })));
+      T.root.add(block);
+      T.bodies.push({ group: block, j: T.prnames.indexOf(p.prop), prop: p.prop });
     } else if (p.kind === "prop_trace") {
       var jp = T.prnames.indexOf(p.prop);
       var parr = new Float32Array(T.n * 3);
@@ -208,7 +220,7 @@ var tracks = D.tracks.map(function (tr, ti) {
   D.props.forEach(function (p) {
     if (p.kind === "bar") add(p.color, p.name + " (" + (p.height * 100).toFixed(1) + " cm)");
     else if (p.kind === "point") add(p.color, p.name);
-    else if (p.kind === "ball") add(p.color, p.name);
+    else if (p.kind === "ball" || p.kind === "block") add(p.color, p.name);
     else if (p.kind === "prop_trace") add(p.color, p.name + " (path)");
     else add(p.color, p.name + " (live)");
   });
@@ -252,7 +264,7 @@ function applyFrame(k) {
       tr.mesh.position.set(T.pts[o], T.pts[o + 1], T.pts[o + 2]);
     });
     var nk = T.prnames.length;
-    T.balls.forEach(function (b) {
+    T.bodies.forEach(function (b) {
       var p = 3 * (f * nk + b.j), q = 4 * (f * nk + b.j);
       b.group.position.set(T.ppos[p], T.ppos[p + 1], T.ppos[p + 2]);
       b.group.quaternion.set(T.pquat[q + 1], T.pquat[q + 2], T.pquat[q + 3], T.pquat[q]).normalize();
@@ -437,11 +449,11 @@ api.linkPosition = function (i, name) {
   var l = D.links.indexOf(name); if (l < 0) return null;
   var w = new THREE.Vector3(); tracks[i || 0].links[l].getWorldPosition(w); return [w.x, w.y, w.z];
 };
-api.ballPosition = function (i, prop) {  // world centre of track i's ball of that prop, or null
+api.ballPosition = function (i, prop) {  // world centre of track i's ball (or block) of that prop, or null
   var b = ballOf(i, prop); if (!b) return null;
   var w = new THREE.Vector3(); b.group.getWorldPosition(w); return [w.x, w.y, w.z];
 };
-function ballOf(i, prop) { return tracks[i || 0].balls.filter(function (x) { return x.prop === prop; })[0]; }
+function ballOf(i, prop) { return tracks[i || 0].bodies.filter(function (x) { return x.prop === prop; })[0]; }
 api.ballScreenBox = function (i, prop) {  // the ball's projected bounding box in pixels, or null
   var b = ballOf(i, prop); return b ? screenBox(b.group) : null;
 };
