@@ -336,3 +336,39 @@ def test_a_full_disk_stops_a_run_with_one_line_and_the_run_resumes_to_the_same_b
     assert main(["--resume", str(cut), "--no-progress"]) == 0
     for name in ("history.csv", "best.json"):
         assert (cut / name).read_bytes() == (whole / name).read_bytes(), name
+
+
+def test_an_unfinished_run_directory_replays_its_best_so_far_and_is_left_as_it_was(tmp_path, capsys):
+    from evohum.cli.replay import main as replay_main
+
+    args = ["handstand", "--population", "6", "--generations", "8", "--workers", "1", "--seed", "4"]
+    cfg = tmp_path / "c.json"
+    cfg.write_text(json.dumps(HELD))
+    out = tmp_path / "unfinished"
+    proc = subprocess.Popen([sys.executable, "-m", "evohum.experiment", *args, "--config", str(cfg), "--out", str(out),
+                             "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    wait_for_history_rows(out)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (out / "best.json").exists()
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    checkpoint = json.loads((out / "checkpoint.json").read_text())
+    ga = checkpoint["tracks"]["ga"]
+    capsys.readouterr()
+    assert replay_main([str(out), "--out", str(tmp_path / "r"), "--algorithm", "ga"]) == 0
+    said = capsys.readouterr().out
+    assert f"{out} is unfinished (ga {ga['evaluations']}/54 evaluations, hillclimb not started)" in said
+    assert " = stored" in said  # the checkpoint's best, re-simulated to its stored fitness
+    so_far = json.loads((tmp_path / "r" / "best-so-far.json").read_text())
+    assert list(so_far["algorithms"]["ga"]["genome"].values()) == ga["best"]["genome"]  # by group, in order
+    assert so_far["algorithms"]["ga"]["fitness"] == ga["best"]["fitness"]
+    assert (tmp_path / "r" / "filmstrip.png").exists()
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing written there
+    # finished, the directory replays its best.json
+    assert main(["--resume", str(out), "--no-progress"]) == 0
+    assert replay_main([str(out), "--out", str(tmp_path / "r2")]) == 0
+    assert "is unfinished" not in capsys.readouterr().out and not (tmp_path / "r2" / "best-so-far.json").exists()
+    # a directory with no run in it
+    (tmp_path / "empty").mkdir()
+    assert replay_main([str(tmp_path / "empty")]) == 2
+    assert "neither best.json nor checkpoint.json" in capsys.readouterr().err

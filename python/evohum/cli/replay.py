@@ -10,7 +10,9 @@ from pathlib import Path
 
 import evohum.run.replay as _LIB
 from evohum.physics.engines import EngineUnavailable
+from evohum.run.experiment import best_so_far
 from evohum.run.replay import ReplayDifference, ReplayMismatch, replay
+from evohum.run.results import write_best_json
 
 
 def _torque_line(torque: dict) -> str:
@@ -23,11 +25,26 @@ def _torque_line(torque: dict) -> str:
     return text + f"; above the effort limit in {over} of the steps: not feasible as is on the real robot"
 
 
+def _best_of_run_dir(run: Path, out: Path) -> Path:
+    """A run directory's best.json; for an unfinished run, its best so far (from the
+    checkpoint), written to ``out/best-so-far.json`` and said so."""
+    if (run / "best.json").exists():
+        return run / "best.json"
+    if not (run / "checkpoint.json").exists():
+        raise FileNotFoundError(f"{run}: neither best.json nor checkpoint.json, so no run to replay there")
+    best, how_far = best_so_far(run)
+    out.mkdir(parents=True, exist_ok=True)
+    path = write_best_json(out / "best-so-far.json", best)
+    print(f"{run} is unfinished ({how_far}): replaying its best so far ({path})")
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m evohum.replay", description=_LIB.__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog="Example: python -m evohum.replay examples/handstand.json --html handstand.html --video handstand.mp4")
-    p.add_argument("file", help="best.json of a run, or a genome file from examples/")
+    p.add_argument("file", help="best.json of a run, a genome file from examples/, or a run directory (an unfinished "
+                                "run: its best so far, from its checkpoint)")
     p.add_argument("--algorithm", choices=("ga", "hillclimb"), action="append",
                    help="which genome to replay (repeatable; default: all in the file, the first drives trajectory.csv)")
     p.add_argument("--out", help="folder for trajectory.csv, motion.csv, filmstrip.png, replay.html (default: replay-<file stem>)")
@@ -42,7 +59,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--allow-mismatch", action="store_true",
                    help="replay even when the fitness differs from the stored one (otherwise an error, exit status 3)")
     args = p.parse_args(argv)
-    out = Path(args.out or f"replay-{Path(args.file).stem}")
+    out = Path(args.out or f"replay-{Path(args.file).stem if Path(args.file).suffix == '.json' else Path(args.file).name}")
+    if Path(args.file).is_dir():
+        try:
+            args.file = _best_of_run_dir(Path(args.file), out)
+        except (ValueError, FileNotFoundError, TypeError, KeyError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
     try:
         width, _, height = args.size.partition("x")
         size = (int(width), int(height))

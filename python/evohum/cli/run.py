@@ -11,7 +11,7 @@ from pathlib import Path
 from evohum.cli.common import add_executor_arguments, read_json_file, write_failure_line
 from evohum.parallel import ExecutorUnavailable, WorkerError, limit_blas_threads
 from evohum.physics.engines import EngineUnavailable
-from evohum.run.experiment import Experiment
+from evohum.run.experiment import Experiment, saved_run
 from evohum.tasks import get_task, load_task_file, parse_task_id, task_ids, task_names
 
 
@@ -77,17 +77,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.resume:
             out = Path(args.resume)
-            cfg_path = out / "config.json"
-            if not cfg_path.exists():
-                raise FileNotFoundError(f"{out}: no config.json, so no run to resume")
-            saved = read_json_file(cfg_path, "run configuration")
-            if saved.get("task_file"):
-                task_cls = load_task_file(saved["task_file"])
-                if task_cls(None).id != saved["task"]:
-                    raise ValueError(f"cannot resume {out}: it was made with task {saved['task']}, "
-                                     f"its file now defines {task_cls(None).id}")
-            else:
-                task_cls = get_task(saved["task"])  # refuses a version this evohum lacks
+            try:
+                saved, task_cls = saved_run(out)
+            except (ValueError, FileNotFoundError) as e:
+                raise type(e)(f"cannot resume: {e}") from e
             if args.task and args.task not in (saved["task"], parse_task_id(saved["task"])[0], saved.get("task_file")):
                 raise ValueError(f"cannot resume {out} as {args.task!r}: it is a {saved['task']} run")
             for name, value in overrides.items():

@@ -50,10 +50,10 @@ from evohum.run.results import (
 from evohum.search.ga import HISTORY_FIELDS, GeneticAlgorithm, Summary
 from evohum.search.genome import genome_key, to_json
 from evohum.search.hillclimb import NextAscentHillClimber
-from evohum.tasks import Task, get_task
+from evohum.tasks import Task, get_task, load_task_file
 from evohum.tasks.evaluation import evaluate
 
-__all__ = ["RunOptions", "Experiment", "resolve_config", "main"]
+__all__ = ["RunOptions", "Experiment", "resolve_config", "saved_run", "best_so_far", "main"]
 
 CHECKPOINT_FORMAT = 1
 
@@ -192,6 +192,47 @@ class _Track:
         self.best_so_far = -np.inf if best_so_far is None else float(best_so_far)
         self.block_fitness, self.block_fell = [float(f) for f in block_fitness], block_fell
         self.blocks, self.evaluations, self.seconds = counts["blocks"], counts["evaluations"], float(state["seconds"])
+
+
+def saved_run(out: str | Path) -> tuple[dict, type[Task]]:
+    """The configuration a run directory was made with (its ``config.json``) and its
+    task class (from the task file it records, if it was evolved from one). A missing
+    file, a task this evohum lacks, or a task file that now defines another task is a
+    clear error."""
+    out = Path(out)
+    cfg_path = out / "config.json"
+    if not cfg_path.exists():
+        raise FileNotFoundError(f"{out}: no config.json, so no run there")
+    saved = read_json_file(cfg_path, "run configuration")
+    if saved.get("task_file"):
+        task_cls = load_task_file(saved["task_file"])
+        if task_cls(None).id != saved["task"]:
+            raise ValueError(f"{out} was made with task {saved['task']}, its file now defines {task_cls(None).id}")
+    else:
+        task_cls = get_task(saved["task"])  # refuses a version this evohum lacks
+    return saved, task_cls
+
+
+def best_so_far(out: str | Path) -> tuple[dict, str]:
+    """What an unfinished run in ``out`` would write as its best.json now, from its
+    checkpoint, and a line saying how far each algorithm got ("ga 2700/5100 evaluations,
+    hillclimb not started"). Nothing in ``out`` is written."""
+    saved, task_cls = saved_run(out)
+    exp = Experiment(task_cls, saved["config"], out=out, task_file=saved.get("task_file"), workers=1)
+    exp.load_checkpoint()
+    best = exp.best_json()
+    if not best["algorithms"]:
+        raise ValueError(f"{out}: its checkpoint holds no evaluated genome yet")
+
+    def how_far(name: str, track: _Track) -> str:
+        if track.done:
+            return f"{name} done"
+        if track.evaluations == 0:
+            return f"{name} not started"
+        options = exp.config[name]
+        return f"{name} {track.evaluations}/{options.population * (options.generations + 1)} evaluations"
+
+    return best, ", ".join(how_far(name, track) for name, track in exp.tracks.items())
 
 
 class Experiment:
