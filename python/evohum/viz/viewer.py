@@ -226,27 +226,7 @@ def check_props(props) -> list[dict]:
                 "color": _color(p.get("color"), default, where),
             }
         elif kind in PROP_BODY_KINDS:
-            prop = p.get("prop")
-            if not isinstance(prop, str) or not prop:
-                raise ValueError(f"{where}: 'prop' must name one of the scene's props (Motion.prop_names), "
-                                 f"got {prop!r}")
-            default = {"ball": BALL_COLOR, "block": BLOCK_COLOR}.get(kind, "#8a9a00")
-            q = {"kind": kind, "prop": prop, "name": str(p.get("name", prop)),
-                 "color": _color(p.get("color"), default, where)}
-            if kind == "ball":
-                q["radius"] = _float(p, "radius", None, where)
-                if q["radius"] <= 0:
-                    raise ValueError(f"{where}: radius must be positive, got {q['radius']!r}")
-            elif kind == "block":
-                try:
-                    size = [float(v) for v in p["size"]]
-                except KeyError:
-                    raise ValueError(f"{where}: missing 'size'") from None
-                except (TypeError, ValueError):
-                    raise ValueError(f"{where}: 'size' must be 3 numbers (m), got {p['size']!r}") from None
-                if len(size) != 3 or not all(math.isfinite(v) and v > 0 for v in size):
-                    raise ValueError(f"{where}: 'size' must be 3 extents > 0 m, got {p['size']!r}")
-                q["size"] = size
+            q = _prop_body(p, kind, where)
         else:
             if not isinstance(p.get("point"), str):
                 raise ValueError(f"{where}: 'point' must name a reference point, got {p.get('point')!r}")
@@ -262,6 +242,30 @@ def check_props(props) -> list[dict]:
             }
         out.append(q)
     return out
+
+
+def _prop_body(p: dict, kind: str, where: str) -> dict:
+    """A normalised ``"ball"``, ``"block"`` or ``"prop_trace"`` prop dict (:func:`check_props`)."""
+    prop = p.get("prop")
+    if not isinstance(prop, str) or not prop:
+        raise ValueError(f"{where}: 'prop' must name one of the scene's props (Motion.prop_names), got {prop!r}")
+    default = {"ball": BALL_COLOR, "block": BLOCK_COLOR}.get(kind, "#8a9a00")
+    q = {"kind": kind, "prop": prop, "name": str(p.get("name", prop)), "color": _color(p.get("color"), default, where)}
+    if kind == "ball":
+        q["radius"] = _float(p, "radius", None, where)
+        if q["radius"] <= 0:
+            raise ValueError(f"{where}: radius must be positive, got {q['radius']!r}")
+    elif kind == "block":
+        try:
+            size = [float(v) for v in p["size"]]
+        except KeyError:
+            raise ValueError(f"{where}: missing 'size'") from None
+        except (TypeError, ValueError):
+            raise ValueError(f"{where}: 'size' must be 3 numbers (m), got {p['size']!r}") from None
+        if len(size) != 3 or not all(math.isfinite(v) and v > 0 for v in size):
+            raise ValueError(f"{where}: 'size' must be 3 extents > 0 m, got {p['size']!r}")
+        q["size"] = size
+    return q
 
 
 def check_prop_refs(props: list[dict], motion: Motion, where: str = "") -> None:
