@@ -329,7 +329,7 @@ def test_block_keys_are_checked_and_a_task_s_box_prop_is_drawn_as_a_block():
         check_props([{"kind": "block", "prop": "crate", "szie": [0.1, 0.1, 0.1]}])
     with pytest.raises(ValueError, match=r"prop 0 \(block\): missing 'size'"):
         check_props([{"kind": "block", "prop": "crate"}])
-    for bad in ([0.1, 0.1], [0.1, 0.0, 0.1], [0.1, float("nan"), 0.1], "big"):
+    for bad in ([0.1, 0.1], [0.1, 0.0, 0.1], [0.1, float("nan"), 0.1], "big", "123", 0.1):
         with pytest.raises(ValueError, match=r"'size' must be 3"):
             check_props([{"kind": "block", "prop": "crate", "size": bad}])
     plain, _ = stick_humanoid(duration=0.2)

@@ -204,24 +204,38 @@ def test_a_cluster_that_goes_away_stops_the_run_clearly_and_it_resumes(cluster, 
     same_bytes(out, reference)
 
 
-def test_a_head_that_goes_away_while_the_workers_start_stops_the_run_clearly(monkeypatch):
-    # Ray's cluster queries wait a minute on a head that went away, then end the process
-    # with Ray's own message: evohum asks them while probing the head.
-    pytest.importorskip("ray", reason=NO_RAY)
+def test_a_query_of_the_head_stops_waiting_when_the_head_goes_away(monkeypatch):
+    # Ray's cluster queries (the pool's first, ray.cluster_resources) wait a minute on a
+    # head that went away, then end the process with Ray's own message: evohum asks
+    # them in a thread of their own while probing the head.
+    ray = pytest.importorskip("ray", reason=NO_RAY)
     started = threading.Event()
+    head_answers = [True]
 
     def waits_for_ever():
         started.set()
+        head_answers[0] = False  # the head goes away while the call waits
         time.sleep(600)
 
-    monkeypatch.setattr(ray_backend, "cluster_answers", lambda timeout=2.0: not started.is_set())
+    monkeypatch.setattr(ray_backend, "cluster_answers", lambda timeout=2.0: head_answers[0])
+    monkeypatch.setattr(ray_backend, "_gcs_address", lambda: ("10.0.0.1", 6379))
     t0 = time.monotonic()
-    with pytest.raises(ClusterError, match="went away.*the simulation workers were not started.*--resume"):
+    with pytest.raises(ClusterError, match=r"cluster at 10.0.0.1:6379 went away.*workers were not started.*--resume"):
         ray_backend.ask_head(waits_for_ever, "the simulation workers were not started")
-    assert time.monotonic() - t0 < 5 * ray_backend.PROBE_SECONDS
+    assert started.is_set() and time.monotonic() - t0 < 5 * ray_backend.PROBE_SECONDS
+    head_answers[0] = True
     assert ray_backend.ask_head(lambda: 42, "nothing") == 42
     with pytest.raises(ZeroDivisionError):  # the call's own error, as itself
         ray_backend.ask_head(lambda: 1 / 0, "nothing")
+
+    def system_error():
+        raise ray.exceptions.RaySystemError("Failed to connect to GCS")
+
+    with pytest.raises(ray.exceptions.RaySystemError):  # the head answers: Ray's error, as itself
+        ray_backend.ask_head(system_error, "nothing")
+    head_answers[0] = False
+    with pytest.raises(ClusterError, match="went away.*the run was not submitted.*Failed to connect to GCS"):
+        ray_backend.ask_head(system_error, "the run was not submitted")
 
 
 # -- the study tool -----------------------------------------------------------------------

@@ -193,3 +193,22 @@ def test_the_task_and_the_robustness_report_judge_torque_feasibility_by_one_rule
     if physics.get("servo") == "pd":
         assert m["torque"]["over_effort_share"]["right_shoulder_pitch"] > 0.5  # saturated, yet feasible
     assert assessed is on_genome  # the report says what the task says
+
+
+def test_the_feasibility_rule_needs_the_servo_and_the_replay_line_follows_it():
+    from evohum.cli.replay import _torque_line
+    from evohum.physics.spec import BatchResult
+    from evohum.tasks.base import torque_feasible
+
+    saturated = {"peak_nm": {"right_knee": 4.5}, "over_effort_share": {"right_knee": 0.25}, "within_limits": False}
+    assert torque_feasible("pd", saturated) and not torque_feasible("high_gain", saturated)
+    with pytest.raises(ValueError, match="servo '' is none of"):
+        torque_feasible("", saturated)
+    assert "saturated at the effort limit in right_knee 25.0 %" in _torque_line(saturated, "pd")
+    assert "not feasible as is on the real robot" in _torque_line(saturated, "high_gain")
+    # one batch, one servo
+    fields = {k: np.zeros(1) for k in BatchResult.__dataclass_fields__}
+    fields.update(point_names=[], unstable_reason=[""], recordings=[])
+    with pytest.raises(ValueError, match="the parts differ in servo"):
+        BatchResult.concatenate([BatchResult(**{**fields, "servo": "pd"}), BatchResult(**{**fields, "servo": "high_gain"})])
+    assert BatchResult.concatenate([BatchResult(**{**fields, "servo": "pd"})] * 2).servo == "pd"

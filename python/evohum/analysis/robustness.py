@@ -71,7 +71,7 @@ def _assess(sim: Simulator, hold_sim: Simulator | None, task, model: Model, geno
         out.append({"fitness": float(scores.fitness[e]), "fell": bool(scores.fell[e]), "survived": bool(survived[e]),
                     **{v: bool(m.get(v, False)) and bool(survived[e]) for v in task.verdicts},
                     # the motion asked no joint for more than its effort (the model's, unperturbed)
-                    "torque_feasible": torque_feasible(sim.physics.servo, m["torque"])})
+                    "torque_feasible": torque_feasible(result.servo, m["torque"])})
     return out
 
 

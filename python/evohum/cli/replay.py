@@ -13,15 +13,19 @@ from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import best_so_far
 from evohum.run.replay import ReplayDifference, ReplayMismatch, replay
 from evohum.run.results import write_best_json
+from evohum.tasks.base import torque_feasible
 
 
-def _torque_line(torque: dict) -> str:
-    """The joints that work hardest, and whether the HOAP-1's effort limits hold."""
+def _torque_line(torque: dict, servo: str) -> str:
+    """The joints that work hardest, and whether the HOAP-1's effort limits hold
+    (:func:`~evohum.tasks.base.torque_feasible`'s rule)."""
     peak = sorted(torque["peak_nm"].items(), key=lambda kv: -kv[1])[:4]
     text = "peak " + ", ".join(f"{j} {v:.2f} N m" for j, v in peak)
     if torque["within_limits"]:
         return text + "; within the model's effort limits at every step"
     over = ", ".join(f"{j} {100 * s:.1f} %" for j, s in sorted(torque["over_effort_share"].items(), key=lambda kv: -kv[1]))
+    if torque_feasible(servo, torque):
+        return text + f"; saturated at the effort limit in {over} of the steps (pd servos are clamped there)"
     return text + f"; above the effort limit in {over} of the steps: not feasible as is on the real robot"
 
 
@@ -32,7 +36,10 @@ def _best_of_run_dir(run: Path, out: Path) -> Path:
         return run / "best.json"
     if not (run / "checkpoint.json").exists():
         raise FileNotFoundError(f"{run}: neither best.json nor checkpoint.json, so no run to replay there")
-    best, how_far = best_so_far(run)
+    try:
+        best, how_far = best_so_far(run)
+    except ValueError as e:  # its checkpoint's checks speak of resuming
+        raise ValueError(f"the best so far of {run} cannot be read here: {e}") from e
     out.mkdir(parents=True, exist_ok=True)
     path = write_best_json(out / "best-so-far.json", best)
     print(f"{run} is unfinished ({how_far}): replaying its best so far ({path})")
@@ -59,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--allow-mismatch", action="store_true",
                    help="replay even when the fitness differs from the stored one (otherwise an error, exit status 3)")
     args = p.parse_args(argv)
-    out = Path(args.out or f"replay-{Path(args.file).stem if Path(args.file).suffix == '.json' else Path(args.file).name}")
+    given = Path(args.file)
+    out = Path(args.out or f"replay-{given.stem if given.suffix == '.json' else given.resolve().name}")
     if Path(args.file).is_dir():
         try:
             args.file = _best_of_run_dir(Path(args.file), out)
@@ -100,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         if r["metrics"].get("jumped"):
             print(f"  jumps: {r['metrics']['longest_flight_s']:.2f} s with nothing on the floor, thrown by servo torques "
                   f"the real robot does not have; no success verdict holds")
-        print(f"  torques ({r['physics']['servo']} servos, dt {r['physics']['dt'] * 1e3:g} ms): " + _torque_line(r["metrics"]["torque"]))
+        print(f"  torques ({r['physics']['servo']} servos, dt {r['physics']['dt'] * 1e3:g} ms): " + _torque_line(r["metrics"]["torque"], r["physics"]["servo"]))
     print(f"wrote {out}/trajectory.csv, motion.csv, filmstrip.png, replay.html" + (f", {args.html}" if args.html else "")
           + (f", {args.video}" if args.video else ""))
     return 0

@@ -79,8 +79,10 @@ def main(argv: list[str] | None = None) -> int:
             out = Path(args.resume)
             try:
                 saved, task_cls = saved_run(out)
-            except (ValueError, FileNotFoundError) as e:
-                raise type(e)(f"cannot resume: {e}") from e
+            except FileNotFoundError as e:
+                raise FileNotFoundError(f"cannot resume: {e}") from e
+            except ValueError as e:
+                raise ValueError(f"cannot resume: {e}") from e
             if args.task and args.task not in (saved["task"], parse_task_id(saved["task"])[0], saved.get("task_file")):
                 raise ValueError(f"cannot resume {out} as {args.task!r}: it is a {saved['task']} run")
             for name, value in overrides.items():

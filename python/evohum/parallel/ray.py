@@ -84,6 +84,8 @@ def connect(address: str | None = None) -> bool:
 def _gcs_address() -> tuple[str, int] | None:
     import ray
 
+    if not ray.is_initialized():  # not connected: nothing to probe (and asking would start a Ray)
+        return None
     try:
         host, port = ray.get_runtime_context().gcs_address.rsplit(":", 1)
         return host, int(port)
@@ -112,7 +114,8 @@ def ask_head(call: Callable[[], Any], what: str) -> Any:
     process with its own message; here the call runs in a thread of its own while this
     one checks every :data:`PROBE_SECONDS` that the head answers, and a head that stops
     answering raises :class:`~evohum.parallel.ClusterError` (``what`` says what was not
-    done)."""
+    done). The call's thread is left blocked inside Ray then (a daemon thread: it does
+    not keep the process alive); the connection is lost either way."""
     outcome: dict[str, Any] = {}
 
     def attempt() -> None:
@@ -132,8 +135,8 @@ def ask_head(call: Callable[[], Any], what: str) -> Any:
     if "error" in outcome:
         import ray
 
-        if isinstance(outcome["error"], ray.exceptions.RaySystemError):  # Ray's own: its head is gone
-            raise _cluster_gone(f"{what} ({outcome['error']})") from outcome["error"]
+        if isinstance(outcome["error"], ray.exceptions.RaySystemError) and not cluster_answers():
+            raise _cluster_gone(f"{what} ({outcome['error']})") from outcome["error"]  # Ray's own: its head is gone
         raise outcome["error"]
     return outcome["value"]
 
@@ -264,7 +267,11 @@ class RayActorPool:
                 self.lost = True
                 raise _cluster_gone("the simulation workers could not be started")
             if refs and time.monotonic() > deadline:
-                cpus = ask_head(ray.cluster_resources, "the simulation workers were not started").get("CPU", 0)
+                try:
+                    cpus = ask_head(ray.cluster_resources, "the simulation workers were not started").get("CPU", 0)
+                except ClusterError:
+                    self.lost = True
+                    raise
                 raise ClusterError(f"the Ray cluster started {self.workers - len(refs)} of {self.workers} simulation "
                                    f"workers in {START_TIMEOUT:.0f} s (one CPU each, and it has "
                                    f"{cpus:g}); ask for fewer with --workers")

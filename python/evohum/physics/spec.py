@@ -234,6 +234,8 @@ class BatchResult:
         for key in first.__dataclass_fields__:
             values = [getattr(p, key) for p in parts]
             if key in ("point_names", "servo"):  # the batch's, the same in every part
+                if any(v != values[0] for v in values):
+                    raise ValueError(f"BatchResult.concatenate: the parts differ in {key}")
                 out[key] = getattr(first, key)
             elif isinstance(values[0], list):
                 out[key] = [v for part in values for v in part]

@@ -229,8 +229,7 @@ def best_so_far(out: str | Path) -> tuple[dict, str]:
             return f"{name} done"
         if track.evaluations == 0:
             return f"{name} not started"
-        options = exp.config[name]
-        return f"{name} {track.evaluations}/{options.population * (options.generations + 1)} evaluations"
+        return f"{name} {track.evaluations}/{exp.budget(name)} evaluations"
 
     return best, ", ".join(how_far(name, track) for name, track in exp.tracks.items())
 
@@ -283,6 +282,11 @@ class Experiment:
                                                rngs["hillclimb"], speed_levels=speed_levels)
                 population = self.config["hillclimb"].population
             self.tracks[name] = _Track(name, search, population)
+
+    def budget(self, algorithm: str) -> int:
+        """Evaluations ``algorithm`` ("ga", "hillclimb") may spend: population x (generations + 1)."""
+        options = self.config[algorithm]
+        return options.population * (options.generations + 1)
 
     def _start_genome(self) -> tuple[np.ndarray, dict] | None:
         """The warm start of ``run.start_from``: (genome, provenance), or None."""
@@ -437,7 +441,7 @@ class Experiment:
                 raise FileExistsError(f"{self.out} already holds a run; resume it with --resume {self.out} or choose another --out")
             atomic_write_json(self.out / "config.json", self.config_json())
             self.save_checkpoint()
-        budgets = {name: (self.config[name].population * (self.config[name].generations + 1)) for name in self.tracks}
+        budgets = {name: self.budget(name) for name in self.tracks}
         from tqdm import tqdm
 
         with Simulator(self.model, self.spec, self.physics, workers=self.workers, points=self.task.points,

@@ -253,4 +253,6 @@ def torque_feasible(servo: str, torque: dict[str, Any]) -> bool:
     the efforts, so a demand above one is a saturation the robot's servo has too); any
     other servo is judged by its steps above an effort (``torque``: :func:`torque_metrics`;
     a high-gain servo's range-stop forces count, conservatively)."""
+    if servo not in ("pd", "high_gain"):
+        raise ValueError(f"torque_feasible: servo {servo!r} is none of 'pd', 'high_gain' (BatchResult.servo)")
     return servo == "pd" or bool(torque["within_limits"])

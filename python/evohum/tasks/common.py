@@ -136,9 +136,9 @@ class V2Task:
 class V3Task(V2Task):
     """What the v3 tasks share (mix in before the v2 class): v2's task, on motors that
     saturate at their efforts and speed limits (:data:`V3_PHYSICS`), and a
-    ``torque_feasible`` verdict: no joint asked for more than its effort at any step
-    (true by construction under the v3 physics; a file replayed under other physics is
-    judged by it too)."""
+    ``torque_feasible`` verdict: no joint asked for more than its effort at any step, by
+    :func:`~evohum.tasks.base.torque_feasible`'s rule (under the capped motors only a
+    range stop's force can exceed an effort, which it counts, conservatively)."""
 
     version = 3
     physics_defaults = V3_PHYSICS

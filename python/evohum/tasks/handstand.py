@@ -102,7 +102,7 @@ class Handstand(Task):
         return Scores(fitness=fitness, fell=result.fell.copy(), metrics=metrics)
 
     def props(self) -> list[dict]:
-        return [{"kind": "trace", "point": p} for p in ("waist", "chest", "right_ankle", "left_ankle")]
+        return super().props() + [{"kind": "trace", "point": p} for p in ("waist", "chest", "right_ankle", "left_ankle")]
 
 
 @dataclass(frozen=True)

@@ -98,7 +98,7 @@ class Limbo(Task):
 
     def props(self) -> list[dict]:
         o = self.options
-        return [
+        return super().props() + [
             {"kind": "bar", "height": o.bar_height, "x": 0.0, "width": 0.6},
             {"kind": "point", "name": "target", "xyz": list(o.target)},
             {"kind": "trace", "point": "right_hand"},

@@ -257,6 +257,8 @@ def _prop_body(p: dict, kind: str, where: str) -> dict:
             raise ValueError(f"{where}: radius must be positive, got {q['radius']!r}")
     elif kind == "block":
         try:
+            if not isinstance(p["size"], (list, tuple)):
+                raise TypeError
             size = [float(v) for v in p["size"]]
         except KeyError:
             raise ValueError(f"{where}: missing 'size'") from None
