@@ -212,3 +212,34 @@ def test_the_feasibility_rule_needs_the_servo_and_the_replay_line_follows_it():
     with pytest.raises(ValueError, match="the parts differ in servo"):
         BatchResult.concatenate([BatchResult(**{**fields, "servo": "pd"}), BatchResult(**{**fields, "servo": "high_gain"})])
     assert BatchResult.concatenate([BatchResult(**{**fields, "servo": "pd"})] * 2).servo == "pd"
+
+
+@pytest.mark.parametrize("physics, at_stop", [
+    ({}, True),  # v3: the weak elbow driven onto its straight stop reads above its effort only there
+    ({"high_gain_effort_limit": False, "high_gain_velocity_limit": False, "effort_weld": "never"}, False),
+])
+def test_torque_above_an_effort_is_told_apart_at_a_range_stop(model, physics, at_stop):
+    from evohum.cli.replay import _torque_line
+    from evohum.physics.torques import at_range_stop
+
+    joint = "right_elbow" if at_stop else "right_shoulder_pitch"
+    weak = with_joint_effort(model, joint, 0.02)
+    task = HandstandV3({"duration": 1.0, "hold_seconds": 0.0})
+    spec = task.episode_spec(0.001)
+    j = weak.joint_index(joint)
+    refs = np.tile(weak.standby, (spec.n_steps, 1))
+    refs[:, weak.joint_index("right_shoulder_pitch")] = 0.0  # the arm raised forward, horizontal
+    if at_stop:
+        refs[:, j] = weak.upper[j]  # the elbow straight, on its stop
+    with Simulator(weak, spec, v3_physics(**physics), workers=1, points=task.points) as sim:
+        rec = sim.run_references(refs, record_every=1).recordings[0]
+    trace = TorqueTrace(time=rec["time"][1:], joint_names=list(weak.joint_names), torque=rec["torque"][1:],
+                        effort=np.asarray(weak.effort), at_stop=at_range_stop(rec["q"][1:], weak.lower, weak.upper))
+    counted = trace.over_effort_at_stop()[joint]
+    assert counted["steps"] >= 1
+    assert counted["at_stop"] == (counted["steps"] if at_stop else 0)
+    torque = {"peak_nm": {joint: 1.0}, "over_effort_share": {joint: 0.01}, "within_limits": False}
+    line = _torque_line(torque, "high_gain", {joint: counted})
+    assert ("at a range stop" in line) is at_stop
+    assert TorqueTrace(time=trace.time, joint_names=trace.joint_names, torque=trace.torque,
+                       effort=trace.effort).over_effort_at_stop()[joint]["at_stop"] is None  # angles unknown

@@ -16,9 +16,10 @@ from evohum.run.results import write_best_json
 from evohum.tasks.base import torque_feasible
 
 
-def _torque_line(torque: dict, servo: str) -> str:
+def _torque_line(torque: dict, servo: str, at_stop: dict | None = None) -> str:
     """The joints that work hardest, and whether the HOAP-1's effort limits hold
-    (:func:`~evohum.tasks.base.torque_feasible`'s rule)."""
+    (:func:`~evohum.tasks.base.torque_feasible`'s rule); ``at_stop``: per joint, its
+    steps above the effort and how many of them at a range stop."""
     peak = sorted(torque["peak_nm"].items(), key=lambda kv: -kv[1])[:4]
     text = "peak " + ", ".join(f"{j} {v:.2f} N m" for j, v in peak)
     if torque["within_limits"]:
@@ -26,7 +27,12 @@ def _torque_line(torque: dict, servo: str) -> str:
     over = ", ".join(f"{j} {100 * s:.1f} %" for j, s in sorted(torque["over_effort_share"].items(), key=lambda kv: -kv[1]))
     if torque_feasible(servo, torque):
         return text + f"; saturated at the effort limit in {over} of the steps (pd servos are clamped there)"
-    return text + f"; above the effort limit in {over} of the steps: not feasible as is on the real robot"
+    text += f"; above the effort limit in {over} of the steps: not feasible as is on the real robot"
+    stops = [f"{j} {c['at_stop']} of {c['steps']}" for j, c in (at_stop or {}).items() if c["at_stop"]]
+    if stops:  # the verdict counts them, conservatively; a person reading the torques should know
+        text += (f" (at a range stop, where the joint's torque includes the stop's force: {', '.join(stops)} "
+                 "of those steps)")
+    return text
 
 
 def _best_of_run_dir(run: Path, out: Path) -> Path:
@@ -108,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
         if r["metrics"].get("jumped"):
             print(f"  jumps: {r['metrics']['longest_flight_s']:.2f} s with nothing on the floor, thrown by servo torques "
                   f"the real robot does not have; no success verdict holds")
-        print(f"  torques ({r['physics']['servo']} servos, dt {r['physics']['dt'] * 1e3:g} ms): " + _torque_line(r["metrics"]["torque"], r["physics"]["servo"]))
+        print(f"  torques ({r['physics']['servo']} servos, dt {r['physics']['dt'] * 1e3:g} ms): " + _torque_line(r["metrics"]["torque"], r["physics"]["servo"],
+                                                                                             r.get("over_effort_at_stop")))
     print(f"wrote {out}/trajectory.csv, motion.csv, filmstrip.png, replay.html" + (f", {args.html}" if args.html else "")
           + (f", {args.video}" if args.video else ""))
     return 0

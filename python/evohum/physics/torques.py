@@ -19,11 +19,15 @@ import numpy as np
 
 from evohum.fileio import atomic_write_text
 
-__all__ = ["TorqueTrace", "SATURATION", "any_since_previous", "read_torques_csv", "write_torques_csv"]
+__all__ = ["TorqueTrace", "SATURATION", "STOP_TOLERANCE", "at_range_stop", "any_since_previous", "read_torques_csv",
+           "write_torques_csv"]
 
 #: a torque within this share of its joint's effort is at the effort: a capped motor's
 #: torque is the effort to round-off, which the (1 + 1e-9) of the over-effort count allows
 SATURATION = 1.0 - 1e-6
+#: rad: a joint this close to a range limit (or beyond it) rests on its stop, whose force
+#: the joint's torque then includes (the stop is the robot's structure, not its motor)
+STOP_TOLERANCE = 1e-3
 
 
 @dataclass
@@ -31,13 +35,16 @@ class TorqueTrace:
     """One episode's joint torques, every physics step.
 
     ``time (S,)`` s, the end of each step; ``joint_names`` (J names); ``torque (S, J)``
-    N·m; ``effort (J,)`` N·m, each joint's limit (the model's ``effort``).
+    N·m; ``effort (J,)`` N·m, each joint's limit (the model's ``effort``); ``at_stop``
+    (S, J) bool or None: the joint at a range limit after the step (within
+    :data:`STOP_TOLERANCE`), when the angles were recorded.
     """
 
     time: np.ndarray
     joint_names: list[str]
     torque: np.ndarray
     effort: np.ndarray
+    at_stop: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.time = np.asarray(self.time, dtype=float).reshape(-1)
@@ -49,6 +56,10 @@ class TorqueTrace:
             raise ValueError(f"torque should be (steps, joints) = ({n}, {j}), got {self.torque.shape}")
         if self.effort.shape != (j,):
             raise ValueError(f"effort should have one value per joint ({j}), got {self.effort.shape}")
+        if self.at_stop is not None:
+            self.at_stop = np.asarray(self.at_stop, dtype=bool)
+            if self.at_stop.shape != (n, j):
+                raise ValueError(f"at_stop should be (steps, joints) = ({n}, {j}), got {self.at_stop.shape}")
 
     @property
     def saturated(self) -> np.ndarray:
@@ -61,9 +72,28 @@ class TorqueTrace:
         """(S, J) bool: above the effort, beyond round-off: what a real motor cannot give."""
         return np.abs(self.torque) > self.effort * (1.0 + 1e-9)
 
+    def over_effort_at_stop(self) -> dict[str, dict[str, int]]:
+        """Per joint with a step above its effort: ``{"steps": n, "at_stop": m}``, m of
+        the n with the joint at a range limit (its stop's force, counted in the joint's
+        torque; needs ``at_stop``, else m is None)."""
+        over = self.over_effort
+        out = {}
+        for k, name in enumerate(self.joint_names):
+            if over[:, k].any():
+                out[name] = {"steps": int(over[:, k].sum()),
+                             "at_stop": None if self.at_stop is None else int((over[:, k] & self.at_stop[:, k]).sum())}
+        return out
+
     def peak(self) -> np.ndarray:
         """(J,) the largest |torque| of each joint, N·m."""
         return np.abs(self.torque).max(axis=0) if len(self.time) else np.zeros(len(self.joint_names))
+
+
+def at_range_stop(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """(S, J) bool: each joint angle of ``q`` (S, J) rad within :data:`STOP_TOLERANCE` of
+    its range limit ``lower`` or ``upper`` (J,) rad, or beyond it."""
+    q = np.asarray(q, float)
+    return (q <= np.asarray(lower, float) + STOP_TOLERANCE) | (q >= np.asarray(upper, float) - STOP_TOLERANCE)
 
 
 def any_since_previous(time: np.ndarray, flags: np.ndarray, times: np.ndarray) -> np.ndarray:

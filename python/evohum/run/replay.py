@@ -227,7 +227,8 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
            allow_mismatch: bool = False) -> dict:
     """Re-simulate the genomes of a best.json into ``out``. Returns {algorithm:
     {"fitness": replayed, "stored": saved, "fell": bool, "metrics": ..., "physics": ...,
-    "holds_final_pose": :func:`hold_check`}}.
+    "holds_final_pose": :func:`hold_check`, "over_effort_at_stop":
+    :meth:`~evohum.physics.torques.TorqueTrace.over_effort_at_stop`}}.
 
     ``model``: the robot (a Model or a model file; default the packaged HOAP-1).
     ``task_file``: the file of a task evolved from one (default: the recorded path).
@@ -262,6 +263,8 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
         for name in chosen["algorithms"]:
             report[name]["holds_final_pose"] = hold_check(sim, opened.genome(name), hold_seconds)
         replays = replay_best(chosen, model, sim, motion_hz)
+        for name, r in replays.items():
+            report[name]["over_effort_at_stop"] = r.torques.over_effort_at_stop()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     primary = algorithms[0]

@@ -23,7 +23,7 @@ from evohum.physics.model import Model
 from evohum.physics.motion import Motion, write_motion_csv
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.physics.spec import EpisodeSpec
-from evohum.physics.torques import TorqueTrace, write_torques_csv
+from evohum.physics.torques import TorqueTrace, at_range_stop, write_torques_csv
 from evohum.search.genome import from_json
 from evohum.tasks import Task
 
@@ -139,7 +139,8 @@ def replay_best(best: dict, model: Model, sim: Simulator, motion_hz: float) -> d
                         prop_names=list(sim.spec.prop_names), prop_poses=rec["props"][keep])
         # frame 0 is the start (no step before it); frame k > 0 holds step k's torque
         torques = TorqueTrace(time=rec["time"][1:], joint_names=list(model.joint_names), torque=rec["torque"][1:],
-                              effort=np.asarray(model.effort) * sim.physics.effort_scale)
+                              effort=np.asarray(model.effort) * sim.physics.effort_scale,
+                              at_stop=at_range_stop(rec["q"][1:], model.lower, model.upper))
         out[name] = Replayed(motion, sim.reference(genome), torques)
     return out
 
