@@ -368,7 +368,14 @@ def test_an_unfinished_run_directory_replays_its_best_so_far_and_is_left_as_it_w
     assert main(["--resume", str(out), "--no-progress"]) == 0
     assert replay_main([str(out), "--out", str(tmp_path / "r2")]) == 0
     assert "is unfinished" not in capsys.readouterr().out and not (tmp_path / "r2" / "best-so-far.json").exists()
-    # a directory with no run in it
+    # a directory with no run in it, and a study's, which names one of its runs
     (tmp_path / "empty").mkdir()
     assert replay_main([str(tmp_path / "empty")]) == 2
     assert "neither best.json nor checkpoint.json" in capsys.readouterr().err
+    study = tmp_path / "study"
+    (study / "runs" / "v" / "handstand-v3-seed0").mkdir(parents=True)
+    (study / "runs" / "v" / "handstand-v3-seed0" / "config.json").write_text("{}")
+    (study / "study.json").write_text("{}")
+    assert replay_main([str(study)]) == 2
+    assert f"is a study of 1 runs: replay one of them, e.g. {study / 'runs' / 'v' / 'handstand-v3-seed0'}" \
+        in capsys.readouterr().err

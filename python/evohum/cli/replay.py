@@ -41,6 +41,9 @@ def _best_of_run_dir(run: Path, out: Path) -> Path:
     if (run / "best.json").exists():
         return run / "best.json"
     if not (run / "checkpoint.json").exists():
+        runs = sorted(p.parent for p in run.glob("runs/*/*/config.json"))
+        if (run / "study.json").exists() and runs:
+            raise FileNotFoundError(f"{run} is a study of {len(runs)} runs: replay one of them, e.g. {runs[0]}")
         raise FileNotFoundError(f"{run}: neither best.json nor checkpoint.json, so no run to replay there")
     try:
         best, how_far = best_so_far(run)
