@@ -77,9 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     given = Path(args.file)
     out = Path(args.out or f"replay-{given.stem if given.suffix == '.json' else given.resolve().name}")
-    if Path(args.file).is_dir():
+    if given.is_dir():
         try:
-            args.file = _best_of_run_dir(Path(args.file), out)
+            args.file = _best_of_run_dir(given, out)
         except (ValueError, FileNotFoundError, TypeError, KeyError) as e:
             print(f"error: {e}", file=sys.stderr)
             return 2

@@ -212,11 +212,7 @@ class RayActorPool:
         ray = import_ray()
         self.owns_ray = connect(address)
         self.lost = False
-        try:
-            cpus = int(ask_head(ray.cluster_resources, "the simulation workers were not started").get("CPU", 0))
-        except ClusterError:
-            self.lost = True
-            raise
+        cpus = int(self._ask_head(ray.cluster_resources).get("CPU", 0))
         if workers is None:
             workers = max(1, cpus)
         elif workers > cpus:  # one CPU per actor: the rest would wait for ever
@@ -232,15 +228,18 @@ class RayActorPool:
         self._slots: list[_Slot] = []
         try:
             self._args = ray.put(tuple(init_args))
-            try:
-                self._slots = ask_head(lambda: [self._new_slot() for _ in range(self.workers)],
-                                       "the simulation workers were not started")
-            except ClusterError:
-                self.lost = True
-                raise
+            self._slots = self._ask_head(lambda: [self._new_slot() for _ in range(self.workers)])
             self._wait_started()
         except BaseException:
             self.close()
+            raise
+
+    def _ask_head(self, call: Callable[[], Any]) -> Any:
+        """:func:`ask_head` while the workers start; a head gone marks the pool lost."""
+        try:
+            return ask_head(call, "the simulation workers were not started")
+        except ClusterError:
+            self.lost = True
             raise
 
     def _new_slot(self) -> _Slot:
@@ -267,11 +266,7 @@ class RayActorPool:
                 self.lost = True
                 raise _cluster_gone("the simulation workers could not be started")
             if refs and time.monotonic() > deadline:
-                try:
-                    cpus = ask_head(ray.cluster_resources, "the simulation workers were not started").get("CPU", 0)
-                except ClusterError:
-                    self.lost = True
-                    raise
+                cpus = self._ask_head(ray.cluster_resources).get("CPU", 0)
                 raise ClusterError(f"the Ray cluster started {self.workers - len(refs)} of {self.workers} simulation "
                                    f"workers in {START_TIMEOUT:.0f} s (one CPU each, and it has "
                                    f"{cpus:g}); ask for fewer with --workers")

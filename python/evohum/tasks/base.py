@@ -246,7 +246,6 @@ def torque_metrics(result: BatchResult, model: Model, episode: int) -> dict[str,
     }
 
 
-
 def torque_feasible(servo: str, torque: dict[str, Any]) -> bool:
     """The one rule for ``torque_feasible``: the motion asks no motor for more than its
     effort. pd servos are feasible by construction (the engine clamps their torque at

@@ -32,7 +32,7 @@ from evohum.physics.geometry import (
     quat_to_matrix,
 )
 from evohum.physics.motion import Motion, read_motion_csv
-from evohum.viz.viewer import TRACK_COLORS, check_prop_refs, check_props
+from evohum.viz.viewer import PROP_BODY_KINDS, TRACK_COLORS, check_prop_refs, check_props, prop_reach
 
 __all__ = ["write_video", "Box", "sphere_quads", "ball_faces", "block_faces"]
 
@@ -298,10 +298,10 @@ class _Renderer:
                       for p in props if p["kind"] == "ball"]
         self.blocks = [(m.prop_pose(p["prop"]), p["size"], _hex_rgb(p["color"]))
                        for p in props if p["kind"] == "block"]
-        reach = [(poses, radius) for poses, radius, _ in self.balls]
-        reach += [(poses, 0.5 * float(np.linalg.norm(size))) for poses, size, _ in self.blocks]
-        for poses, radius in reach:
-            xyz = np.clip(poses[:, :3], rlo - 3.0, rhi + 3.0)
+        for p in props:
+            if p["kind"] not in ("ball", "block"):
+                continue
+            xyz, radius = np.clip(m.prop_pose(p["prop"])[:, :3], rlo - 3.0, rhi + 3.0), prop_reach(p)
             pts += [xyz - radius, xyz + radius]
         pts += [np.clip(m.prop_pose(p["prop"])[:, :3], rlo - 3.0, rhi + 3.0)
                 for p in props if p["kind"] == "prop_trace"]
@@ -428,8 +428,7 @@ class _Renderer:
 
     def key_colors(self) -> list[np.ndarray]:
         """Colours of the point, trace, ball, block and prop path props (RGB in 0..1)."""
-        return [_hex_rgb(p["color"]) for p in self.props
-                if p["kind"] in ("point", "trace", "ball", "block", "prop_trace")]
+        return [_hex_rgb(p["color"]) for p in self.props if p["kind"] in ("point", "trace", *PROP_BODY_KINDS)]
 
     def close(self) -> None:
         self.fig.clear()

@@ -51,7 +51,7 @@ from evohum.physics.motion import Motion
 from evohum.physics.torques import any_since_previous
 
 __all__ = ["Box", "LinkHighlight", "write_replay_html", "three_js_source", "asset", "check_props",
-           "check_prop_refs"]
+           "check_prop_refs", "prop_reach"]
 
 TRACK_COLORS = ["#e07b39", "#3a7bd5", "#4caf50", "#9b59b6", "#c0a000"]
 POINT_COLORS = {
@@ -244,6 +244,12 @@ def check_props(props) -> list[dict]:
     return out
 
 
+def prop_reach(p: dict) -> float:
+    """m: how far a checked ``"ball"`` or ``"block"`` prop dict reaches from its centre
+    (the radius; a box's half diagonal), for framing a view around it."""
+    return p["radius"] if p["kind"] == "ball" else 0.5 * math.dist((0, 0, 0), p["size"])
+
+
 def _prop_body(p: dict, kind: str, where: str) -> dict:
     """A normalised ``"ball"``, ``"block"`` or ``"prop_trace"`` prop dict (:func:`check_props`)."""
     prop = p.get("prop")
@@ -333,8 +339,7 @@ def _build_payload(tracks, boxes, props, fps: float, title: str) -> dict:
     # scene extents: robot boxes over time (a subsample of frames is plenty), and the
     # balls, so that the camera frames where they roll (up to 3 m beyond the robot: a
     # ball that flew off must not shrink the robot to a dot)
-    radius = max([p["radius"] for p in props if p["kind"] == "ball"]
-                 + [0.5 * math.dist((0, 0, 0), p["size"]) for p in props if p["kind"] == "block"] + [0.0])
+    radius = max([prop_reach(p) for p in props if p["kind"] in ("ball", "block")] + [0.0])
     bounds = []
     for m in sampled:
         idx = [m.link_names.index(lk) for lk in links]
