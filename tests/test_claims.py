@@ -82,3 +82,57 @@ def test_success_rates_are_compared_by_their_difference_and_the_sign_test():
     assert direction_verdict(paired(hc, ga, successes=True), "reproduced", "reversed") == "reversed"
     # Two seeds apart is no evidence (p = 0.5).
     assert direction_verdict(paired([1, 1, 0], [0, 0, 0], successes=True), "reproduced", "reversed") == "inconclusive"
+
+
+def test_a_study_of_the_ga_alone_reports_the_ga_s_claims_and_says_the_comparisons_are_not_tested(tmp_path):
+    """Study V3-E runs the GA alone: its C1 is reported (with its course), C3-C5 are not."""
+    spec = dict(SPEC, name="tiny-claims-ga", tasks=["handstand-v2"], algorithms="ga", seeds="0-1")
+    run_study(StudySpec.from_dict(spec), tmp_path, jobs=1, progress=False)
+    report = analyse(tmp_path)
+    (g,) = report["groups"]
+    assert g["algorithms"] == ["ga"] and g["seeds"] == [0, 1]
+    assert set(g["success"]) == {"verdict", "ga"} and g["success"]["ga"]["n"] == 2
+    assert "C1_course" in g
+    assert not {"C3_hillclimb", "C5_fall_rate"} & set(g)
+    text = markdown(json.loads(json.dumps(report, default=float)))
+    assert "| C1 (ga)" in text and "| C1 (hillclimb)" not in text and "| C5" not in text
+    assert "(C3-C5, K2) are not tested" in text
+
+
+def test_the_claims_of_a_study_without_the_ga_are_refused(tmp_path):
+    import pytest
+
+    spec = dict(SPEC, name="tiny-claims-hc", tasks=["handstand-v2"], algorithms="hillclimb", seeds="0")
+    run_study(StudySpec.from_dict(spec), tmp_path, jobs=1, progress=False)
+    with pytest.raises(SystemExit, match="hillclimb only"):
+        analyse(tmp_path)
+
+
+def test_publish_copies_a_study_s_summaries_and_exports_its_median_seed_s_best_under_the_name_given(tmp_path):
+    """``evohum publish``: the summaries into docs/studies/<name>/, the median seed's GA
+    best (the lower median of 3 seeds) into examples/<NAME>.json, replay-checked, with
+    its filmstrip and GIF in docs/media/; ``--no-example`` publishes the summaries only."""
+    from evohum.analysis.publish import _budget, report
+
+    spec = dict(SPEC, name="tiny-publish", tasks=["limbo-v2"], algorithms="ga", seeds="0-2")
+    study = tmp_path / "study"
+    run_study(StudySpec.from_dict(spec), study, jobs=1, progress=False)
+    root = tmp_path / "checkout"
+    root.mkdir()
+    out = report(study, robustness=False, root=root, example=None)
+    assert "example" not in out and not (root / "examples").exists()
+    docs = root / "docs" / "studies" / "tiny-publish"
+    assert {"study.csv", "summary.md", "claims.md", "claims.json"} <= {p.name for p in docs.iterdir()}
+    assert str(study) not in (docs / "claims.md").read_text()  # named as runs/<study name>
+
+    out = report(study, robustness=False, root=root, example="limbo-tiny-ga", how="a test")
+    fitness = sorted(json.loads((d / "best.json").read_text())["algorithms"]["ga"]["fitness"]
+                     for d in sorted(study.glob("runs/*/*")))
+    assert out["example"] == "examples/limbo-tiny-ga.json"
+    shipped = json.loads((root / out["example"]).read_text())
+    assert shipped["algorithms"]["ga"]["fitness"] == fitness[1]  # the median of three
+    assert "study tiny-publish (a test)" in json.dumps(shipped)
+    assert (root / "docs" / "media" / "limbo-tiny-filmstrip.png").stat().st_size > 0
+    assert (root / "docs" / "media" / "limbo-tiny.gif").stat().st_size > 0
+    assert _budget({"ga": (4, 2)}) == "population 4, 2 generations (12 evaluations)"
+    assert _budget({"ga": (100, 50), "hillclimb": (100, 50)}).endswith("per algorithm), the paper's Table 3")

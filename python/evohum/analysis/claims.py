@@ -1,9 +1,11 @@
 """The paper's claims C1-C6 tested on a study: ``python -m evohum.claims STUDY_DIR``.
 
-Reads a finished (or partly finished) study of ``python -m evohum.study`` in which both
-algorithms ran, and writes ``claims.md`` and ``claims.json`` beside its summary: for
-each variant and task the evidence for each claim of the paper (sections 4-5, Fig. 3-5),
-over the seeds, with intervals.
+Reads a finished (or partly finished) study of ``python -m evohum.study`` and writes
+``claims.md`` and ``claims.json`` beside its summary: for each variant and task the
+evidence for each claim of the paper (sections 4-5, Fig. 3-5), over the seeds, with
+intervals. The claims that compare the algorithms (C3-C5, K2) need both to have run; a
+study of the GA alone (study V3-E's effort scales) reports C1 or C2 (or K1), with C1's
+and C6's courses.
 
 - C1 (handstand): the GA evolves a handstand: its success rate (Wilson interval); and
   the course the paper describes, "the knees bend while the legs rise and then
@@ -138,23 +140,40 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
     """The claims' evidence per (variant, task) of a study directory."""
     study = Path(study)
     spec, results = _runs(study)
+    if "ga" not in spec.algorithms:
+        raise SystemExit(f"{study}: the claims are the GA's, and this study ran {', '.join(spec.algorithms)} only")
+    both = "hillclimb" in spec.algorithms
+    wanted = {"ga", "hillclimb"} if both else {"ga"}
     groups: dict[tuple[str, str], list] = {}
     for r in results:
-        if set(r.best) >= {"ga", "hillclimb"}:
+        if set(r.best) >= wanted:
             groups.setdefault((r.run.job.variant, r.run.task_id), []).append(r)
     out = []
     for (variant, task_id), runs in groups.items():
         runs.sort(key=lambda r: r.run.job.seed)
         name = parse_task_id(task_id)[0]
         ga = [r.best["ga"] for r in runs]
-        hc = [r.best["hillclimb"] for r in runs]
-        entry = {"variant": variant, "task": task_id, "seeds": [r.run.job.seed for r in runs]}
+        entry = {"variant": variant, "task": task_id, "seeds": [r.run.job.seed for r in runs],
+                 "algorithms": sorted(wanted)}
         verdict = {"handstand": "handstand", "limbo": "limbo_posture", "kick": "kick"}.get(name)
         if verdict:
             ga_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in ga]
+            entry["success"] = {"verdict": verdict, "ga": success_rate(ga_ok)}
+        if name == "handstand" and course:
+            entry["C1_course"] = [c for c in (knee_course(r.run.out / "best.json", "ga")
+                                              for r in runs if r.best["ga"]["metrics"].get("handstand")
+                                              and not r.best["ga"]["fell"]) if c]
+        if name == "limbo" and course:  # only a limbo that stays up says anything about its course
+            entry["C6_course"] = [c for c in (_trunk_pitch_course(r.run.out / "best.json", "ga")
+                                              for r in runs if not r.best["ga"]["fell"]) if c]
+            entry["C6_stable_bests"] = sum(not r.best["ga"]["fell"] for r in runs)
+        if not both:  # nothing to compare the GA with
+            out.append(entry)
+            continue
+        hc = [r.best["hillclimb"] for r in runs]
+        if verdict:
             hc_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in hc]
-            entry["success"] = {"verdict": verdict, "ga": success_rate(ga_ok), "hillclimb": success_rate(hc_ok),
-                                "paired": paired(ga_ok, hc_ok, successes=True)}
+            entry["success"].update(hillclimb=success_rate(hc_ok), paired=paired(ga_ok, hc_ok, successes=True))
         h_ga = [r.history["ga"] for r in runs]
         h_hc = [r.history["hillclimb"] for r in runs]
         entry["C5_fall_rate"] = {"ga_mean": float(np.mean([_mean_fall_rate(h) for h in h_ga])),
@@ -166,10 +185,6 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
             entry["C3_hillclimb"] = {"last_improvement_generation": last, "median": float(np.median(last)),
                                      "best_stable": success_rate([not b["fell"] for b in hc]),
                                      "best_jumped": success_rate([bool(b["metrics"].get("jumped")) for b in hc])}
-            if course:
-                entry["C1_course"] = [c for c in (knee_course(r.run.out / "best.json", "ga")
-                                                  for r in runs if r.best["ga"]["metrics"].get("handstand")
-                                                  and not r.best["ga"]["fell"]) if c]
         if name == "kick":
             distance = {alg: [float(b["metrics"]["ball_forward_cm"]) for b in bests] for alg, bests in
                         (("ga", ga), ("hillclimb", hc))}
@@ -184,10 +199,6 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
             d_end = [g["best_so_far"][n - 1] - c["best_so_far"][n - 1] for g, c in zip(h_ga, h_hc)]
             entry["C4_ga_minus_hc"] = {"generation": at, "at_generation": paired(d_at, np.zeros(len(d_at))),
                                        "at_end": paired(d_end, np.zeros(len(d_end)))}
-            if course:  # only a limbo that stays up says anything about its course
-                entry["C6_course"] = [c for c in (_trunk_pitch_course(r.run.out / "best.json", "ga")
-                                                  for r in runs if not r.best["ga"]["fell"]) if c]
-                entry["C6_stable_bests"] = sum(not r.best["ga"]["fell"] for r in runs)
         out.append(entry)
     return {"study": str(study), "groups": out}
 
@@ -218,13 +229,13 @@ def markdown(report: dict) -> str:
                   "| claim | evidence | verdict |", "|---|---|---|"]
         if "success" in g:
             s = g["success"]
-            for alg in ("ga", "hillclimb"):
+            for alg in (a for a in ("ga", "hillclimb") if a in s):
                 r = s[alg]
                 claim = {"handstand": "C1", "limbo": "C2", "kick": "K1"}[parse_task_id(g["task"])[0]]
                 lines.append(f"| {claim} ({alg}) | {s['verdict']}: "
                              f"{r['k']}/{r['n']} seeds, Wilson 95 % [{r['wilson95'][0]:.2f}, {r['wilson95'][1]:.2f}] | "
                              f"{'reproduced' if r['wilson95'][0] >= 0.5 else 'not reproduced' if r['wilson95'][1] < 0.5 else 'inconclusive'} |")
-        if "K_distance_cm" in g:
+        if "K_distance_cm" in g and "paired" in g["success"]:
             k, d = g["K_distance_cm"], g["success"]["paired"]
             for alg in ("ga", "hillclimb"):
                 lines.append(f"| K1 ({alg}) | the ball's forward travel: median {k[alg]['median']:.0f} cm "
@@ -235,6 +246,9 @@ def markdown(report: dict) -> str:
                          f"[{p['ci95'][0]:.0f}, {p['ci95'][1]:.0f}], p = {p['p']:.3g} | rate: "
                          f"{direction_verdict(d, 'GA ahead', 'HC ahead')}; distance: "
                          f"{direction_verdict(p, 'GA ahead', 'HC ahead')} |")
+        if "C1_course" in g and not g["C1_course"]:
+            lines.append("| C1 (course) | no GA best is a handstand whose legs rise, so there is no course to look at "
+                         "| not testable |")
         if g.get("C1_course"):
             cs = g["C1_course"]
             k = sum(c["bend_then_stretch"] for c in cs)
@@ -267,11 +281,13 @@ def markdown(report: dict) -> str:
                          f"[{a['ci95'][0]:.2f}, {a['ci95'][1]:.2f}], p = {a['p']:.3g}; at the end {e['effect']:.2f} "
                          f"[{e['ci95'][0]:.2f}, {e['ci95'][1]:.2f}], p = {e['p']:.3g} | "
                          f"at gen {c['generation']}: {direction_verdict(a, 'GA leads', 'HC leads')}; end: {direction_verdict(e, 'GA leads', 'HC leads')} |")
-        c5 = g["C5_fall_rate"]
-        p = c5["paired_ga_minus_hc"]
-        lines.append(f"| C5 | mean fall rate GA {100 * c5['ga_mean']:.0f} %, HC {100 * c5['hillclimb_mean']:.0f} %; "
-                     f"GA - HC median {100 * p['effect']:.0f} points [{100 * p['ci95'][0]:.0f}, {100 * p['ci95'][1]:.0f}], "
-                     f"p = {p['p']:.3g} | {direction_verdict(p, 'reproduced (HC falls less)', 'reversed (GA falls less)')} |")
+        if "C5_fall_rate" in g:
+            c5 = g["C5_fall_rate"]
+            p = c5["paired_ga_minus_hc"]
+            lines.append(f"| C5 | mean fall rate GA {100 * c5['ga_mean']:.0f} %, HC {100 * c5['hillclimb_mean']:.0f} %; "
+                         f"GA - HC median {100 * p['effect']:.0f} points [{100 * p['ci95'][0]:.0f}, "
+                         f"{100 * p['ci95'][1]:.0f}], p = {p['p']:.3g} | "
+                         f"{direction_verdict(p, 'reproduced (HC falls less)', 'reversed (GA falls less)')} |")
         if "C6_stable_bests" in g and not g.get("C6_course"):
             lines.append("| C6 | no GA best stays up, so there is no limbo whose course to look at | not testable |")
         if g.get("C6_course"):
@@ -280,5 +296,8 @@ def markdown(report: dict) -> str:
                          f"{len(g['C6_course'])}; most forward pitch median "
                          f"{np.median([c['most_forward_deg'] for c in g['C6_course']]):.0f}° | "
                          f"{'observed' if k * 2 > len(g['C6_course']) else 'not observed'} in most seeds |")
+        if "C5_fall_rate" not in g:
+            lines += ["", "The GA ran alone here: the claims that compare it with hill climbing (C3-C5, K2) "
+                      "are not tested."]
         lines.append("")
     return "\n".join(lines) + "\n"

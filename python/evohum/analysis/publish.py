@@ -1,6 +1,8 @@
-"""Summarise study C (the v2 tasks at the paper's budget) into docs/ and examples/.
+"""Summarise a finished study into docs/ and its median seed's best into examples/.
 
     evohum publish runs/confirm-handstand-v2 runs/confirm-limbo-v2 [--no-robustness]
+    evohum publish runs/v3-effort-handstand-x1.5 --example handstand-v3-x1.5-ga
+    evohum publish runs/confirm-handstand-v3 --no-example
 
 For each study directory (finished or not; only finished runs count):
 
@@ -10,9 +12,11 @@ For each study directory (finished or not; only finished runs count):
    GA's bests (robustness.csv, .md);
 2. those summaries copied into ``docs/studies/<study name>/`` (never the runs);
 3. the GA best of the median seed (by GA best fitness, the lower median) exported to
-   ``examples/<task>-ga.json`` with its provenance and replay-checked
-   (``evohum export``), its filmstrip into the docs folder and
-   ``docs/media/<task>-filmstrip.png``, its GIF into ``docs/media/<task>.gif``;
+   ``examples/<name>.json`` (``<task>-ga`` unless ``--example NAME``) with its
+   provenance and replay-checked (``evohum export``), its filmstrip into the docs folder
+   and ``docs/media/<name minus -ga>-filmstrip.png``, its GIF into
+   ``docs/media/<name minus -ga>.gif``; ``--no-example`` skips this step (a study whose
+   bests are not the behaviour, such as handstand-v3 at the real efforts, ships none);
 4. a markdown table of the claims, printed for docs/research/results.md.
 
 Run it from the repository root with evohum installed (the GIF needs the [video] extra).
@@ -21,6 +25,7 @@ Run it from the repository root with evohum installed (the GIF needs the [video]
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -33,8 +38,13 @@ SUMMARIES = ("study.csv", "summary.md", "summary.json", "claims.md", "claims.jso
 
 
 def _run(root: Path, *args: str) -> None:
+    """``python ARGS`` in ``root``, importing the evohum this process imported."""
+    import evohum
+
     print("+ " + " ".join(args), flush=True)
-    subprocess.run([sys.executable, *args], check=True, cwd=root)
+    here = str(Path(evohum.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p)}
+    subprocess.run([sys.executable, *args], check=True, cwd=root, env=env)
 
 
 def _finished_ga(study: Path) -> list[tuple[int, float, Path]]:
@@ -48,8 +58,25 @@ def _finished_ga(study: Path) -> list[tuple[int, float, Path]]:
     return sorted(rows)
 
 
-def report(study: Path, robustness: bool, root: Path | None = None) -> dict:
-    """Publish one study into the checkout at ``root`` (default: the current directory)."""
+def _budget(budgets: dict) -> str:
+    """A run's budget in words, from ``{algorithm: (population, generations)}``."""
+    def words(p: int, g: int) -> str:
+        table3 = ", the paper's Table 3" if (p, g) == (100, 50) else ""
+        return f"population {p}, {g} generations ({p * (g + 1):,} evaluations{{each}}){table3}"
+
+    if len(set(budgets.values())) == 1:
+        (p, g), = set(budgets.values())
+        return words(p, g).format(each=" per algorithm" if len(budgets) > 1 else "")
+    return "; ".join(f"{alg}: " + words(p, g).format(each="") for alg, (p, g) in sorted(budgets.items()))
+
+
+def report(study: Path, robustness: bool, root: Path | None = None, example: str | None = "",
+           how: str = "") -> dict:
+    """Publish one study into the checkout at ``root`` (default: the current directory).
+
+    ``example``: the examples/ file's name without ``.json`` (``""``: ``<task>-ga``;
+    ``None``: no example). ``how``: where the study is written up, for the example's
+    provenance (default docs/research/results.md)."""
     root = Path.cwd() if root is None else Path(root)
     from evohum.analysis.study import load_study, plan_study, write_outputs
 
@@ -77,17 +104,23 @@ def report(study: Path, robustness: bool, root: Path | None = None) -> dict:
     order = sorted(runs, key=lambda r: r[1])
     median_seed, median_fitness, run_dir = order[(len(order) - 1) // 2]
     task = json.loads((run_dir / "best.json").read_text())["task"]
-    example = root / "examples" / f"{task}-ga.json"
+    out = {"study": spec.name, "task": task, "seeds": [s for s, _, _ in runs], "median_seed": median_seed,
+           "ga_best_median": float(np.median(fitness)), "claims": json.loads((study / "claims.json").read_text())}
+    if example is None:
+        return out
+    name = example or f"{task}-ga"
+    media = name.removesuffix("-ga")
+    target = root / "examples" / f"{name}.json"
     seeds = ", ".join(str(s) for s, _, _ in runs)
-    _run(root, "-m", "evohum", "export", str(run_dir / "best.json"), str(example), "--algorithm", "ga",
-         "--how", f"evolved by the GA, not by hand: study C (docs/research/results.md), {task} defaults, seed {median_seed}, "
-                  f"the median GA best of seeds {seeds} (F = {median_fitness:.2f})",
+    budget = _budget(next(r for r in planned if r.status == "finished").budgets)
+    _run(root, "-m", "evohum", "export", str(run_dir / "best.json"), str(target), "--algorithm", "ga",
+         "--how", f"evolved by the GA, not by hand: study {spec.name} ({how or 'docs/research/results.md'}), "
+                  f"{task}, seed {median_seed}, the median GA best of seeds {seeds} (F = {median_fitness:.2f})",
          "--command", f"python -m evohum.study studies/{spec.name}.toml --out runs/{spec.name}",
-         "--budget", "population 100, 50 generations (5,100 evaluations), the paper's Table 3")
+         "--budget", budget)
     replay_dir = study / f"replay-median-seed{median_seed}"
-    _run(root, "-m", "evohum.replay", str(example), "--out", str(replay_dir), "--video",
-         str(root / "docs" / "media" / f"{task}.gif"), "--fps", "8", "--size", "400x300")
+    _run(root, "-m", "evohum.replay", str(target), "--out", str(replay_dir), "--video",
+         str(root / "docs" / "media" / f"{media}.gif"), "--fps", "8", "--size", "400x300")
     shutil.copy2(replay_dir / "filmstrip.png", docs / f"filmstrip-ga-seed{median_seed}-median.png")
-    shutil.copy2(replay_dir / "filmstrip.png", root / "docs" / "media" / f"{task}-filmstrip.png")  # the README's
-    return {"study": spec.name, "task": task, "seeds": [s for s, _, _ in runs], "median_seed": median_seed,
-            "ga_best_median": float(np.median(fitness)), "claims": json.loads((study / "claims.json").read_text())}
+    shutil.copy2(replay_dir / "filmstrip.png", root / "docs" / "media" / f"{media}-filmstrip.png")  # the README's
+    return {**out, "example": str(target.relative_to(root))}
