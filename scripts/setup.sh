@@ -19,7 +19,15 @@ for p in "${APT_PACKAGES[@]}"; do
 done
 if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""
-  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  if [ "$(id -u)" -ne 0 ]; then
+    if ! command -v sudo > /dev/null; then
+      echo "evohum setup: these Debian packages are missing and there is no sudo to install them:" >&2
+      echo "  ${missing[*]}" >&2
+      echo "install them as root (su -c 'apt-get install ${missing[*]}'), then run this again" >&2
+      exit 1
+    fi
+    SUDO="sudo"
+  fi
   echo "evohum setup: installing Debian packages: ${missing[*]}"
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -48,3 +48,20 @@ def test_the_installed_command_and_python_m_evohum_run_a_subcommand():
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
         assert proc.returncode == 0, proc.stderr
         assert "--allow-mismatch" in proc.stdout
+
+
+def test_the_python_m_forms_the_usage_names_exist_and_the_others_do_not():
+    """``evohum --help`` says which subcommands are also ``python -m evohum.NAME``: each of
+    those is a module that runs the subcommand's ``main``, and no other subcommand is."""
+    import importlib.util
+
+    from evohum.cli import COMMANDS, PYTHON_M
+
+    def runnable(module: str) -> bool:  # what python -m accepts: a module, or a package with __main__
+        spec = importlib.util.find_spec(module)
+        if spec is None or spec.submodule_search_locations is None:
+            return spec is not None
+        return importlib.util.find_spec(f"{module}.__main__") is not None
+
+    for name in COMMANDS:
+        assert runnable(f"evohum.{name.replace('-', '_')}") == (name in PYTHON_M), name

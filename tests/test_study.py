@@ -340,9 +340,11 @@ def test_spec_parsing_details(tmp_path):
         StudySpec.from_dict({"tasks": ["nowhere.py"], "seeds": [0]}, base_dir=spec_here)
 
 
-def test_the_spec_in_docs_is_valid(tmp_path, capsys):
-    doc = (Path(__file__).resolve().parents[1] / "docs" / "study.md").read_text()
-    spec = write_spec(tmp_path, re.search(r"```toml\n(.*?)```", doc, re.S).group(1), "servo.toml")
+def test_the_spec_in_docs_is_valid_and_is_the_shipped_studies_servo_toml(tmp_path, capsys):
+    root = Path(__file__).resolve().parents[1]
+    block = re.search(r"```toml\n(.*?)```", (root / "docs" / "study.md").read_text(), re.S).group(1)
+    assert (root / "studies" / "servo.toml").read_text() == block  # the doc's commands run it
+    spec = write_spec(tmp_path, block, "servo.toml")
     assert main([str(spec), "--out", str(tmp_path / "servo"), "--dry-run"]) == 0
     text = capsys.readouterr().out
     assert "3 variant(s), 2 task(s), 6 seed(s): 30 runs" in text and "only for limbo-v1" in text

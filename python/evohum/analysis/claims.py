@@ -46,7 +46,7 @@ import numpy as np
 from evohum.analysis.stats import bootstrap_ci, paired_comparison, success_rate
 from evohum.tasks import parse_task_id
 
-__all__ = ["analyse", "main"]
+__all__ = ["analyse", "markdown", "knee_course", "direction_verdict", "KNEE_MARGIN_DEG"]
 
 
 def _runs(study: Path):

@@ -2,7 +2,7 @@
 
 FILE is a run's ``best.json`` or a genome file from ``examples/``. Each genome is
 replayed open loop, as its file records it (task, physics, engine), in the nominal
-world, in K perturbed worlds (:mod:`evohum.perturb`: link masses and centres of mass,
+world, in K perturbed worlds (:mod:`evohum.physics.perturb`: link masses and centres of mass,
 floor friction, servo gains in pd mode, the start pose, reference timing; seeded, so
 the report is reproducible) and in the other engine (MuJoCo for ODE, ODE for MuJoCo).
 

@@ -4,7 +4,7 @@
     evohum run handstand --executor ray --ray-address auto     (on a Ray cluster: docs/guide/ray.md)
     evohum replay examples/limbo.json      python -m evohum.replay examples/limbo.json
     evohum robustness examples/limbo.json  python -m evohum.robustness examples/limbo.json
-    evohum study studies/grid.toml         python -m evohum.study studies/grid.toml
+    evohum study studies/servo.toml        python -m evohum.study studies/servo.toml
     evohum bench                           python -m evohum.bench
     evohum accuracy                        python -m evohum.accuracy
     evohum claims runs/study               python -m evohum.claims runs/study
@@ -47,6 +47,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+#: the subcommands that also run as ``python -m evohum.<name>`` (a module of that name).
+PYTHON_M = ("replay", "robustness", "study", "bench", "accuracy", "claims", "fuzz")
+
+
 def usage() -> str:
     from evohum._version import __version__
 
@@ -54,8 +58,8 @@ def usage() -> str:
     lines = [f"usage: evohum COMMAND [ARGS...]   (evohum {__version__})", "",
              "Evolutionary behaviour acquisition for a simulated HOAP-1 humanoid.", "", "commands:"]
     lines += [f"  {name:<{width}}  {text}" for name, (_, text) in COMMANDS.items()]
-    lines += ["", "evohum COMMAND --help shows a command's options; "
-                  "evohum run is also python -m evohum.experiment, the others python -m evohum.COMMAND."]
+    lines += ["", "evohum COMMAND --help shows a command's options. evohum run is also python -m evohum.experiment;",
+              f"{', '.join(PYTHON_M)} are also python -m evohum.COMMAND."]
     return "\n".join(lines)
 
 

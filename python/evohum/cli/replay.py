@@ -63,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
                                 "run: its best so far, from its checkpoint)")
     p.add_argument("--algorithm", choices=("ga", "hillclimb"), action="append",
                    help="which genome to replay (repeatable; default: all in the file, the first drives trajectory.csv)")
-    p.add_argument("--out", help="folder for trajectory.csv, motion.csv, filmstrip.png, replay.html (default: replay-<file stem>)")
+    p.add_argument("--out", help="folder for trajectory.csv, motion.csv, torques.csv, torques.png, filmstrip.png, "
+                                 "replay.html (default: replay-<file stem>)")
     p.add_argument("--html", metavar="OUT.html", help="also write the 3D viewer here")
     p.add_argument("--video", metavar="OUT.mp4", help="also render a video (.mp4 or .gif)")
     p.add_argument("--fps", type=float, default=25, help="video frame rate (default 25)")
@@ -119,6 +120,6 @@ def main(argv: list[str] | None = None) -> int:
                   f"the real robot does not have; no success verdict holds")
         print(f"  torques ({r['physics']['servo']} servos, dt {r['physics']['dt'] * 1e3:g} ms): " + _torque_line(r["metrics"]["torque"], r["physics"]["servo"],
                                                                                              r.get("over_effort_at_stop")))
-    print(f"wrote {out}/trajectory.csv, motion.csv, filmstrip.png, replay.html" + (f", {args.html}" if args.html else "")
+    print(f"wrote {out}/trajectory.csv, motion.csv, torques.csv, torques.png, filmstrip.png, replay.html" + (f", {args.html}" if args.html else "")
           + (f", {args.video}" if args.video else ""))
     return 0

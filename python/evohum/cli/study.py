@@ -1,5 +1,5 @@
 """``evohum study`` (``python -m evohum.study``): plan, run, resume and summarise a grid of
-tasks, seeds and variants (docs/guide/studies.md)."""
+tasks, seeds and variants (docs/study.md)."""
 
 
 import argparse

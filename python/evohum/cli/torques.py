@@ -12,7 +12,8 @@ from evohum.physics.model import load_model
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="evohum torques", description=_LIB.__doc__.split("\n\n")[0],
-                                epilog="docs/guide/robustness.md reports it on the sendable bests of seeds 0-9.")
+                                epilog="docs/research/robustness.md (\"What sendable assumes\") reports it on the "
+                                       "sendable v2 bests of seeds 0-9.")
     p.add_argument("files", nargs="+", help="best.json or examples/ files")
     p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
     p.add_argument("--hold", type=float, default=5.0, help="seconds the final pose must hold (default 5)")

@@ -5,7 +5,7 @@ genome, a robot driven to fall over) on one core: µs per physics step and episo
 second; then a batch on 1 versus N worker processes, and the share of wall time spent
 outside the C++ simulation. With ``mujoco`` installed (``pip install evohum[mujoco]``)
 the same URDF, gains and reference trajectories run in MuJoCo in the same process, on
-the MuJoCo engine's model (:func:`evohum.engines.mujoco.mujoco_model`).
+the MuJoCo engine's model (:func:`evohum.physics.engines.mujoco.mujoco_model`).
 
 With ``--servo high_gain`` MuJoCo runs its counterpart of high-gain joints, timed side
 by side with evohum, and both report their worst joint tracking error. The "falling" episode then ramps its references at 2 rad/s instead of

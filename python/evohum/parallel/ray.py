@@ -60,7 +60,7 @@ def connect(address: str | None = None) -> bool:
     stopped at :func:`ray.shutdown`). Already connected: keeps that connection.
     Returns True when this call connected (the caller then disconnects with
     ``ray.shutdown()``). A cluster that cannot be reached raises
-    :class:`~evohum.sim.ClusterError`."""
+    :class:`~evohum.parallel.ClusterError`."""
     ray = import_ray()
     if ray.is_initialized():
         return False
@@ -411,7 +411,7 @@ class RayRuns(cf.Executor):
     times); the study's runs resume from their checkpoint then. While tasks are
     pending, a watchdog thread checks every :data:`PROBE_SECONDS` that the cluster's
     head answers; when it does not, every pending future fails with
-    :class:`~evohum.sim.ClusterError`."""
+    :class:`~evohum.parallel.ClusterError`."""
 
     def __init__(self, address: str | None = None, *, max_retries: int = 3):
         ray = import_ray()

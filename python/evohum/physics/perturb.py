@@ -3,7 +3,7 @@ from the simulated one (docs/guide/robustness.md).
 
 A :class:`World` is drawn from a seed and applied in two parts, both in memory:
 
-- :meth:`World.apply_model` builds a changed :class:`~evohum.model.Model`: link masses
+- :meth:`World.apply_model` builds a changed :class:`~evohum.physics.model.Model`: link masses
   (and inertias, scaled alike) and centres of mass in the URDF text; the floor's
   friction, the pd servos' gains and the standby pose in the companion. The engines
   take a model at construction, so a world is simply an engine built from that model

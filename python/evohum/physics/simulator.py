@@ -1,9 +1,9 @@
 """Batches of episodes on a physics engine, spread over worker processes.
 
 The engine is the physics option ``engine``: ``"ode"`` (the C++ core, the default and
-the reference) or ``"mujoco"`` (:mod:`evohum.engines.mujoco`, the optional extra
+the reference) or ``"mujoco"`` (:mod:`evohum.physics.engines.mujoco`, the optional extra
 ``evohum[mujoco]``). Both are driven by the same references: a genome is decoded here,
-by :class:`evohum.decoding.GenomeDecoder` (the C++ decoder), and the engine only
+by :class:`evohum.physics.decoding.GenomeDecoder` (the C++ decoder), and the engine only
 simulates (docs/guide/engines.md).
 
 ODE's QuickStep draws from one random seed per process, so evohum runs one episode at
@@ -12,17 +12,17 @@ settled state in a fresh world with the seed reset, so a result depends only on 
 own inputs: the same bits for 1, 2 or N workers and any order of episodes.
 
 An episode may run in a *world* of its own (``worlds=``): an object that changes the
-robot model (masses, friction, gains, standby pose: a :class:`~evohum.model.Model`
-built in memory) and the references it plays (:mod:`evohum.perturb`). Its engine is
+robot model (masses, friction, gains, standby pose: a :class:`~evohum.physics.model.Model`
+built in memory) and the references it plays (:mod:`evohum.physics.perturb`). Its engine is
 built for that episode from the changed model, in whichever process runs it.
 
-Workers receive the :class:`~evohum.model.Model` itself, pickled as its URDF text and
+Workers receive the :class:`~evohum.physics.model.Model` itself, pickled as its URDF text and
 companion dict (never a file path), rebuild it and check its hash: a model built or
 changed in memory simulates the same in every worker as in the parent.
 
 The workers are chosen by an *executor*: ``"local"`` (worker processes on this
 machine, the default) or ``"ray"`` (Ray actors on a cluster, one engine each:
-:mod:`evohum.distributed`, the optional extra ``evohum[ray]``, docs/guide/ray.md). Both cut
+:mod:`evohum.parallel.ray`, the optional extra ``evohum[ray]``, docs/guide/ray.md). Both cut
 a batch into the same chunks and put the results back in episode order, so the
 executor changes no result.
 """
@@ -147,7 +147,7 @@ class Simulator:
     ``"ip:port"``; None: the ``RAY_ADDRESS`` environment variable, else a Ray instance
     started on this machine). Every batch goes to the actors, and an actor that dies
     mid-batch has its episodes rerun: the results are those of ``"local"``, bit for bit
-    (:mod:`evohum.distributed`, docs/guide/ray.md).
+    (:mod:`evohum.parallel.ray`, docs/guide/ray.md).
 
     >>> import evohum, numpy as np
     >>> model = evohum.load_model()
@@ -258,14 +258,14 @@ class Simulator:
             raise ValueError(f"worlds should hold one world (or None) per episode: {n}, got {len(worlds)}")
         for w in worlds:
             if w is not None and not (hasattr(w, "apply_model") and hasattr(w, "apply_references")):
-                raise TypeError(f"a world should be None or an evohum.perturb.World, got {type(w).__name__}")
+                raise TypeError(f"a world should be None or an evohum.physics.perturb.World, got {type(w).__name__}")
         return worlds
 
     # -- running -------------------------------------------------------------------------
     def run_genomes(self, genomes, *, record_every: int = 0, worlds: Sequence | None = None) -> BatchResult:
         """Simulate genomes ``(E, n_groups, L, 2)`` (or one ``(n_groups, L, 2)``).
 
-        ``worlds``: one :class:`evohum.perturb.World` (or None: the nominal world) per
+        ``worlds``: one :class:`evohum.physics.perturb.World` (or None: the nominal world) per
         episode; a world's episode plays the genome's nominal references, changed as the
         world says, on the world's model."""
         data = self._genome_batch(genomes)

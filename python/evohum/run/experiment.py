@@ -93,7 +93,7 @@ class Evaluator:
     """Scores genomes, simulating each distinct genome once per run (the simulation is
     deterministic, so a cached result is exact: elites and unchanged copies are free).
     A task with ``robust = K`` scores each in K perturbed worlds too, drawn from the
-    run seed and the genome (:func:`evohum.perturb.evaluate`)."""
+    run seed and the genome (:func:`evohum.tasks.evaluation.evaluate`)."""
 
     def __init__(self, task: Task, model: Model, sim: Simulator, seed: int = 0):
         self.task, self.model, self.sim, self.seed = task, model, sim, seed
@@ -241,7 +241,7 @@ class Experiment:
     >>> exp.run()                                                                     # doctest: +SKIP
 
     ``workers``, ``executor`` and ``ray_address`` say where the episodes run, as for
-    :class:`~evohum.sim.Simulator`; they change no result.
+    :class:`~evohum.physics.simulator.Simulator`; they change no result.
     """
 
     def __init__(self, task: str | type[Task], config: dict | None = None, *, out: str | Path,

@@ -2,8 +2,9 @@
 
 FILE is a run's ``best.json`` or a genome file from ``examples/``. The best genome is
 simulated again and ``trajectory.csv`` (the reference angles to send to a robot),
-``motion.csv`` and ``filmstrip.png`` are written, plus ``replay.html`` (a 3D viewer
-that opens offline in any browser) and, on request, a video.
+``motion.csv``, ``torques.csv`` and ``torques.png`` (each joint's torque against its
+effort) and ``filmstrip.png`` are written, plus ``replay.html`` (a 3D viewer that opens
+offline in any browser) and, on request, a video.
 
 The file records what its genomes were evolved with (task id, options and file,
 physics, the model's hash, the evohum and ODE versions); replay rebuilds exactly that

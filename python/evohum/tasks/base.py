@@ -77,7 +77,7 @@ class Task:
     #: end the episode at a fall (the score must then be defined at the fall)
     stop_at_fall: ClassVar[bool] = True
     #: physics options this task version runs with unless a configuration says
-    #: otherwise (keys of :class:`evohum.sim.PhysicsConfig`); empty: its defaults
+    #: otherwise (keys of :class:`evohum.physics.config.PhysicsConfig`); empty: its defaults
     physics_defaults: ClassVar[dict[str, Any]] = {}
     #: GA and hill-climbing options this task version runs with unless a configuration
     #: says otherwise: {"ga": {...}, "hillclimb": {...}}; empty: their defaults (Table 3)

@@ -92,7 +92,7 @@ def execute(runs: list[PlannedRun], *, jobs: int, progress: bool = True, executo
     and reach the study directory (a distributed engine's, for instance); by default
     (None or ``"local"``) a local process pool of ``jobs`` workers, or this process when
     ``jobs == 1``; ``"ray"``: every run a Ray task of one CPU on the cluster at
-    ``ray_address`` (:class:`evohum.distributed.RayRuns`; ``jobs`` is not used, the
+    ``ray_address`` (:class:`evohum.parallel.ray.RayRuns`; ``jobs`` is not used, the
     cluster's CPUs are), a task rerun after its worker died resuming its run. Returns
     {run directory (relative): error text} for runs that failed; raises
     :class:`Interrupted` at Ctrl-C or SIGTERM after stopping the workers.

@@ -1,16 +1,16 @@
 """Physics engines behind one interface (docs/guide/engines.md).
 
 An engine simulates one world: a robot model (its URDF, masses, friction, gains and
-standby pose), an :class:`~evohum.sim.EpisodeSpec` (reference points, fall criteria)
-and a :class:`~evohum.sim.PhysicsConfig` (servo mode, dt). It starts every episode
+standby pose), an :class:`~evohum.physics.spec.EpisodeSpec` (reference points, fall criteria)
+and a :class:`~evohum.physics.config.PhysicsConfig` (servo mode, dt). It starts every episode
 from the state the robot settles into standing in its standby pose, and turns
-reference trajectories into a :class:`~evohum.sim.BatchResult`:
+reference trajectories into a :class:`~evohum.physics.spec.BatchResult`:
 
     engine.geom_names                      "link/box" per collision box, the model's order
     engine.run_references(refs, every)     refs (E, steps, n_joints) rad -> BatchResult
     engine.initial_link_poses()            (n_links, 7): the settled start
 
-Genomes are decoded before an engine sees them (:class:`evohum.decoding.GenomeDecoder`),
+Genomes are decoded before an engine sees them (:class:`evohum.physics.decoding.GenomeDecoder`),
 so every engine is driven by the same references. ``"ode"`` is the C++ core, the
 default and the reference; ``"mujoco"`` needs ``pip install 'evohum[mujoco]'``.
 """

@@ -172,7 +172,7 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_ge
     """The model in MuJoCo, as the module's docstring describes: ``(MjModel, MjSpec)``.
 
     Geoms are named ``link/box`` as evohum names them. With ``points`` (a list of
-    :class:`~evohum.model.ReferencePoint`) the model also carries the sensors the
+    :class:`~evohum.physics.model.ReferencePoint`) the model also carries the sensors the
     engine reads every step: each point's world position, the torso's z axis, and per
     geom the contacts it has with the floor. ``clearance_geoms`` (geom names): for each,
     its position and its three axes in the world frame, from which the engine computes
