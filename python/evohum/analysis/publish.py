@@ -60,14 +60,14 @@ def _finished_ga(study: Path) -> list[tuple[int, float, Path]]:
 
 def _budget(budgets: dict) -> str:
     """A run's budget in words, from ``{algorithm: (population, generations)}``."""
-    def words(p: int, g: int) -> str:
+    def words(p: int, g: int, each: str = "") -> str:
         table3 = ", the paper's Table 3" if (p, g) == (100, 50) else ""
-        return f"population {p}, {g} generations ({p * (g + 1):,} evaluations{{each}}){table3}"
+        return f"population {p}, {g} generations ({p * (g + 1):,} evaluations{each}){table3}"
 
     if len(set(budgets.values())) == 1:
         (p, g), = set(budgets.values())
-        return words(p, g).format(each=" per algorithm" if len(budgets) > 1 else "")
-    return "; ".join(f"{alg}: " + words(p, g).format(each="") for alg, (p, g) in sorted(budgets.items()))
+        return words(p, g, " per algorithm" if len(budgets) > 1 else "")
+    return "; ".join(f"{alg}: {words(p, g)}" for alg, (p, g) in sorted(budgets.items()))
 
 
 def report(study: Path, robustness: bool, root: Path | None = None, example: str | None = "",
