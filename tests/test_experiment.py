@@ -364,6 +364,12 @@ def test_an_unfinished_run_directory_replays_its_best_so_far_and_is_left_as_it_w
     assert so_far["algorithms"]["ga"]["fitness"] == ga["best"]["fitness"]
     assert (tmp_path / "r" / "filmstrip.png").exists()
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing written there
+    # the killed run left its lock free; a run being written says who writes it
+    from evohum.fileio import directory_lock
+
+    with directory_lock(out):
+        assert replay_main([str(out), "--out", str(tmp_path / "r1"), "--algorithm", "ga"]) == 0
+    assert f"{out} is running now (pid {os.getpid()} " in capsys.readouterr().out
     # finished, the directory replays its best.json
     assert main(["--resume", str(out), "--no-progress"]) == 0
     assert replay_main([str(out), "--out", str(tmp_path / "r2")]) == 0

@@ -74,7 +74,7 @@ def test_a_run_directory_made_read_only_stops_the_run_with_one_line_and_it_resum
     assert f"--resume {cut}" in err[0]
     checkpoint = json.loads((cut / "checkpoint.json").read_text())  # intact
     assert len(checkpoint["history"]) < len((whole / "history.csv").read_text().splitlines()) - 1
-    assert not [p for p in cut.iterdir() if p.name.startswith(".")], "a temporary file was left behind"
+    assert not [p for p in cut.iterdir() if p.name.startswith(".") and p.name != fileio.LOCK_NAME], "a temporary file was left behind"
     monkeypatch.setattr(experiment, "write_history", write_history)
     assert main(["--resume", str(cut), "--no-progress"]) == 0
     _same_bytes(cut, whole)
@@ -157,3 +157,73 @@ def test_a_local_worker_killed_mid_run_has_its_batch_rerun_and_the_run_keeps_its
         killer.join()
     assert code == 0 and killed, "no worker was killed during the run"
     _same_bytes(out, whole)
+
+
+def test_a_directory_lock_refuses_a_second_writer_names_the_first_and_dies_with_its_process(tmp_path):
+    """The lock is the kernel's: a second holder is refused with the first one's pid,
+    and a holder killed with SIGKILL leaves the directory free (nothing to clean up)."""
+    with fileio.directory_lock(tmp_path / "run") as path:
+        assert path.name == ".evohum.lock"
+        assert f"pid {os.getpid()}" in fileio.directory_holder(tmp_path / "run")
+        with pytest.raises(fileio.DirectoryBusy, match=rf"another evohum process is writing this run \(pid {os.getpid()} "):
+            with fileio.directory_lock(tmp_path / "run"):
+                pass
+    assert fileio.directory_holder(tmp_path / "run") is None
+    holder = subprocess.Popen([sys.executable, "-c",
+                               "import sys, time; import evohum.fileio as f\n"
+                               "with f.directory_lock(sys.argv[1], 'study'):\n"
+                               "    print('held', flush=True); time.sleep(60)", str(tmp_path / "study")],
+                              stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(fileio.DirectoryBusy, match=rf"writing this study \(pid {holder.pid} "):
+            with fileio.directory_lock(tmp_path / "study", "study"):
+                pass
+    finally:
+        holder.kill()
+        holder.wait()
+        holder.stdout.close()
+    assert fileio.directory_holder(tmp_path / "study") is None
+    with fileio.directory_lock(tmp_path / "study", "study"):
+        pass
+
+
+def test_a_run_directory_another_process_writes_is_refused_and_left_as_it_was(tmp_path, capsys):
+    """Two processes resuming one run would interleave its checkpoints: the second
+    gets one line naming the first, exit status 2, and the directory keeps its bytes."""
+    args = ["limbo", "--algorithm", "ga", "--population", "4", "--generations", "1", "--workers", "1"]
+    rc, out = run_cli(tmp_path, "run", *args)
+    assert rc == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.name != ".evohum.lock"}
+    capsys.readouterr()
+    with fileio.directory_lock(out):
+        assert main(["--resume", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {out}: another evohum process is writing this run (pid {os.getpid()} ") and err.count("\n") == 1
+    assert before == {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.name != ".evohum.lock"}
+
+
+def test_a_study_another_process_runs_is_refused_and_its_dry_run_says_running(tmp_path, capsys):
+    from evohum.cli.study import main as study_main
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text('tasks = ["limbo-v2"]\nalgorithms = "ga"\nseeds = "0"\npopulation = 4\ngenerations = 1\n'
+                    '[base.task]\nduration = 1.0\nhold_seconds = 0.2\n[base.ga]\nchromosome_length = 4\n'
+                    '[base.physics]\ndt = 0.005\n[variants.default]\n')
+    out = tmp_path / "study"
+    assert study_main([str(spec), "--out", str(out), "--jobs", "1", "--no-progress", "--dry-run"]) == 0
+    out.mkdir()
+    (out / "study.json").write_text("{}")  # resumable as far as the lock is concerned
+    capsys.readouterr()
+    with fileio.directory_lock(out, "study"):
+        assert study_main([str(spec), "--out", str(out), "--jobs", "1", "--no-progress"]) == 2  # already a study
+        assert "already holds a study" in capsys.readouterr().err
+        (out / "study.json").unlink()
+        assert study_main([str(spec), "--out", str(out), "--jobs", "1", "--no-progress"]) == 2
+        assert f"another evohum process is writing this study (pid {os.getpid()} " in capsys.readouterr().err
+        run = out / "runs" / "default" / "limbo-v2-seed0"
+        with fileio.directory_lock(run):
+            assert study_main([str(spec), "--out", str(out), "--dry-run"]) == 0
+        text = capsys.readouterr().out
+        assert " running " in text and f"the study is running now (pid {os.getpid()} " in text
+    assert not (out / "study.json").exists()  # the refused study wrote nothing

@@ -14,7 +14,77 @@ from typing import Any, Iterable, Iterator, Sequence
 import numpy as np
 
 __all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_float", "write_history", "read_history",
-           "write_trajectory", "load_best", "read_json_file"]
+           "write_trajectory", "load_best", "read_json_file", "DirectoryBusy", "directory_lock", "directory_holder"]
+
+
+LOCK_NAME = ".evohum.lock"
+
+
+class DirectoryBusy(RuntimeError):
+    """A run or study directory that another evohum process is writing."""
+
+
+def _holder_text(path: Path) -> str:
+    try:
+        info = json.loads(path.read_text())
+        return f"pid {info['pid']} on {info['host']}, since {info['since']}"
+    except (OSError, ValueError, KeyError, TypeError):
+        return "a process whose record is unreadable"
+
+
+@contextlib.contextmanager
+def directory_lock(directory: str | Path, what: str = "run") -> Iterator[Path]:
+    """Hold ``directory``'s lock while the block runs: two evohum processes writing one
+    run (or study) directory would interleave their checkpoints, so the second is
+    refused with :class:`DirectoryBusy`, which names the first (pid, host, start). The
+    lock is the kernel's (``flock`` on ``directory/.evohum.lock``): it is released when the
+    block ends or the process dies, so a crashed run leaves nothing to clean up.
+    ``what`` ("run", "study") names the directory in the error."""
+    import fcntl
+    import socket
+    import time
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / LOCK_NAME
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise DirectoryBusy(f"{directory}: another evohum process is writing this {what} ({_holder_text(path)}); "
+                                "wait for it to end, or stop it, then resume") from None
+        except OSError as e:  # a file system without locks (some network mounts): run unguarded
+            import warnings
+
+            warnings.warn(f"{directory}: its file system does not lock ({e.strerror}); nothing stops a second "
+                          f"process from writing this {what} too", RuntimeWarning, stacklevel=3)
+        record = json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                             "since": time.strftime("%Y-%m-%d %H:%M:%S %z")}).encode()
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, record, 0)
+        yield path
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def directory_holder(directory: str | Path) -> str | None:
+    """Who holds ``directory``'s lock (:func:`directory_lock`), "pid N on HOST, since
+    TIME", or None when no process does. Takes no lock that outlives the call."""
+    import fcntl
+
+    path = Path(directory) / LOCK_NAME
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return _holder_text(path)
+    finally:
+        os.close(fd)
+    return None
 
 
 @contextlib.contextmanager

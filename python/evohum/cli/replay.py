@@ -9,6 +9,7 @@ import warnings
 from pathlib import Path
 
 import evohum.run.replay as _LIB
+from evohum.fileio import directory_holder
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import best_so_far
 from evohum.run.replay import ReplayDifference, ReplayMismatch, replay
@@ -51,7 +52,9 @@ def _best_of_run_dir(run: Path, out: Path) -> Path:
         raise ValueError(f"the best so far of {run} cannot be read here: {e}") from e
     out.mkdir(parents=True, exist_ok=True)
     path = write_best_json(out / "best-so-far.json", best)
-    print(f"{run} is unfinished ({how_far}): replaying its best so far ({path})")
+    holder = directory_holder(run)
+    state = f"running now ({holder}; {how_far})" if holder else f"unfinished ({how_far})"
+    print(f"{run} is {state}: replaying its best so far ({path})")
     return path
 
 

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from evohum.cli.common import add_executor_arguments, read_json_file, write_failure_line
+from evohum.fileio import DirectoryBusy
 from evohum.parallel import ExecutorUnavailable, WorkerError, limit_blas_threads
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import Experiment, saved_run
@@ -115,7 +116,8 @@ def main(argv: list[str] | None = None) -> int:
             hint = f"\n  continue with: python -m evohum.experiment --resume {where}"
         print(f"error: {e}{hint}", file=sys.stderr)
         return 1
-    except (ValueError, FileNotFoundError, FileExistsError, TypeError, EngineUnavailable, ExecutorUnavailable) as e:
+    except (ValueError, FileNotFoundError, FileExistsError, TypeError, EngineUnavailable, ExecutorUnavailable,
+            DirectoryBusy) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except OSError as e:  # a full disk or a read-only directory: the checkpoint holds the last generation

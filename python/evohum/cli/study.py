@@ -13,6 +13,7 @@ from evohum.analysis.study.plan import plan_study
 from evohum.analysis.study.runner import load_study, print_plan, run_study
 from evohum.analysis.study.spec import SPEC_KEYS, load_spec
 from evohum.cli.common import add_executor_arguments
+from evohum.fileio import DirectoryBusy
 from evohum.parallel import (
     ClusterError,
     ExecutorUnavailable,
@@ -117,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}\n  finished runs are kept; continue with: python -m evohum.study --resume {where}",
               file=sys.stderr)
         return 1
-    except (ValueError, FileNotFoundError, FileExistsError, TypeError, ExecutorUnavailable) as e:
+    except (ValueError, FileNotFoundError, FileExistsError, TypeError, ExecutorUnavailable, DirectoryBusy) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     finally:

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from evohum._version import __version__
-from evohum.fileio import atomic_write_json, load_best, read_json_file, write_history
+from evohum.fileio import atomic_write_json, directory_lock, load_best, read_json_file, write_history
 from evohum.parallel import check_executor
 from evohum.physics.engines import engine_versions
 from evohum.physics.model import Model, load_model
@@ -433,7 +433,10 @@ class Experiment:
         return self._run(resume, progress)
 
     def _run(self, resume: bool, progress: bool) -> dict:
-        self.out.mkdir(parents=True, exist_ok=True)
+        with directory_lock(self.out, "run"):  # one process writes a run directory at a time
+            return self._run_locked(resume, progress)
+
+    def _run_locked(self, resume: bool, progress: bool) -> dict:
         if resume:
             self.load_checkpoint()
         else:

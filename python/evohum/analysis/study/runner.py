@@ -11,7 +11,7 @@ from evohum.analysis.study.execute import execute
 from evohum.analysis.study.plan import PlannedRun, plan_study
 from evohum.analysis.study.report import collect, load_result, study_csv, write_outputs
 from evohum.analysis.study.spec import STUDY_FORMAT, StudySpec
-from evohum.fileio import atomic_write_json, atomic_write_text
+from evohum.fileio import atomic_write_json, atomic_write_text, directory_holder, directory_lock
 
 # ---------------------------------------------------------------------------------------
 # The study
@@ -45,8 +45,12 @@ def run_study(spec: StudySpec, out: str | Path, *, resume: bool = False, jobs: i
         raise ValueError(f"jobs should be >= 1, got {jobs}")
     if not resume and (out / "study.json").exists():
         raise FileExistsError(f"{out} already holds a study; continue it with --resume {out} or choose another --out")
+    with directory_lock(out, "study"):  # one process runs a study at a time
+        return _run_locked(spec, out, jobs, progress, executor, ray_address)
+
+
+def _run_locked(spec: StudySpec, out: Path, jobs: int, progress: bool, executor, ray_address) -> dict:
     planned = plan_study(spec, out)
-    out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "study.json", _study_json(spec))
     todo = [r for r in planned if r.status != "finished"]
 
@@ -103,11 +107,15 @@ def print_plan(spec: StudySpec, planned: list[PlannedRun], out: Path) -> None:
     width = max(len(r.variant) for r in planned)
     print(f"\n  {'variant':<{width}}  {'task':<14} {'seed':>5}  {'status':<11} {'episodes':>8}  {'run directory':<24}"
           f"  progress (evaluations done, best so far)")
-    for r in planned:
-        print(f"  {r.variant:<{width}}  {r.task_id:<14} {r.seed:>5}  {r.status:<11} {r.episodes:>8}  {r.rel_dir:<24}"
+    for r in planned:  # a run another process is writing shows as running (its checkpoint says how far)
+        status = "running" if r.status != "finished" and directory_holder(out / r.rel_dir) else r.status
+        print(f"  {r.variant:<{width}}  {r.task_id:<14} {r.seed:>5}  {status:<11} {r.episodes:>8}  {r.rel_dir:<24}"
               f"  {_progress_text(r)}")
     todo = [r for r in planned if r.status != "finished"]
     episodes = sum(r.remaining_episodes for r in todo)
     seconds = sum(r.remaining_episodes * r.episode_seconds for r in todo)
     print(f"\n{len(todo)} run(s) to do ({len(planned) - len(todo)} finished): {episodes} episodes, at most "
           f"{seconds / 3600:.1f} simulated hours (an episode ends early at a fall)")
+    holder = directory_holder(out)
+    if holder:
+        print(f"the study is running now ({holder}): another --resume is refused until it ends")
