@@ -12,6 +12,7 @@
     evohum torques examples/handstand-v2-sendable.json
     evohum export RUN/best.json examples/NAME.json --algorithm ga --how ... --command ... --budget ...
     evohum publish runs/confirm-handstand-v2
+    evohum effort-scales runs/confirm-handstand-v3 runs/v3-effort-handstand-x1.5 --out docs/studies/v3-effort
     evohum fuzz urdf --runs 100000          python -m evohum.fuzz urdf --runs 100000
 
 Each subcommand hands the rest of the command line to its module's ``main(argv)``
@@ -43,6 +44,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "publish": ("evohum.cli.publish", "a finished study's summaries into docs/ and its median seed's best into examples/"),
     "servo-accuracy": ("evohum.cli.servo_accuracy", "the v3 servos against their exact solution (BENCHMARKS.md)"),
     "limbo-bests": ("evohum.cli.limbo", "the limbo bests of several studies side by side: posture, bow or fell"),
+    "effort-scales": ("evohum.cli.effort", "a behaviour's success against the motors' effort scale, over studies"),
     "fuzz": ("evohum.cli.fuzz", "fuzz one of the file readers with atheris, or replay the saved corpus"),
 }
 

@@ -1,0 +1,172 @@
+"""How strong must the motors be? A behaviour's success rate against the motors' effort
+scale, over several studies (study V3-E): ``evohum effort-scales STUDY... --out DIR``.
+
+Each study directory (``python -m evohum.study``, finished or not: finished runs count)
+contributes one row per variant and task: the effort scale its runs' physics record
+(``physics.effort_scale``, 1 when left out: the HOAP-1's own motors), and for the chosen
+algorithm (the GA by default) over its seeds the task's behaviour verdict (the
+handstand's ``handstand``, the limbo's ``limbo_posture``, the kick's ``kick``; a best that
+fell never counts) with its 95 % Wilson interval, the torque-feasible share, and the
+median best fitness with its bootstrap interval. Rows are sorted by scale.
+
+The rule of study V3-E (docs/research/reproduction.md): the answer is the smallest scale
+whose verdict holds in at least ``--at-least`` (8) of 10 seeds. A row reached with other
+than 10 seeds needs the same share (``at_least / 10``) and says so.
+
+Writes ``effort.csv`` (one row per study, variant and task), ``effort.md`` (the table and
+the answer) and ``effort.png`` (success rate with its interval against the scale, and
+the median best fitness) into ``--out``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from evohum.analysis.stats import bootstrap_ci, success_rate
+from evohum.fileio import atomic_path, atomic_write_text
+from evohum.tasks import parse_task_id
+
+__all__ = ["VERDICTS", "rows", "smallest_sufficient", "markdown", "write"]
+
+#: The behaviour verdict read for each task name.
+VERDICTS = {"handstand": "handstand", "limbo": "limbo_posture", "kick": "kick"}
+
+
+def _effort_scale(run_dir: Path) -> float:
+    """The effort scale a run's physics records (its config.json; 1 when left out)."""
+    config = json.loads((run_dir / "config.json").read_text())
+    return float(config["config"]["physics"].get("effort_scale", 1.0))
+
+
+def rows(studies: list[str | Path], algorithm: str = "ga") -> list[dict]:
+    """One dict per (study, variant, task) with finished runs of ``algorithm``, sorted
+    by effort scale: ``study``, ``variant``, ``task``, ``effort_scale``, ``seeds``,
+    ``verdict`` (its name), ``success`` and ``torque_feasible`` (:func:`success_rate`
+    dicts), ``fitness_median`` and ``fitness_ci95``."""
+    from evohum.analysis.study import collect, load_study, plan_study
+
+    out = []
+    for study in map(Path, studies):
+        spec = load_study(study)
+        groups: dict[tuple[str, str], list] = {}
+        for r in collect(plan_study(spec, study)):
+            if algorithm in r.best:
+                groups.setdefault((r.run.job.variant, r.run.task_id), []).append(r)
+        for (variant, task_id), results in groups.items():
+            results.sort(key=lambda r: r.run.job.seed)
+            scales = {_effort_scale(r.run.out) for r in results}
+            if len(scales) != 1:
+                raise ValueError(f"{study}: the runs of {variant}/{task_id} have different effort scales {sorted(scales)}")
+            verdict = VERDICTS.get(parse_task_id(task_id)[0])
+            if verdict is None:
+                raise ValueError(f"{study}: {task_id} has no behaviour verdict to count (known: {', '.join(VERDICTS)})")
+            bests = [r.best[algorithm] for r in results]
+            fitness = [float(b["fitness"]) for b in bests]
+            out.append({
+                "study": spec.name, "variant": variant, "task": task_id, "effort_scale": scales.pop(),
+                "seeds": [r.run.job.seed for r in results], "verdict": verdict,
+                "success": success_rate(bool(b["metrics"].get(verdict)) and not b["fell"] for b in bests),
+                "torque_feasible": success_rate(bool(b["metrics"].get("torque_feasible")) for b in bests),
+                "fitness_median": float(np.median(fitness)),
+                "fitness_ci95": [float(x) for x in bootstrap_ci(fitness, np.median)],
+            })
+    return sorted(out, key=lambda r: (r["task"], r["effort_scale"], r["study"], r["variant"]))
+
+
+def smallest_sufficient(table: list[dict], at_least: int = 8) -> dict | None:
+    """The first row, by scale, whose verdict holds in at least ``at_least`` of 10
+    seeds (the share ``at_least / 10`` for another number of seeds); None if none does."""
+    for row in sorted(table, key=lambda r: r["effort_scale"]):
+        s = row["success"]
+        if s["n"] and s["k"] * 10 >= at_least * s["n"]:
+            return row
+    return None
+
+
+def _pct(s: dict) -> str:
+    lo, hi = s["wilson95"]
+    return f"{s['k']}/{s['n']} [{100 * lo:.0f}, {100 * hi:.0f}] %"
+
+
+def markdown(table: list[dict], algorithm: str = "ga", at_least: int = 8) -> str:
+    """The table and, per task, the smallest sufficient scale, as markdown."""
+    lines = [f"# Success against the motors' effort scale ({algorithm})", "",
+             "| task | effort scale | study / variant | seeds | verdict, 95 % Wilson | torque feasible | "
+             "best fitness, median [95 % bootstrap] |", "|---|---|---|---|---|---|---|"]
+    for r in table:
+        lines.append(f"| {r['task']} | x{r['effort_scale']:g} | {r['study']} / {r['variant']} | {len(r['seeds'])} | "
+                     f"{r['verdict']} {_pct(r['success'])} | {_pct(r['torque_feasible'])} | "
+                     f"{r['fitness_median']:.2f} [{r['fitness_ci95'][0]:.2f}, {r['fitness_ci95'][1]:.2f}] |")
+    lines.append("")
+    for task in sorted({r["task"] for r in table}):
+        of_task = [r for r in table if r["task"] == task]
+        answer = smallest_sufficient(of_task, at_least)
+        scales = ", ".join(f"x{r['effort_scale']:g}" for r in of_task)
+        if answer is None:
+            lines.append(f"- {task}: no scale measured ({scales}) gives the verdict in at least {at_least} of 10 seeds.")
+        else:
+            lines.append(f"- {task}: the smallest measured scale with the verdict in at least {at_least} of 10 seeds is "
+                         f"**x{answer['effort_scale']:g}** ({_pct(answer['success'])}; measured: {scales}).")
+    return "\n".join(lines) + "\n"
+
+
+def _csv(table: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["task", "effort_scale", "study", "variant", "seeds", "verdict", "k", "n", "wilson_lo", "wilson_hi",
+                "torque_feasible_k", "fitness_median", "fitness_ci_lo", "fitness_ci_hi"])
+    for r in table:
+        s = r["success"]
+        w.writerow([r["task"], f"{r['effort_scale']:g}", r["study"], r["variant"], " ".join(map(str, r["seeds"])),
+                    r["verdict"], s["k"], s["n"], f"{s['wilson95'][0]:.4f}", f"{s['wilson95'][1]:.4f}",
+                    r["torque_feasible"]["k"], f"{r['fitness_median']:.4f}", f"{r['fitness_ci95'][0]:.4f}",
+                    f"{r['fitness_ci95'][1]:.4f}"])
+    return buf.getvalue()
+
+
+def _plot(table: list[dict], path: Path, algorithm: str, at_least: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    for task in sorted({r["task"] for r in table}):
+        of_task = [r for r in table if r["task"] == task]
+        x = np.array([r["effort_scale"] for r in of_task])
+        rate = np.array([r["success"]["rate"] for r in of_task])
+        lo = np.array([r["success"]["wilson95"][0] for r in of_task])
+        hi = np.array([r["success"]["wilson95"][1] for r in of_task])
+        ax.errorbar(x, 100 * rate, yerr=[100 * (rate - lo), 100 * (hi - rate)], marker="o", capsize=4, label=task)
+        med = np.array([r["fitness_median"] for r in of_task])
+        ci = np.array([r["fitness_ci95"] for r in of_task])
+        bx.errorbar(x, med, yerr=[med - ci[:, 0], ci[:, 1] - med], marker="o", capsize=4, label=task)
+    ax.axhline(10 * at_least, color="grey", linestyle="--", linewidth=1, label=f"{at_least} of 10")
+    ax.set(xlabel="effort scale (x the HOAP-1's motors)", ylabel=f"{algorithm} bests with the verdict (%)",
+           ylim=(-5, 105), title="success, 95 % Wilson")
+    bx.set(xlabel="effort scale (x the HOAP-1's motors)", ylabel="best fitness", title="median best, 95 % bootstrap")
+    for a in (ax, bx):
+        a.legend(loc="best", fontsize=8)
+        a.grid(alpha=0.3)
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+
+
+def write(studies: list[str | Path], out: str | Path, algorithm: str = "ga", at_least: int = 8) -> dict:
+    """Write effort.csv, effort.md and effort.png into ``out``; returns the rows and the answer per task."""
+    table = rows(studies, algorithm)
+    if not table:
+        raise ValueError(f"no finished {algorithm} run in {', '.join(map(str, studies))}")
+    out = Path(out)
+    atomic_write_text(out / "effort.csv", _csv(table))
+    atomic_write_text(out / "effort.md", markdown(table, algorithm, at_least))
+    _plot(table, out / "effort.png", algorithm, at_least)
+    answers = {task: smallest_sufficient([r for r in table if r["task"] == task], at_least)
+               for task in sorted({r["task"] for r in table})}
+    return {"rows": table, "smallest_sufficient": {t: (a["effort_scale"] if a else None) for t, a in answers.items()}}

@@ -1,0 +1,61 @@
+"""`evohum effort-scales`: success against the motors' effort scale over studies (V3-E)."""
+
+import csv
+
+import pytest
+
+from evohum.analysis.effort import markdown, rows, smallest_sufficient, write
+from evohum.analysis.study import StudySpec, run_study
+from evohum.analysis.stats import success_rate
+
+
+def _row(scale, k, n=10, task="handstand-v3"):
+    return {"study": "s", "variant": f"x{scale}", "task": task, "effort_scale": scale, "seeds": list(range(n)),
+            "verdict": "handstand", "success": success_rate([True] * k + [False] * (n - k)),
+            "torque_feasible": success_rate([True] * n), "fitness_median": 40.0 + k, "fitness_ci95": [40.0, 41.0 + k]}
+
+
+def test_the_answer_is_the_smallest_scale_with_the_verdict_in_8_of_10_whatever_the_order():
+    table = [_row(3.0, 10), _row(1.5, 7), _row(2.0, 8), _row(1.0, 0)]
+    assert smallest_sufficient(table)["effort_scale"] == 2.0
+    assert smallest_sufficient(table, at_least=7)["effort_scale"] == 1.5
+    assert smallest_sufficient([_row(1.0, 0), _row(1.5, 7)]) is None
+    assert smallest_sufficient([_row(2.0, 4, n=5)])["effort_scale"] == 2.0  # the share, 8 of 10, with 5 seeds
+    assert smallest_sufficient([_row(2.0, 3, n=5)]) is None
+    text = markdown(sorted(table, key=lambda r: r["effort_scale"]))
+    assert "the smallest measured scale with the verdict in at least 8 of 10 seeds is **x2**" in text
+    assert "handstand 8/10 [49, 94] %" in text  # the Wilson interval beside the count
+    assert "no scale measured (x1, x1.5) gives the verdict" in markdown([_row(1.0, 0), _row(1.5, 7)])
+
+
+@pytest.fixture(scope="module")
+def tiny_study(tmp_path_factory):
+    """A GA-only handstand-v3 study of two seeds at two effort scales (variants)."""
+    spec = {"name": "tiny-effort", "tasks": ["handstand-v3"], "algorithms": "ga", "seeds": "0-1",
+            "population": 4, "generations": 1,
+            "base": {"task": {"duration": 1.0, "hold_seconds": 0.2}, "ga": {"chromosome_length": 4}},
+            "variants": {"x1": {}, "x2": {"physics": {"effort_scale": 2.0}}}}
+    study = tmp_path_factory.mktemp("effort") / "study"
+    run_study(StudySpec.from_dict(spec), study, jobs=1, progress=False)
+    return study
+
+
+def test_the_scales_are_read_from_the_runs_physics_and_the_files_are_written(tiny_study, tmp_path):
+    table = rows([tiny_study])
+    assert [(r["variant"], r["effort_scale"], r["seeds"]) for r in table] == [("x1", 1.0, [0, 1]), ("x2", 2.0, [0, 1])]
+    assert all(r["success"]["n"] == 2 and r["verdict"] == "handstand" for r in table)
+    out = write([tiny_study], tmp_path / "out")
+    assert set(out["smallest_sufficient"]) == {"handstand-v3"}
+    with open(tmp_path / "out" / "effort.csv") as f:
+        got = list(csv.DictReader(f))
+    assert [(r["effort_scale"], r["n"]) for r in got] == [("1", "2"), ("2", "2")]
+    assert (tmp_path / "out" / "effort.png").stat().st_size > 0
+    assert "| handstand-v3 | x2 | tiny-effort / x2 | 2 |" in (tmp_path / "out" / "effort.md").read_text()
+
+
+def test_an_algorithm_that_did_not_run_is_a_clear_error_and_writes_nothing(tiny_study, tmp_path, capsys):
+    from evohum.cli.effort import main
+
+    assert main([str(tiny_study), "--out", str(tmp_path / "out"), "--algorithm", "hillclimb"]) == 2
+    assert "no finished hillclimb run in" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
