@@ -39,10 +39,8 @@ SUMMARIES = ("study.csv", "summary.md", "summary.json", "claims.md", "claims.jso
 
 def _run(root: Path, *args: str) -> None:
     """``python ARGS`` in ``root``, importing the evohum this process imported."""
-    import evohum
-
     print("+ " + " ".join(args), flush=True)
-    here = str(Path(evohum.__file__).resolve().parents[1])
+    here = str(Path(__file__).resolve().parents[2])  # the directory evohum/ is in
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p)}
     subprocess.run([sys.executable, *args], check=True, cwd=root, env=env)
 
