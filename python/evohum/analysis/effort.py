@@ -147,10 +147,17 @@ def _plot(table: list[dict], path: Path, algorithm: str, at_least: int) -> None:
         ci = np.array([r["fitness_ci95"] for r in of_task])
         bx.errorbar(x, med, yerr=[med - ci[:, 0], ci[:, 1] - med], marker="o", capsize=4, label=task)
     ax.axhline(10 * at_least, color="grey", linestyle="--", linewidth=1, label=f"{at_least} of 10")
-    ax.set(xlabel="effort scale (x the HOAP-1's motors)", ylabel=f"{algorithm} bests with the verdict (%)",
+    label = {"ga": "GA", "hillclimb": "hill-climbing"}[algorithm]
+    ax.set(xlabel="effort scale (x the HOAP-1's motors)", ylabel=f"{label} bests with the verdict (%)",
            ylim=(-5, 105), title="success, 95 % Wilson")
-    bx.set(xlabel="effort scale (x the HOAP-1's motors)", ylabel="best fitness", title="median best, 95 % bootstrap")
+    top = max(r["fitness_ci95"][1] for r in table)
+    bx.set(xlabel="effort scale (x the HOAP-1's motors)", ylabel="best fitness", ylim=(0, 1.15 * top if top > 0 else 1),
+           title="median best, 95 % bootstrap")
+    scales = sorted({r["effort_scale"] for r in table})
     for a in (ax, bx):
+        a.set_xticks(scales, [f"x{x:g}" for x in scales])
+        a.set_xlim(min(scales) - 0.25, max(scales) + 0.25)
+        a.ticklabel_format(axis="y", useOffset=False)
         a.legend(loc="best", fontsize=8)
         a.grid(alpha=0.3)
     with atomic_path(path, suffix=".png") as tmp:
