@@ -104,8 +104,11 @@ def test_the_claims_of_a_study_without_the_ga_are_refused(tmp_path):
 
     spec = dict(SPEC, name="tiny-claims-hc", tasks=["handstand-v2"], algorithms="hillclimb", seeds="0")
     run_study(StudySpec.from_dict(spec), tmp_path, jobs=1, progress=False)
-    with pytest.raises(SystemExit, match="hillclimb only"):
+    with pytest.raises(ValueError, match="hillclimb only"):
         analyse(tmp_path)
+    from evohum.cli.claims import main
+
+    assert main([str(tmp_path)]) == 2 and not (tmp_path / "claims.md").exists()
 
 
 def test_publish_copies_a_study_s_summaries_and_exports_its_median_seed_s_best_under_the_name_given(tmp_path):
@@ -136,3 +139,26 @@ def test_publish_copies_a_study_s_summaries_and_exports_its_median_seed_s_best_u
     assert (root / "docs" / "media" / "limbo-tiny.gif").stat().st_size > 0
     assert _budget({"ga": (4, 2)}) == "population 4, 2 generations (12 evaluations)"
     assert _budget({"ga": (100, 50), "hillclimb": (100, 50)}).endswith("per algorithm), the paper's Table 3")
+
+
+def test_publish_refuses_a_bad_example_name_and_a_study_of_several_groups(tmp_path, capsys):
+    import pytest
+
+    from evohum.analysis.publish import check_example_name, report
+    from evohum.cli.publish import main
+
+    assert check_example_name("handstand-v3-x1.5-ga.json") == "handstand-v3-x1.5-ga"
+    for bad in ("handstand-v3", "../x-ga", "a b-ga", "-ga"):
+        with pytest.raises(ValueError, match="ending in '-ga'"):
+            check_example_name(bad)
+    with pytest.raises(SystemExit):
+        main([str(tmp_path), "--example", "handstand-v3"])  # argparse's error, before any work
+    assert "ending in '-ga'" in capsys.readouterr().err
+    spec = dict(SPEC, name="tiny-two", tasks=["limbo-v2"], algorithms="ga", seeds="0",
+                variants={"a": {}, "b": {"ga": {"p_crossover": 0.5}}})
+    run_study(StudySpec.from_dict(spec), tmp_path / "study", jobs=1, progress=False)
+    root = tmp_path / "checkout"
+    root.mkdir()
+    with pytest.raises(ValueError, match="holds 2 variant/task groups .*publish a study of one"):
+        report(tmp_path / "study", robustness=False, root=root)
+    assert not (root / "docs").exists()  # refused before anything was written

@@ -53,6 +53,7 @@ def test_the_installed_command_and_python_m_evohum_run_a_subcommand():
 def test_the_python_m_forms_the_usage_names_exist_and_the_others_do_not():
     """``evohum --help`` says which subcommands are also ``python -m evohum.NAME``: each of
     those is a module that runs the subcommand's ``main``, and no other subcommand is."""
+    import importlib
     import importlib.util
 
     from evohum.cli import COMMANDS, PYTHON_M
@@ -64,4 +65,8 @@ def test_the_python_m_forms_the_usage_names_exist_and_the_others_do_not():
         return importlib.util.find_spec(f"{module}.__main__") is not None
 
     for name in COMMANDS:
-        assert runnable(f"evohum.{name.replace('-', '_')}") == (name in PYTHON_M), name
+        module = f"evohum.{name.replace('-', '_')}"
+        assert runnable(module) == (name in PYTHON_M), name
+        spec = importlib.util.find_spec(module)
+        if name in PYTHON_M and spec.submodule_search_locations is None:  # a module file: it runs the subcommand's main
+            assert importlib.import_module(module).main is importlib.import_module(COMMANDS[name][0]).main, name

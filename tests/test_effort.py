@@ -11,6 +11,7 @@ from evohum.analysis.stats import success_rate
 
 def _row(scale, k, n=10, task="handstand-v3"):
     return {"study": "s", "variant": f"x{scale}", "task": task, "effort_scale": scale, "seeds": list(range(n)),
+            "planned_seeds": n,
             "verdict": "handstand", "success": success_rate([True] * k + [False] * (n - k)),
             "torque_feasible": success_rate([True] * n), "fitness_median": 40.0 + k, "fitness_ci95": [40.0, 41.0 + k]}
 
@@ -25,7 +26,16 @@ def test_the_answer_is_the_smallest_scale_with_the_verdict_in_8_of_10_whatever_t
     text = markdown(sorted(table, key=lambda r: r["effort_scale"]))
     assert "the smallest measured scale with the verdict in at least 8 of 10 seeds is **x2**" in text
     assert "handstand 8/10 [49, 94] %" in text  # the Wilson interval beside the count
-    assert "no scale measured (x1, x1.5) gives the verdict" in markdown([_row(1.0, 0), _row(1.5, 7)])
+    assert "no scale measured to the end (x1, x1.5) gives the verdict" in markdown([_row(1.0, 0), _row(1.5, 7)])
+
+
+def test_an_unfinished_study_or_a_failed_repeat_does_not_give_the_answer():
+    early = dict(_row(1.5, 1, n=1), planned_seeds=10)  # 1 of 1 finished seeds: a share of 100 %
+    assert smallest_sufficient([early, _row(2.0, 9)])["effort_scale"] == 2.0
+    assert "1 of 10 (provisional)" in markdown([early])
+    assert "x1.5 (provisional)" in markdown([early])
+    repeat = dict(_row(1.5, 5), study="other")  # the same scale measured again, and failing there
+    assert smallest_sufficient([_row(1.5, 9), repeat, _row(3.0, 10)])["effort_scale"] == 3.0
 
 
 @pytest.fixture(scope="module")

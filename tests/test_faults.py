@@ -204,26 +204,61 @@ def test_a_run_directory_another_process_writes_is_refused_and_left_as_it_was(tm
 
 
 def test_a_study_another_process_runs_is_refused_and_its_dry_run_says_running(tmp_path, capsys):
+    """A second --resume of a running study is refused with one line and the command to
+    continue with, and leaves the study as it was; the dry run shows which run is being
+    written and that the study is running."""
+    import re
+
     from evohum.cli.study import main as study_main
 
     spec = tmp_path / "tiny.toml"
-    spec.write_text('tasks = ["limbo-v2"]\nalgorithms = "ga"\nseeds = "0"\npopulation = 4\ngenerations = 1\n'
+    spec.write_text('tasks = ["limbo-v2"]\nalgorithms = "ga"\nseeds = "0-1"\npopulation = 4\ngenerations = 1\n'
                     '[base.task]\nduration = 1.0\nhold_seconds = 0.2\n[base.ga]\nchromosome_length = 4\n'
                     '[base.physics]\ndt = 0.005\n[variants.default]\n')
     out = tmp_path / "study"
-    assert study_main([str(spec), "--out", str(out), "--jobs", "1", "--no-progress", "--dry-run"]) == 0
-    out.mkdir()
-    (out / "study.json").write_text("{}")  # resumable as far as the lock is concerned
+    assert study_main([str(spec), "--out", str(out), "--jobs", "1", "--no-progress", "--seeds", "0"]) == 0
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file() and p.name != ".evohum.lock"}
     capsys.readouterr()
     with fileio.directory_lock(out, "study"):
-        assert study_main([str(spec), "--out", str(out), "--jobs", "1", "--no-progress"]) == 2  # already a study
-        assert "already holds a study" in capsys.readouterr().err
-        (out / "study.json").unlink()
-        assert study_main([str(spec), "--out", str(out), "--jobs", "1", "--no-progress"]) == 2
-        assert f"another evohum process is writing this study (pid {os.getpid()} " in capsys.readouterr().err
-        run = out / "runs" / "default" / "limbo-v2-seed0"
-        with fileio.directory_lock(run):
-            assert study_main([str(spec), "--out", str(out), "--dry-run"]) == 0
+        assert study_main(["--resume", str(out), "--seeds", "0-1", "--jobs", "1", "--no-progress"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: {out}: another evohum process is writing this study (pid {os.getpid()} ")
+        assert err.rstrip().endswith(f"then continue with: python -m evohum.study --resume {out}")
+        with fileio.directory_lock(out / "runs" / "default" / "limbo-v2-seed1"):
+            assert study_main(["--resume", str(out), "--seeds", "0-1", "--dry-run"]) == 0
         text = capsys.readouterr().out
-        assert " running " in text and f"the study is running now (pid {os.getpid()} " in text
-    assert not (out / "study.json").exists()  # the refused study wrote nothing
+        assert re.search(r"limbo-v2\s+1\s+running\s", text) and re.search(r"limbo-v2\s+0\s+finished\s", text)
+        assert f"the study is running now (pid {os.getpid()} " in text
+    after = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file() and p.name != ".evohum.lock"}
+    assert after == before  # the refused resume wrote nothing, and seed 1 was not started
+
+
+def test_a_run_whose_process_is_killed_leaves_its_lock_free_though_its_workers_live_on(tmp_path):
+    """The local pool forks its workers while the run holds its directory's lock; they
+    close their copies of it at once, so SIGKILL of the run's process alone (its idle
+    workers left behind) frees the directory for --resume."""
+    args = ["limbo", "--algorithm", "ga", "--population", "8", "--generations", "30", "--workers", "2"]
+    cfg = tmp_path / "c.json"
+    cfg.write_text(json.dumps(TINY))
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "evohum.experiment", *args, "--config", str(cfg), "--out", str(out),
+                             "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        wait_for_history_rows(out, rows=3)
+        assert f"pid {proc.pid} " in fileio.directory_holder(out)
+        children = [int(p) for p in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()]
+        assert children, "the run's workers"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        assert any(Path(f"/proc/{c}").exists() for c in children)  # a worker outlives the run...
+        deadline = time.time() + 10
+        while fileio.directory_holder(out) is not None and time.time() < deadline:
+            time.sleep(0.05)
+        assert fileio.directory_holder(out) is None  # ...without the lock
+        with fileio.directory_lock(out):
+            pass
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass

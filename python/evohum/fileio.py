@@ -19,27 +19,59 @@ __all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_floa
 
 LOCK_NAME = ".evohum.lock"
 
+#: The descriptors of the directory locks this process holds. A forked child (a local
+#: worker pool's) closes its copies at once: an flock lasts while any copy of its
+#: descriptor is open, so a worker outliving a killed parent would keep the lock.
+_HELD: set[int] = set()
+
+
+def _close_held_locks_in_child() -> None:
+    for fd in _HELD:
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _HELD.clear()
+
+
+os.register_at_fork(after_in_child=_close_held_locks_in_child)
+
 
 class DirectoryBusy(RuntimeError):
     """A run or study directory that another evohum process is writing."""
 
 
 def _holder_text(path: Path) -> str:
+    """"pid N on HOST, since TIME" from a lock file's record, and whether that pid has
+    ended (on this host): then a process it started still holds the lock."""
+    import socket
+
     try:
         info = json.loads(path.read_text())
-        return f"pid {info['pid']} on {info['host']}, since {info['since']}"
+        text = f"pid {info['pid']} on {info['host']}, since {info['since']}"
     except (OSError, ValueError, KeyError, TypeError):
         return "a process whose record is unreadable"
+    if info["host"] == socket.gethostname():
+        try:
+            os.kill(int(info["pid"]), 0)
+        except ProcessLookupError:
+            text += "; that process has ended, so one it started holds the lock"
+        except (PermissionError, ValueError, OverflowError):
+            pass
+    return text
 
 
 @contextlib.contextmanager
-def directory_lock(directory: str | Path, what: str = "run") -> Iterator[Path]:
+def directory_lock(directory: str | Path, what: str = "run", wait_seconds: float = 0.5) -> Iterator[Path]:
     """Hold ``directory``'s lock while the block runs: two evohum processes writing one
     run (or study) directory would interleave their checkpoints, so the second is
     refused with :class:`DirectoryBusy`, which names the first (pid, host, start). The
     lock is the kernel's (``flock`` on ``directory/.evohum.lock``): it is released when the
     block ends or the process dies, so a crashed run leaves nothing to clean up.
-    ``what`` ("run", "study") names the directory in the error."""
+    ``what`` ("run", "study") names the directory in the error; ``wait_seconds``: how
+    long a held lock is retried before refusing (a dry run's look at it holds it for
+    microseconds; a Ray task rerun on a network file system waits for the dead node's
+    lock to expire). The directory is made if it does not exist."""
     import fcntl
     import socket
     import time
@@ -47,30 +79,43 @@ def directory_lock(directory: str | Path, what: str = "run") -> Iterator[Path]:
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / LOCK_NAME
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise DirectoryBusy(f"{directory}: another evohum process is writing this {what} ({_holder_text(path)}); "
-                                "wait for it to end, or stop it, then resume") from None
-        except OSError as e:  # a file system without locks (some network mounts): run unguarded
-            import warnings
+        fd, writable = os.open(path, os.O_RDWR | os.O_CREAT, 0o666), True
+    except PermissionError:  # another user's lock file in a shared directory: lock it all the same
+        fd, writable = os.open(path, os.O_RDONLY), False
+    try:
+        deadline = time.monotonic() + wait_seconds
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    raise DirectoryBusy(f"{directory}: another evohum process is writing this {what} "
+                                        f"({_holder_text(path)}); wait for it to end, or stop it") from None
+                time.sleep(0.05 if wait_seconds <= 1.0 else 1.0)
+            except OSError as e:  # a file system without locks (some network mounts): run unguarded
+                import warnings
 
-            warnings.warn(f"{directory}: its file system does not lock ({e.strerror}); nothing stops a second "
-                          f"process from writing this {what} too", RuntimeWarning, stacklevel=3)
-        record = json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
-                             "since": time.strftime("%Y-%m-%d %H:%M:%S %z")}).encode()
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, record, 0)
+                warnings.warn(f"{directory}: its file system does not lock ({e.strerror}); nothing stops a second "
+                              f"process from writing this {what} too", RuntimeWarning, stacklevel=3)
+                break
+        _HELD.add(fd)
+        if writable:
+            record = json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                                 "since": time.strftime("%Y-%m-%d %H:%M:%S %z")}).encode()
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, record, 0)
         yield path
     finally:
+        _HELD.discard(fd)
         os.close(fd)  # releases the lock
 
 
 def directory_holder(directory: str | Path) -> str | None:
     """Who holds ``directory``'s lock (:func:`directory_lock`), "pid N on HOST, since
-    TIME", or None when no process does. Takes no lock that outlives the call."""
+    TIME", or None when no process does. It tries a shared lock for a moment (so a
+    :func:`directory_lock` at that moment waits, it does not fail)."""
     import fcntl
 
     path = Path(directory) / LOCK_NAME
@@ -82,6 +127,8 @@ def directory_holder(directory: str | Path) -> str | None:
         fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
     except BlockingIOError:
         return _holder_text(path)
+    except OSError:  # no locks on this file system: nobody can be seen holding one
+        return None
     finally:
         os.close(fd)
     return None

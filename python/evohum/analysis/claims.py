@@ -46,7 +46,7 @@ import numpy as np
 from evohum.analysis.stats import bootstrap_ci, paired_comparison, success_rate
 from evohum.tasks import parse_task_id
 
-__all__ = ["analyse", "markdown", "knee_course", "direction_verdict", "KNEE_MARGIN_DEG"]
+__all__ = ["analyse", "markdown", "knee_course", "direction_verdict", "paired", "last_improvement", "KNEE_MARGIN_DEG"]
 
 
 def _runs(study: Path):
@@ -141,7 +141,7 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
     study = Path(study)
     spec, results = _runs(study)
     if "ga" not in spec.algorithms:
-        raise SystemExit(f"{study}: the claims are the GA's, and this study ran {', '.join(spec.algorithms)} only")
+        raise ValueError(f"{study}: the claims are the GA's, and this study ran {', '.join(spec.algorithms)} only")
     both = "hillclimb" in spec.algorithms
     wanted = {"ga", "hillclimb"} if both else {"ga"}
     groups: dict[tuple[str, str], list] = {}
@@ -167,10 +167,17 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
             entry["C6_course"] = [c for c in (_trunk_pitch_course(r.run.out / "best.json", "ga")
                                               for r in runs if not r.best["ga"]["fell"]) if c]
             entry["C6_stable_bests"] = sum(not r.best["ga"]["fell"] for r in runs)
+        bests = {"ga": ga} if not both else {"ga": ga, "hillclimb": [r.best["hillclimb"] for r in runs]}
+        if name == "kick":
+            distance = {alg: [float(b["metrics"]["ball_forward_cm"]) for b in of] for alg, of in bests.items()}
+            entry["K_distance_cm"] = {alg: {"median": float(np.median(d)), "ci95": list(bootstrap_ci(d, np.median))}
+                                      for alg, d in distance.items()}
+            if both:
+                entry["K_distance_cm"]["paired_ga_minus_hc"] = paired(distance["ga"], distance["hillclimb"])
         if not both:  # nothing to compare the GA with
             out.append(entry)
             continue
-        hc = [r.best["hillclimb"] for r in runs]
+        hc = bests["hillclimb"]
         if verdict:
             hc_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in hc]
             entry["success"].update(hillclimb=success_rate(hc_ok), paired=paired(ga_ok, hc_ok, successes=True))
@@ -185,13 +192,6 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
             entry["C3_hillclimb"] = {"last_improvement_generation": last, "median": float(np.median(last)),
                                      "best_stable": success_rate([not b["fell"] for b in hc]),
                                      "best_jumped": success_rate([bool(b["metrics"].get("jumped")) for b in hc])}
-        if name == "kick":
-            distance = {alg: [float(b["metrics"]["ball_forward_cm"]) for b in bests] for alg, bests in
-                        (("ga", ga), ("hillclimb", hc))}
-            entry["K_distance_cm"] = {
-                **{alg: {"median": float(np.median(d)), "ci95": list(bootstrap_ci(d, np.median))}
-                   for alg, d in distance.items()},
-                "paired_ga_minus_hc": paired(distance["ga"], distance["hillclimb"])}
         if name == "limbo":
             n = min(len(h["best_so_far"]) for h in h_ga + h_hc)
             at = min(20, n - 1)
@@ -222,6 +222,22 @@ def _jumps(c3: dict) -> str:
     return f", reached by a jump (a flight beyond the task's limit) in {j['k']}/{j['n']}" if j and j["k"] else ""
 
 
+def _kick_lines(g: dict) -> list[str]:
+    """The K1 distance rows, and K2 when both algorithms ran."""
+    k, lines = g["K_distance_cm"], []
+    for alg in (a for a in ("ga", "hillclimb") if a in k):
+        lines.append(f"| K1 ({alg}) | the ball's forward travel: median {k[alg]['median']:.0f} cm "
+                     f"[{k[alg]['ci95'][0]:.0f}, {k[alg]['ci95'][1]:.0f}] | (the kick needs >= 100 cm) |")
+    if "paired_ga_minus_hc" in k:
+        d, p = g["success"]["paired"], k["paired_ga_minus_hc"]
+        lines.append(f"| K2 | GA - HC kick rate {100 * d['effect']:.0f} points [{100 * d['ci95'][0]:.0f}, "
+                     f"{100 * d['ci95'][1]:.0f}], sign test p = {d['p']:.3g}; distance median {p['effect']:.0f} cm "
+                     f"[{p['ci95'][0]:.0f}, {p['ci95'][1]:.0f}], p = {p['p']:.3g} | rate: "
+                     f"{direction_verdict(d, 'GA ahead', 'HC ahead')}; distance: "
+                     f"{direction_verdict(p, 'GA ahead', 'HC ahead')} |")
+    return lines
+
+
 def markdown(report: dict) -> str:
     lines = [f"# Claims of the paper, tested on `{report['study']}`", ""]
     for g in report["groups"]:
@@ -235,17 +251,8 @@ def markdown(report: dict) -> str:
                 lines.append(f"| {claim} ({alg}) | {s['verdict']}: "
                              f"{r['k']}/{r['n']} seeds, Wilson 95 % [{r['wilson95'][0]:.2f}, {r['wilson95'][1]:.2f}] | "
                              f"{'reproduced' if r['wilson95'][0] >= 0.5 else 'not reproduced' if r['wilson95'][1] < 0.5 else 'inconclusive'} |")
-        if "K_distance_cm" in g and "paired" in g["success"]:
-            k, d = g["K_distance_cm"], g["success"]["paired"]
-            for alg in ("ga", "hillclimb"):
-                lines.append(f"| K1 ({alg}) | the ball's forward travel: median {k[alg]['median']:.0f} cm "
-                             f"[{k[alg]['ci95'][0]:.0f}, {k[alg]['ci95'][1]:.0f}] | (the kick needs >= 100 cm) |")
-            p = k["paired_ga_minus_hc"]
-            lines.append(f"| K2 | GA - HC kick rate {100 * d['effect']:.0f} points [{100 * d['ci95'][0]:.0f}, "
-                         f"{100 * d['ci95'][1]:.0f}], sign test p = {d['p']:.3g}; distance median {p['effect']:.0f} cm "
-                         f"[{p['ci95'][0]:.0f}, {p['ci95'][1]:.0f}], p = {p['p']:.3g} | rate: "
-                         f"{direction_verdict(d, 'GA ahead', 'HC ahead')}; distance: "
-                         f"{direction_verdict(p, 'GA ahead', 'HC ahead')} |")
+        if "K_distance_cm" in g:
+            lines += _kick_lines(g)
         if "C1_course" in g and not g["C1_course"]:
             lines.append("| C1 (course) | no GA best is a handstand whose legs rise, so there is no course to look at "
                          "| not testable |")
@@ -296,7 +303,7 @@ def markdown(report: dict) -> str:
                          f"{len(g['C6_course'])}; most forward pitch median "
                          f"{np.median([c['most_forward_deg'] for c in g['C6_course']]):.0f}° | "
                          f"{'observed' if k * 2 > len(g['C6_course']) else 'not observed'} in most seeds |")
-        if "C5_fall_rate" not in g:
+        if g.get("algorithms") == ["ga"]:
             lines += ["", "The GA ran alone here: the claims that compare it with hill climbing (C3-C5, K2) "
                       "are not tested."]
         lines.append("")

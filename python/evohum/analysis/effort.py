@@ -10,8 +10,11 @@ fell never counts) with its 95 % Wilson interval, the torque-feasible share, and
 median best fitness with its bootstrap interval. Rows are sorted by scale.
 
 The rule of study V3-E (docs/research/reproduction.md): the answer is the smallest scale
-whose verdict holds in at least ``--at-least`` (8) of 10 seeds. A row reached with other
-than 10 seeds needs the same share (``at_least / 10``) and says so.
+whose verdict holds in at least ``--at-least`` (8) of 10 seeds. A row of other than 10
+seeds needs the same share (``at_least / 10``). Only rows whose study has finished every
+seed it plans count towards the answer (the others are shown as provisional), and a
+scale measured more than once (in several studies or variants) counts only if every
+measurement meets the rule.
 
 Writes ``effort.csv`` (one row per study, variant and task), ``effort.md`` (the table and
 the answer) and ``effort.png`` (success rate with its interval against the scale, and
@@ -69,7 +72,7 @@ def rows(studies: list[str | Path], algorithm: str = "ga") -> list[dict]:
             fitness = [float(b["fitness"]) for b in bests]
             out.append({
                 "study": spec.name, "variant": variant, "task": task_id, "effort_scale": scales.pop(),
-                "seeds": [r.run.job.seed for r in results], "verdict": verdict,
+                "seeds": [r.run.job.seed for r in results], "planned_seeds": len(spec.seeds), "verdict": verdict,
                 "success": success_rate(bool(b["metrics"].get(verdict)) and not b["fell"] for b in bests),
                 "torque_feasible": success_rate(bool(b["metrics"].get("torque_feasible")) for b in bests),
                 "fitness_median": float(np.median(fitness)),
@@ -78,13 +81,25 @@ def rows(studies: list[str | Path], algorithm: str = "ga") -> list[dict]:
     return sorted(out, key=lambda r: (r["task"], r["effort_scale"], r["study"], r["variant"]))
 
 
+def _complete(row: dict) -> bool:
+    return len(row["seeds"]) >= row.get("planned_seeds", len(row["seeds"]))
+
+
+def _meets(row: dict, at_least: int) -> bool:
+    s = row["success"]
+    return bool(s["n"]) and s["k"] * 10 >= at_least * s["n"]
+
+
 def smallest_sufficient(table: list[dict], at_least: int = 8) -> dict | None:
-    """The first row, by scale, whose verdict holds in at least ``at_least`` of 10
-    seeds (the share ``at_least / 10`` for another number of seeds); None if none does."""
-    for row in sorted(table, key=lambda r: r["effort_scale"]):
-        s = row["success"]
-        if s["n"] and s["k"] * 10 >= at_least * s["n"]:
-            return row
+    """The row of the smallest scale whose verdict holds in at least ``at_least`` of 10
+    seeds (the share ``at_least / 10`` for another number of seeds) in every finished
+    measurement at that scale; rows of unfinished studies do not count. None if no
+    scale does."""
+    done = [r for r in table if _complete(r)]
+    for scale in sorted({r["effort_scale"] for r in done}):
+        at_scale = [r for r in done if r["effort_scale"] == scale]
+        if all(_meets(r, at_least) for r in at_scale):
+            return at_scale[0]
     return None
 
 
@@ -99,16 +114,18 @@ def markdown(table: list[dict], algorithm: str = "ga", at_least: int = 8) -> str
              "| task | effort scale | study / variant | seeds | verdict, 95 % Wilson | torque feasible | "
              "best fitness, median [95 % bootstrap] |", "|---|---|---|---|---|---|---|"]
     for r in table:
-        lines.append(f"| {r['task']} | x{r['effort_scale']:g} | {r['study']} / {r['variant']} | {len(r['seeds'])} | "
+        seeds = str(len(r["seeds"])) if _complete(r) else f"{len(r['seeds'])} of {r['planned_seeds']} (provisional)"
+        lines.append(f"| {r['task']} | x{r['effort_scale']:g} | {r['study']} / {r['variant']} | {seeds} | "
                      f"{r['verdict']} {_pct(r['success'])} | {_pct(r['torque_feasible'])} | "
                      f"{r['fitness_median']:.2f} [{r['fitness_ci95'][0]:.2f}, {r['fitness_ci95'][1]:.2f}] |")
     lines.append("")
     for task in sorted({r["task"] for r in table}):
         of_task = [r for r in table if r["task"] == task]
         answer = smallest_sufficient(of_task, at_least)
-        scales = ", ".join(f"x{r['effort_scale']:g}" for r in of_task)
+        scales = ", ".join(f"x{r['effort_scale']:g}" + ("" if _complete(r) else " (provisional)") for r in of_task)
         if answer is None:
-            lines.append(f"- {task}: no scale measured ({scales}) gives the verdict in at least {at_least} of 10 seeds.")
+            lines.append(f"- {task}: no scale measured to the end ({scales}) gives the verdict in at least "
+                         f"{at_least} of 10 seeds.")
         else:
             lines.append(f"- {task}: the smallest measured scale with the verdict in at least {at_least} of 10 seeds is "
                          f"**x{answer['effort_scale']:g}** ({_pct(answer['success'])}; measured: {scales}).")

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -46,14 +47,32 @@ def _run(root: Path, *args: str) -> None:
 
 
 def _finished_ga(study: Path) -> list[tuple[int, float, Path]]:
-    """(seed, GA best fitness, run directory) of every finished run, by seed."""
-    rows = []
+    """(seed, GA best fitness, run directory) of every finished run, by seed. A study of
+    one variant and one task only: the median seed of a pooled grid would mean nothing."""
+    rows, groups = [], set()
     for best in sorted(study.glob("runs/*/*/best.json")):
         data = json.loads(best.read_text())
         if "ga" in data["algorithms"]:
-            seed = int(best.parent.name.rsplit("seed", 1)[1])
-            rows.append((seed, float(data["algorithms"]["ga"]["fitness"]), best.parent))
+            task_id, seed = best.parent.name.rsplit("-seed", 1)
+            groups.add((best.parent.parent.name, task_id))
+            rows.append((int(seed), float(data["algorithms"]["ga"]["fitness"]), best.parent))
+    if len(groups) > 1:
+        raise ValueError(f"{study} holds {len(groups)} variant/task groups "
+                         f"({', '.join('/'.join(g) for g in sorted(groups))}): publish a study of one")
     return sorted(rows)
+
+
+#: An example's name: letters, digits, '.', '_' and '-', ending in "-ga" (the GA's best).
+EXAMPLE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*-ga")
+
+
+def check_example_name(name: str) -> str:
+    """``name`` (an examples/ file's name, ``.json`` optional) without ``.json``, or ValueError."""
+    stem = name.removesuffix(".json")
+    if not EXAMPLE_NAME.fullmatch(stem):
+        raise ValueError(f"example name {name!r}: letters, digits, '.', '_' and '-' ending in '-ga' "
+                         "(the GA's best), e.g. handstand-v3-x1.5-ga")
+    return stem
 
 
 def _budget(budgets: dict) -> str:
@@ -81,7 +100,11 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     spec = load_study(study)
     planned = plan_study(spec, study)
     if not any(r.status == "finished" for r in planned):
-        raise SystemExit(f"{study}: no finished run yet")
+        raise ValueError(f"{study}: no finished run yet")
+    runs = _finished_ga(study)  # a study of several groups is refused before anything is written
+    if not runs:
+        raise ValueError(f"{study}: no finished GA run to publish")
+    example_name = check_example_name(example) if example else None
     write_outputs(study, spec, planned)
     _run(root, "-m", "evohum.claims", str(study))
     if robustness:  # the GA's bests: what a user would send to the robot
@@ -97,7 +120,6 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     for fig in study.glob("fig5-*.png"):
         shutil.copy2(fig, docs / fig.name)
 
-    runs = _finished_ga(study)
     fitness = [f for _, f, _ in runs]
     order = sorted(runs, key=lambda r: r[1])
     median_seed, median_fitness, run_dir = order[(len(order) - 1) // 2]
@@ -106,11 +128,11 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
            "ga_best_median": float(np.median(fitness)), "claims": json.loads((study / "claims.json").read_text())}
     if example is None:
         return out
-    name = example or f"{task}-ga"
-    media = name.removesuffix("-ga")
-    target = root / "examples" / f"{name}.json"
+    example_name = example_name or f"{task}-ga"
+    media = example_name.removesuffix("-ga")
+    target = root / "examples" / f"{example_name}.json"
     seeds = ", ".join(str(s) for s, _, _ in runs)
-    budget = _budget(next(r for r in planned if r.status == "finished").budgets)
+    budget = _budget(next(r for r in planned if r.out.resolve() == run_dir.resolve()).budgets)
     _run(root, "-m", "evohum", "export", str(run_dir / "best.json"), str(target), "--algorithm", "ga",
          "--how", f"evolved by the GA, not by hand: study {spec.name} ({how or 'docs/research/results.md'}), "
                   f"{task}, seed {median_seed}, the median GA best of seeds {seeds} (F = {median_fitness:.2f})",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import evohum.analysis.claims as _LIB
@@ -18,7 +19,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("study", help="a study directory of python -m evohum.study")
     p.add_argument("--no-course", action="store_true", help="skip C6's re-simulation of the limbo bests")
     args = p.parse_args(argv)
-    report = analyse(args.study, course=not args.no_course)
+    try:
+        report = analyse(args.study, course=not args.no_course)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     atomic_write_json(Path(args.study) / "claims.json", json.loads(json.dumps(report, default=float)))
     text = markdown(report)
     atomic_write_text(Path(args.study) / "claims.md", text)

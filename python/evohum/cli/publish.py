@@ -4,10 +4,11 @@ into examples/ (:mod:`evohum.analysis.publish`)."""
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import evohum.analysis.publish as _LIB
-from evohum.analysis.publish import report
+from evohum.analysis.publish import check_example_name, report
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -25,9 +26,20 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.example and len(args.studies) > 1:
         parser.error("--example names one file: give one study")
+    if args.how and args.no_example:
+        parser.error("--how is the example's provenance: it has no use with --no-example")
+    if args.example:
+        try:
+            check_example_name(args.example)
+        except ValueError as e:
+            parser.error(str(e))
     for study in args.studies:
-        out = report(study, robustness=not args.no_robustness, example=None if args.no_example else args.example,
-                     how=args.how)
+        try:
+            out = report(study, robustness=not args.no_robustness, example=None if args.no_example else args.example,
+                         how=args.how)
+        except ValueError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
         print(f"\n{out['study']}: seeds {out['seeds']}, GA best median {out['ga_best_median']:.2f}, "
               f"median seed {out['median_seed']}")
         print((study / "claims.md").read_text())

@@ -116,8 +116,11 @@ def main(argv: list[str] | None = None) -> int:
             hint = f"\n  continue with: python -m evohum.experiment --resume {where}"
         print(f"error: {e}{hint}", file=sys.stderr)
         return 1
-    except (ValueError, FileNotFoundError, FileExistsError, TypeError, EngineUnavailable, ExecutorUnavailable,
-            DirectoryBusy) as e:
+    except DirectoryBusy as e:
+        where = args.resume or (str(out) if "out" in locals() else "DIR")
+        print(f"error: {e}; then continue with: python -m evohum.experiment --resume {where}", file=sys.stderr)
+        return 2
+    except (ValueError, FileNotFoundError, FileExistsError, TypeError, EngineUnavailable, ExecutorUnavailable) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except OSError as e:  # a full disk or a read-only directory: the checkpoint holds the last generation

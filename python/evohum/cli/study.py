@@ -118,7 +118,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}\n  finished runs are kept; continue with: python -m evohum.study --resume {where}",
               file=sys.stderr)
         return 1
-    except (ValueError, FileNotFoundError, FileExistsError, TypeError, ExecutorUnavailable, DirectoryBusy) as e:
+    except DirectoryBusy as e:
+        where = out if out is not None else "DIR"
+        print(f"error: {e}; then continue with: python -m evohum.study --resume {where}", file=sys.stderr)
+        return 2
+    except (ValueError, FileNotFoundError, FileExistsError, TypeError, ExecutorUnavailable) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     finally:

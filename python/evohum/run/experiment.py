@@ -416,24 +416,26 @@ class Experiment:
         self.history = history
 
     # -- the run -------------------------------------------------------------------------
-    def run(self, *, resume: bool = False, progress: bool = True) -> dict:
+    def run(self, *, resume: bool = False, progress: bool = True, lock_wait_seconds: float = 0.5) -> dict:
         """Evolve, checkpointing after every generation, then write the results.
-        Returns the summary printed at the end."""
+        Returns the summary printed at the end. The run directory is locked meanwhile
+        (:func:`evohum.fileio.directory_lock`; ``lock_wait_seconds``: how long a lock
+        another process holds is waited for before :class:`~evohum.fileio.DirectoryBusy`)."""
         if self.executor == "ray":  # reach the cluster before a run directory is made
             from evohum.parallel.ray import connect
 
             connected = connect(self.ray_address)
             try:
-                return self._run(resume, progress)
+                return self._run(resume, progress, lock_wait_seconds)
             finally:
                 if connected:
                     import ray
 
                     ray.shutdown()
-        return self._run(resume, progress)
+        return self._run(resume, progress, lock_wait_seconds)
 
-    def _run(self, resume: bool, progress: bool) -> dict:
-        with directory_lock(self.out, "run"):  # one process writes a run directory at a time
+    def _run(self, resume: bool, progress: bool, lock_wait_seconds: float) -> dict:
+        with directory_lock(self.out, "run", lock_wait_seconds):  # one process writes a run at a time
             return self._run_locked(resume, progress)
 
     def _run_locked(self, resume: bool, progress: bool) -> dict:

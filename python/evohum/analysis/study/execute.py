@@ -38,8 +38,9 @@ def _worker_stop(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
-def run_job(job: RunJob) -> dict:
-    """Make or continue one run directory (in this process, one simulation worker)."""
+def run_job(job: RunJob, lock_wait_seconds: float = 0.5) -> dict:
+    """Make or continue one run directory (in this process, one simulation worker).
+    ``lock_wait_seconds``: how long another process's lock on it is waited for."""
     global _MODEL, _IN_RUN
     from evohum.physics.model import load_model
 
@@ -48,7 +49,7 @@ def run_job(job: RunJob) -> dict:
         if _MODEL is None:
             _MODEL = load_model()
         t0 = time.perf_counter()
-        job.experiment(_MODEL).run(resume=job.resume, progress=False)
+        job.experiment(_MODEL).run(resume=job.resume, progress=False, lock_wait_seconds=lock_wait_seconds)
         return {"out": job.out, "seconds": time.perf_counter() - t0}
     except KeyboardInterrupt:
         if _IN_POOL:  # leave the pool: it must not go on to the next run
@@ -59,6 +60,8 @@ def run_job(job: RunJob) -> dict:
 
 
 _TASK_READY = False
+#: s: how long a Ray task's rerun waits for the run directory's lock (see run_job_resuming).
+RERUN_LOCK_WAIT_SECONDS = 180.0
 
 
 def run_job_resuming(job: RunJob) -> dict:
@@ -71,7 +74,9 @@ def run_job_resuming(job: RunJob) -> dict:
         _TASK_READY = True
     if not job.resume and (Path(job.out) / "checkpoint.json").exists():
         job = dataclasses.replace(job, resume=True)
-    return run_job(job)
+    # On a network file system the dead worker's lock lives until its lease expires
+    # (about 90 s on NFSv4): wait for it rather than fail the rerun.
+    return run_job(job, lock_wait_seconds=RERUN_LOCK_WAIT_SECONDS)
 
 
 def local_executor(jobs: int) -> WorkerPool:

@@ -45,6 +45,7 @@ def run_study(spec: StudySpec, out: str | Path, *, resume: bool = False, jobs: i
         raise ValueError(f"jobs should be >= 1, got {jobs}")
     if not resume and (out / "study.json").exists():
         raise FileExistsError(f"{out} already holds a study; continue it with --resume {out} or choose another --out")
+    plan_study(spec, out)  # a spec error is raised before anything is made in out
     with directory_lock(out, "study"):  # one process runs a study at a time
         return _run_locked(spec, out, jobs, progress, executor, ray_address)
 
