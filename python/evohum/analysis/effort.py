@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from evohum.analysis.stats import bootstrap_ci, success_rate
+from evohum.analysis.stats import bootstrap_ci, format_success, success_rate
 from evohum.fileio import atomic_path, atomic_write_text
 from evohum.tasks import parse_task_id
 
@@ -103,11 +103,6 @@ def smallest_sufficient(table: list[dict], at_least: int = 8) -> dict | None:
     return None
 
 
-def _pct(s: dict) -> str:
-    lo, hi = s["wilson95"]
-    return f"{s['k']}/{s['n']} [{100 * lo:.0f}, {100 * hi:.0f}] %"
-
-
 def markdown(table: list[dict], algorithm: str = "ga", at_least: int = 8) -> str:
     """The table and, per task, the smallest sufficient scale, as markdown."""
     lines = [f"# Success against the motors' effort scale ({algorithm})", "",
@@ -116,7 +111,7 @@ def markdown(table: list[dict], algorithm: str = "ga", at_least: int = 8) -> str
     for r in table:
         seeds = str(len(r["seeds"])) if _complete(r) else f"{len(r['seeds'])} of {r['planned_seeds']} (provisional)"
         lines.append(f"| {r['task']} | x{r['effort_scale']:g} | {r['study']} / {r['variant']} | {seeds} | "
-                     f"{r['verdict']} {_pct(r['success'])} | {_pct(r['torque_feasible'])} | "
+                     f"{r['verdict']} {format_success(r['success'])} | {format_success(r['torque_feasible'])} | "
                      f"{r['fitness_median']:.2f} [{r['fitness_ci95'][0]:.2f}, {r['fitness_ci95'][1]:.2f}] |")
     lines.append("")
     for task in sorted({r["task"] for r in table}):
@@ -128,7 +123,7 @@ def markdown(table: list[dict], algorithm: str = "ga", at_least: int = 8) -> str
                          f"{at_least} of 10 seeds.")
         else:
             lines.append(f"- {task}: the smallest measured scale with the verdict in at least {at_least} of 10 seeds is "
-                         f"**x{answer['effort_scale']:g}** ({_pct(answer['success'])}; measured: {scales}).")
+                         f"**x{answer['effort_scale']:g}** ({format_success(answer['success'])}; measured: {scales}).")
     return "\n".join(lines) + "\n"
 
 
