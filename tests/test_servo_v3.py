@@ -47,3 +47,23 @@ def test_a_v3_episode_stays_within_the_efforts_and_repeats_its_bits(model):
     assert np.all(a.peak_torque <= np.asarray(model.effort) * (1 + 1e-9))
     assert not a.over_effort_steps.any()
     assert np.array_equal(a.final_links, b.final_links) and np.array_equal(a.steps, b.steps)
+
+
+def test_servo_accuracy_takes_genomes_evolved_by_v3_runs_onto_the_v2_tasks(tmp_path):
+    """--evolved: a handstand-v3 run's best (the joint groups and slots of handstand-v2)
+    joins the handstand's genome set as "evolved", and nothing joins the limbo's."""
+    import json
+    from pathlib import Path
+
+    from evohum.diagnostics.servo_accuracy import genome_sets
+
+    shipped = json.loads((Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json").read_text())
+    run = tmp_path / "study" / "runs" / "v3" / "handstand-v3-seed0"
+    run.mkdir(parents=True)
+    (run / "best.json").write_text(json.dumps({**shipped, "task": "handstand-v3"}))
+    hand, limbo = genome_sets(n_random=1, n_quiet=1, n_mutants=0, evolved_from=[tmp_path / "study"])
+    evolved = [g for g, k in zip(hand.genomes, hand.kinds) if k == "evolved"]
+    assert len(evolved) == 1 and "evolved" not in limbo.kinds
+    names = [g.name for g in hand.task.groups()]
+    genome = shipped["algorithms"]["ga"]["genome"]
+    assert evolved[0].tolist() == [genome[n] for n in names]

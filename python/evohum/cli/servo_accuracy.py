@@ -23,6 +23,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quiet", type=int, default=40, help="quiet genomes per task (default 40)")
     p.add_argument("--mutants", type=int, default=70, help="mutants of the examples per task (default 70)")
     p.add_argument("--seed", type=int, default=0, help="the genome set's seed (default 0)")
+    p.add_argument("--evolved", type=Path, action="append", metavar="DIR",
+                   help="also genomes evolved by the runs under DIR (repeatable; a study or run directory)")
+    p.add_argument("--n-evolved", type=int, default=60, help="evolved genomes per task at most (default 60)")
     p.add_argument("--json", help="with report: also write the rows as JSON")
     args = p.parse_args(argv)
     if args.command == "report":
@@ -33,7 +36,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if not args.labels:
         p.error("run needs at least one setting")
-    sets = genome_sets(n_random=args.random, n_quiet=args.quiet, n_mutants=args.mutants, seed=args.seed)
+    for d in args.evolved or []:
+        if not d.is_dir():
+            p.error(f"--evolved {d}: no such directory")
+    sets = genome_sets(n_random=args.random, n_quiet=args.quiet, n_mutants=args.mutants, seed=args.seed,
+                       evolved_from=args.evolved, n_evolved=args.n_evolved)
     model = load_model()
     for label in args.labels:
         try:

@@ -6,7 +6,8 @@ setting (BENCHMARKS.md, "Choosing the step" and "v3 servos").
     evohum servo-accuracy report [--json FILE]
 
 ``run`` simulates the genome set of evohum.accuracy (both v2 tasks; random, quiet,
-the shipped examples and their mutants) under each named setting and stores the
+the shipped examples and their mutants, and with ``--evolved DIR`` genomes evolved by
+the runs under DIR) under each named setting and stores the
 episodes' outcomes in DATA/LABEL.npz (``--data``, default docs/data/servo-v3); ``report`` compares every stored
 setting with ``exact`` (capped motors, no welds: the full capped solution at 1 ms):
 the share of the same fall verdicts and of the same behaviour verdicts (the task's
@@ -56,9 +57,14 @@ def physics_of(label: str) -> PhysicsConfig:
     return SETTINGS[label]
 
 
-def genome_sets(*, n_random: int = 40, n_quiet: int = 40, n_mutants: int = 70, seed: int = 0) -> list:
-    """evohum.accuracy's genome set of both v2 tasks (random, quiet, the examples and their mutants)."""
-    return [genome_set(get_task(t)(), n_random=n_random, n_quiet=n_quiet, n_mutants=n_mutants, seed=seed)
+def genome_sets(*, n_random: int = 40, n_quiet: int = 40, n_mutants: int = 70, seed: int = 0,
+                evolved_from: list[Path] | None = None, n_evolved: int = 60) -> list:
+    """evohum.accuracy's genome set of both v2 tasks (random, quiet, the examples and their
+    mutants), plus up to ``n_evolved`` genomes per task evolved by the runs under
+    ``evolved_from`` (GA populations and bests of any version of the task: v3 runs'
+    genomes play on the v2 tasks' joint groups and slots)."""
+    return [genome_set(get_task(t)(), n_random=n_random, n_quiet=n_quiet, n_mutants=n_mutants, seed=seed,
+                       evolved_from=evolved_from, n_evolved=n_evolved)
             for t in TASKS]
 
 
