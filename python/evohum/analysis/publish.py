@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from evohum.fileio import directory_holder
+
 SUMMARIES = ("study.csv", "summary.md", "summary.json", "claims.md", "claims.json", "robustness.csv",
              "robustness.md")
 
@@ -105,6 +107,9 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     if not runs:
         raise ValueError(f"{study}: no finished GA run to publish")
     example_name = check_example_name(example) if example else None
+    holder = directory_holder(study)
+    if holder:  # its summaries are rewritten as its runs finish
+        print(f"note: {study} is running now ({holder}): this publishes its finished runs so far")
     write_outputs(study, spec, planned)
     _run(root, "-m", "evohum.claims", str(study))
     if robustness:  # the GA's bests: what a user would send to the robot
