@@ -67,3 +67,30 @@ def test_servo_accuracy_takes_genomes_evolved_by_v3_runs_onto_the_v2_tasks(tmp_p
     names = [g.name for g in hand.task.groups()]
     genome = shipped["algorithms"]["ga"]["genome"]
     assert evolved[0].tolist() == [genome[n] for n in names]
+
+
+def test_servo_accuracy_takes_the_population_of_a_run_still_under_way(tmp_path):
+    """A run killed mid-way has no best.json: its checkpoint's GA population (and its
+    config.json's episode layout) still give evolved genomes."""
+    import json
+    import signal
+    import subprocess
+    import sys
+
+    from conftest import wait_for_history_rows
+
+    from evohum.diagnostics.servo_accuracy import genome_sets
+    from evohum.search.genome import from_json
+
+    out = tmp_path / "study" / "runs" / "v" / "handstand-v3-seed3"
+    proc = subprocess.Popen([sys.executable, "-m", "evohum.experiment", "handstand", "--algorithm", "ga",
+                             "--population", "6", "--generations", "40", "--workers", "1", "--seed", "3",
+                             "--out", str(out), "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    wait_for_history_rows(out, rows=2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (out / "best.json").exists()
+    population = [from_json(g) for g in json.loads((out / "checkpoint.json").read_text())["tracks"]["ga"]["search"]["population"]]
+    hand, _ = genome_sets(n_random=0, n_quiet=0, n_mutants=0, evolved_from=[tmp_path / "study"], n_evolved=100)
+    evolved = {g.tobytes() for g, k in zip(hand.genomes, hand.kinds) if k == "evolved"}
+    assert evolved == {g.tobytes() for g in population} and len(evolved) > 1

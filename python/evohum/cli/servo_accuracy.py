@@ -26,6 +26,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--evolved", type=Path, action="append", metavar="DIR",
                    help="also genomes evolved by the runs under DIR (repeatable; a study or run directory)")
     p.add_argument("--n-evolved", type=int, default=60, help="evolved genomes per task at most (default 60)")
+    p.add_argument("--effort-scale", type=float, default=1.0, metavar="X",
+                   help="with run: every setting's efforts scaled by X (physics effort_scale; default 1)")
     p.add_argument("--json", help="with report: also write the rows as JSON")
     args = p.parse_args(argv)
     if args.command == "report":
@@ -42,9 +44,11 @@ def main(argv: list[str] | None = None) -> int:
     sets = genome_sets(n_random=args.random, n_quiet=args.quiet, n_mutants=args.mutants, seed=args.seed,
                        evolved_from=args.evolved, n_evolved=args.n_evolved)
     model = load_model()
+    if not args.effort_scale > 0:
+        p.error(f"--effort-scale should be > 0, got {args.effort_scale}")
     for label in args.labels:
         try:
-            run(label, sets, model, args.data)
+            run(label, sets, model, args.data, effort_scale=args.effort_scale)
         except ValueError as e:
             p.error(str(e))
     return 0

@@ -80,33 +80,37 @@ def _example_genomes(task: Task) -> list[np.ndarray]:
 
 def evolved_genomes(task: Task, roots: list[Path], limit: int, seed: int = 0) -> list[np.ndarray]:
     """Up to ``limit`` evolved genomes of this task found under ``roots``: the GA's last
-    population and both bests of every run directory (checkpoint.json, best.json) whose
-    task has this name and whose joint groups and slots match this task's. Drawn
-    without replacement with ``seed`` when there are more."""
+    population and both bests of every run directory (checkpoint.json, best.json; a
+    run still under way has its checkpoint's population and bests so far) whose task
+    has this name and whose joint groups and slots match this task's. Drawn without
+    replacement with ``seed`` when there are more."""
     from evohum.search.genome import from_json
 
     names = [g.name for g in task.groups()]
     n_slots = int(round(task.options.duration / task.options.slot_seconds))
     found: dict[bytes, np.ndarray] = {}
-    for root in roots:
-        for best_path in sorted(Path(root).rglob("best.json")):
-            best = json.loads(best_path.read_text())
-            episode = best.get("episode", {})
-            if (_task_name(best.get("task")) != task.name or episode.get("n_slots") != n_slots
-                    or [g["name"] for g in episode.get("groups", [])] != names):
-                continue
-            candidates = [from_json([e["genome"][n] for n in names]) for e in best["algorithms"].values()]
-            ckpt = best_path.parent / "checkpoint.json"
-            if ckpt.exists():
-                tracks = json.loads(ckpt.read_text())["tracks"]
-                ga, hc = tracks.get("ga"), tracks.get("hillclimb")
-                # A finished GA keeps no population; the climber's current genome stays.
-                if ga and ga["search"].get("population"):
-                    candidates += [from_json(g) for g in ga["search"]["population"]]
-                if hc and hc["search"].get("current"):
-                    candidates.append(from_json(hc["search"]["current"]["genome"]))
-            for g in candidates:
-                found.setdefault(g.tobytes(), g)
+    runs = sorted({p.parent for root in roots for name in ("best.json", "checkpoint.json")
+                   for p in Path(root).rglob(name)})
+    for run in runs:
+        best_path = run / "best.json"
+        meta = json.loads((best_path if best_path.exists() else run / "config.json").read_text())
+        episode = meta.get("episode", {})
+        if (_task_name(meta.get("task")) != task.name or episode.get("n_slots") != n_slots
+                or [g["name"] for g in episode.get("groups", [])] != names):
+            continue
+        candidates = ([from_json([e["genome"][n] for n in names]) for e in meta["algorithms"].values()]
+                      if best_path.exists() else [])
+        ckpt = run / "checkpoint.json"
+        if ckpt.exists():
+            tracks = json.loads(ckpt.read_text())["tracks"]
+            ga, hc = tracks.get("ga"), tracks.get("hillclimb")
+            # A finished GA keeps no population; the climber's current genome stays.
+            if ga and ga["search"].get("population"):
+                candidates += [from_json(g) for g in ga["search"]["population"]]
+            if hc and hc["search"].get("current"):
+                candidates.append(from_json(hc["search"]["current"]["genome"]))
+        for g in candidates:
+            found.setdefault(g.tobytes(), g)
     genomes = list(found.values())
     if len(genomes) > limit:
         pick = np.random.default_rng(seed).choice(len(genomes), size=limit, replace=False)

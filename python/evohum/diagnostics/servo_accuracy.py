@@ -68,10 +68,12 @@ def genome_sets(*, n_random: int = 40, n_quiet: int = 40, n_mutants: int = 70, s
             for t in TASKS]
 
 
-def run(label: str, sets: list, model, data: Path, echo=print) -> Path:
-    """Simulate ``sets`` under the physics ``label`` names and store the outcomes in
-    ``data/label.npz``."""
+def run(label: str, sets: list, model, data: Path, echo=print, effort_scale: float = 1.0) -> Path:
+    """Simulate ``sets`` under the physics ``label`` names (its efforts scaled by
+    ``effort_scale``) and store the outcomes in ``data/label.npz``."""
     physics = physics_of(label)
+    if effort_scale != 1.0:
+        physics = physics.replace(effort_scale=effort_scale)
     out = {}
     for gs in sets:
         spec = gs.task.episode_spec(physics.dt)
