@@ -46,7 +46,11 @@ import numpy as np
 from evohum.analysis.stats import bootstrap_ci, paired_comparison, success_rate
 from evohum.tasks import parse_task_id
 
-__all__ = ["analyse", "markdown", "knee_course", "direction_verdict", "paired", "last_improvement", "KNEE_MARGIN_DEG"]
+__all__ = ["BEHAVIOUR_VERDICTS", "analyse", "markdown", "knee_course", "direction_verdict", "paired", "last_improvement", "KNEE_MARGIN_DEG"]
+
+
+#: The behaviour verdict a claim counts, by task name (a best that fell never counts).
+BEHAVIOUR_VERDICTS = {"handstand": "handstand", "limbo": "limbo_posture", "kick": "kick"}
 
 
 def _runs(study: Path):
@@ -155,7 +159,7 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
         ga = [r.best["ga"] for r in runs]
         entry = {"variant": variant, "task": task_id, "seeds": [r.run.job.seed for r in runs],
                  "algorithms": sorted(wanted)}
-        verdict = {"handstand": "handstand", "limbo": "limbo_posture", "kick": "kick"}.get(name)
+        verdict = BEHAVIOUR_VERDICTS.get(name)
         if verdict:
             ga_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in ga]
             entry["success"] = {"verdict": verdict, "ga": success_rate(ga_ok)}

@@ -30,14 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
+from evohum.analysis.claims import BEHAVIOUR_VERDICTS
 from evohum.analysis.stats import bootstrap_ci, format_success, success_rate
 from evohum.fileio import atomic_path, atomic_write_text
 from evohum.tasks import parse_task_id
 
-__all__ = ["VERDICTS", "rows", "smallest_sufficient", "markdown", "write"]
+__all__ = ["rows", "smallest_sufficient", "markdown", "write"]
 
-#: The behaviour verdict read for each task name.
-VERDICTS = {"handstand": "handstand", "limbo": "limbo_posture", "kick": "kick"}
 
 
 def _effort_scale(run_dir: Path) -> float:
@@ -65,9 +64,9 @@ def rows(studies: list[str | Path], algorithm: str = "ga") -> list[dict]:
             scales = {_effort_scale(r.run.out) for r in results}
             if len(scales) != 1:
                 raise ValueError(f"{study}: the runs of {variant}/{task_id} have different effort scales {sorted(scales)}")
-            verdict = VERDICTS.get(parse_task_id(task_id)[0])
+            verdict = BEHAVIOUR_VERDICTS.get(parse_task_id(task_id)[0])
             if verdict is None:
-                raise ValueError(f"{study}: {task_id} has no behaviour verdict to count (known: {', '.join(VERDICTS)})")
+                raise ValueError(f"{study}: {task_id} has no behaviour verdict to count (known: {', '.join(BEHAVIOUR_VERDICTS)})")
             bests = [r.best[algorithm] for r in results]
             fitness = [float(b["fitness"]) for b in bests]
             out.append({

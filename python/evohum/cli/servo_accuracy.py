@@ -38,14 +38,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if not args.labels:
         p.error("run needs at least one setting")
+    if not args.effort_scale > 0:
+        p.error(f"--effort-scale should be > 0, got {args.effort_scale}")
     for d in args.evolved or []:
         if not d.is_dir():
             p.error(f"--evolved {d}: no such directory")
     sets = genome_sets(n_random=args.random, n_quiet=args.quiet, n_mutants=args.mutants, seed=args.seed,
                        evolved_from=args.evolved, n_evolved=args.n_evolved)
     model = load_model()
-    if not args.effort_scale > 0:
-        p.error(f"--effort-scale should be > 0, got {args.effort_scale}")
     for label in args.labels:
         try:
             run(label, sets, model, args.data, effort_scale=args.effort_scale)
