@@ -1,7 +1,9 @@
 """`evohum effort-scales`: success against the motors' effort scale over studies (V3-E)."""
 
 import csv
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from evohum.analysis.effort import markdown, rows, smallest_sufficient, write
@@ -69,3 +71,35 @@ def test_an_algorithm_that_did_not_run_is_a_clear_error_and_writes_nothing(tiny_
     assert main([str(tiny_study), "--out", str(tmp_path / "out"), "--algorithm", "hillclimb"]) == 2
     assert "no finished hillclimb run in" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_with_exact_each_best_is_replayed_without_welds_and_counted(tiny_study, tmp_path, capsys):
+    from evohum.analysis.effort import exact_replay
+    from evohum.cli.effort import main
+
+    assert main([str(tiny_study), "--out", str(tmp_path / "out"), "--exact"]) == 0
+    assert capsys.readouterr().out.count("exact solution: ") == 4  # a line per best replayed
+    with open(tmp_path / "out" / "effort.csv") as f:
+        got = list(csv.DictReader(f))
+    assert [int(r["exact_k"]) <= int(r["n"]) for r in got] == [True, True]
+    assert "verdict in the exact capped solution" in (tmp_path / "out" / "effort.md").read_text()
+    # the exact replay is the file's physics with no welds: a best that never leaves its
+    # efforts' welds falls, or not, as it did
+    best = next(tiny_study.glob("runs/x2/*/best.json"))
+    again = exact_replay(best, "ga", "handstand")
+    assert isinstance(again["fell"], bool) and np.isfinite(again["fitness"])
+
+
+def test_a_scale_whose_rule_holds_only_with_the_welds_is_named():
+    passes = dict(_row(1.5, 9), exact=success_rate([True] * 6 + [False] * 4))
+    text = markdown([_row(1.0, 0), passes])
+    assert "is **x1.5**" in text and "**It rests on the welds within effort**" in text and "6/10" in text
+    holds = dict(_row(1.5, 9), exact=success_rate([True] * 8 + [False] * 2))
+    assert "It holds in the exact capped solution too (8/10" in markdown([holds])
+    assert "exact capped" not in markdown([_row(1.5, 9)])  # not asked: not said
+
+
+def test_exact_refuses_a_file_whose_motors_are_not_capped(tmp_path):
+    from evohum.analysis.effort import exact_replay
+    with pytest.raises(ValueError, match="not capped at their efforts"):
+        exact_replay(Path(__file__).resolve().parents[1] / "examples" / "limbo-v2-ga.json", "ga", "limbo_posture")

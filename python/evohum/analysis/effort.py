@@ -16,6 +16,12 @@ seed it plans count towards the answer (the others are shown as provisional), an
 scale measured more than once (in several studies or variants) counts only if every
 measurement meets the rule.
 
+With ``--exact`` each best is also replayed in the exact capped solution (the same
+scaled motors, no welds: ``effort_weld = "never"``) and the verdict counted there too: the
+v3 servos' welds within effort flip a few verdicts of evolved genomes (BENCHMARKS.md,
+"The lever on genomes evolved under v3"), and the amendment to V3-E asks whether a
+scale's answer rests on them. A scale whose rule holds only with the welds is named.
+
 Writes ``effort.csv`` (one row per study, variant and task), ``effort.md`` (the table and
 the answer) and ``effort.png`` (success rate with its interval against the scale, and
 the median best fitness) into ``--out``.
@@ -35,8 +41,7 @@ from evohum.analysis.stats import bootstrap_ci, format_success, success_rate
 from evohum.fileio import atomic_path, atomic_write_text
 from evohum.tasks import parse_task_id
 
-__all__ = ["rows", "smallest_sufficient", "markdown", "write"]
-
+__all__ = ["rows", "smallest_sufficient", "markdown", "write", "exact_replay"]
 
 
 def _effort_scale(run_dir: Path) -> float:
@@ -45,11 +50,36 @@ def _effort_scale(run_dir: Path) -> float:
     return float(config["config"]["physics"].get("effort_scale", 1.0))
 
 
-def rows(studies: list[str | Path], algorithm: str = "ga") -> list[dict]:
+def exact_replay(best_json: Path, algorithm: str, verdict: str, model=None) -> dict:
+    """Replay ``algorithm``'s genome of a best.json in the exact capped solution: its own
+    physics (scaled motors included) with ``effort_weld = "never"``. Returns ``fell``,
+    ``verdict`` (the behaviour verdict there; False when it fell) and ``fitness``. A
+    file whose motors are not capped has no exact solution to compare: ValueError."""
+    from evohum.physics.model import load_model
+    from evohum.physics.simulator import Simulator
+    from evohum.run.replay import open_best
+
+    opened = open_best(best_json, algorithms=[algorithm])
+    if not opened.physics.high_gain_effort_limit:
+        raise ValueError(f"{best_json}: its motors are not capped at their efforts, so it has no exact capped "
+                         "solution to replay in (--exact is for v3 physics)")
+    physics = opened.physics.replace(effort_weld="never")
+    model = model or load_model()
+    with Simulator(model, opened.task.episode_spec(physics.dt), physics, workers=1, points=opened.task.points) as sim:
+        scores = opened.score(model, sim, algorithm)
+    fell = bool(scores.fell[0])
+    return {"fell": fell, "verdict": bool(scores.metrics[0].get(verdict)) and not fell,
+            "fitness": float(scores.fitness[0])}
+
+
+def rows(studies: list[str | Path], algorithm: str = "ga", exact: bool = False, echo=None) -> list[dict]:
     """One dict per (study, variant, task) with finished runs of ``algorithm``, sorted
     by effort scale: ``study``, ``variant``, ``task``, ``effort_scale``, ``seeds``,
     ``verdict`` (its name), ``success`` and ``torque_feasible`` (:func:`success_rate`
-    dicts), ``fitness_median`` and ``fitness_ci95``."""
+    dicts), ``fitness_median`` and ``fitness_ci95``; with ``exact``, also ``exact``
+    (the verdict's :func:`success_rate` in the exact capped solution, :func:`exact_replay`)
+    and ``exact_seeds`` (per seed: the verdict there). ``echo``: a progress line per
+    exact replay."""
     from evohum.analysis.study import collect, load_study, plan_study
 
     out = []
@@ -77,6 +107,15 @@ def rows(studies: list[str | Path], algorithm: str = "ga") -> list[dict]:
                 "fitness_median": float(np.median(fitness)),
                 "fitness_ci95": [float(x) for x in bootstrap_ci(fitness, np.median)],
             })
+            if exact:
+                replays = []
+                for r in results:
+                    replays.append(exact_replay(r.run.out / "best.json", algorithm, verdict))
+                    if echo:
+                        echo(f"  exact solution: {variant}/{task_id} seed {r.run.job.seed}: "
+                             f"{verdict} {replays[-1]['verdict']}, F = {replays[-1]['fitness']:.2f}")
+                out[-1]["exact"] = success_rate(x["verdict"] for x in replays)
+                out[-1]["exact_seeds"] = {r.run.job.seed: x["verdict"] for r, x in zip(results, replays)}
     return sorted(out, key=lambda r: (r["task"], r["effort_scale"], r["study"], r["variant"]))
 
 
@@ -104,14 +143,17 @@ def smallest_sufficient(table: list[dict], at_least: int = 8) -> dict | None:
 
 def markdown(table: list[dict], algorithm: str = "ga", at_least: int = 8) -> str:
     """The table and, per task, the smallest sufficient scale, as markdown."""
+    exact = any("exact" in r for r in table)
     lines = [f"# Success against the motors' effort scale ({algorithm})", "",
              "| task | effort scale | study / variant | seeds | verdict, 95 % Wilson | torque feasible | "
-             "best fitness, median [95 % bootstrap] |", "|---|---|---|---|---|---|---|"]
+             + ("verdict in the exact capped solution | " if exact else "")
+             + "best fitness, median [95 % bootstrap] |", "|---|---|---|---|---|---|---|" + ("---|" if exact else "")]
     for r in table:
         seeds = str(len(r["seeds"])) if _complete(r) else f"{len(r['seeds'])} of {r['planned_seeds']} (provisional)"
+        exact_cell = (f"{format_success(r['exact'])} | " if "exact" in r else "- | ") if exact else ""
         lines.append(f"| {r['task']} | x{r['effort_scale']:g} | {r['study']} / {r['variant']} | {seeds} | "
                      f"{r['verdict']} {format_success(r['success'])} | {format_success(r['torque_feasible'])} | "
-                     f"{r['fitness_median']:.2f} [{r['fitness_ci95'][0]:.2f}, {r['fitness_ci95'][1]:.2f}] |")
+                     f"{exact_cell}{r['fitness_median']:.2f} [{r['fitness_ci95'][0]:.2f}, {r['fitness_ci95'][1]:.2f}] |")
     lines.append("")
     for task in sorted({r["task"] for r in table}):
         of_task = [r for r in table if r["task"] == task]
@@ -123,6 +165,15 @@ def markdown(table: list[dict], algorithm: str = "ga", at_least: int = 8) -> str
         else:
             lines.append(f"- {task}: the smallest measured scale with the verdict in at least {at_least} of 10 seeds is "
                          f"**x{answer['effort_scale']:g}** ({format_success(answer['success'])}; measured: {scales}).")
+            at_scale = [r for r in of_task if _complete(r) and r["effort_scale"] == answer["effort_scale"]]
+            if any("exact" in r for r in at_scale):
+                if all("exact" in r and _meets({"success": r["exact"]}, at_least) for r in at_scale):
+                    lines.append(f"  It holds in the exact capped solution too "
+                                 f"({', '.join(format_success(r['exact']) for r in at_scale if 'exact' in r)}).")
+                else:
+                    lines.append(f"  **It rests on the welds within effort**: replayed in the exact capped solution, "
+                                 f"{', '.join(format_success(r['exact']) for r in at_scale if 'exact' in r)} "
+                                 f"(fewer than {at_least} of 10, or not replayed).")
     return "\n".join(lines) + "\n"
 
 
@@ -130,12 +181,12 @@ def _csv(table: list[dict]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["task", "effort_scale", "study", "variant", "seeds", "verdict", "k", "n", "wilson_lo", "wilson_hi",
-                "torque_feasible_k", "fitness_median", "fitness_ci_lo", "fitness_ci_hi"])
+                "torque_feasible_k", "exact_k", "fitness_median", "fitness_ci_lo", "fitness_ci_hi"])
     for r in table:
         s = r["success"]
         w.writerow([r["task"], f"{r['effort_scale']:g}", r["study"], r["variant"], " ".join(map(str, r["seeds"])),
                     r["verdict"], s["k"], s["n"], f"{s['wilson95'][0]:.4f}", f"{s['wilson95'][1]:.4f}",
-                    r["torque_feasible"]["k"], f"{r['fitness_median']:.4f}", f"{r['fitness_ci95'][0]:.4f}",
+                    r["torque_feasible"]["k"], r["exact"]["k"] if "exact" in r else "", f"{r['fitness_median']:.4f}", f"{r['fitness_ci95'][0]:.4f}",
                     f"{r['fitness_ci95'][1]:.4f}"])
     return buf.getvalue()
 
@@ -176,9 +227,11 @@ def _plot(table: list[dict], path: Path, algorithm: str, at_least: int) -> None:
     plt.close(fig)
 
 
-def write(studies: list[str | Path], out: str | Path, algorithm: str = "ga", at_least: int = 8) -> dict:
-    """Write effort.csv, effort.md and effort.png into ``out``; returns the rows and the answer per task."""
-    table = rows(studies, algorithm)
+def write(studies: list[str | Path], out: str | Path, algorithm: str = "ga", at_least: int = 8,
+          exact: bool = False, echo=None) -> dict:
+    """Write effort.csv, effort.md and effort.png into ``out``; returns the rows and the
+    answer per task. ``exact``: also replay every best in the exact capped solution."""
+    table = rows(studies, algorithm, exact=exact, echo=echo)
     if not table:
         raise ValueError(f"no finished {algorithm} run in {', '.join(map(str, studies))}")
     out = Path(out)

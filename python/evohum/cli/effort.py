@@ -19,11 +19,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
     p.add_argument("--at-least", type=int, default=8, metavar="K",
                    help="the rule: the verdict in at least K of 10 seeds (default 8)")
+    p.add_argument("--exact", action="store_true",
+                   help="also replay every best in the exact capped solution (effort_weld = never) and count "
+                        "the verdict there (a few seconds per best)")
     args = p.parse_args(argv)
     if not 1 <= args.at_least <= 10:
         p.error(f"--at-least should be 1-10 (of 10 seeds), got {args.at_least}")
     try:
-        write(args.studies, args.out, args.algorithm, args.at_least)
+        write(args.studies, args.out, args.algorithm, args.at_least, exact=args.exact,
+              echo=(lambda line: print(line, flush=True)) if args.exact else None)
     except (ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
