@@ -162,3 +162,32 @@ def test_publish_refuses_a_bad_example_name_and_a_study_of_several_groups(tmp_pa
     with pytest.raises(ValueError, match="holds 2 variant/task groups .*publish a study of one"):
         report(tmp_path / "study", robustness=False, root=root)
     assert not (root / "docs").exists()  # refused before anything was written
+
+
+def test_with_exact_the_bests_are_counted_again_in_the_exact_capped_solution(tmp_path):
+    """Study V3's verdicts are also stated on the bests replayed with no welds."""
+    import pytest
+
+    from evohum.run.replay import exact_scores
+
+    spec = dict(SPEC, name="tiny-claims-v3", tasks=["handstand-v3"], seeds="0-1",
+                base={**SPEC["base"], "physics": {}})
+    run_study(StudySpec.from_dict(spec), tmp_path, jobs=1, progress=False)
+    report = analyse(tmp_path, course=False, exact=True)
+    (g,) = report["groups"]
+    ex = g["success_exact"]
+    assert set(ex) == {"ga", "hillclimb", "paired"} and ex["ga"]["rate"]["n"] == 2
+    for alg in ("ga", "hillclimb"):  # "differs" names exactly the seeds whose verdict or fall moved
+        for seed, ok in zip(g["seeds"], ex[alg]["ok"]):
+            best = tmp_path / "runs" / "default" / f"handstand-v3-seed{seed}" / "best.json"
+            again = exact_scores(best, alg)
+            stored = json.loads(best.read_text())["algorithms"][alg]
+            assert ok == (bool(again["metrics"]["handstand"]) and not again["fell"])
+            moved = ok != (bool(stored["metrics"]["handstand"]) and not stored["fell"]) or again["fell"] != stored["fell"]
+            assert moved == any(d["seed"] == seed for d in ex[alg]["differs"])
+    text = markdown(json.loads(json.dumps(report, default=float)))
+    assert "| C1 (ga, exact capped solution)" in text and "| C1 (GA - HC, exact capped solution)" in text
+    v2 = tmp_path / "v2"
+    run_study(StudySpec.from_dict(dict(SPEC, tasks=["handstand-v2"], seeds="0")), v2, jobs=1, progress=False)
+    with pytest.raises(ValueError, match="not capped at their efforts"):
+        analyse(v2, course=False, exact=True)

@@ -35,6 +35,11 @@ the paper's generality claim put to a third behaviour:
 
 A verdict is "reproduced", "not reproduced" or "reversed" only where the numbers say so
 at the 95 % level; otherwise "inconclusive" with the numbers.
+
+With ``--exact`` (v3 physics), each best is also replayed in the exact capped solution
+(:func:`evohum.run.replay.exact_scores`: no welds within effort) and C1, C2 or K1 is
+counted there too, with the seeds whose verdict or fall differs: study V3's verdicts
+are stated on that count where the two differ (docs/research/reproduction.md).
 """
 
 from __future__ import annotations
@@ -140,8 +145,27 @@ def knee_course(best_path: Path, algorithm: str) -> dict | None:
             "stretches": bool(stretches), "bend_then_stretch": bool(bends and stretches)}
 
 
-def analyse(study: str | Path, *, course: bool = True) -> dict:
-    """The claims' evidence per (variant, task) of a study directory."""
+def _exact(runs, algorithm: str, verdict: str) -> dict:
+    """The behaviour verdicts of ``algorithm``'s bests replayed in the exact capped
+    solution: ``ok`` (per seed), their :func:`success_rate` and the seeds whose verdict
+    or fall differs from the stored one."""
+    from evohum.run.replay import exact_scores
+
+    ok, differs = [], []
+    for r in runs:
+        got = exact_scores(r.run.out / "best.json", algorithm)
+        stored = r.best[algorithm]
+        ok.append(bool(got["metrics"].get(verdict)) and not got["fell"])
+        was = bool(stored["metrics"].get(verdict)) and not stored["fell"]
+        if ok[-1] != was or got["fell"] != bool(stored["fell"]):
+            differs.append({"seed": r.run.job.seed, "verdict": ok[-1], "fell": got["fell"],
+                            "fitness": got["fitness"], "stored_fitness": float(stored["fitness"])})
+    return {"ok": ok, "rate": success_rate(ok), "differs": differs}
+
+
+def analyse(study: str | Path, *, course: bool = True, exact: bool = False) -> dict:
+    """The claims' evidence per (variant, task) of a study directory. ``exact``: also
+    count C1/C2/K1 in the exact capped solution (v3 physics only; ValueError else)."""
     study = Path(study)
     spec, results = _runs(study)
     if "ga" not in spec.algorithms:
@@ -163,6 +187,8 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
         if verdict:
             ga_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in ga]
             entry["success"] = {"verdict": verdict, "ga": success_rate(ga_ok)}
+            if exact:
+                entry["success_exact"] = {alg: _exact(runs, alg, verdict) for alg in sorted(wanted)}
         if name == "handstand" and course:
             entry["C1_course"] = [c for c in (knee_course(r.run.out / "best.json", "ga")
                                               for r in runs if r.best["ga"]["metrics"].get("handstand")
@@ -185,6 +211,9 @@ def analyse(study: str | Path, *, course: bool = True) -> dict:
         if verdict:
             hc_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in hc]
             entry["success"].update(hillclimb=success_rate(hc_ok), paired=paired(ga_ok, hc_ok, successes=True))
+            if exact:
+                ex = entry["success_exact"]
+                ex["paired"] = paired(ex["ga"]["ok"], ex["hillclimb"]["ok"], successes=True)
         h_ga = [r.history["ga"] for r in runs]
         h_hc = [r.history["hillclimb"] for r in runs]
         entry["C5_fall_rate"] = {"ga_mean": float(np.mean([_mean_fall_rate(h) for h in h_ga])),
@@ -242,6 +271,33 @@ def _kick_lines(g: dict) -> list[str]:
     return lines
 
 
+def _success_verdict(r: dict) -> str:
+    """The rule for a success rate: reproduced when its Wilson interval lies at or above
+    50 %, not reproduced when below, else inconclusive."""
+    return "reproduced" if r["wilson95"][0] >= 0.5 else "not reproduced" if r["wilson95"][1] < 0.5 else "inconclusive"
+
+
+def _exact_lines(g: dict) -> list[str]:
+    """C1/C2/K1 counted in the exact capped solution, and the seeds that differ."""
+    claim = {"handstand": "C1", "limbo": "C2", "kick": "K1"}[parse_task_id(g["task"])[0]]
+    lines = []
+    for alg in (a for a in ("ga", "hillclimb") if a in g["success_exact"]):
+        e = g["success_exact"][alg]
+        r = e["rate"]
+        diff = "; ".join(f"seed {d['seed']}: {'holds' if d['verdict'] else 'fails'}"
+                         f"{', falls' if d['fell'] else ''} (F = {d['fitness']:.2f}, stored {d['stored_fitness']:.2f})"
+                         for d in e["differs"]) or "none"
+        lines.append(f"| {claim} ({alg}, exact capped solution) | {g['success']['verdict']}: {r['k']}/{r['n']} seeds, "
+                     f"Wilson 95 % [{r['wilson95'][0]:.2f}, {r['wilson95'][1]:.2f}]; bests that differ from the "
+                     f"stored verdict or fall: {diff} | {_success_verdict(r)} |")
+    if "paired" in g["success_exact"]:
+        d = g["success_exact"]["paired"]
+        lines.append(f"| {claim} (GA - HC, exact capped solution) | success rate {100 * d['effect']:.0f} points "
+                     f"[{100 * d['ci95'][0]:.0f}, {100 * d['ci95'][1]:.0f}], sign test p = {d['p']:.3g} | "
+                     f"{direction_verdict(d, 'GA ahead', 'HC ahead')} |")
+    return lines
+
+
 def markdown(report: dict) -> str:
     lines = [f"# Claims of the paper, tested on `{report['study']}`", ""]
     for g in report["groups"]:
@@ -254,7 +310,9 @@ def markdown(report: dict) -> str:
                 claim = {"handstand": "C1", "limbo": "C2", "kick": "K1"}[parse_task_id(g["task"])[0]]
                 lines.append(f"| {claim} ({alg}) | {s['verdict']}: "
                              f"{r['k']}/{r['n']} seeds, Wilson 95 % [{r['wilson95'][0]:.2f}, {r['wilson95'][1]:.2f}] | "
-                             f"{'reproduced' if r['wilson95'][0] >= 0.5 else 'not reproduced' if r['wilson95'][1] < 0.5 else 'inconclusive'} |")
+                             f"{_success_verdict(r)} |")
+        if "success_exact" in g:
+            lines += _exact_lines(g)
         if "K_distance_cm" in g:
             lines += _kick_lines(g)
         if "C1_course" in g and not g["C1_course"]:

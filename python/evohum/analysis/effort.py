@@ -51,25 +51,14 @@ def _effort_scale(run_dir: Path) -> float:
 
 
 def exact_replay(best_json: Path, algorithm: str, verdict: str, model=None) -> dict:
-    """Replay ``algorithm``'s genome of a best.json in the exact capped solution: its own
-    physics (scaled motors included) with ``effort_weld = "never"``. Returns ``fell``,
-    ``verdict`` (the behaviour verdict there; False when it fell) and ``fitness``. A
-    file whose motors are not capped has no exact solution to compare: ValueError."""
-    from evohum.physics.model import load_model
-    from evohum.physics.simulator import Simulator
-    from evohum.run.replay import open_best
+    """Replay ``algorithm``'s genome of a best.json in the exact capped solution
+    (:func:`evohum.run.replay.exact_scores`). Returns ``fell``, ``verdict`` (the
+    behaviour verdict there; False when it fell) and ``fitness``."""
+    from evohum.run.replay import exact_scores
 
-    opened = open_best(best_json, algorithms=[algorithm])
-    if not opened.physics.high_gain_effort_limit:
-        raise ValueError(f"{best_json}: its motors are not capped at their efforts, so it has no exact capped "
-                         "solution to replay in (--exact is for v3 physics)")
-    physics = opened.physics.replace(effort_weld="never")
-    model = model or load_model()
-    with Simulator(model, opened.task.episode_spec(physics.dt), physics, workers=1, points=opened.task.points) as sim:
-        scores = opened.score(model, sim, algorithm)
-    fell = bool(scores.fell[0])
-    return {"fell": fell, "verdict": bool(scores.metrics[0].get(verdict)) and not fell,
-            "fitness": float(scores.fitness[0])}
+    got = exact_scores(best_json, algorithm, model)
+    return {"fell": got["fell"], "verdict": bool(got["metrics"].get(verdict)) and not got["fell"],
+            "fitness": got["fitness"]}
 
 
 def rows(studies: list[str | Path], algorithm: str = "ga", exact: bool = False, echo=None) -> list[dict]:

@@ -7,7 +7,8 @@
 For each study directory (finished or not; only finished runs count):
 
 1. the study's own outputs from its finished runs (study.csv, fig5-*.png, summary.*),
-   then ``python -m evohum.claims`` (claims.md, claims.json) and, unless
+   then ``python -m evohum.claims`` (claims.md, claims.json; with ``--exact`` when the
+   runs' motors are capped, v3: the bests counted again in the exact capped solution) and, unless
    ``--no-robustness``, ``python -m evohum.robustness --study --algorithm ga`` on the
    GA's bests (robustness.csv, .md);
 2. those summaries copied into ``docs/studies/<study name>/`` (never the runs);
@@ -111,7 +112,8 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     if holder:  # its summaries are rewritten as its runs finish
         print(f"note: {study} is running now ({holder}): this publishes its finished runs so far")
     write_outputs(study, spec, planned)
-    _run(root, "-m", "evohum.claims", str(study))
+    capped = bool(json.loads((runs[0][2] / "best.json").read_text()).get("physics", {}).get("high_gain_effort_limit"))
+    _run(root, "-m", "evohum.claims", str(study), *(["--exact"] if capped else []))
     if robustness:  # the GA's bests: what a user would send to the robot
         _run(root, "-m", "evohum.robustness", "--study", str(study), "--algorithm", "ga")
     docs = root / "docs" / "studies" / spec.name

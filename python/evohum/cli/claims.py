@@ -18,9 +18,12 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("study", help="a study directory of python -m evohum.study")
     p.add_argument("--no-course", action="store_true", help="skip C6's re-simulation of the limbo bests")
+    p.add_argument("--exact", action="store_true",
+                   help="v3 physics: also replay each best in the exact capped solution (no welds) and count "
+                        "C1/C2/K1 there (several seconds per best)")
     args = p.parse_args(argv)
     try:
-        report = analyse(args.study, course=not args.no_course)
+        report = analyse(args.study, course=not args.no_course, exact=args.exact)
     except (ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -39,7 +39,7 @@ from evohum.run.results import (
 from evohum.tasks import Task, get_task, load_task_file
 from evohum.tasks.evaluation import evaluate
 
-__all__ = ["replay", "main", "hold_check", "open_best", "OpenedBest", "current_metrics", "physics_of", "task_of", "differences",
+__all__ = ["replay", "main", "hold_check", "exact_scores", "open_best", "OpenedBest", "current_metrics", "physics_of", "task_of", "differences",
            "ReplayMismatch", "ReplayDifference"]
 
 
@@ -181,6 +181,24 @@ def open_best(path: str | Path, task_file: str | Path | None = None,
     for name in algorithms or ():
         opened.genome(name)  # raises on a missing algorithm
     return opened
+
+
+def exact_scores(path: str | Path, algorithm: str, model: Model | None = None) -> dict:
+    """``algorithm``'s genome of a best.json replayed in the exact capped solution: the
+    file's own physics (scaled motors included) with ``effort_weld = "never"``, so every
+    motor is a capped high-gain motor and no held joint is welded. Returns ``fell``,
+    ``fitness`` and ``metrics`` there. The v3 servos' welds within effort flip a few
+    verdicts of evolved genomes (BENCHMARKS.md); this is the check. A file whose motors
+    are not capped has no exact capped solution: ValueError."""
+    opened = open_best(path, algorithms=[algorithm])
+    if not opened.physics.high_gain_effort_limit:
+        raise ValueError(f"{path}: its motors are not capped at their efforts, so it has no exact capped "
+                         "solution to replay in (this is for v3 physics)")
+    physics = opened.physics.replace(effort_weld="never")
+    model = model or load_model()
+    with Simulator(model, opened.task.episode_spec(physics.dt), physics, workers=1, points=opened.task.points) as sim:
+        scores = opened.score(model, sim, algorithm)
+    return {"fell": bool(scores.fell[0]), "fitness": float(scores.fitness[0]), "metrics": scores.metrics[0]}
 
 
 #: current_metrics of re-simulated files, by (path, modification time, size, model hash):
