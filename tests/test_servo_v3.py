@@ -94,3 +94,31 @@ def test_servo_accuracy_takes_the_population_of_a_run_still_under_way(tmp_path):
     hand, _ = genome_sets(n_random=0, n_quiet=0, n_mutants=0, evolved_from=[tmp_path / "study"], n_evolved=100)
     evolved = {g.tobytes() for g, k in zip(hand.genomes, hand.kinds) if k == "evolved"}
     assert evolved == {g.tobytes() for g in population} and len(evolved) > 1
+
+
+def test_the_servo_accuracy_report_skips_the_genome_set_and_tests_flips_against_the_noise_floor(tmp_path):
+    """report() reads every setting's .npz beside the genome set's and, with a noise
+    floor, gives each setting's one-sided Fisher p of more flips than the floor's."""
+    import numpy as np
+
+    from evohum.diagnostics.servo_accuracy import report, report_markdown
+
+    def setting(path, fell, verdict):
+        n = len(fell)
+        np.savez(path, **{"handstand/fell": np.array(fell), "handstand/verdict": np.array(verdict)[:, None],
+                          "handstand/final_points": np.zeros((n, 2, 3)), "handstand/steps": np.full(n, 10),
+                          "handstand/core_seconds": np.full(n, 1e-3), "physics": np.array("{}")})
+
+    fell = [False] * 20 + [True] * 20
+    setting(tmp_path / "exact.npz", fell, [True] * 10 + [False] * 30)
+    setting(tmp_path / "noise.npz", fell, [True] * 10 + [False] * 30)  # no flip
+    many = [not f for f in fell[:12]] + fell[12:]  # 12 fall flips (and the verdicts stay)
+    setting(tmp_path / "within.npz", many, [True] * 10 + [False] * 30)
+    np.savez(tmp_path / "genomes.npz", handstand=np.zeros((40, 2, 30, 2)))  # not a setting
+    rows = report(tmp_path)
+    assert set(rows) == {"exact", "noise", "within"}
+    assert rows["within"]["fall_flips"] == 12 and rows["within"]["verdict_flips"] == 0
+    p = rows["within"]["fisher_p_vs_noise"]
+    assert p["fall_flips"] < 1e-3 and p["verdict_flips"] == 1.0
+    assert "fisher_p_vs_noise" not in rows["noise"]
+    assert "| within | 70.0 % | 100.0 % |" in report_markdown(rows)

@@ -8,6 +8,7 @@ so the same data and seed give the same interval on any machine.
 - :func:`bootstrap_band`: the same per column of a (replicates, columns) matrix, the
   replicates resampled jointly (a band around a mean curve, e.g. best-so-far per generation).
 - :func:`wilcoxon_signed_rank`, :func:`sign_test`: two-sided paired tests.
+- :func:`fisher_exact_greater`: one-sided Fisher exact test of two proportions.
 - :func:`paired_comparison`: effect of paired differences, its bootstrap interval and a test.
 
 >>> [round(v, 4) for v in wilson_interval(5, 10)]
@@ -27,7 +28,7 @@ from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
-__all__ = ["wilson_interval", "success_rate", "format_success", "bootstrap_ci", "bootstrap_band", "Band", "wilcoxon_signed_rank", "sign_test",
+__all__ = ["fisher_exact_greater", "wilson_interval", "success_rate", "format_success", "bootstrap_ci", "bootstrap_band", "Band", "wilcoxon_signed_rank", "sign_test",
            "paired_comparison", "PairedComparison", "EXACT_WILCOXON_MAX_N"]
 
 #: up to this many non-zero differences the Wilcoxon p-value is exact (else normal approximation)
@@ -283,6 +284,23 @@ def sign_test(a, b=None) -> float:
         return 1.0
     tail = sum(math.comb(m, i) for i in range(min(pos, neg) + 1)) / 2.0 ** m
     return min(1.0, 2.0 * tail)
+
+
+def fisher_exact_greater(k_a: int, n_a: int, k_b: int, n_b: int) -> float:
+    """One-sided Fisher exact test: is the proportion ``k_a / n_a`` greater than
+    ``k_b / n_b``? The probability, with both margins fixed, of at least ``k_a`` of the
+    ``k_a + k_b`` events falling in the first sample (the hypergeometric tail).
+
+    >>> round(fisher_exact_greater(6, 158, 2, 158), 3)  # the lever's fall flips against the noise floor's
+    0.141
+    >>> fisher_exact_greater(0, 10, 0, 10)
+    1.0
+    """
+    if not (0 <= k_a <= n_a and 0 <= k_b <= n_b and n_a + n_b > 0):
+        raise ValueError(f"need 0 <= k <= n for both samples, got {k_a}/{n_a} and {k_b}/{n_b}")
+    k, n = k_a + k_b, n_a + n_b
+    total = math.comb(n, k)
+    return min(1.0, sum(math.comb(n_a, i) * math.comb(n_b, k - i) for i in range(k_a, min(k, n_a) + 1)) / total)
 
 
 _TESTS = {"wilcoxon": "Wilcoxon signed-rank", "sign": "exact sign test"}

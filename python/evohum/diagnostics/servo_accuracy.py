@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from evohum.analysis.stats import fisher_exact_greater
 from evohum.diagnostics.accuracy import genome_set
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
@@ -106,7 +107,10 @@ def report(data: Path) -> dict:
     """Every stored setting against ``exact``; and the noise floor of the lever itself,
     ``noise-within`` against ``within``."""
     DATA = Path(data)
-    pairs = [(p.stem, "exact") for p in sorted(DATA.glob("*.npz"))]
+    # a setting's file records its physics; other .npz files (the genome set) are not settings
+    pairs = [(p.stem, "exact") for p in sorted(DATA.glob("*.npz")) if "physics" in np.load(p).files]
+    if not (DATA / "exact.npz").exists():
+        raise FileNotFoundError(f"{DATA}: no exact.npz to compare with: run `evohum servo-accuracy run exact ...` first")
     if (DATA / "noise-within.npz").exists() and (DATA / "within.npz").exists():
         pairs.append(("noise-within", "within"))
     rows = {}
@@ -133,20 +137,37 @@ def report(data: Path) -> dict:
             core += float(d[f"{task}/core_seconds"].sum())
         e = np.array(errors) if errors else np.array([np.nan])
         rows[label] = {"episodes": n, "same_fall": same_fall / n, "same_verdict": same_verdict / n,
+                       "fall_flips": n - same_fall, "verdict_flips": n - same_verdict,
                        "stable": stable, "compared_stable": len(errors),
                        "error_cm": {"median": float(np.median(e)), "p95": float(np.percentile(e, 95)),
                                     "max": float(np.max(e))},
                        "us_per_step": core / steps * 1e6, "physics": json.loads(str(d["physics"]))}
+    floor = rows.get("noise")
+    if floor is not None:  # the rule of BENCHMARKS.md: more flips than the noise floor's, one-sided Fisher p
+        for label, r in rows.items():
+            if label in ("exact", "noise") or " against " in label or r["episodes"] != floor["episodes"]:
+                continue
+            r["fisher_p_vs_noise"] = {k: fisher_exact_greater(r[k], r["episodes"], floor[k], floor["episodes"])
+                                      for k in ("fall_flips", "verdict_flips")}
     return rows
 
 
 def report_markdown(rows: dict) -> str:
-    """The table of :func:`report`'s rows."""
+    """The table of :func:`report`'s rows; with a noise floor, the flips and the one-sided
+    Fisher p of more flips than the noise floor's (fall / behaviour)."""
+    fisher = any("fisher_p_vs_noise" in r for r in rows.values())
     lines = ["| setting | same fall verdict | same behaviour verdict | stable | final-point distance of stable ones, cm "
-             "(median / p95 / max) | µs/step |", "|---|---|---|---|---|---|"]
+             "(median / p95 / max) | µs/step |" + (" flips fall / behaviour | more than the noise floor's: "
+                                                  "Fisher p, fall / behaviour |" if fisher else ""),
+             "|---|---|---|---|---|---|" + ("---|---|" if fisher else "")]
     for label, r in rows.items():
         e = r["error_cm"]
+        extra = ""
+        if fisher:
+            flips = f" {r.get('fall_flips', '-')} / {r.get('verdict_flips', '-')} |"
+            p = r.get("fisher_p_vs_noise")
+            extra = flips + (f" {p['fall_flips']:.3f} / {p['verdict_flips']:.3f} |" if p else " - |")
         lines.append(f"| {label} | {100 * r['same_fall']:.1f} % | {100 * r['same_verdict']:.1f} % | "
                      f"{r['stable']}/{r['episodes']} | {e['median']:.3f} / {e['p95']:.3f} / {e['max']:.3f} | "
-                     f"{r['us_per_step']:.1f} |")
+                     f"{r['us_per_step']:.1f} |{extra}")
     return "\n".join(lines)
