@@ -193,7 +193,13 @@ def _plot(table: list[dict], path: Path, algorithm: str, at_least: int) -> None:
         rate = np.array([r["success"]["rate"] for r in of_task])
         lo = np.array([r["success"]["wilson95"][0] for r in of_task])
         hi = np.array([r["success"]["wilson95"][1] for r in of_task])
-        ax.errorbar(x, 100 * rate, yerr=[100 * (rate - lo), 100 * (hi - rate)], marker="o", capsize=4, label=task)
+        line = ax.errorbar(x, 100 * rate, yerr=[100 * (rate - lo), 100 * (hi - rate)], marker="o", capsize=4,
+                           label=task)
+        with_exact = [r for r in of_task if "exact" in r]
+        if with_exact:  # the same bests replayed with no welds: hollow markers beside the dots
+            ax.plot([r["effort_scale"] + 0.04 for r in with_exact], [100 * r["exact"]["rate"] for r in with_exact],
+                    linestyle="none", marker="o", markerfacecolor="none", color=line[0].get_color(),
+                    label=f"{task}, exact capped solution")
         med = np.array([r["fitness_median"] for r in of_task])
         ci = np.array([r["fitness_ci95"] for r in of_task])
         bx.errorbar(x, med, yerr=[med - ci[:, 0], ci[:, 1] - med], marker="o", capsize=4, label=task)
