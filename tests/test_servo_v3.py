@@ -122,3 +122,24 @@ def test_the_servo_accuracy_report_skips_the_genome_set_and_tests_flips_against_
     assert p["fall_flips"] < 1e-3 and p["verdict_flips"] == 1.0
     assert "fisher_p_vs_noise" not in rows["noise"]
     assert "| within | 70.0 % | 100.0 % |" in report_markdown(rows)
+
+
+def test_the_report_refuses_settings_run_on_different_genome_sets(tmp_path):
+    import numpy as np
+    import pytest
+
+    from evohum.diagnostics.servo_accuracy import report
+
+    def setting(path, n, sha):
+        np.savez(path, **{"handstand/fell": np.zeros(n, bool), "handstand/verdict": np.zeros((n, 1), bool),
+                          "handstand/final_points": np.zeros((n, 2, 3)), "handstand/steps": np.full(n, 10),
+                          "handstand/core_seconds": np.full(n, 1e-3), "handstand/genomes_sha256": np.array(sha),
+                          "physics": np.array("{}")})
+
+    setting(tmp_path / "exact.npz", 4, "a")
+    setting(tmp_path / "within.npz", 5, "a")  # an example added between the runs
+    with pytest.raises(ValueError, match="ran different handstand genome sets \\(5 and 4 genomes\\)"):
+        report(tmp_path)
+    setting(tmp_path / "within.npz", 4, "b")
+    with pytest.raises(ValueError, match="other genomes"):
+        report(tmp_path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import evohum.diagnostics.servo_accuracy as _LIB
@@ -31,7 +32,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", help="with report: also write the rows as JSON")
     args = p.parse_args(argv)
     if args.command == "report":
-        rows = report(args.data)
+        try:
+            rows = report(args.data)
+        except (ValueError, FileNotFoundError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
         print(report_markdown(rows))
         if args.json:
             Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")

@@ -16,6 +16,7 @@ both, and the cost per step of the core's own timer.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from pathlib import Path
@@ -92,6 +93,8 @@ def run(label: str, sets: list, model, data: Path, echo=print, effort_scale: flo
         out[f"{name}/core_seconds"] = result.wall_seconds
         out[f"{name}/unstable"] = result.unstable
         out[f"{name}/kinds"] = np.array(gs.kinds)
+        # the set is drawn from examples/ and run folders that can change between runs
+        out[f"{name}/genomes_sha256"] = np.array(hashlib.sha256(np.ascontiguousarray(gs.genomes).tobytes()).hexdigest())
         out[f"{name}/wall"] = np.array(wall)
         echo(f"  {label} {name}: {len(gs.genomes)} genomes, {int(result.steps.sum())} steps, "
               f"{result.wall_seconds.sum() / result.steps.sum() * 1e6:.1f} us/step, "
@@ -125,6 +128,12 @@ def report(data: Path) -> dict:
             if f"{task}/fell" not in d:
                 continue
             rf, cf = ref[f"{task}/fell"], d[f"{task}/fell"]
+            key = f"{task}/genomes_sha256"
+            if len(rf) != len(cf) or (key in ref and key in d and str(ref[key]) != str(d[key])):
+                raise ValueError(f"{DATA}: {label} and {against} ran different {task} genome sets "
+                                 f"({len(cf)} and {len(rf)} genomes{', other genomes' if len(rf) == len(cf) else ''}): "
+                                 "the set is drawn from examples/ and the --evolved folders, so run every "
+                                 "setting of a comparison from the same checkout and folders")
             n += len(rf)
             same_fall += int((rf == cf).sum())
             same_verdict += int((ref[f"{task}/verdict"] == d[f"{task}/verdict"]).all(axis=1).sum())
