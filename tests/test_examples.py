@@ -45,10 +45,14 @@ def test_the_hold_check_sees_a_pose_caught_mid_fall(tmp_path):
 def test_example_is_self_contained_as_a_run_s_best_json(path, model):
     data = json.loads(path.read_text())
     # An example carries the physics of its task version: v1 pd servos, QuickStep, 1 ms;
-    # v2 high-gain joints (Dantzig, 1 ms); the other settings at their defaults.
+    # v2 high-gain joints (Dantzig, 1 ms); the other settings at their defaults, but for
+    # an effort scale (study V3-E's handstand, on motors 1.5 times the HOAP-1's).
     from evohum.tasks import get_task
 
-    defaults = get_task(data["task"]).physics_defaults
+    defaults = dict(get_task(data["task"]).physics_defaults)
+    if "effort_scale" in data["physics"]:
+        assert path.stem == "handstand-v3-x1.5-ga" and data["physics"]["effort_scale"] == 1.5
+        defaults["effort_scale"] = data["physics"]["effort_scale"]
     assert data["physics"] == evohum.PhysicsConfig.from_dict(defaults).to_dict()
     assert data["model"]["sha256"] == model.sha256
     assert data["versions"]["evohum"] and data["versions"]["ode"]["version"] and data["versions"]["ode"]["configuration"]
