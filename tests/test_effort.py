@@ -74,7 +74,7 @@ def test_an_algorithm_that_did_not_run_is_a_clear_error_and_writes_nothing(tiny_
 
 
 def test_with_exact_each_best_is_replayed_without_welds_and_counted(tiny_study, tmp_path, capsys):
-    from evohum.analysis.effort import exact_replay
+    from evohum.analysis.claims import exact_replay
     from evohum.cli.effort import main
 
     assert main([str(tiny_study), "--out", str(tmp_path / "out"), "--exact"]) == 0
@@ -100,6 +100,6 @@ def test_a_scale_whose_rule_holds_only_with_the_welds_is_named():
 
 
 def test_exact_refuses_a_file_whose_motors_are_not_capped(tmp_path):
-    from evohum.analysis.effort import exact_replay
+    from evohum.analysis.claims import exact_replay
     with pytest.raises(ValueError, match="not capped at their efforts"):
         exact_replay(Path(__file__).resolve().parents[1] / "examples" / "limbo-v2-ga.json", "ga", "limbo_posture")

@@ -51,7 +51,7 @@ import numpy as np
 from evohum.analysis.stats import bootstrap_ci, paired_comparison, success_rate
 from evohum.tasks import parse_task_id
 
-__all__ = ["BEHAVIOUR_VERDICTS", "analyse", "markdown", "knee_course", "direction_verdict", "paired", "last_improvement", "KNEE_MARGIN_DEG"]
+__all__ = ["BEHAVIOUR_VERDICTS", "held", "exact_replay", "analyse", "markdown", "knee_course", "direction_verdict", "paired", "last_improvement", "KNEE_MARGIN_DEG"]
 
 
 #: The behaviour verdict a claim counts, by task name (a best that fell never counts).
@@ -145,20 +145,33 @@ def knee_course(best_path: Path, algorithm: str) -> dict | None:
             "stretches": bool(stretches), "bend_then_stretch": bool(bends and stretches)}
 
 
+def held(entry: dict, verdict: str) -> bool:
+    """Does a best (its ``metrics`` and ``fell``) hold the behaviour ``verdict``? A best
+    that fell never does."""
+    return bool(entry["metrics"].get(verdict)) and not entry["fell"]
+
+
+def exact_replay(best_json: Path, algorithm: str, verdict: str, model=None) -> dict:
+    """``algorithm``'s best of a best.json replayed in the exact capped solution
+    (:func:`evohum.run.replay.exact_scores`: no welds within effort). Returns ``fell``,
+    ``verdict`` (:func:`held` there) and ``fitness``."""
+    from evohum.run.replay import exact_scores
+
+    got = exact_scores(best_json, algorithm, model)
+    return {"fell": got["fell"], "verdict": held(got, verdict), "fitness": got["fitness"]}
+
+
 def _exact(runs, algorithm: str, verdict: str) -> dict:
     """The behaviour verdicts of ``algorithm``'s bests replayed in the exact capped
     solution: ``ok`` (per seed), their :func:`success_rate` and the seeds whose verdict
     or fall differs from the stored one."""
-    from evohum.run.replay import exact_scores
-
     ok, differs = [], []
     for r in runs:
-        got = exact_scores(r.run.out / "best.json", algorithm)
+        got = exact_replay(r.run.out / "best.json", algorithm, verdict)
         stored = r.best[algorithm]
-        ok.append(bool(got["metrics"].get(verdict)) and not got["fell"])
-        was = bool(stored["metrics"].get(verdict)) and not stored["fell"]
-        if ok[-1] != was or got["fell"] != bool(stored["fell"]):
-            differs.append({"seed": r.run.job.seed, "verdict": ok[-1], "fell": got["fell"],
+        ok.append(got["verdict"])
+        if got["verdict"] != held(stored, verdict) or got["fell"] != bool(stored["fell"]):
+            differs.append({"seed": r.run.job.seed, "verdict": got["verdict"], "fell": got["fell"],
                             "fitness": got["fitness"], "stored_fitness": float(stored["fitness"])})
     return {"ok": ok, "rate": success_rate(ok), "differs": differs}
 
@@ -185,7 +198,7 @@ def analyse(study: str | Path, *, course: bool = True, exact: bool = False) -> d
                  "algorithms": sorted(wanted)}
         verdict = BEHAVIOUR_VERDICTS.get(name)
         if verdict:
-            ga_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in ga]
+            ga_ok = [held(b, verdict) for b in ga]
             entry["success"] = {"verdict": verdict, "ga": success_rate(ga_ok)}
             if exact:
                 entry["success_exact"] = {alg: _exact(runs, alg, verdict) for alg in sorted(wanted)}
@@ -209,7 +222,7 @@ def analyse(study: str | Path, *, course: bool = True, exact: bool = False) -> d
             continue
         hc = bests["hillclimb"]
         if verdict:
-            hc_ok = [bool(b["metrics"].get(verdict)) and not b["fell"] for b in hc]
+            hc_ok = [held(b, verdict) for b in hc]
             entry["success"].update(hillclimb=success_rate(hc_ok), paired=paired(ga_ok, hc_ok, successes=True))
             if exact:
                 ex = entry["success_exact"]

@@ -36,29 +36,18 @@ from pathlib import Path
 
 import numpy as np
 
-from evohum.analysis.claims import BEHAVIOUR_VERDICTS
+from evohum.analysis.claims import BEHAVIOUR_VERDICTS, exact_replay, held
 from evohum.analysis.stats import bootstrap_ci, format_success, success_rate
 from evohum.fileio import atomic_path, atomic_write_text
 from evohum.tasks import parse_task_id
 
-__all__ = ["rows", "smallest_sufficient", "markdown", "write", "exact_replay"]
+__all__ = ["rows", "smallest_sufficient", "markdown", "write"]
 
 
 def _effort_scale(run_dir: Path) -> float:
     """The effort scale a run's physics records (its config.json; 1 when left out)."""
     config = json.loads((run_dir / "config.json").read_text())
     return float(config["config"]["physics"].get("effort_scale", 1.0))
-
-
-def exact_replay(best_json: Path, algorithm: str, verdict: str, model=None) -> dict:
-    """Replay ``algorithm``'s genome of a best.json in the exact capped solution
-    (:func:`evohum.run.replay.exact_scores`). Returns ``fell``, ``verdict`` (the
-    behaviour verdict there; False when it fell) and ``fitness``."""
-    from evohum.run.replay import exact_scores
-
-    got = exact_scores(best_json, algorithm, model)
-    return {"fell": got["fell"], "verdict": bool(got["metrics"].get(verdict)) and not got["fell"],
-            "fitness": got["fitness"]}
 
 
 def rows(studies: list[str | Path], algorithm: str = "ga", exact: bool = False, echo=None) -> list[dict]:
@@ -91,7 +80,7 @@ def rows(studies: list[str | Path], algorithm: str = "ga", exact: bool = False, 
             out.append({
                 "study": spec.name, "variant": variant, "task": task_id, "effort_scale": scales.pop(),
                 "seeds": [r.run.job.seed for r in results], "planned_seeds": len(spec.seeds), "verdict": verdict,
-                "success": success_rate(bool(b["metrics"].get(verdict)) and not b["fell"] for b in bests),
+                "success": success_rate(held(b, verdict) for b in bests),
                 "torque_feasible": success_rate(bool(b["metrics"].get("torque_feasible")) for b in bests),
                 "fitness_median": float(np.median(fitness)),
                 "fitness_ci95": [float(x) for x in bootstrap_ci(fitness, np.median)],
