@@ -55,9 +55,8 @@ def rows(studies: list[str | Path], algorithm: str = "ga", exact: bool = False, 
     by effort scale: ``study``, ``variant``, ``task``, ``effort_scale``, ``seeds``,
     ``verdict`` (its name), ``success`` and ``torque_feasible`` (:func:`success_rate`
     dicts), ``fitness_median`` and ``fitness_ci95``; with ``exact``, also ``exact``
-    (the verdict's :func:`success_rate` in the exact capped solution, :func:`exact_replay`)
-    and ``exact_seeds`` (per seed: the verdict there). ``echo``: a progress line per
-    exact replay."""
+    (the verdict's :func:`success_rate` in the exact capped solution, :func:`exact_replay`).
+    ``echo``: a progress line per exact replay."""
     from evohum.analysis.study import collect, load_study, plan_study
 
     out = []
@@ -93,7 +92,6 @@ def rows(studies: list[str | Path], algorithm: str = "ga", exact: bool = False, 
                         echo(f"  exact solution: {variant}/{task_id} seed {r.run.job.seed}: "
                              f"{verdict} {replays[-1]['verdict']}, F = {replays[-1]['fitness']:.2f}")
                 out[-1]["exact"] = success_rate(x["verdict"] for x in replays)
-                out[-1]["exact_seeds"] = {r.run.job.seed: x["verdict"] for r, x in zip(results, replays)}
     return sorted(out, key=lambda r: (r["task"], r["effort_scale"], r["study"], r["variant"]))
 
 
@@ -101,8 +99,8 @@ def _complete(row: dict) -> bool:
     return len(row["seeds"]) >= row.get("planned_seeds", len(row["seeds"]))
 
 
-def _meets(row: dict, at_least: int) -> bool:
-    s = row["success"]
+def _meets(s: dict, at_least: int) -> bool:
+    """Does a :func:`success_rate` reach ``at_least`` of 10 (as a share)?"""
     return bool(s["n"]) and s["k"] * 10 >= at_least * s["n"]
 
 
@@ -114,7 +112,7 @@ def smallest_sufficient(table: list[dict], at_least: int = 8) -> dict | None:
     done = [r for r in table if _complete(r)]
     for scale in sorted({r["effort_scale"] for r in done}):
         at_scale = [r for r in done if r["effort_scale"] == scale]
-        if all(_meets(r, at_least) for r in at_scale):
+        if all(_meets(r["success"], at_least) for r in at_scale):
             return at_scale[0]
     return None
 
@@ -145,7 +143,7 @@ def markdown(table: list[dict], algorithm: str = "ga", at_least: int = 8) -> str
                          f"**x{answer['effort_scale']:g}** ({format_success(answer['success'])}; measured: {scales}).")
             at_scale = [r for r in of_task if _complete(r) and r["effort_scale"] == answer["effort_scale"]]
             if any("exact" in r for r in at_scale):
-                if all("exact" in r and _meets({"success": r["exact"]}, at_least) for r in at_scale):
+                if all("exact" in r and _meets(r["exact"], at_least) for r in at_scale):
                     lines.append(f"  It holds in the exact capped solution too "
                                  f"({', '.join(format_success(r['exact']) for r in at_scale if 'exact' in r)}).")
                 else:
