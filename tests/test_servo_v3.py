@@ -143,3 +143,49 @@ def test_the_report_refuses_settings_run_on_different_genome_sets(tmp_path):
     setting(tmp_path / "within.npz", 4, "b")
     with pytest.raises(ValueError, match="other genomes"):
         report(tmp_path)
+
+
+def test_a_stored_genome_set_is_simulated_again_with_the_same_outcomes(model, tmp_path):
+    """run() keeps its genome set in DATA/genomes.npz; the set read back from it gives the
+    same outcomes bit for bit, and a folder already holding another set is refused."""
+    from evohum.diagnostics.servo_accuracy import genome_sets, run, stored_genome_sets
+
+    sets = genome_sets(n_random=2, n_quiet=1, n_mutants=0, seed=5)
+    sets = [type(gs)(gs.task, gs.genomes[[0, 1, -1]], [gs.kinds[i] for i in (0, 1, -1)]) for gs in sets]
+    first = np.load(run("within", sets, model, tmp_path / "a", echo=lambda *a, **k: None))
+    again = stored_genome_sets(tmp_path / "a" / "genomes.npz")
+    assert [gs.task.name for gs in again] == [gs.task.name for gs in sets]
+    for gs, back in zip(sets, again):
+        assert np.array_equal(gs.genomes, back.genomes) and gs.genomes.dtype == back.genomes.dtype
+        assert back.kinds == gs.kinds
+    second = np.load(run("within", again, model, tmp_path / "b", echo=lambda *a, **k: None))
+    for key in first.files:
+        if not key.endswith(("core_seconds", "wall")):
+            assert np.array_equal(first[key], second[key]), key
+    other = genome_sets(n_random=1, n_quiet=0, n_mutants=0, seed=6)
+    with pytest.raises(ValueError, match="another genome set"):
+        run("within", other, model, tmp_path / "a", echo=lambda *a, **k: None)
+
+
+def test_a_stored_genome_set_that_is_not_one_is_named(tmp_path):
+    from evohum.cli.servo_accuracy import main
+    from evohum.diagnostics.servo_accuracy import stored_genome_sets
+
+    (tmp_path / "junk.npz").write_text("not a zip")
+    with pytest.raises(ValueError, match="junk.npz: not a genome set"):
+        stored_genome_sets(tmp_path / "junk.npz")
+    np.savez(tmp_path / "empty.npz", other=np.zeros(3))
+    with pytest.raises(ValueError, match="no genomes of handstand-v2 or limbo-v2"):
+        stored_genome_sets(tmp_path / "empty.npz")
+    np.savez(tmp_path / "flat.npz", **{"limbo/genomes": np.zeros((4, 30, 2), dtype=np.int64)})
+    with pytest.raises(ValueError, match=r"limbo/genomes has shape \(4, 30, 2\)"):
+        stored_genome_sets(tmp_path / "flat.npz")
+    assert main(["run", "exact", "--genomes", str(tmp_path / "flat.npz"), "--data", str(tmp_path / "d")]) == 2
+    assert not (tmp_path / "d").exists()
+
+
+def test_the_mujoco_setting_is_the_v3_servos_in_the_other_engine():
+    from evohum.diagnostics.servo_accuracy import EXACT, physics_of
+
+    m = physics_of("mujoco")
+    assert m.engine == "mujoco" and m.replace(engine="ode") == EXACT

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import evohum.diagnostics.servo_accuracy as _LIB
-from evohum.diagnostics.servo_accuracy import genome_sets, report, report_markdown, run
+from evohum.diagnostics.servo_accuracy import genome_sets, report, report_markdown, run, stored_genome_sets
 from evohum.physics.model import load_model
 
 
@@ -18,7 +18,7 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("command", choices=("run", "report"), help="run: simulate and store; report: compare")
     p.add_argument("labels", nargs="*", help="with run: settings (exact, noise, within, noise-within, v2, capped, "
-                                             "within-N-R)")
+                                             "within-N-R, mujoco)")
     p.add_argument("--data", type=Path, default=Path("docs/data/servo-v3"), help="where the outcomes are stored")
     p.add_argument("--random", type=int, default=40, help="random genomes per task (default 40)")
     p.add_argument("--quiet", type=int, default=40, help="quiet genomes per task (default 40)")
@@ -27,6 +27,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--evolved", type=Path, action="append", metavar="DIR",
                    help="also genomes evolved by the runs under DIR (repeatable; a study or run directory)")
     p.add_argument("--n-evolved", type=int, default=60, help="evolved genomes per task at most (default 60)")
+    p.add_argument("--genomes", type=Path, metavar="FILE",
+                   help="with run: simulate the genome set FILE holds (a data folder's genomes.npz) instead of "
+                        "drawing one (--random, --quiet, --mutants, --seed, --evolved are then not used)")
     p.add_argument("--effort-scale", type=float, default=1.0, metavar="X",
                    help="with run: every setting's efforts scaled by X (physics effort_scale; default 1)")
     p.add_argument("--json", help="with report: also write the rows as JSON")
@@ -48,8 +51,17 @@ def main(argv: list[str] | None = None) -> int:
     for d in args.evolved or []:
         if not d.is_dir():
             p.error(f"--evolved {d}: no such directory")
-    sets = genome_sets(n_random=args.random, n_quiet=args.quiet, n_mutants=args.mutants, seed=args.seed,
-                       evolved_from=args.evolved, n_evolved=args.n_evolved)
+    if args.genomes is not None:
+        if args.evolved:
+            p.error("--genomes and --evolved: the stored set is simulated as it is; give one of them")
+        try:
+            sets = stored_genome_sets(args.genomes)
+        except ValueError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+    else:
+        sets = genome_sets(n_random=args.random, n_quiet=args.quiet, n_mutants=args.mutants, seed=args.seed,
+                           evolved_from=args.evolved, n_evolved=args.n_evolved)
     model = load_model()
     for label in args.labels:
         try:

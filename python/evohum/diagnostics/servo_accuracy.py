@@ -8,7 +8,12 @@ setting (BENCHMARKS.md, "Choosing the step" and "v3 servos").
 ``run`` simulates the genome set of evohum.accuracy (both v2 tasks; random, quiet,
 the shipped examples and their mutants, and with ``--evolved DIR`` genomes evolved by
 the runs under DIR) under each named setting and stores the
-episodes' outcomes in DATA/LABEL.npz (``--data``, default docs/data/servo-v3); ``report`` compares every stored
+episodes' outcomes in DATA/LABEL.npz (``--data``, default docs/data/servo-v3), and the
+genome set itself in DATA/genomes.npz: ``run --genomes DATA/genomes.npz`` simulates that
+same set again, so a setting can be added to a comparison after the runs it was drawn
+from are gone. ``mujoco`` is the v3 servos in the MuJoCo engine (compliant capped position
+servos with armature, docs/guide/engines.md): another engine measured against ODE's exact
+solution, not an approximation of it. ``report`` compares every stored
 setting with ``exact`` (capped motors, no welds: the full capped solution at 1 ms):
 the share of the same fall verdicts and of the same behaviour verdicts (the task's
 ``verdicts`` metrics), the final reference-point distance of the genomes stable under
@@ -29,7 +34,11 @@ from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
 from evohum.tasks import get_task
 
-__all__ = ["SETTINGS", "TASKS", "physics_of", "run", "report", "report_markdown"]
+__all__ = ["SETTINGS", "TASKS", "GENOMES_FILE", "physics_of", "genome_sets", "stored_genome_sets", "run", "report",
+           "report_markdown"]
+
+#: The genome set of a data folder, as every ``run`` into it stores it.
+GENOMES_FILE = "genomes.npz"
 
 TASKS = ("handstand-v2", "limbo-v2")
 V2 = PhysicsConfig(servo="high_gain", stepper="dantzig", dt=0.001)
@@ -43,6 +52,7 @@ SETTINGS = {
     "noise-within": WITHIN.replace(gravity=9.81 * (1 + 1e-9)),  # the same noise, on the lever
     "v2": V2,                                              # cost only: another physics
     "capped": CAPPED,                                      # cost only: no speed cap
+    "mujoco": EXACT.replace(engine="mujoco"),              # the other engine's capped servos
 }
 # Hysteresis variants, named within-N-R: a hinge is welded after N calm steps within
 # R x its effort (the default, "within", is N = 10, R = 0.9)
@@ -70,10 +80,66 @@ def genome_sets(*, n_random: int = 40, n_quiet: int = 40, n_mutants: int = 70, s
             for t in TASKS]
 
 
+def _sha256(genomes: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(genomes).tobytes()).hexdigest()
+
+
+def stored_genome_sets(path: Path) -> list:
+    """The genome sets a ``genomes.npz`` holds (``TASK/genomes`` (N, n_groups, L, 2) and
+    ``TASK/kinds`` (N,) per task), as :func:`genome_sets` makes them."""
+    from evohum.diagnostics.accuracy import GenomeSet
+
+    path = Path(path)
+    try:
+        d = np.load(path)
+        files = set(d.files)
+    except (OSError, ValueError) as e:
+        raise ValueError(f"{path}: not a genome set (.npz): {e}") from None
+    sets = []
+    for task_id in TASKS:
+        task = get_task(task_id)()
+        if f"{task.name}/genomes" not in files:
+            continue
+        genomes = np.asarray(d[f"{task.name}/genomes"])
+        kinds = [str(k) for k in d[f"{task.name}/kinds"]] if f"{task.name}/kinds" in files else ["stored"] * len(genomes)
+        n_groups = len(task.groups())
+        if genomes.ndim != 4 or genomes.shape[1] != n_groups or genomes.shape[3] != 2 or len(kinds) != len(genomes):
+            raise ValueError(f"{path}: {task.name}/genomes has shape {genomes.shape} and {len(kinds)} kinds; "
+                             f"{task_id} needs (N, {n_groups}, L, 2) and one kind per genome")
+        sets.append(GenomeSet(task, genomes, kinds))
+    if not sets:
+        raise ValueError(f"{path}: no genomes of {' or '.join(TASKS)} (arrays named TASK/genomes), found {sorted(files)}")
+    return sets
+
+
+def _store_genome_sets(sets: list, data: Path) -> None:
+    """Keep the set beside its outcomes; a folder already holding another set is refused,
+    since its settings could no longer be compared."""
+    path = data / GENOMES_FILE
+    if path.exists():
+        stored = {gs.task.name: _sha256(gs.genomes) for gs in stored_genome_sets(path)}
+        new = {gs.task.name: _sha256(gs.genomes) for gs in sets}
+        if stored != new:
+            raise ValueError(f"{data} holds another genome set ({path}); run with --genomes {path} to simulate "
+                             "that one, or choose another --data")
+        return
+    arrays = {}
+    for gs in sets:
+        arrays[f"{gs.task.name}/genomes"] = np.asarray(gs.genomes)
+        arrays[f"{gs.task.name}/kinds"] = np.array(gs.kinds)
+    tmp = data / (GENOMES_FILE + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    tmp.replace(path)
+
+
 def run(label: str, sets: list, model, data: Path, echo=print, effort_scale: float = 1.0) -> Path:
     """Simulate ``sets`` under the physics ``label`` names (its efforts scaled by
-    ``effort_scale``) and store the outcomes in ``data/label.npz``."""
+    ``effort_scale``) and store the outcomes in ``data/label.npz`` and the set in
+    ``data/genomes.npz``."""
     physics = physics_of(label)
+    data = Path(data)
+    data.mkdir(parents=True, exist_ok=True)
+    _store_genome_sets(sets, data)
     if effort_scale != 1.0:
         physics = physics.replace(effort_scale=effort_scale)
     out = {}
@@ -94,13 +160,11 @@ def run(label: str, sets: list, model, data: Path, echo=print, effort_scale: flo
         out[f"{name}/unstable"] = result.unstable
         out[f"{name}/kinds"] = np.array(gs.kinds)
         # the set is drawn from examples/ and run folders that can change between runs
-        out[f"{name}/genomes_sha256"] = np.array(hashlib.sha256(np.ascontiguousarray(gs.genomes).tobytes()).hexdigest())
+        out[f"{name}/genomes_sha256"] = np.array(_sha256(gs.genomes))
         out[f"{name}/wall"] = np.array(wall)
         echo(f"  {label} {name}: {len(gs.genomes)} genomes, {int(result.steps.sum())} steps, "
               f"{result.wall_seconds.sum() / result.steps.sum() * 1e6:.1f} us/step, "
               f"{int((~scores.fell).sum())} stable, {wall:.0f} s", flush=True)
-    data = Path(data)
-    data.mkdir(parents=True, exist_ok=True)
     out["physics"] = np.array(json.dumps(physics.to_dict()))
     np.savez_compressed(data / f"{label}.npz", **out)
     return data / f"{label}.npz"
@@ -111,15 +175,16 @@ def report(data: Path) -> dict:
     ``noise-within`` against ``within``."""
     DATA = Path(data)
     # a setting's file records its physics; other .npz files (the genome set) are not settings
-    pairs = [(p.stem, "exact") for p in sorted(DATA.glob("*.npz")) if "physics" in np.load(p).files]
-    if not (DATA / "exact.npz").exists():
+    loaded = {p.stem: np.load(p) for p in sorted(DATA.glob("*.npz"))}
+    loaded = {label: d for label, d in loaded.items() if "physics" in d.files}
+    pairs = [(label, "exact") for label in loaded]
+    if "exact" not in loaded:
         raise FileNotFoundError(f"{DATA}: no exact.npz to compare with: run `evohum servo-accuracy run exact ...` first")
-    if (DATA / "noise-within.npz").exists() and (DATA / "within.npz").exists():
+    if "noise-within" in loaded and "within" in loaded:
         pairs.append(("noise-within", "within"))
     rows = {}
     for label, against in pairs:
-        ref = np.load(DATA / f"{against}.npz")
-        d = np.load(DATA / f"{label}.npz")
+        ref, d = loaded[against], loaded[label]
         if against != "exact":
             label = f"{label} against {against}"
         n = same_fall = same_verdict = stable = 0
