@@ -37,6 +37,7 @@ def _parser() -> argparse.ArgumentParser:
                "  python -m evohum.study --resume runs/servo                # after Ctrl-C or a crash\n"
                "  python -m evohum.study --resume runs/servo --seeds 0-9     # more seeds for the same study\n"
                "  python -m evohum.study studies/servo.toml --executor ray --ray-address auto   # on a Ray cluster\n"
+               "  python -m evohum.study --copy-records runs/servo records/servo   # a few kB per run, to keep\n"
                "The spec (TOML or JSON) holds tasks, algorithms, seeds, population, generations, base and "
                "variants; see docs/study.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -50,6 +51,10 @@ def _parser() -> argparse.ArgumentParser:
     add_executor_arguments(p, "runs (one Ray task per run)")
     p.add_argument("--seeds", help="override the spec's seeds, e.g. 0-9 or 0,2,5-7")
     p.add_argument("--dry-run", action="store_true", help="check the spec and print the grid, run nothing")
+    p.add_argument("--copy-records", nargs=2, metavar=("DIR", "DEST"),
+                   help="copy the records of the stopped study in DIR (study.json; each run's config.json, "
+                        "checkpoint.json, history.csv, best.json: a few kB per run) into DEST, a study directory "
+                        "that --resume DEST continues and claims and publish read; then exit")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -74,6 +79,16 @@ def main(argv: list[str] | None = None) -> int:
                 import_ray()  # now, before any run directory is made
         elif args.ray_address is not None:
             raise ValueError("--ray-address is for --executor ray")
+        if args.copy_records:
+            if args.spec or args.resume or args.out or args.dry_run:
+                raise ValueError("give --copy-records DIR DEST alone")
+            from evohum.analysis.study.records import copy_records
+
+            src, dest = args.copy_records
+            got = copy_records(src, dest)
+            print(f"copied the records of {got['runs']} runs ({got['finished']} finished) from {src} into {dest}: "
+                  f"{got['bytes'] / 1024:.0f} kB; continue with: python -m evohum.study --resume {dest}")
+            return 0
         if args.resume:
             if args.out and Path(args.out) != Path(args.resume):
                 raise ValueError("give --resume DIR alone: the study continues in its own directory")

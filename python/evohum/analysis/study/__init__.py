@@ -12,6 +12,9 @@ cores, and summarises it with intervals (docs/study.md):
     DIR/summary.md, DIR/summary.json   median [IQR] best fitness, success rates with Wilson
                                        intervals, paired GA-vs-hill-climbing comparisons
 
+``--copy-records DIR DEST`` (:func:`evohum.analysis.study.records.copy_records`) copies
+the few kB per run that resuming and judging read into a study directory of its own.
+
 A killed or interrupted study continues with ``--resume DIR``: finished runs are kept,
 interrupted ones resume from their last checkpointed generation, the rest start. The
 outputs depend only on the runs' results, so a resumed study writes the same study.csv
