@@ -655,7 +655,8 @@ void World::collide(dGeomID a, dGeomID b) {
     int& touched = prop_robot_contact_[static_cast<size_t>(ra.prop >= 0 ? ra.prop : rb.prop)];
     touched = touched < 0 ? link : std::min(touched, link);
   }
-  for (int i = 0; i < n; ++i) {
+  for (int k = 0; k < n; ++k) {
+    const int i = params_.contacts_reversed ? n - 1 - k : k;
     dContact& c = contact_buffer_[static_cast<size_t>(i)];
     c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
     c.surface.mu = params_.mu;

@@ -103,7 +103,11 @@ std::string effort_weld_name(EffortWeld mode);
   X(double, effort_scale, 1.0,                                                               \
     "every joint's effort (the model's <limit effort>) times this, wherever an effort "      \
     "acts (pd clamps, capped motors, welds within effort, the over-effort count): how "      \
-    "strong the motors are, for a study of the strength a behaviour needs")
+    "strong the motors are, for a study of the strength a behaviour needs")                  \
+  X(bool, contacts_reversed, false,                                                          \
+    "each colliding pair's contacts enter the solver in reverse order: the same physics, "  \
+    "other rows for the LCP, a probe of how far a result depends on the order in which "    \
+    "the solver meets statically indeterminate contacts (BENCHMARKS.md)")
 
 struct PhysicsParams {
 #define EVOHUM_PHYSICS_MEMBER(type, name, value, doc) type name = value;

@@ -18,7 +18,7 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("command", choices=("run", "report"), help="run: simulate and store; report: compare")
     p.add_argument("labels", nargs="*", help="with run: settings (exact, noise, within, noise-within, v2, capped, "
-                                             "within-N-R, mujoco)")
+                                             "within-N-R, mujoco, exact-reversed)")
     p.add_argument("--data", type=Path, default=Path("docs/data/servo-v3"), help="where the outcomes are stored")
     p.add_argument("--random", type=int, default=40, help="random genomes per task (default 40)")
     p.add_argument("--quiet", type=int, default=40, help="quiet genomes per task (default 40)")

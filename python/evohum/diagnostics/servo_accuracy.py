@@ -13,7 +13,10 @@ genome set itself in DATA/genomes.npz: ``run --genomes DATA/genomes.npz`` simula
 same set again, so a setting can be added to a comparison after the runs it was drawn
 from are gone. ``mujoco`` is the v3 servos in the MuJoCo engine (compliant capped position
 servos with armature, docs/guide/engines.md): another engine measured against ODE's exact
-solution, not an approximation of it. ``report`` compares every stored
+solution, not an approximation of it. ``exact-reversed`` is the exact solution with each
+colliding pair's contacts handed to the solver in reverse order: the same physics, a
+probe of how much an outcome depends on the order the LCP meets indeterminate
+contacts in. ``report`` compares every stored
 setting with ``exact`` (capped motors, no welds: the full capped solution at 1 ms):
 the share of the same fall verdicts and of the same behaviour verdicts (the task's
 ``verdicts`` metrics), the final reference-point distance of the genomes stable under
@@ -53,6 +56,7 @@ SETTINGS = {
     "v2": V2,                                              # cost only: another physics
     "capped": CAPPED,                                      # cost only: no speed cap
     "mujoco": EXACT.replace(engine="mujoco"),              # the other engine's capped servos
+    "exact-reversed": EXACT.replace(contacts_reversed=True),  # the same physics, the contact rows reordered
 }
 # Hysteresis variants, named within-N-R: a hinge is welded after N calm steps within
 # R x its effort (the default, "within", is N = 10, R = 0.9)

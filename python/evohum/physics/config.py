@@ -98,7 +98,7 @@ class _PhysicsChecks(Options):
     omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit",
                                                   "high_gain_velocity_limit", "effort_weld", "effort_weld_rejoin_steps",
                                                   "effort_weld_rejoin_ratio", "effort_weld_rejoin_tolerance",
-                                                  "effort_scale", "armature")
+                                                  "effort_scale", "armature", "contacts_reversed")
 
     def check(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
