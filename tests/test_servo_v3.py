@@ -189,3 +189,31 @@ def test_the_mujoco_setting_is_the_v3_servos_in_the_other_engine():
 
     m = physics_of("mujoco")
     assert m.engine == "mujoco" and m.replace(engine="ode") == EXACT
+
+
+def test_reversing_each_pairs_contacts_keeps_the_physics(model):
+    """contacts_reversed hands each colliding pair's contacts to the solver in reverse
+    order: left out of a configuration when off; on, the shipped limbo (which holds its
+    posture on its feet under v3) ends where it does with the rows in order (not to the
+    bit: the solver met other rows), within the motors, and repeats its own bits."""
+    import json
+    from pathlib import Path
+
+    assert "contacts_reversed" not in V3.to_dict()
+    reversed_ = V3.replace(contacts_reversed=True)
+    assert reversed_.to_dict()["contacts_reversed"] is True and reversed_.to_core(0.8).contacts_reversed
+    task = LimboV2()
+    spec = task.episode_spec(0.001)
+    shipped = json.loads((Path(__file__).resolve().parents[1] / "examples" / "limbo-v2-ga.json").read_text())
+    genome = shipped["algorithms"]["ga"]["genome"]
+    genomes = np.array([[genome[g.name] for g in task.groups()]], dtype=np.int64)
+    with Simulator(model, spec, V3, workers=1, points=task.points) as sim:
+        forward = sim.run_genomes(genomes)
+    with Simulator(model, spec, reversed_, workers=1, points=task.points) as sim:
+        back = sim.run_genomes(genomes)
+        again = sim.run_genomes(genomes)
+    assert np.array_equal(back.final_links, again.final_links)
+    assert np.array_equal(forward.steps, back.steps) and np.all(back.steps == spec.n_steps)
+    assert np.abs(back.final_points - forward.final_points).max() < 1e-3  # m
+    assert not np.array_equal(back.final_links, forward.final_links)  # other rows: other rounding
+    assert np.all(back.peak_torque <= np.asarray(model.effort) * (1 + 1e-9))
