@@ -397,39 +397,50 @@ def test_start_from_may_name_the_task_and_seed_of_each_cell(tmp_path, capsys):
     assert "none-seed0.json does not exist" in capsys.readouterr().err
 
 
-def test_a_study_resumed_from_its_records_alone_gives_the_same_results(study, tmp_path, capsys):
-    """--copy-records keeps study.json and each run's config, checkpoint, history and best:
-    a directory of only those resumes (a finished run kept, an interrupted one going on
-    from its checkpoint, a new one started) to the bytes of the uninterrupted study."""
+def test_a_study_continued_from_its_records_gives_the_same_results(study, tmp_path, capsys):
+    """--copy-records keeps study.json and each finished run's config, best and history
+    (no checkpoint, no run under way); a study directory restored from them keeps those
+    runs and runs the rest to the bytes of the uninterrupted study."""
     spec, a = study
     c = tmp_path / "c"
     assert main([str(spec), "--out", str(c), "--seeds", "0", "--jobs", "1", "--no-progress"]) == 0
     planned = {r.rel_dir: r for r in plan_study(load_spec(spec), c)}
     interrupt_mid_run(planned[RUNS[1]].job)
     records = tmp_path / "records"
+    capsys.readouterr()
     assert main(["--copy-records", str(c), str(records)]) == 0
-    assert "copied the records of 3 runs (2 finished)" in capsys.readouterr().out
+    assert "records of 2 finished runs" in capsys.readouterr().out
     kept = sorted(str(p.relative_to(records)) for p in records.rglob("*") if p.is_file())
-    records_of = ("config.json", "checkpoint.json", "history.csv", "best.json")
-    assert kept == sorted(["study.json", *(f"{r}/{f}" for r in (RUNS[0], RUNS[2]) for f in records_of),
-                           *(f"{RUNS[1]}/{f}" for f in records_of if (c / RUNS[1] / f).exists())])
-    assert not (records / RUNS[1] / "best.json").exists() and (records / RUNS[1] / "checkpoint.json").exists()
-    statuses = {r.rel_dir: r.status for r in plan_study(load_spec(spec).with_seeds("0-1"), records)}
-    assert statuses == {RUNS[0]: "finished", RUNS[1]: "interrupted", RUNS[2]: "finished", RUNS[3]: "new"}
-    assert main(["--resume", str(records), "--seeds", "0-1", "--jobs", "2", "--no-progress"]) == 0
-    assert without_wall_seconds((records / "study.csv").read_text()) == without_wall_seconds((a / "study.csv").read_text())
+    assert kept == sorted(["study.json", *(f"{r.removeprefix('runs/')}/{f}" for r in (RUNS[0], RUNS[2])
+                                           for f in ("config.json", "best.json", "history.csv"))])
+    d = tmp_path / "d"
+    assert main(["--restore-records", str(records), str(d)]) == 0
+    assert "restored 2 finished runs" in capsys.readouterr().out
+    statuses = {r.rel_dir: r.status for r in plan_study(load_spec(spec).with_seeds("0-1"), d)}
+    assert statuses == {RUNS[0]: "finished", RUNS[1]: "new", RUNS[2]: "finished", RUNS[3]: "new"}
+    assert main(["--resume", str(d), "--seeds", "0-1", "--jobs", "2", "--no-progress"]) == 0
+    assert without_wall_seconds((d / "study.csv").read_text()) == without_wall_seconds((a / "study.csv").read_text())
     for name in ("summary.json", *(f"{r}/history.csv" for r in RUNS), *(f"{r}/best.json" for r in RUNS)):
-        assert (records / name).read_bytes() == (a / name).read_bytes(), name
-    # brought up to date in place; a directory of something else, or the study itself, is refused
-    assert main(["--copy-records", str(records), str(c)]) == 2  # c holds the study with seeds 0 only
-    assert "records of another study" in capsys.readouterr().err
+        assert (d / name).read_bytes() == (a / name).read_bytes(), name
+    # the records brought up to date from the finished study, and restored into it again: nothing to do
+    assert main(["--copy-records", str(d), str(records)]) == 2  # d's spec now has seeds 0-1: another study
+    assert "holds another study" in capsys.readouterr().err
+    assert main(["--copy-records", str(d), str(tmp_path / "records2")]) == 0
+    assert main(["--restore-records", str(tmp_path / "records2"), str(d)]) == 0
+    assert "(4 were there already)" in capsys.readouterr().out
+    # refused: the study itself, a folder of something else, no study, records given as a study
     assert main(["--copy-records", str(c), str(c)]) == 2
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("mine")
     assert main(["--copy-records", str(c), str(tmp_path / "other")]) == 2
-    assert "not empty and holds no study records" in capsys.readouterr().err
+    assert "not empty and holds no study" in capsys.readouterr().err
     assert main(["--copy-records", str(tmp_path / "nowhere"), str(tmp_path / "x")]) == 2
+    assert main(["--restore-records", str(c), str(tmp_path / "x")]) == 2
+    assert "is a study directory, not records" in capsys.readouterr().err
     assert main(["--copy-records", str(c), str(tmp_path / "x"), "--dry-run"]) == 2
+    (records / "default" / "handstand-v1-seed0" / "history.csv").unlink()
+    assert main(["--restore-records", str(records), str(tmp_path / "e")]) == 2
+    assert "lack history.csv" in capsys.readouterr().err
 
 
 def test_the_records_of_a_running_study_are_refused(study, tmp_path):

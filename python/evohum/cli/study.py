@@ -37,7 +37,8 @@ def _parser() -> argparse.ArgumentParser:
                "  python -m evohum.study --resume runs/servo                # after Ctrl-C or a crash\n"
                "  python -m evohum.study --resume runs/servo --seeds 0-9     # more seeds for the same study\n"
                "  python -m evohum.study studies/servo.toml --executor ray --ray-address auto   # on a Ray cluster\n"
-               "  python -m evohum.study --copy-records runs/servo records/servo   # a few kB per run, to keep\n"
+               "  python -m evohum.study --copy-records runs/servo records/servo     # finished runs' results, to keep\n"
+               "  python -m evohum.study --restore-records records/servo runs/servo  # then --resume runs/servo\n"
                "The spec (TOML or JSON) holds tasks, algorithms, seeds, population, generations, base and "
                "variants; see docs/study.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -51,10 +52,13 @@ def _parser() -> argparse.ArgumentParser:
     add_executor_arguments(p, "runs (one Ray task per run)")
     p.add_argument("--seeds", help="override the spec's seeds, e.g. 0-9 or 0,2,5-7")
     p.add_argument("--dry-run", action="store_true", help="check the spec and print the grid, run nothing")
-    p.add_argument("--copy-records", nargs=2, metavar=("DIR", "DEST"),
-                   help="copy the records of the stopped study in DIR (study.json; each run's config.json, "
-                        "checkpoint.json, history.csv, best.json: a few kB per run) into DEST, a study directory "
-                        "that --resume DEST continues and claims and publish read; then exit")
+    p.add_argument("--copy-records", nargs=2, metavar=("DIR", "RECORDS"),
+                   help="write the records of the stopped study in DIR into RECORDS: study.json and each "
+                        "finished run's config.json, best.json and history.csv (tens of kB a run), what "
+                        "claims and publish read; then exit")
+    p.add_argument("--restore-records", nargs=2, metavar=("RECORDS", "DIR"),
+                   help="make the study directory DIR from RECORDS (or add the runs it lacks), to continue "
+                        "with --resume DIR; then exit")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -79,15 +83,23 @@ def main(argv: list[str] | None = None) -> int:
                 import_ray()  # now, before any run directory is made
         elif args.ray_address is not None:
             raise ValueError("--ray-address is for --executor ray")
-        if args.copy_records:
-            if args.spec or args.resume or args.out or args.dry_run:
-                raise ValueError("give --copy-records DIR DEST alone")
-            from evohum.analysis.study.records import copy_records
+        if args.copy_records or args.restore_records:
+            if args.spec or args.resume or args.out or args.dry_run or (args.copy_records and args.restore_records):
+                raise ValueError("give --copy-records DIR RECORDS or --restore-records RECORDS DIR alone")
+            from evohum.analysis.study.records import copy_records, restore_records
 
-            src, dest = args.copy_records
-            got = copy_records(src, dest)
-            print(f"copied the records of {got['runs']} runs ({got['finished']} finished) from {src} into {dest}: "
-                  f"{got['bytes'] / 1024:.0f} kB; continue with: python -m evohum.study --resume {dest}")
+            if args.copy_records:
+                src, dest = args.copy_records
+                got = copy_records(src, dest)
+                print(f"wrote the records of {got['finished']} finished runs of {src} into {dest} "
+                      f"({got['bytes'] / 1024:.0f} kB)" + (f"; {got['unfinished']} interrupted runs are not "
+                                                          "results yet and were left out" if got["unfinished"] else ""))
+            else:
+                src, dest = args.restore_records
+                got = restore_records(src, dest)
+                print(f"restored {got['restored']} finished runs from {src} into {dest}"
+                      + (f" ({got['kept']} were there already)" if got["kept"] else "")
+                      + f"; continue with: python -m evohum.study --resume {dest}")
             return 0
         if args.resume:
             if args.out and Path(args.out) != Path(args.resume):

@@ -12,8 +12,9 @@ cores, and summarises it with intervals (docs/study.md):
     DIR/summary.md, DIR/summary.json   median [IQR] best fitness, success rates with Wilson
                                        intervals, paired GA-vs-hill-climbing comparisons
 
-``--copy-records DIR DEST`` (:func:`evohum.analysis.study.records.copy_records`) copies
-the few kB per run that resuming and judging read into a study directory of its own.
+``--copy-records DIR RECORDS`` and ``--restore-records RECORDS DIR``
+(:mod:`evohum.analysis.study.records`): the finished runs' results (config, best,
+history) kept apart from the bulky run directories, and a study directory made of them.
 
 A killed or interrupted study continues with ``--resume DIR``: finished runs are kept,
 interrupted ones resume from their last checkpointed generation, the rest start. The

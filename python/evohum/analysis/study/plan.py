@@ -137,7 +137,9 @@ def _status(run: PlannedRun, expected_config: dict) -> None:
                                   "verdict": (best.get("metrics") or {}).get(verdict) if verdict and best else None}
         except (AttributeError, KeyError, TypeError, ValueError):
             continue
-    if (d / "best.json").exists() and checkpoint.exists() and history_complete(d, run.budgets):
+    # finished: its bests and a complete history (a run restored from a study's records,
+    # evohum.analysis.study.records, has no checkpoint)
+    if (d / "best.json").exists() and history_complete(d, run.budgets):
         run.status, run.done_evaluations = "finished", run.evaluations
     elif checkpoint.exists():
         run.status = "interrupted"

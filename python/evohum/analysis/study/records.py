@@ -1,21 +1,21 @@
-"""A study's records: the few files per run that resuming and judging it need.
+"""A study's records: the results of its finished runs, small enough to keep.
 
-A study directory holds, per run, its bulky outputs too (motion.csv, trajectory.csv,
-torques.csv, replay.html and the figures: several MB). Resuming it and judging it
-(``--resume``, ``python -m evohum.claims``, ``evohum publish``, ``evohum effort-scales``)
-read only a few kB of it:
+A study directory holds, per run, a checkpoint and bulky outputs (motion.csv,
+trajectory.csv, torques.csv, replay.html, figures: several MB). Judging a study
+(``python -m evohum.claims``, ``evohum publish``, ``evohum effort-scales``) and keeping
+its finished runs when it goes on (``--resume``) read only three files of each finished
+run. The records are those files and the spec, in a folder of their own::
 
-    study.json                                   the spec the study was started with
-    runs/<variant>/<task id>-seed<s>/config.json  the run's configuration
-    runs/<variant>/<task id>-seed<s>/checkpoint.json  where it stands (the last generation)
-    runs/<variant>/<task id>-seed<s>/history.csv  per generation, per algorithm
-    runs/<variant>/<task id>-seed<s>/best.json    a finished run's bests
+    study.json                                the spec the study was started with
+    <variant>/<task id>-seed<s>/config.json   the run's configuration
+    <variant>/<task id>-seed<s>/best.json     its bests (genomes, fitness, verdicts)
+    <variant>/<task id>-seed<s>/history.csv   per generation, per algorithm
 
-:func:`copy_records` copies these into another directory, which is then a study
-directory of its own: ``--resume`` continues it where the copy was taken (finished runs
-are kept, interrupted ones go on from their checkpoint), and the bulky files of a run
-are made again from its best.json by ``python -m evohum.replay``. So a long study can be
-kept under version control while it is still under way, or moved between machines.
+:func:`copy_records` writes them from a study directory (finished runs only: a run under
+way is not a result yet), and :func:`restore_records` makes a study directory from them,
+whose finished runs ``--resume`` keeps while it runs the rest, and whose bulky outputs
+``python -m evohum.replay DIR/runs/.../best.json`` makes again. So a study longer than a
+machine's session can be kept under version control and continued elsewhere.
 """
 
 from __future__ import annotations
@@ -24,59 +24,92 @@ import json
 import shutil
 from pathlib import Path
 
+from evohum.analysis.study.plan import plan_study
 from evohum.analysis.study.runner import load_study
 from evohum.fileio import atomic_path, directory_holder
 
-__all__ = ["RUN_RECORDS", "copy_records"]
+__all__ = ["RUN_RECORDS", "copy_records", "restore_records"]
 
-#: The files of a run directory that resuming and judging a study read.
-RUN_RECORDS = ("config.json", "checkpoint.json", "history.csv", "best.json")
+#: The files of a finished run that the records keep.
+RUN_RECORDS = ("config.json", "best.json", "history.csv")
 
 
-def _copy(src: Path, dst: Path) -> None:
+def _copy(src: Path, dst: Path) -> int:
     dst.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(dst) as tmp:
         shutil.copyfile(src, tmp)
+    return dst.stat().st_size
+
+
+def _spec_of(directory: Path) -> dict:
+    return json.loads((directory / "study.json").read_text())["spec"]
+
+
+def _check_dest(dest: Path, spec: dict, what: str) -> None:
+    """``dest`` may be missing, empty, or hold ``what`` of the same study."""
+    if not dest.exists():
+        return
+    if not dest.is_dir():
+        raise ValueError(f"{dest} is a file, not a directory for the {what}")
+    if (dest / "study.json").exists():
+        if _spec_of(dest) != spec:
+            raise ValueError(f"{dest} holds another study; choose another directory")
+    elif any(dest.iterdir()):
+        raise ValueError(f"{dest} is not empty and holds no study; choose an empty directory")
 
 
 def copy_records(study: str | Path, dest: str | Path) -> dict:
-    """Copy the records of the study in ``study`` into ``dest`` (made if missing).
+    """Write the records of the study in ``study`` into ``dest`` (made if missing; empty,
+    or an earlier copy of the same study's records, brought up to date).
 
-    ``dest`` may be empty or hold an earlier copy of the same study, which is brought up
-    to date (a run's files are replaced, a best.json the study no longer has is removed);
-    a directory holding anything else is refused, and so is a study that is running (its
-    runs' files change meanwhile: stop it first, Ctrl-C checkpoints it). Returns {"runs": number of run
-    directories copied, "finished": of them finished, "bytes": bytes written}."""
+    The study must not be running (stop it first: Ctrl-C checkpoints its runs). Returns
+    {"finished": runs copied, "unfinished": runs left out, "bytes": bytes written}."""
     study, dest = Path(study), Path(dest)
-    load_study(study)  # a study directory, of a format this evohum reads
-    source_spec = json.loads((study / "study.json").read_text())["spec"]
+    spec = load_study(study)  # a study directory, of a format this evohum reads
     holder = directory_holder(study)
     if holder:
         raise ValueError(f"the study in {study} is running ({holder}): stop it first (Ctrl-C or SIGTERM "
                          "checkpoints its runs), then copy its records")
     if dest.resolve() == study.resolve():
         raise ValueError(f"{dest} is the study itself: give another directory")
-    if dest.exists():
-        if not dest.is_dir():
-            raise ValueError(f"{dest} is a file, not a directory for the records")
-        if (dest / "study.json").exists():
-            if json.loads((dest / "study.json").read_text()).get("spec") != source_spec:
-                raise ValueError(f"{dest} holds the records of another study; choose another directory")
-        elif any(dest.iterdir()):
-            raise ValueError(f"{dest} is not empty and holds no study records; choose an empty directory")
-    runs = finished = written = 0
-    for checkpoint in sorted(study.glob("runs/*/*/checkpoint.json")):
-        run = checkpoint.parent
-        rel = run.relative_to(study)
-        runs += 1
-        finished += (run / "best.json").exists()
+    _check_dest(dest, _spec_of(study), "records")
+    finished = unfinished = written = 0
+    for run in plan_study(spec.pinned(), study):
+        if run.status != "finished":
+            unfinished += run.status == "interrupted"
+            continue
+        finished += 1
+        rel = run.out.relative_to(study / "runs")
         for name in RUN_RECORDS:
-            src, dst = run / name, dest / rel / name
-            if src.exists():
-                _copy(src, dst)
-                written += dst.stat().st_size
-            elif dst.exists():  # the study's run no longer has it (started again)
-                dst.unlink()
-    _copy(study / "study.json", dest / "study.json")  # last: a copy cut short is not yet a study
-    written += (dest / "study.json").stat().st_size
-    return {"runs": runs, "finished": finished, "bytes": written}
+            written += _copy(run.out / name, dest / rel / name)
+    written += _copy(study / "study.json", dest / "study.json")
+    return {"finished": finished, "unfinished": unfinished, "bytes": written}
+
+
+def restore_records(records: str | Path, out: str | Path) -> dict:
+    """Make (or add to) the study directory ``out`` from the records in ``records``: the
+    spec and every finished run's files. A run ``out`` already holds is left as it is.
+    Returns {"restored": runs written, "kept": runs already there}."""
+    records, out = Path(records), Path(out)
+    if not (records / "study.json").exists():
+        raise FileNotFoundError(f"{records}: no study.json, so no study records")
+    if (records / "runs").is_dir():
+        raise ValueError(f"{records} is a study directory, not records: resume it with --resume {records}")
+    spec = _spec_of(records)
+    _check_dest(out, spec, "study")
+    restored = kept = 0
+    for best in sorted(records.glob("*/*/best.json")):
+        rel = best.parent.relative_to(records)
+        run = out / "runs" / rel
+        if (run / "config.json").exists() or (run / "checkpoint.json").exists():
+            kept += 1
+            continue
+        missing = [n for n in RUN_RECORDS if not (best.parent / n).exists()]
+        if missing:
+            raise ValueError(f"{best.parent}: the records of a run lack {', '.join(missing)}")
+        for name in RUN_RECORDS:
+            _copy(best.parent / name, run / name)
+        restored += 1
+    _copy(records / "study.json", out / "study.json")
+    load_study(out)  # the spec reads back, in a format this evohum reads
+    return {"restored": restored, "kept": kept}
