@@ -63,6 +63,40 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _check_executor_arguments(args: argparse.Namespace) -> None:
+    """--executor, --jobs and --ray-address agree; Ray is importable before any run directory is made."""
+    if check_executor(args.executor) == "ray":
+        if args.jobs is not None:
+            raise ValueError("--jobs is for the local executor: on Ray, runs fill the cluster's CPUs")
+        if not args.dry_run:
+            from evohum.parallel.ray import import_ray
+
+            import_ray()
+    elif args.ray_address is not None:
+        raise ValueError("--ray-address is for --executor ray")
+
+
+def _records(args: argparse.Namespace) -> int:
+    """--copy-records DIR RECORDS or --restore-records RECORDS DIR (evohum.analysis.study.records)."""
+    if args.spec or args.resume or args.out or args.dry_run or (args.copy_records and args.restore_records):
+        raise ValueError("give --copy-records DIR RECORDS or --restore-records RECORDS DIR alone")
+    from evohum.analysis.study.records import copy_records, restore_records
+
+    if args.copy_records:
+        src, dest = args.copy_records
+        got = copy_records(src, dest)
+        print(f"wrote the records of {got['finished']} finished runs of {src} into {dest} ({got['bytes'] / 1024:.0f} kB)"
+              + (f"; {got['unfinished']} interrupted runs are not results yet and were left out"
+                 if got["unfinished"] else ""))
+    else:
+        src, dest = args.restore_records
+        got = restore_records(src, dest)
+        print(f"restored {got['restored']} finished runs from {src} into {dest}"
+              + (f" ({got['kept']} were there already)" if got["kept"] else "")
+              + f"; continue with: python -m evohum.study --resume {dest}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
@@ -74,33 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, on_term)
     out: Path | None = None
     try:
-        if check_executor(args.executor) == "ray":
-            if args.jobs is not None:
-                raise ValueError("--jobs is for the local executor: on Ray, runs fill the cluster's CPUs")
-            if not args.dry_run:
-                from evohum.parallel.ray import import_ray
-
-                import_ray()  # now, before any run directory is made
-        elif args.ray_address is not None:
-            raise ValueError("--ray-address is for --executor ray")
         if args.copy_records or args.restore_records:
-            if args.spec or args.resume or args.out or args.dry_run or (args.copy_records and args.restore_records):
-                raise ValueError("give --copy-records DIR RECORDS or --restore-records RECORDS DIR alone")
-            from evohum.analysis.study.records import copy_records, restore_records
-
-            if args.copy_records:
-                src, dest = args.copy_records
-                got = copy_records(src, dest)
-                print(f"wrote the records of {got['finished']} finished runs of {src} into {dest} "
-                      f"({got['bytes'] / 1024:.0f} kB)" + (f"; {got['unfinished']} interrupted runs are not "
-                                                          "results yet and were left out" if got["unfinished"] else ""))
-            else:
-                src, dest = args.restore_records
-                got = restore_records(src, dest)
-                print(f"restored {got['restored']} finished runs from {src} into {dest}"
-                      + (f" ({got['kept']} were there already)" if got["kept"] else "")
-                      + f"; continue with: python -m evohum.study --resume {dest}")
-            return 0
+            return _records(args)
+        _check_executor_arguments(args)
         if args.resume:
             if args.out and Path(args.out) != Path(args.resume):
                 raise ValueError("give --resume DIR alone: the study continues in its own directory")
