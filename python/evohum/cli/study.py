@@ -86,8 +86,8 @@ def _records(args: argparse.Namespace) -> int:
         src, dest = args.copy_records
         got = copy_records(src, dest)
         print(f"wrote the records of {got['finished']} finished runs of {src} into {dest} ({got['bytes'] / 1024:.0f} kB)"
-              + (f"; {got['unfinished']} interrupted runs are not results yet and were left out"
-                 if got["unfinished"] else ""))
+              + (f"; {got['interrupted']} interrupted runs are not results yet and were left out"
+                 if got["interrupted"] else ""))
     else:
         src, dest = args.restore_records
         got = restore_records(src, dest)

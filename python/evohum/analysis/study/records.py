@@ -63,7 +63,7 @@ def copy_records(study: str | Path, dest: str | Path) -> dict:
     or an earlier copy of the same study's records, brought up to date).
 
     The study must not be running (stop it first: Ctrl-C checkpoints its runs). Returns
-    {"finished": runs copied, "unfinished": runs left out, "bytes": bytes written}."""
+    {"finished": runs copied, "interrupted": runs under way, left out, "bytes": bytes written}."""
     study, dest = Path(study), Path(dest)
     spec = load_study(study)  # a study directory, of a format this evohum reads
     holder = directory_holder(study)
@@ -73,17 +73,17 @@ def copy_records(study: str | Path, dest: str | Path) -> dict:
     if dest.resolve() == study.resolve():
         raise ValueError(f"{dest} is the study itself: give another directory")
     _check_dest(dest, _spec_of(study), "records")
-    finished = unfinished = written = 0
+    finished = interrupted = written = 0
     for run in plan_study(spec.pinned(), study):
         if run.status != "finished":
-            unfinished += run.status == "interrupted"
+            interrupted += run.status == "interrupted"
             continue
         finished += 1
         rel = run.out.relative_to(study / "runs")
         for name in RUN_RECORDS:
             written += _copy(run.out / name, dest / rel / name)
     written += _copy(study / "study.json", dest / "study.json")
-    return {"finished": finished, "unfinished": unfinished, "bytes": written}
+    return {"finished": finished, "interrupted": interrupted, "bytes": written}
 
 
 def restore_records(records: str | Path, out: str | Path) -> dict:
