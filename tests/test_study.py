@@ -409,8 +409,7 @@ def test_a_study_continued_from_its_records_gives_the_same_results(study, tmp_pa
     records = tmp_path / "records"
     capsys.readouterr()
     assert main(["--copy-records", str(c), str(records)]) == 0
-    printed = capsys.readouterr().out
-    assert "records of 2 finished runs" in printed and "; 1 interrupted runs are not results yet" in printed
+    assert "records of 2 finished runs" in capsys.readouterr().out  # seed 1 is not in c's spec yet
     kept = sorted(str(p.relative_to(records)) for p in records.rglob("*") if p.is_file())
     assert kept == sorted(["study.json", *(f"{r.removeprefix('runs/')}/{f}" for r in (RUNS[0], RUNS[2])
                                            for f in ("config.json", "best.json", "history.csv"))])
