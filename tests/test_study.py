@@ -443,12 +443,13 @@ def test_a_study_continued_from_its_records_gives_the_same_results(study, tmp_pa
     assert "lack history.csv" in capsys.readouterr().err
 
 
-def test_the_records_of_a_running_study_are_refused(study, tmp_path):
+def test_the_records_of_a_running_study_are_its_finished_runs(study, tmp_path):
+    """A running study's records can be taken: its finished runs' files no longer change."""
     from evohum.analysis.study.records import copy_records
     from evohum.fileio import directory_lock
 
     _, a = study
     with directory_lock(a, "study"):
-        with pytest.raises(ValueError, match="is running .*stop it first"):
-            copy_records(a, tmp_path / "r")
-    assert not (tmp_path / "r").exists()
+        got = copy_records(a, tmp_path / "r")
+    assert got["finished"] == 4 and got["interrupted"] == 0
+    assert (tmp_path / "r" / RUNS[3].removeprefix("runs/") / "best.json").read_bytes() == (a / RUNS[3] / "best.json").read_bytes()

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from evohum.analysis.study.plan import plan_study
 from evohum.analysis.study.runner import load_study
-from evohum.fileio import atomic_path, directory_holder
+from evohum.fileio import atomic_path
 
 __all__ = ["RUN_RECORDS", "copy_records", "restore_records"]
 
@@ -62,14 +62,11 @@ def copy_records(study: str | Path, dest: str | Path) -> dict:
     """Write the records of the study in ``study`` into ``dest`` (made if missing; empty,
     or an earlier copy of the same study's records, brought up to date).
 
-    The study must not be running (stop it first: Ctrl-C checkpoints its runs). Returns
+    The study may be running: a finished run's files no longer change (its best.json is
+    written after its last history row), and runs under way are left out. Returns
     {"finished": runs copied, "interrupted": runs under way, left out, "bytes": bytes written}."""
     study, dest = Path(study), Path(dest)
     spec = load_study(study)  # a study directory, of a format this evohum reads
-    holder = directory_holder(study)
-    if holder:
-        raise ValueError(f"the study in {study} is running ({holder}): stop it first (Ctrl-C or SIGTERM "
-                         "checkpoints its runs), then copy its records")
     if dest.resolve() == study.resolve():
         raise ValueError(f"{dest} is the study itself: give another directory")
     _check_dest(dest, _spec_of(study), "records")
