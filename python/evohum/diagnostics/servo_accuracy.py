@@ -33,6 +33,7 @@ import numpy as np
 
 from evohum.analysis.stats import fisher_exact_greater
 from evohum.diagnostics.accuracy import genome_set
+from evohum.fileio import atomic_path
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
 from evohum.tasks import get_task
@@ -131,9 +132,8 @@ def _store_genome_sets(sets: list, data: Path) -> None:
     for gs in sets:
         arrays[f"{gs.task.name}/genomes"] = np.asarray(gs.genomes)
         arrays[f"{gs.task.name}/kinds"] = np.array(gs.kinds)
-    tmp = data / (GENOMES_FILE + ".tmp.npz")
-    np.savez_compressed(tmp, **arrays)
-    tmp.replace(path)
+    with atomic_path(path, suffix=".npz") as tmp:
+        np.savez_compressed(tmp, **arrays)
 
 
 def run(label: str, sets: list, model, data: Path, echo=print, effort_scale: float = 1.0) -> Path:
@@ -170,7 +170,8 @@ def run(label: str, sets: list, model, data: Path, echo=print, effort_scale: flo
               f"{result.wall_seconds.sum() / result.steps.sum() * 1e6:.1f} us/step, "
               f"{int((~scores.fell).sum())} stable, {wall:.0f} s", flush=True)
     out["physics"] = np.array(json.dumps(physics.to_dict()))
-    np.savez_compressed(data / f"{label}.npz", **out)
+    with atomic_path(data / f"{label}.npz", suffix=".npz") as tmp:
+        np.savez_compressed(tmp, **out)
     return data / f"{label}.npz"
 
 
