@@ -60,6 +60,20 @@ def test_results_are_identical_for_one_and_two_workers_and_any_order(model, arm_
     assert not np.array_equal(a.final_q[0], a.final_q[1])
 
 
+@pytest.mark.parametrize("n_items, workers", [(100, 2), (100, 1), (7, 2), (1, 4), (100, 64), (5100, 3)])
+def test_a_batch_is_cut_into_shrinking_chunks_that_cover_it_once(n_items, workers):
+    from evohum.parallel.local import chunk_bounds
+
+    bounds = chunk_bounds(n_items, workers)
+    sizes = np.diff(bounds)
+    assert bounds[0] == 0 and bounds[-1] == n_items and (sizes >= 1).all()
+    assert (np.diff(sizes) <= 0).all()  # long chunks first, the tail in single episodes
+    assert sizes[0] == -(-n_items // (2 * workers)) and sizes[-1] == 1
+    assert np.array_equal(bounds, chunk_bounds(n_items, workers))  # counts alone decide
+    with pytest.raises(ValueError, match="workers >= 1"):
+        chunk_bounds(n_items, 0)
+
+
 def test_genome_drives_exactly_its_decoded_reference(model, arm_spec):
     genome = random_genomes(np.random.default_rng(2), 1)[0]
     with evohum.Simulator(model, arm_spec, workers=1) as sim:

@@ -96,10 +96,20 @@ class WorkerPool(cf.ProcessPoolExecutor):
 
 def chunk_bounds(n_items: int, workers: int) -> np.ndarray:
     """Where a batch of ``n_items`` is cut for ``workers`` workers: chunk k is items
-    ``bounds[k]:bounds[k + 1]``. Several chunks per worker balance episodes that stop
-    early at a fall; the cut depends only on the two counts, never on timing."""
-    n_chunks = min(n_items, workers * 4)
-    return np.linspace(0, n_items, n_chunks + 1).astype(int)
+    ``bounds[k]:bounds[k + 1]``, int ``(n_chunks + 1,)``. Guided cuts: each chunk is the
+    items left over ``2 * workers`` (at least one), so the first chunks are long and
+    the last ones single episodes. Long chunks keep neighbouring genomes, which share
+    the longest reference prefixes, in one worker's prefix cache; the short tail lets
+    the workers finish together although episodes end early at a fall (equal quarters
+    per worker left one idle for 12 % of a batch, BENCHMARKS.md). The cut depends only
+    on the two counts, never on timing."""
+    if n_items < 0 or workers < 1:
+        raise ValueError(f"chunk_bounds needs n_items >= 0 and workers >= 1, got {n_items} and {workers}")
+    bounds = [0]
+    while bounds[-1] < n_items:
+        left = n_items - bounds[-1]
+        bounds.append(bounds[-1] + max(1, -(-left // (2 * workers))))
+    return np.array(bounds, dtype=int)
 
 
 def map_chunks(pool: cf.Executor, fn: Callable, chunks: list[tuple]) -> list[Any]:
