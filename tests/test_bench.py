@@ -48,3 +48,17 @@ def test_the_props_bench_times_the_same_genomes_with_and_without_the_ball(model,
     for r in report.values():
         assert r["us_per_step"] > 0 and r["steps"] > 0 and 0 <= r["falls"] <= 2
     assert lines[-1].startswith("the ball costs x")
+
+
+def test_the_chunks_bench_times_both_cuts_on_the_same_neighbours():
+    from evohum.diagnostics.bench import DEFAULT_CHUNKS_BEST, chunk_cuts_table, equal_quarter_bounds
+
+    assert list(equal_quarter_bounds(16, 2)) == [0, 2, 4, 6, 8, 10, 12, 14, 16]
+    lines = []
+    report = chunk_cuts_table(DEFAULT_CHUNKS_BEST, batch=4, workers=2, rounds=1, echo=lines.append)
+    assert report["identical"]  # the cut never changes a result
+    for name in ("equal quarters", "guided"):
+        rows = report[name]
+        assert len(rows["wall_s"]) == 1 and rows["cpu_s"][0] > 0
+        assert 0 < rows["median_busy_cores"] <= 2.2  # two workers' CPU over the wall time
+    assert lines[-1] == "results identical: True"

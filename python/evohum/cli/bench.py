@@ -21,9 +21,11 @@ from evohum import _core
 from evohum._version import __version__
 from evohum.diagnostics.bench import (
     DEFAULT_CACHE_BEST,
+    DEFAULT_CHUNKS_BEST,
     FALL_RAMP_RATE,
     bench_executors,
     best_time,
+    chunk_cuts_table,
     evohum_tracking_error,
     median,
     one_episode,
@@ -55,7 +57,8 @@ def _parser() -> argparse.ArgumentParser:
                         help="servo mode (default pd; high_gain uses the Dantzig stepper, as the v2 tasks do)")
     parser.add_argument("--dt", type=float, default=0.001, help="physics step, s (default 0.001)")
     parser.add_argument("--repeats", type=int, default=3, help="timing repeats, best kept (default 3)")
-    parser.add_argument("--batch", type=int, default=8, help="episodes in the worker-scaling batch (default 8)")
+    parser.add_argument("--batch", type=int, default=None,
+                        help="episodes in the worker-scaling batch (default 8; with --chunks 100)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="workers to compare with 1 (default: all cores)")
     parser.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo comparison")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
@@ -72,6 +75,11 @@ def _parser() -> argparse.ArgumentParser:
                         help="time the v3 servos instead: each BEST's GA genome (default: the shipped v2 examples) and "
                              "--batch random and quiet genomes per task, under v2, the capped motors, v3's exact "
                              "solution and v3, on one core (BENCHMARKS.md)")
+    parser.add_argument("--chunks", nargs="?", const=str(DEFAULT_CHUNKS_BEST), metavar="BEST",
+                        help="time how a batch is cut among the workers instead: --batch (default here 100) "
+                             "single-gene neighbours of BEST's genome (default examples/handstand-v3-x1.5-ga.json) "
+                             "on --workers processes, the old equal quarters and the guided cut in turn "
+                             "(--repeats rounds); busy cores and whether the results are identical")
     parser.add_argument("--props", action="store_true",
                         help="time a prop instead: --batch quiet kick-v1 genomes with its ball and without, on one "
                              "core (BENCHMARKS.md, \"Props\")")
@@ -87,6 +95,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     limit_blas_threads()
+    if args.batch is not None and args.batch < 1:
+        parser.error(f"--batch must be at least 1, got {args.batch}")
+    if args.chunks:
+        return _main_chunks(args, args.batch or 100)
+    args.batch = args.batch or 8
     if args.episode:
         try:
             r = one_episode(args.episode, dict(_setting(item) for item in args.set))
@@ -245,6 +258,17 @@ def _main_steps(args) -> int:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)
     return 0
+
+
+def _main_chunks(args, batch: int) -> int:
+    try:
+        report = chunk_cuts_table(args.chunks, batch=batch, workers=args.workers, rounds=args.repeats)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if args.json:
+        atomic_write_json(args.json, report)
+    return 0 if report["identical"] else 1
 
 
 def _main_prefix_cache(args) -> int:

@@ -24,6 +24,11 @@ genome of BEST (default ``examples/handstand-v2-ga.json``) and ``--batch`` of it
 single-gene neighbours, a hill-climbing block, on one core with the cache off and on in
 turn; the speed-up, the share of steps not simulated again, and whether the results
 are identical. The step costs above are timed with the cache off.
+
+``--chunks [BEST]`` times how a batch is cut among the workers instead
+(:func:`chunk_cuts_table`): batches of single-gene neighbours of BEST's genome (default
+``examples/handstand-v3-x1.5-ga.json``, on its task's physics) cut into the equal
+quarters evohum used before and into guided chunks, in turn; the cores kept busy.
 """
 
 from __future__ import annotations
@@ -55,6 +60,7 @@ def examples_dir() -> Path:
 
 
 DEFAULT_CACHE_BEST = examples_dir() / "handstand-v2-ga.json"
+DEFAULT_CHUNKS_BEST = examples_dir() / "handstand-v3-x1.5-ga.json"
 FALL_RAMP_RATE = 2.0  # rad/s: the high-gain "falling" episode's references move at this rate
 
 
@@ -324,3 +330,63 @@ def props_table(*, batch: int, repeats: int, model: Model, echo=print) -> dict:
              f"{out[label]['falls']} of {batch} fell")
     echo(f"the ball costs x{out['with_ball']['us_per_step'] / out['without']['us_per_step']:.2f} per step")
     return out
+
+
+def equal_quarter_bounds(n_items: int, workers: int) -> np.ndarray:
+    """The cut evohum used before guided chunks: ``4 * workers`` equal chunks (kept
+    for :func:`chunk_cuts_table`'s comparison), int ``(n_chunks + 1,)``."""
+    return np.linspace(0, n_items, min(n_items, workers * 4) + 1).astype(int)
+
+
+def chunk_cuts_table(path: str | Path, *, batch: int, workers: int, rounds: int, echo=print) -> dict:
+    """How busy ``workers`` processes stay on a hill-climbing batch cut each way.
+
+    A batch is ``batch`` single-gene neighbours of BEST's genome (its own task and
+    physics), new ones each round; each round times it with the equal quarters and the
+    guided cut (:func:`evohum.parallel.local.chunk_bounds`), in alternating order, each
+    on a fresh worker pool whose prefix caches hold the incumbent (as a hill climber's
+    do). Returns per cut the rounds' wall seconds, the workers' CPU seconds and busy
+    cores (CPU / wall), and whether both cuts gave the same results bit for bit."""
+    from evohum.parallel.local import chunk_bounds
+    from evohum.physics.simulator import run_cut
+    from evohum.run.replay import open_best
+    from evohum.search.hillclimb import apply_move, neighbour_moves
+    from evohum.search.options import HillClimbOptions
+
+    opened = open_best(path)
+    spec = opened.task.episode_spec(opened.physics.dt)
+    model = load_model()
+    genome = opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])
+    bounds = HillClimbOptions()  # the hill climber's own neighbourhood
+    moves = neighbour_moves(genome, spec.n_slots, bounds.mutation_lower, bounds.mutation_upper)
+    rng = np.random.default_rng(0)
+    cuts = {"equal quarters": equal_quarter_bounds, "guided": chunk_bounds}
+    report: dict = {name: {"wall_s": [], "cpu_s": [], "busy_cores": []} for name in cuts}
+    identical = True
+    echo(f"evohum {__version__} bench: chunk cuts on {Path(path).name} ({opened.task.id}), batches of {batch} "
+         f"single-gene neighbours, {workers} workers, {rounds} rounds")
+    for r in range(rounds):
+        block = np.stack([apply_move(genome, m, spec.n_slots) for m in moves[rng.choice(len(moves), batch)]])
+        results = {}
+        for name in (list(cuts) if r % 2 == 0 else list(cuts)[::-1]):
+            with Simulator(model, spec, opened.physics, workers=workers, points=opened.task.points) as sim:
+                sim.run_genomes(np.stack([genome] * workers))  # start the workers; caches hold the incumbent
+                cut = cuts[name](len(block), workers)
+                start = time.perf_counter()
+                results[name], cpu = run_cut(sim, block, cut)
+                wall = time.perf_counter() - start
+            for key, value in (("wall_s", wall), ("cpu_s", cpu), ("busy_cores", cpu / wall)):
+                report[name][key].append(value)
+            echo(f"  round {r + 1}: {name:<14} {len(cut) - 1:3d} chunks, {wall:6.2f} s wall, {cpu:6.2f} s CPU, "
+                 f"{cpu / wall:.2f} cores busy")
+        a, b = results.values()
+        identical &= all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("steps", "fell", "final_links"))
+    for name, rows in report.items():
+        rows["median_busy_cores"] = median(rows["busy_cores"])
+        rows["median_wall_s"] = median(rows["wall_s"])
+        rows["median_cpu_s"] = median(rows["cpu_s"])
+        echo(f"median {name:<14}: {rows['median_busy_cores']:.2f} cores busy of {workers}, "
+             f"{rows['median_wall_s']:.2f} s wall, {rows['median_cpu_s']:.2f} s CPU")
+    echo(f"results identical: {identical}")
+    report["identical"] = identical
+    return report

@@ -33,6 +33,7 @@ import concurrent.futures as cf
 import difflib
 import os
 import pickle
+import time
 from typing import Sequence
 
 import numpy as np
@@ -50,7 +51,7 @@ from evohum.physics.engines import make_engine
 from evohum.physics.model import Model
 from evohum.physics.spec import BatchResult, EpisodeSpec
 
-__all__ = ["Simulator", "EpisodeRunner", "build_runner", "software", "WORKER_RETRIES"]
+__all__ = ["Simulator", "EpisodeRunner", "build_runner", "run_cut", "software", "WORKER_RETRIES"]
 
 #: How many times a local batch whose worker died is rerun in a fresh pool before the
 #: Simulator gives up with a WorkerError (a worker that crashes on an episode crashes
@@ -131,6 +132,23 @@ def _worker_run(kind: str, data: np.ndarray, record_every: int, worlds: Sequence
         raise _worker_error
     assert _worker_runner is not None
     return _worker_runner.run(kind, data, record_every, worlds)
+
+
+def _timed_worker_run(kind: str, data: np.ndarray, record_every: int, worlds: Sequence | None):
+    start = time.process_time()
+    result = _worker_run(kind, data, record_every, worlds)
+    return result, time.process_time() - start
+
+
+def run_cut(sim: "Simulator", genomes, bounds: np.ndarray) -> tuple[BatchResult, float]:
+    """``genomes`` on ``sim``'s worker pool, cut into chunks at ``bounds`` (int
+    ``(n_chunks + 1,)``) instead of :func:`~evohum.parallel.local.chunk_bounds`: the
+    batch's results, in order, and the workers' CPU seconds for it. For timing how a
+    cut keeps the workers busy (``python -m evohum.bench --chunks``)."""
+    data = sim._genome_batch(genomes)
+    done = map_chunks(sim._get_pool(), _timed_worker_run,
+                      [("genomes", data[a:b], 0, None) for a, b in zip(bounds[:-1], bounds[1:])])
+    return BatchResult.concatenate([r for r, _ in done]), sum(c for _, c in done)
 
 
 class Simulator:
