@@ -341,8 +341,8 @@ def equal_quarter_bounds(n_items: int, workers: int) -> np.ndarray:
 def chunk_cuts_table(path: str | Path, *, batch: int, workers: int, rounds: int, echo=print) -> dict:
     """How busy ``workers`` processes stay on a hill-climbing batch cut each way.
 
-    A batch is ``batch`` single-gene neighbours of BEST's genome (its own task and
-    physics), new ones each round; each round times it with the equal quarters and the
+    A batch is ``batch`` distinct single-gene neighbours of BEST's genome (its own task
+    and physics), new ones each round; each round times it with the equal quarters and the
     guided cut (:func:`evohum.parallel.local.chunk_bounds`), in alternating order, each
     on a fresh worker pool whose prefix caches hold the incumbent (as a hill climber's
     do). Returns per cut the rounds' wall seconds, the workers' CPU seconds and busy
@@ -366,7 +366,8 @@ def chunk_cuts_table(path: str | Path, *, batch: int, workers: int, rounds: int,
     echo(f"evohum {__version__} bench: chunk cuts on {Path(path).name} ({opened.task.id}), batches of {batch} "
          f"single-gene neighbours, {workers} workers, {rounds} rounds")
     for r in range(rounds):
-        block = np.stack([apply_move(genome, m, spec.n_slots) for m in moves[rng.choice(len(moves), batch)]])
+        picks = rng.permutation(len(moves))[:batch] if batch <= len(moves) else rng.choice(len(moves), batch)
+        block = np.stack([apply_move(genome, m, spec.n_slots) for m in moves[picks]])  # distinct, as a climber's
         results = {}
         for name in (list(cuts) if r % 2 == 0 else list(cuts)[::-1]):
             with Simulator(model, spec, opened.physics, workers=workers, points=opened.task.points) as sim:

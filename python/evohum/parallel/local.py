@@ -100,9 +100,9 @@ def chunk_bounds(n_items: int, workers: int) -> np.ndarray:
     items left over ``2 * workers`` (at least one), so the first chunks are long and
     the last ones single episodes. Long chunks keep neighbouring genomes, which share
     the longest reference prefixes, in one worker's prefix cache; the short tail lets
-    the workers finish together although episodes end early at a fall (equal quarters
-    per worker left one idle for 12 % of a batch, BENCHMARKS.md). The cut depends only
-    on the two counts, never on timing."""
+    the workers finish together although episodes end early at a fall (1.98 of 2 cores
+    busy on hill-climbing batches, against 1.90 (1.81-1.97) with four equal chunks per worker;
+    BENCHMARKS.md). The cut depends only on the two counts, never on timing."""
     if n_items < 0 or workers < 1:
         raise ValueError(f"chunk_bounds needs n_items >= 0 and workers >= 1, got {n_items} and {workers}")
     bounds = [0]
