@@ -33,6 +33,7 @@ from evohum.diagnostics.bench import (
     scenarios,
     props_table,
     servo_v3_table,
+    single_gene_neighbours,
 )
 from evohum.fileio import atomic_write_json
 from evohum.parallel import limit_blas_threads
@@ -275,8 +276,6 @@ def _main_prefix_cache(args) -> int:
     from evohum.physics.decoding import GenomeDecoder
     from evohum.physics.engines import make_engine
     from evohum.run.replay import open_best
-    from evohum.search.hillclimb import apply_move, neighbour_moves
-    from evohum.search.options import HillClimbOptions
 
     path = Path(args.prefix_cache)
     try:
@@ -288,10 +287,7 @@ def _main_prefix_cache(args) -> int:
     spec = task.episode_spec(physics.dt)
     model = load_model()
     genome = opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])
-    bounds = HillClimbOptions()  # the hill climber's own neighbourhood
-    moves = neighbour_moves(genome, spec.n_slots, bounds.mutation_lower, bounds.mutation_upper)
-    rng = np.random.default_rng(0)
-    block = [apply_move(genome, m, spec.n_slots) for m in moves[rng.permutation(len(moves))[:args.batch]]]
+    block = list(single_gene_neighbours(genome, spec.n_slots, args.batch, np.random.default_rng(0)))
     decoder = GenomeDecoder(model, spec)
     refs = [decoder(genome)] + [decoder(g) for g in block]
     print(f"evohum {__version__} bench: the prefix cache on {path.name} ({best['task']}, {physics.servo}, "

@@ -332,6 +332,18 @@ def props_table(*, batch: int, repeats: int, model: Model, echo=print) -> dict:
     return out
 
 
+def single_gene_neighbours(genome: np.ndarray, n_slots: int, batch: int, rng: np.random.Generator) -> np.ndarray:
+    """Up to ``batch`` distinct single-gene neighbours of ``genome`` in the hill
+    climber's own neighbourhood, in a random order: a hill-climbing block, int64
+    ``(min(batch, n_neighbours), n_groups, length, 2)``."""
+    from evohum.search.hillclimb import apply_move, neighbour_moves
+    from evohum.search.options import HillClimbOptions
+
+    bounds = HillClimbOptions()
+    moves = neighbour_moves(genome, n_slots, bounds.mutation_lower, bounds.mutation_upper)
+    return np.stack([apply_move(genome, m, n_slots) for m in moves[rng.permutation(len(moves))[:batch]]])
+
+
 def equal_quarter_bounds(n_items: int, workers: int) -> np.ndarray:
     """The cut evohum used before guided chunks: ``4 * workers`` equal chunks (kept
     for :func:`chunk_cuts_table`'s comparison), int ``(n_chunks + 1,)``."""
@@ -342,7 +354,8 @@ def chunk_cuts_table(path: str | Path, *, batch: int, workers: int, rounds: int,
     """How busy ``workers`` processes stay on a hill-climbing batch cut each way.
 
     A batch is ``batch`` distinct single-gene neighbours of BEST's genome (its own task
-    and physics), new ones each round; each round times it with the equal quarters and the
+    and physics; all of them if it has fewer, :func:`single_gene_neighbours`), new ones
+    each round; each round times it with the equal quarters and the
     guided cut (:func:`evohum.parallel.local.chunk_bounds`), in alternating order, each
     on a fresh worker pool whose prefix caches hold the incumbent (as a hill climber's
     do). Returns per cut the rounds' wall seconds, the workers' CPU seconds and busy
@@ -350,15 +363,11 @@ def chunk_cuts_table(path: str | Path, *, batch: int, workers: int, rounds: int,
     from evohum.parallel.local import chunk_bounds
     from evohum.physics.simulator import run_cut
     from evohum.run.replay import open_best
-    from evohum.search.hillclimb import apply_move, neighbour_moves
-    from evohum.search.options import HillClimbOptions
 
     opened = open_best(path)
     spec = opened.task.episode_spec(opened.physics.dt)
     model = load_model()
     genome = opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])
-    bounds = HillClimbOptions()  # the hill climber's own neighbourhood
-    moves = neighbour_moves(genome, spec.n_slots, bounds.mutation_lower, bounds.mutation_upper)
     rng = np.random.default_rng(0)
     cuts = {"equal quarters": equal_quarter_bounds, "guided": chunk_bounds}
     report: dict = {name: {"wall_s": [], "cpu_s": [], "busy_cores": []} for name in cuts}
@@ -366,8 +375,7 @@ def chunk_cuts_table(path: str | Path, *, batch: int, workers: int, rounds: int,
     echo(f"evohum {__version__} bench: chunk cuts on {Path(path).name} ({opened.task.id}), batches of {batch} "
          f"single-gene neighbours, {workers} workers, {rounds} rounds")
     for r in range(rounds):
-        picks = rng.permutation(len(moves))[:batch] if batch <= len(moves) else rng.choice(len(moves), batch)
-        block = np.stack([apply_move(genome, m, spec.n_slots) for m in moves[picks]])  # distinct, as a climber's
+        block = single_gene_neighbours(genome, spec.n_slots, batch, rng)  # distinct, as a climber's
         results = {}
         for name in (list(cuts) if r % 2 == 0 else list(cuts)[::-1]):
             with Simulator(model, spec, opened.physics, workers=workers, points=opened.task.points) as sim:

@@ -134,6 +134,12 @@ def _worker_run(kind: str, data: np.ndarray, record_every: int, worlds: Sequence
     return _worker_runner.run(kind, data, record_every, worlds)
 
 
+def _cut(kind: str, data: np.ndarray, record_every: int, worlds: Sequence | None, bounds: np.ndarray) -> list[tuple]:
+    """A batch's chunks for the workers, cut at ``bounds``: ``_worker_run``'s arguments."""
+    return [(kind, data[a:b], record_every, None if worlds is None else worlds[a:b])
+            for a, b in zip(bounds[:-1], bounds[1:])]
+
+
 def _timed_worker_run(kind: str, data: np.ndarray, record_every: int, worlds: Sequence | None):
     start = time.process_time()
     result = _worker_run(kind, data, record_every, worlds)
@@ -146,8 +152,7 @@ def run_cut(sim: "Simulator", genomes, bounds: np.ndarray) -> tuple[BatchResult,
     batch's results, in order, and the workers' CPU seconds for it. For timing how a
     cut keeps the workers busy (``python -m evohum.bench --chunks``)."""
     data = sim._genome_batch(genomes)
-    done = map_chunks(sim._get_pool(), _timed_worker_run,
-                      [("genomes", data[a:b], 0, None) for a, b in zip(bounds[:-1], bounds[1:])])
+    done = map_chunks(sim._get_pool(), _timed_worker_run, _cut("genomes", data, 0, None, bounds))
     return BatchResult.concatenate([r for r, _ in done]), sum(c for _, c in done)
 
 
@@ -308,8 +313,7 @@ class Simulator:
         if len(data) == 0:
             raise ValueError("an empty batch: give at least one episode")
         bounds = chunk_bounds(len(data), self.workers)
-        chunks = [(kind, data[a:b], record_every, None if worlds is None else worlds[a:b])
-                  for a, b in zip(bounds[:-1], bounds[1:])]
+        chunks = _cut(kind, data, record_every, worlds, bounds)
         if self.executor == "ray":
             if self._ray is None:
                 raise RuntimeError("this Simulator is closed")
