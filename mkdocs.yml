@@ -48,6 +48,7 @@ nav:
       - Physics: guide/physics.md
       - Studies: study.md
       - Robustness: guide/robustness.md
+      - Robot-ready run: guide/robot-ready.md
       - Engines: guide/engines.md
       - Ray: guide/ray.md
       - Run directory: guide/run-directory.md
@@ -58,6 +59,7 @@ nav:
       - Reproduction: research/reproduction.md
       - Results: research/results.md
       - Robustness: research/robustness.md
+      - Robot-ready behaviours: research/robot-ready.md
       - Benchmarks: benchmarks.md
       - Benchmark history: research/benchmark-history.md
       - Fuzzing results: research/fuzzing.md

@@ -8,6 +8,7 @@ import signal
 import sys
 from pathlib import Path
 
+from evohum.analysis.robot import RobotReadyRun, is_robot_ready_dir, plan_for, sendable_lines
 from evohum.cli.common import add_executor_arguments, read_json_file, write_failure_line
 from evohum.fileio import DirectoryBusy
 from evohum.parallel import ExecutorUnavailable, WorkerError, limit_blas_threads
@@ -27,6 +28,7 @@ def _parser() -> argparse.ArgumentParser:
                "  python -m evohum.experiment limbo --algorithm ga --generations 10 --seed 3\n"
                "  python -m evohum.experiment --resume runs/handstand\n"
                "  python -m evohum.experiment handstand-v1 --seed 0      # the paper's literal reading\n"
+               "  python -m evohum.experiment handstand --preset robot   # robust, on the robot's own motors\n"
                "  python -m evohum.experiment examples/tasks/reach_up.py --population 20\n"
                "  python -m evohum.experiment handstand --executor ray --ray-address auto   # on a Ray cluster\n"
                "Config files are JSON with the sections task, ga, hillclimb, physics and run; "
@@ -35,6 +37,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("task", nargs="?", help=f"task to evolve: {', '.join(task_names())} (the newest version), "
                                            f"or one of {', '.join(task_ids())}, or a .py file defining TASK")
+    p.add_argument("--preset", choices=("paper", "robot"), default="paper",
+                   help="paper (default): one run of the paper's search on the nominal world; robot: the robot-ready "
+                        "run of handstand, limbo or kick (GA stages: a strength curriculum, a robust refinement on "
+                        "the HOAP-1's own motors, then the robustness report of the best and whether it is sendable; "
+                        "docs/guide/robot-ready.md)")
     p.add_argument("--algorithm", choices=("ga", "hillclimb", "both"), help="search algorithm(s) (default: both)")
     p.add_argument("--population", type=int, help="population size; hill climbing: evaluations per block (default 100)")
     p.add_argument("--generations", type=int, help="generations after the initial one (default 50)")
@@ -64,6 +71,30 @@ def print_summary(summary: dict) -> None:
     print("  wrote: " + ", ".join(summary["files"]))
 
 
+def _robot_ready(args, out: Path, placement: dict) -> int:
+    """``--preset robot`` (or ``--resume`` of such a run): the robot-ready run. Returns the
+    exit code: 0 when its best is sendable, 3 when it finished with a best that is not."""
+    if args.resume:
+        if args.population or args.generations or args.seed is not None:
+            raise ValueError(f"cannot resume {args.resume} with other sizes or seed: a resumed run keeps its plan")
+        run = RobotReadyRun.from_dir(args.resume, **placement)
+    else:
+        if not args.task:
+            raise ValueError("a task is required (or --resume DIR)")
+        if args.algorithm not in (None, "ga") or args.config:
+            raise ValueError("--preset robot runs the GA stages of its plan: leave out --algorithm and --config "
+                             "(docs/guide/robot-ready.md; --preset paper for the paper's runs)")
+        plan = plan_for(args.task).scaled(args.population, args.generations)
+        seed = 0 if args.seed is None else args.seed
+        run = RobotReadyRun(plan, seed=seed, out=out, **placement)
+    summary = run.run(resume=bool(args.resume), progress=not args.no_progress)
+    primary = run.task_cls.verdicts[0] if run.task_cls.verdicts else "survived"
+    print()
+    for line in sendable_lines(summary, primary):
+        print(line)
+    return 0 if summary["sendable"] else 3
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     limit_blas_threads()
@@ -76,6 +107,9 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     try:
+        if (args.resume and is_robot_ready_dir(args.resume)) or (not args.resume and args.preset == "robot"):
+            out = Path(args.resume or args.out or f"runs/{args.task}-robot-seed{args.seed or 0}")
+            return _robot_ready(args, out, placement)
         if args.resume:
             out = Path(args.resume)
             try:

@@ -1,0 +1,386 @@
+"""The robot-ready run: a search in stages that ends with a behaviour judged for the robot
+(docs/guide/robot-ready.md).
+
+A robot-ready run is a short chain of GA runs in one directory, each stage a whole
+ordinary run (``OUT/stages/<k>-<name>/``: config.json, checkpoint, best.json, ...) that
+starts from the previous stage's best (the GA's warm start, ``run.start_from``), and
+then the robustness report of the last stage's best, in worlds the search never scored
+in. The stages change what the search is asked, never how a behaviour is judged:
+
+- a **strength curriculum**: a stage may scale every effort (physics ``effort_scale``),
+  so that the handstand is found on stronger motors first and then carried down to
+  the HOAP-1's own (x1);
+- a **robust refinement**: the last stage scores every genome in the nominal world and
+  ``robust = K`` perturbed ones, with the task's search margins (a trunk clearance, a
+  bar margin), v2's recipe that made study C's bests sendable (docs/research/robustness.md).
+
+The last stage always runs on the robot's own motors (``effort_scale`` 1), so its best
+is what the report judges and what ``trajectory.csv`` sends. The report uses its own
+worlds (seed 0, ``[0, k]``), which the search's worlds (drawn from the stage seed and
+each genome's hash, :func:`evohum.physics.perturb.robust_worlds`) never equal.
+
+Layout of ``OUT``::
+
+    robot-ready.json       the plan (stages, report settings), the seed, versions
+    stages/1-strong/ ...   one run directory per stage
+    best.json, trajectory.csv, motion.csv, torques.csv, filmstrip.png, torques.png,
+    replay.html            the last stage's, copied
+    history.csv            every stage's GA rows, generations and evaluations continued
+    stages.csv             each stage: name, effort scale, robust worlds, generations,
+                           evaluations, episodes, best fitness, seconds
+    fitness.png, fall_rate.png   the whole course
+    robustness.json, robustness.png   the report of the best
+    summary.json           what the last lines say: the verdicts and whether it is sendable
+
+Every stage checkpoints, so ``resume`` continues where a run stopped, to the same bytes.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import shutil
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from evohum._version import __version__
+from evohum.fileio import atomic_write_json, atomic_write_text, directory_lock, read_json_file
+from evohum.options import suggest
+from evohum.run.experiment import Experiment
+from evohum.run.results import versions_json
+from evohum.search.record import HISTORY_FIELDS
+from evohum.tasks import Task, get_task
+
+__all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines"]
+
+FORMAT = "evohum-robot-ready-1"
+PLAN_FILE = "robot-ready.json"
+#: A stage's run seed is the run's seed plus this times its index, so that no two
+#: stages draw the same random stream.
+STAGE_SEED_STRIDE = 1000
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage: a GA run of ``population`` x (``generations`` + 1) evaluations with
+    every effort x ``effort_scale`` and the task options ``task`` (e.g. ``robust``,
+    ``trunk_clearance``); ``ga``: further GA options. Each stage but the first starts
+    from the previous stage's best."""
+
+    name: str
+    population: int
+    generations: int
+    effort_scale: float = 1.0
+    task: dict = field(default_factory=dict)
+    ga: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.name or "/" in self.name:
+            raise ValueError(f"a stage's name should be a short word, got {self.name!r}")
+        if self.population < 2 or self.generations < 0:
+            raise ValueError(f"stage {self.name!r}: population should be >= 2 and generations >= 0, "
+                             f"got {self.population} and {self.generations}")
+        if not self.effort_scale > 0:
+            raise ValueError(f"stage {self.name!r}: effort_scale should be > 0, got {self.effort_scale}")
+
+    @property
+    def robust_worlds(self) -> int:
+        return int(self.task.get("robust", 0))
+
+    @property
+    def episodes(self) -> int:
+        """The episodes the stage costs at most (every evaluation a new genome)."""
+        return self.population * (self.generations + 1) * (1 + self.robust_worlds)
+
+    def config(self, seed: int, start_from: str | None) -> dict:
+        """The stage's run configuration."""
+        run: dict[str, Any] = {"algorithm": "ga", "seed": seed}
+        if start_from is not None:
+            run["start_from"] = start_from
+        return {"run": run, "ga": {**self.ga, "population": self.population, "generations": self.generations},
+                "physics": {} if self.effort_scale == 1.0 else {"effort_scale": self.effort_scale},
+                "task": dict(self.task)}
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A robot-ready run's plan: the task id, its stages (the last on the robot's own
+    motors) and the report's worlds."""
+
+    task: str
+    stages: tuple[Stage, ...]
+    report_worlds: int = 20
+    report_seed: int = 0
+
+    def __post_init__(self) -> None:
+        get_task(self.task)  # a known task
+        if not self.stages:
+            raise ValueError("a robot-ready plan needs at least one stage")
+        names = [s.name for s in self.stages]
+        if len(set(names)) != len(names):
+            raise ValueError(f"stage names should be distinct, got {names}")
+        if self.stages[-1].effort_scale != 1.0:
+            raise ValueError(f"the last stage ({self.stages[-1].name!r}) must run on the robot's own motors "
+                             f"(effort_scale 1), got {self.stages[-1].effort_scale}: its best is what is sent")
+        if self.report_worlds < 1:
+            raise ValueError(f"report_worlds should be >= 1, got {self.report_worlds}")
+
+    @property
+    def episodes(self) -> int:
+        return sum(s.episodes for s in self.stages)
+
+    def to_dict(self) -> dict:
+        return {"task": self.task, "stages": [asdict(s) for s in self.stages],
+                "report_worlds": self.report_worlds, "report_seed": self.report_seed}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Plan":
+        keys = ("task", "stages", "report_worlds", "report_seed")
+        for key in data:
+            if key not in keys:
+                raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
+        stage_keys = ("name", "population", "generations", "effort_scale", "task", "ga")
+        stages = []
+        for i, s in enumerate(data.get("stages", [])):
+            for key in s:
+                if key not in stage_keys:
+                    raise ValueError(f"unknown key {key!r} in stage {i + 1} of a robot-ready plan"
+                                     f"{suggest(key, stage_keys)}")
+            stages.append(Stage(**s))
+        return cls(task=data["task"], stages=tuple(stages), report_worlds=int(data.get("report_worlds", 20)),
+                   report_seed=int(data.get("report_seed", 0)))
+
+    def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
+        """This plan with every stage's population and/or generations replaced (a quick
+        look or a test; the plan's own sizes are what was measured)."""
+        stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
+                             s.effort_scale, dict(s.task), dict(s.ga)) for s in self.stages)
+        return Plan(self.task, stages, self.report_worlds, self.report_seed)
+
+
+#: The built-in plans, by task name (docs/guide/robot-ready.md gives the measurements
+#: behind them, docs/research/robot-ready.md the hypotheses).
+PLANS: dict[str, Plan] = {
+    # The handstand is found on x1.5 motors (V3-E: 10 of 10 at the paper's budget, 0 of 10
+    # at x1), carried down to x1, then refined as H18 refined v2's (10 of 10 sendable).
+    "handstand": Plan("handstand-v3", (
+        Stage("strong", 50, 15, effort_scale=1.5),
+        Stage("x1.25", 50, 10, effort_scale=1.25),
+        Stage("x1", 50, 10),
+        Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run", "trunk_clearance": 0.01}),
+    )),
+    # The paper's search, then H19's refinement of v2's limbo: 12 common worlds and
+    # margins under the bar and past the lean, so that the posture is not millimetres away.
+    "limbo": Plan("limbo-v3", (
+        Stage("search", 100, 50),
+        Stage("robust", 30, 5, task={"robust": 12, "robust_draw": "run", "bar_margin": 0.02,
+                                     "lean_margin_deg": 5.0}),
+    )),
+    # The paper's search, then 6 common worlds that move the ball and the reference timing.
+    "kick": Plan("kick-v1", (
+        Stage("search", 100, 50),
+        Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run"}),
+    )),
+}
+
+
+def plan_for(task: str) -> Plan:
+    """The built-in plan of a task name (``handstand``, ``limbo``, ``kick``) or of the
+    task id a plan runs (``handstand-v3``)."""
+    for name, plan in PLANS.items():
+        if task in (name, plan.task):
+            return plan
+    known = list(PLANS) + [p.task for p in PLANS.values()]
+    raise ValueError(f"no robot-ready plan for task {task!r}{suggest(task, known, valid='listed')}")
+
+
+def is_robot_ready_dir(path: str | Path) -> bool:
+    """Whether ``path`` holds a robot-ready run (its plan file)."""
+    return (Path(path) / PLAN_FILE).exists()
+
+
+# The files of the last stage's run directory that the robot-ready run's directory holds too.
+_COPIED = ("best.json", "trajectory.csv", "motion.csv", "torques.csv", "filmstrip.png", "torques.png", "replay.html")
+
+
+class RobotReadyRun:
+    """A robot-ready run of ``plan`` with ``seed`` into ``out``.
+
+    >>> run = RobotReadyRun(plan_for("handstand"), seed=0, out="runs/handstand-robot")  # doctest: +SKIP
+    >>> summary = run.run()                                                                # doctest: +SKIP
+    >>> summary["sendable"]                                                                # doctest: +SKIP
+
+    ``workers``, ``executor``, ``ray_address``: where the episodes run (no result
+    depends on them).
+    """
+
+    def __init__(self, plan: Plan, *, seed: int, out: str | Path, workers: int | None = None,
+                 executor: str = "local", ray_address: str | None = None):
+        self.plan, self.seed, self.out = plan, int(seed), Path(out)
+        self.task_cls: type[Task] = get_task(plan.task)
+        self.placement = {"workers": workers, "executor": executor, "ray_address": ray_address}
+
+    @classmethod
+    def from_dir(cls, out: str | Path, **placement) -> "RobotReadyRun":
+        """The robot-ready run recorded in ``out`` (to resume it)."""
+        data = read_json_file(Path(out) / PLAN_FILE, "robot-ready plan")
+        if data.get("format") != FORMAT:
+            raise ValueError(f"{Path(out) / PLAN_FILE}: format {data.get('format')!r}, this evohum reads {FORMAT}")
+        return cls(Plan.from_dict(data["plan"]), seed=data["seed"], out=out, **placement)
+
+    def stage_dir(self, k: int) -> Path:
+        return self.out / "stages" / f"{k + 1}-{self.plan.stages[k].name}"
+
+    def _plan_json(self) -> dict:
+        return {"format": FORMAT, "plan": self.plan.to_dict(), "seed": self.seed,
+                "episodes_at_most": self.plan.episodes, "versions": versions_json()}
+
+    # -- the run -------------------------------------------------------------------------
+    def run(self, *, resume: bool = False, progress: bool = True,
+            say: Callable[[str], None] = print) -> dict:
+        """Run (or, ``resume``, continue) every stage, then the report. Returns the
+        summary (also written to ``summary.json``)."""
+        plan_path = self.out / PLAN_FILE
+        if resume:
+            recorded = read_json_file(plan_path, "robot-ready plan")
+            if recorded.get("plan") != self.plan.to_dict() or recorded.get("seed") != self.seed:
+                raise ValueError(f"cannot resume {self.out}: its plan or seed differs from this run's")
+        elif plan_path.exists():
+            raise FileExistsError(f"{self.out} already holds a robot-ready run; resume it with --resume {self.out} "
+                                  "or choose another --out")
+        self.out.mkdir(parents=True, exist_ok=True)
+        with directory_lock(self.out, "robot-ready run"):
+            if not resume:
+                atomic_write_json(plan_path, self._plan_json())
+            rows = []
+            start = None
+            for k, stage in enumerate(self.plan.stages):
+                rows.append(self._stage(k, stage, start, progress, say))
+                start = str(self.stage_dir(k) / "best.json")
+            self._write_course(rows)
+            return self._report(rows, say)
+
+    def _stage(self, k: int, stage: Stage, start: str | None, progress: bool, say) -> dict:
+        """Run stage ``k`` (or take its finished result); its row of stages.csv."""
+        where = self.stage_dir(k)
+        done = where / "stage.json"
+        if done.exists():
+            return read_json_file(done, "stage summary")
+        say(f"stage {k + 1}/{len(self.plan.stages)} {stage.name}: efforts x{stage.effort_scale:g}, "
+            f"{stage.population} x {stage.generations + 1} genomes"
+            + (f", each in {1 + stage.robust_worlds} worlds" if stage.robust_worlds else "")
+            + ("" if start is None else ", from the previous stage's best"))
+        exp = Experiment(self.task_cls, stage.config(self.seed + STAGE_SEED_STRIDE * k, start), out=where,
+                         **self.placement)
+        t0 = time.perf_counter()
+        summary = exp.run(resume=exp.checkpoint_path.exists(), progress=progress)
+        ga = summary["algorithms"]["ga"]
+        row = {"stage": k + 1, "name": stage.name, "effort_scale": stage.effort_scale,
+               "robust_worlds": stage.robust_worlds, "population": stage.population,
+               "generations": stage.generations, "evaluations": ga["evaluations"],
+               "best_fitness": ga["best_fitness"], "verdicts": ga["verdicts"],
+               "wall_seconds": round(ga["wall_seconds"], 1), "stage_seconds": round(time.perf_counter() - t0, 1)}
+        atomic_write_json(done, row)
+        return row
+
+    def _write_course(self, rows: list[dict]) -> None:
+        """history.csv (every stage, continued), stages.csv, fitness.png, fall_rate.png
+        and the last stage's files copied into the run directory."""
+        from evohum.fileio import write_history
+        from evohum.viz import plots
+
+        history, generation, evaluations = [], 0, 0
+        for k in range(len(self.plan.stages)):
+            with open(self.stage_dir(k) / "history.csv", newline="") as f:
+                stage_rows = [r for r in csv.DictReader(f) if r["algorithm"] == "ga"]
+            for r in stage_rows:
+                history.append(["ga", generation + int(r["generation"]), evaluations + int(r["evaluations"]),
+                                *(r[c] for c in HISTORY_FIELDS[3:])])
+            if stage_rows:
+                generation += int(stage_rows[-1]["generation"]) + 1
+                evaluations += int(stage_rows[-1]["evaluations"])
+        write_history(self.out / "history.csv", HISTORY_FIELDS, history)
+        buf = io.StringIO()
+        columns = ["stage", "name", "effort_scale", "robust_worlds", "population", "generations", "evaluations",
+                   "best_fitness", "wall_seconds"]
+        writer = csv.DictWriter(buf, columns, extrasaction="ignore", lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+        atomic_write_text(self.out / "stages.csv", buf.getvalue())
+        last = self.stage_dir(len(self.plan.stages) - 1)
+        for name in _COPIED:
+            if (last / name).exists():
+                shutil.copyfile(last / name, self.out / name)
+        course = plots.read_history(self.out / "history.csv")
+        title = f"{self.plan.task}, robot-ready ({' -> '.join(s.name for s in self.plan.stages)})"
+        plots.plot_fitness(course, self.out / "fitness.png", title)
+        plots.plot_fall_rate(course, self.out / "fall_rate.png", title)
+
+    def _report(self, rows: list[dict], say) -> dict:
+        """The robustness report of the best (robustness.json, robustness.png) and the
+        summary the run ends with."""
+        from evohum.analysis.robustness import format_report, plot_report, robustness
+
+        report_path = self.out / "robustness.json"
+        settings = {"worlds": self.plan.report_worlds, "seed": self.plan.report_seed}
+        report = json.loads(report_path.read_text()) if report_path.exists() else None
+        if report is None or any(report.get(k) != v for k, v in settings.items()):
+            say(f"robustness report: the best in {self.plan.report_worlds} perturbed worlds "
+                f"(seed {self.plan.report_seed}, never scored by the search) and in the other engine")
+            report = robustness(self.out / "best.json", worlds=self.plan.report_worlds, seed=self.plan.report_seed,
+                                algorithms=["ga"], workers=self.placement["workers"])
+            atomic_write_json(report_path, report)
+        plot_report(report, self.out / "robustness.png")
+        entry = report["algorithms"]["ga"]
+        summary = {
+            "task": self.plan.task, "out": str(self.out), "seed": self.seed, "evohum": __version__,
+            "stages": rows, "best_fitness": rows[-1]["best_fitness"], "verdicts": rows[-1]["verdicts"],
+            "report": {"worlds": report["worlds"], "seed": report["seed"],
+                       "success_rates": entry["success_rates"], "survival_rate": entry["survival_rate"],
+                       "other_engine": _other_summary(entry.get("other_engine")),
+                       "torque_feasible": entry["nominal"].get("torque_feasible")},
+            "sendable": bool(entry["sendable"]),
+            "wall_seconds": round(sum(r["stage_seconds"] for r in rows), 1),
+        }
+        atomic_write_json(self.out / "summary.json", summary)
+        say(format_report(report))
+        return summary
+
+
+def _other_summary(other: dict | None) -> dict | None:
+    if other is None:
+        return None
+    return {k: v for k, v in other.items() if not isinstance(v, (list, dict))}
+
+
+def sendable_lines(summary: dict, primary: str) -> list[str]:
+    """The last lines of a robot-ready run: what it found and whether it can be sent."""
+    report = summary["report"]
+    rate = report["success_rates"].get(primary, report["survival_rate"])
+    other = report["other_engine"] or {}
+    in_other = other.get(primary, other.get("survived"))
+    lines = [f"{summary['task']} robot-ready run finished: {summary['out']} ({summary['wall_seconds']:.0f} s)",
+             f"  best fitness {summary['best_fitness']:.3f}; "
+             + "; ".join(f"{k.replace('_', ' ')}: {'yes' if v else 'no'}" for k, v in summary["verdicts"].items()),
+             f"  {primary} in {100 * rate:.0f} % of {report['worlds']} perturbed worlds the search never saw; "
+             f"in {other.get('engine', 'the other engine')}: "
+             + ("not replayed" if in_other is None else "yes" if in_other else "no")
+             + f"; within the motors' efforts: {'yes' if report['torque_feasible'] else 'no'}"]
+    if summary["sendable"]:
+        lines.append(f"  SENDABLE: {summary['out']}/trajectory.csv is the joint trajectory to send "
+                     "(docs/guide/robot.md)")
+    else:
+        why = []
+        if not summary["verdicts"].get(primary, True):
+            why.append(f"the best is no {primary}")
+        if rate < 0.9:
+            why.append(f"it holds in {100 * rate:.0f} % of the worlds (needs 90 %)")
+        if in_other is False:
+            why.append(f"it fails in {other.get('engine')}")
+        if not report["torque_feasible"]:
+            why.append("it asks a joint for more than its effort")
+        lines.append("  NOT SENDABLE: " + ("; ".join(why) or "see robustness.json"))
+    return lines

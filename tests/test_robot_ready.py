@@ -1,0 +1,148 @@
+"""The robot-ready run (evohum.analysis.robot): stages chained by warm starts, the whole
+course in one run directory, the report of the best in worlds the search never saw,
+and a resume that gives the uninterrupted run's bytes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from evohum.analysis.robot import PLANS, Plan, RobotReadyRun, Stage, plan_for, sendable_lines
+from evohum.cli.run import main as run_main
+from evohum.physics.model import load_model
+from evohum.physics.perturb import draw, robust_worlds
+from evohum.tasks import get_task
+
+# The kick's episode is 9 s (the handstand's 25 s): the cheapest task with a ball to move.
+TINY = Plan("kick-v1", (
+    Stage("strong", 4, 1, effort_scale=1.5),
+    Stage("robust", 4, 1, task={"robust": 1, "robust_draw": "run"}),
+), report_worlds=2)
+
+FILES = ("best.json", "history.csv", "stages.csv", "trajectory.csv", "robustness.json", "summary.json")
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    out = tmp_path_factory.mktemp("robot") / "run"
+    lines: list[str] = []
+    summary = RobotReadyRun(TINY, seed=5, out=out, workers=1).run(progress=False, say=lines.append)
+    return out, summary, lines
+
+
+def test_the_stages_chain_by_warm_starts_and_the_last_one_is_on_the_robots_motors(finished):
+    out, summary, _ = finished
+    first = json.loads((out / "stages/1-strong/config.json").read_text())
+    second = json.loads((out / "stages/2-robust/config.json").read_text())
+    assert first["config"]["physics"]["effort_scale"] == 1.5
+    assert second["config"]["physics"].get("effort_scale", 1.0) == 1.0
+    assert second["start"]["path"] == str(out / "stages/1-strong/best.json")
+    assert second["config"]["task"]["robust"] == 1
+    # each stage draws its own random stream
+    assert first["config"]["run"]["seed"] == 5 and second["config"]["run"]["seed"] == 1005
+    # the run directory's best is the last stage's
+    assert (out / "best.json").read_bytes() == (out / "stages/2-robust/best.json").read_bytes()
+    assert summary["best_fitness"] == json.loads((out / "best.json").read_text())["algorithms"]["ga"]["fitness"]
+
+
+def test_the_course_continues_the_generations_and_evaluations_across_stages(finished):
+    out, _, _ = finished
+    rows = (out / "history.csv").read_text().splitlines()
+    assert rows[0] == "algorithm,generation,evaluations,best_fitness,best_so_far,mean_fitness,fall_rate"
+    body = [r.split(",") for r in rows[1:]]
+    assert [int(r[1]) for r in body] == [0, 1, 2, 3]
+    assert [int(r[2]) for r in body] == [4, 8, 12, 16]
+    stages = (out / "stages.csv").read_text().splitlines()
+    assert stages[0].startswith("stage,name,effort_scale,robust_worlds")
+    assert [s.split(",")[1] for s in stages[1:]] == ["strong", "robust"]
+    for name in FILES + ("fitness.png", "robustness.png"):
+        assert (out / name).stat().st_size > 0, name
+
+
+def test_the_report_judges_the_best_in_worlds_the_search_never_scored_in(finished):
+    out, summary, lines = finished
+    report = json.loads((out / "robustness.json").read_text())
+    assert report["worlds"] == 2 and report["seed"] == 0
+    assert isinstance(summary["sendable"], bool)
+    assert summary["sendable"] == report["algorithms"]["ga"]["sendable"]
+    assert any("perturbed worlds" in line for line in lines)
+    # The search's common worlds (run seed 1005, the last stage's) are not the report's.
+    task = get_task(TINY.task)(TINY.stages[-1].task)
+    model = load_model()
+    from evohum.physics.config import PhysicsConfig
+
+    physics = PhysicsConfig.from_dict(task.physics_defaults)
+    spec = task.episode_spec(physics.dt)
+    genome = np.zeros((len(spec.groups), 30, 2), dtype=np.int64)
+    searched = robust_worlds(1005, genome, 1, model, spec, physics, task.options.robust_perturb, common=True)
+    reported = [draw([0, k], model, spec, physics, report["kinds"]) for k in range(report["worlds"])]
+    assert {tuple(w.seed) for w in searched}.isdisjoint({tuple(w.seed) for w in reported})
+
+
+def test_the_last_lines_say_whether_it_is_sendable_and_why_not(finished):
+    _, summary, _ = finished
+    lines = sendable_lines(summary, "kick")
+    assert lines[-1].startswith("  SENDABLE") or lines[-1].startswith("  NOT SENDABLE")
+    if not summary["sendable"]:
+        assert "NOT SENDABLE: " in lines[-1] and len(lines[-1]) > len("  NOT SENDABLE: ")
+
+
+def test_a_run_interrupted_between_stages_resumes_to_the_same_bytes(finished, tmp_path):
+    whole, _, _ = finished
+    out = tmp_path / "run"
+
+    def stop_at_second_stage(line: str) -> None:
+        if line.startswith("stage 2/2"):
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        RobotReadyRun(TINY, seed=5, out=out, workers=1).run(progress=False, say=stop_at_second_stage)
+    assert (out / "stages/1-strong/stage.json").exists() and not (out / "best.json").exists()
+    with pytest.raises(FileExistsError, match="resume"):
+        RobotReadyRun(TINY, seed=5, out=out, workers=1).run(progress=False, say=lambda s: None)
+    RobotReadyRun.from_dir(out, workers=2).run(resume=True, progress=False, say=lambda s: None)
+    for name in ("best.json", "history.csv", "trajectory.csv", "stages/2-robust/history.csv"):
+        assert (out / name).read_bytes() == (whole / name).read_bytes(), name
+
+
+def test_a_resume_with_another_plan_or_seed_is_refused(finished, tmp_path):
+    whole, _, _ = finished
+    other = RobotReadyRun(TINY.scaled(population=6), seed=5, out=whole, workers=1)
+    with pytest.raises(ValueError, match="plan or seed differs"):
+        other.run(resume=True, progress=False, say=lambda s: None)
+
+
+def test_bad_plans_are_refused_by_name():
+    with pytest.raises(ValueError, match="robot's own motors"):
+        Plan("kick-v1", (Stage("a", 4, 1, effort_scale=1.5),))
+    with pytest.raises(ValueError, match="distinct"):
+        Plan("kick-v1", (Stage("a", 4, 1), Stage("a", 4, 1)))
+    with pytest.raises(ValueError, match="did you mean 'generations'"):
+        Plan.from_dict({"task": "kick-v1", "stages": [{"name": "a", "population": 4, "generation": 1}]})
+    with pytest.raises(ValueError, match="did you mean 'stages'"):
+        Plan.from_dict({"task": "kick-v1", "stage": []})
+    with pytest.raises(ValueError, match="population should be >= 2"):
+        Stage("a", 1, 1)
+    with pytest.raises(ValueError, match="no robot-ready plan for task 'handstnd'; did you mean 'handstand'"):
+        plan_for("handstnd")
+    with pytest.raises(ValueError, match="unknown task"):
+        Plan("nosuchtask", (Stage("a", 4, 1),))
+
+
+def test_every_built_in_plan_ends_on_the_robots_motors_and_round_trips():
+    for name, plan in PLANS.items():
+        assert plan_for(name) is plan and plan_for(plan.task) is plan
+        assert plan.stages[-1].effort_scale == 1.0
+        assert Plan.from_dict(json.loads(json.dumps(plan.to_dict()))) == plan
+        task = get_task(plan.task)
+        for stage in plan.stages:  # every stage's task options are the task's own
+            task.Options.from_dict(stage.task)
+
+
+def test_the_cli_refuses_what_the_robot_preset_does_not_take(tmp_path, capsys):
+    assert run_main(["kick", "--preset", "robot", "--algorithm", "hillclimb", "--out", str(tmp_path / "x")]) == 2
+    assert "--preset robot runs the GA stages" in capsys.readouterr().err
+    assert run_main(["handstnd", "--preset", "robot", "--out", str(tmp_path / "y")]) == 2
+    assert "did you mean 'handstand'" in capsys.readouterr().err
