@@ -372,7 +372,11 @@ def test_every_shipped_study_spec_checks(path, tmp_path, capsys, monkeypatch):
             for seed in spec.seeds:
                 target = tmp_path / start.format(task=task, seed=seed)
                 target.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copy(examples / f"{task}-ga.json", target)
+                # a task's GA example, or one of its variants' (handstand-v3 ships x1.5's)
+                example = examples / f"{task}-ga.json"
+                if not example.exists():
+                    example = sorted(examples.glob(f"{task}-*ga.json"))[0]
+                shutil.copy(example, target)
     assert main([str(path), "--out", str(tmp_path / path.stem), "--dry-run"]) == 0
     assert "run(s) to do" in capsys.readouterr().out
 
