@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -16,6 +15,7 @@ import pytest
 from conftest import wait_for_history_rows
 
 import evohum.fileio as fileio
+import evohum.physics.simulator as simulator
 import evohum.run.experiment as experiment
 from evohum.cli.run import main
 
@@ -103,8 +103,14 @@ def test_sigterm_checkpoints_and_exits_cleanly_and_the_run_resumes_to_the_same_b
 
 
 def _children(pid: int) -> set[int]:
+    """The children of ``pid``; none if it has exited (its /proc entry, or one of its
+    threads', may vanish while it is read)."""
     out = set()
-    for task in Path(f"/proc/{pid}/task").iterdir():
+    try:
+        tasks = list(Path(f"/proc/{pid}/task").iterdir())
+    except OSError:
+        return out
+    for task in tasks:
         try:
             out.update(int(p) for p in (task / "children").read_text().split())
         except OSError:
@@ -132,30 +138,33 @@ def _workers() -> set[int]:
 
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs /proc to find the worker processes")
-def test_a_local_worker_killed_mid_run_has_its_batch_rerun_and_the_run_keeps_its_bytes(tmp_path):
+def test_a_local_worker_killed_mid_run_has_its_batch_rerun_and_the_run_keeps_its_bytes(tmp_path, monkeypatch):
+    """A worker is killed with SIGKILL while generation 1's batch is under way (its
+    chunks submitted, not yet collected), from the thread that runs the batch, so the
+    kill always lands mid-run: the batch is rerun once in a fresh pool and the run ends
+    with the bytes of an uninterrupted one."""
     args = ["limbo", "--algorithm", "ga", "--population", "8", "--generations", "3", "--seed", "7"]
     whole = run_cli(tmp_path, "whole", *args, "--workers", "1")[1]
     before = _workers()
-    killed = []
-    stop = threading.Event()
+    killed, pools = [], []
+    map_chunks = simulator.map_chunks
 
-    def kill_a_worker():
-        while not stop.is_set() and not killed:
-            workers = sorted(_workers() - before)
-            history = tmp_path / "killed" / "history.csv"
-            if workers and history.exists() and len(history.read_text().splitlines()) >= 2:
-                os.kill(workers[0], signal.SIGKILL)
-                killed.append(workers[0])
-            time.sleep(0.02)
+    def killing_map_chunks(pool, fn, chunks):
+        pools.append(pool)
+        if len(pools) < 2 or killed:  # generation 0's batch, and every call after the kill
+            return map_chunks(pool, fn, chunks)
+        futures = [pool.submit(fn, *c) for c in chunks]  # the pool's workers are started now
+        workers = sorted(_workers() - before)
+        assert workers, "no worker process of the pool was found"
+        os.kill(workers[0], signal.SIGKILL)
+        killed.append(workers[0])
+        return [f.result() for f in futures]
 
-    killer = threading.Thread(target=kill_a_worker)
-    killer.start()
-    try:
-        code, out = run_cli(tmp_path, "killed", *args, "--workers", "2")
-    finally:
-        stop.set()
-        killer.join()
-    assert code == 0 and killed, "no worker was killed during the run"
+    monkeypatch.setattr(simulator, "map_chunks", killing_map_chunks)
+    code, out = run_cli(tmp_path, "killed", *args, "--workers", "2")
+    assert code == 0 and len(killed) == 1, "no worker was killed during the run"
+    fresh = [i for i in range(1, len(pools)) if pools[i] is not pools[i - 1]]
+    assert len(fresh) == 1 and pools[fresh[0] - 1] is pools[1], "the killed batch was not rerun in one fresh pool"
     _same_bytes(out, whole)
 
 
