@@ -1,9 +1,11 @@
 """The package's layout keeps its rules (docs/architecture.md): each module sits in one
 layer and imports only its own layer and those below; no import circles; no module
 takes another's private names; only the CLI parses arguments; no module over 600
-lines, no function over 80 unless its docstring says why ("One function because")."""
+lines, no function over 80 unless its docstring says why ("One function because");
+every module imports and every name in an ``__all__`` exists."""
 
 import ast
+import importlib
 from pathlib import Path
 
 import pytest
@@ -150,3 +152,14 @@ def test_modules_and_functions_are_short_or_say_why(module):
 def test_scripts_hold_only_shell_entry_points():
     scripts = Path(__file__).resolve().parents[1] / "scripts"
     assert sorted(p.name for p in scripts.iterdir() if p.suffix != ".sh") == []
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_every_module_imports_and_every_name_in_its_all_exists(module):
+    """``from module import *`` works: importing has no side effect that fails (a
+    ``__main__`` runs only under ``python -m``) and ``__all__`` names only what is there."""
+    mod = importlib.import_module(module)
+    names = getattr(mod, "__all__", [])
+    assert len(set(names)) == len(names), f"{module}.__all__ names something twice"
+    missing = [n for n in names if not hasattr(mod, n)]
+    assert missing == [], f"{module}.__all__ names what it does not define"

@@ -43,7 +43,7 @@ from evohum.run.results import versions_json
 from evohum.tasks.base import torque_feasible
 
 __all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
-           "study_robustness", "study_robustness_markdown", "main"]
+           "study_robustness", "study_robustness_markdown"]
 
 FORMAT = "evohum-robustness-1"
 #: The survival rate a genome needs (with the nominal world) to be called robust: the

@@ -38,7 +38,7 @@ from evohum.search.genome import quiet_genome, random_genome
 from evohum.search.operators import range_mutation
 from evohum.tasks import Task, parse_task_id
 
-__all__ = ["GenomeSet", "genome_set", "compare", "main"]
+__all__ = ["GenomeSet", "genome_set", "compare"]
 
 EXAMPLES = examples_dir()
 CM = 100.0

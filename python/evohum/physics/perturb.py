@@ -68,8 +68,7 @@ if TYPE_CHECKING:
     from evohum.physics.spec import EpisodeSpec
 
 __all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "World", "draw", "default_kinds", "genome_seed",
-           "strata",
-           "robust_worlds", "worlds_per_genome", "evaluate"]
+           "strata", "robust_worlds"]
 
 #: The kinds a report and a robust run perturb unless told otherwise.
 KINDS = ("mass", "com", "friction", "gains", "start", "timing")

@@ -53,7 +53,7 @@ from evohum.search.hillclimb import NextAscentHillClimber
 from evohum.tasks import Task, get_task, load_task_file
 from evohum.tasks.evaluation import evaluate
 
-__all__ = ["RunOptions", "Experiment", "resolve_config", "saved_run", "best_so_far", "main"]
+__all__ = ["Experiment", "resolve_config", "saved_run", "best_so_far"]
 
 CHECKPOINT_FORMAT = 1
 

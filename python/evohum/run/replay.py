@@ -39,7 +39,7 @@ from evohum.run.results import (
 from evohum.tasks import Task, get_task, load_task_file
 from evohum.tasks.evaluation import evaluate
 
-__all__ = ["replay", "main", "hold_check", "exact_scores", "open_best", "OpenedBest", "current_metrics", "physics_of", "task_of", "differences",
+__all__ = ["replay", "hold_check", "exact_scores", "open_best", "OpenedBest", "current_metrics", "physics_of", "task_of", "differences",
            "ReplayMismatch", "ReplayDifference"]
 
 
