@@ -2,15 +2,18 @@
 layer and imports only its own layer and those below; no import circles; no module
 takes another's private names; only the CLI parses arguments; no module over 600
 lines, no function over 80 unless its docstring says why ("One function because");
-every module imports and every name in an ``__all__`` exists."""
+every module imports and every name in an ``__all__`` exists; every cross-reference
+in a docstring or a docs page names an object that exists."""
 
 import ast
 import importlib
+import re
 from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "python" / "evohum"
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "python" / "evohum"
 
 #: Layers, lowest first. A module is in the layer of its longest matching prefix.
 LAYERS = [
@@ -163,3 +166,101 @@ def test_every_module_imports_and_every_name_in_its_all_exists(module):
     assert len(set(names)) == len(names), f"{module}.__all__ names something twice"
     missing = [n for n in names if not hasattr(mod, n)]
     assert missing == [], f"{module}.__all__ names what it does not define"
+
+
+#: A dotted name of evohum's in prose (``evohum.physics.Simulator``, ``~evohum.fileio.X``);
+#: not a path (``python/evohum/x.py``) nor a file name (``.evohum.lock``).
+DOTTED = re.compile(r"(?<![\w./\-])~?(evohum(?:\.[A-Za-z_]\w*)+)")
+#: A Sphinx-style role, whose target may be relative (``.local``, ``stop``, ``Box``).
+ROLE = re.compile(r":(?:mod|class|func|meth|attr|data|exc|obj):`~?([^`<>]+)`")
+#: Packages a docstring may name that the test environment need not have installed.
+EXTERNAL = ("ray",)
+
+
+def _documented_attribute(cls, attr: str) -> bool:
+    """Whether the class docstring of ``cls`` lists ``attr`` as an instance attribute
+    (a line ``attr: ...`` or ``a, attr: ...``, as :class:`evohum.physics.model.Model`'s)."""
+    doc = getattr(cls, "__doc__", None) if isinstance(cls, type) else None
+    return bool(doc and re.search(rf"(?m)^\s*(?:\w+, )*{re.escape(attr)}(?:, \w+)*:", doc))
+
+
+def _resolves(name: str) -> bool:
+    """Whether ``name`` is a module, or an attribute path below the longest importable
+    module prefix of it (a dataclass field or an annotated attribute counts)."""
+    parts = name.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        for attr in parts[i:]:
+            if obj is not None and hasattr(obj, attr):
+                obj = getattr(obj, attr)
+            elif obj is not None and (attr in getattr(obj, "__dataclass_fields__", {})
+                                      or attr in getattr(obj, "__annotations__", {})
+                                      or _documented_attribute(obj, attr)):
+                obj = None  # a field without a class-level value: nothing below it to check
+            else:
+                return False
+        return True
+    return False
+
+
+def _docstrings(module: str, path: Path):
+    """(where, docstring, the enclosing classes' dotted names) of every module, class and
+    function docstring, and of every string that follows an assignment (an attribute's)."""
+    def walk(node, where, classes):
+        doc = ast.get_docstring(node, clean=False) if not isinstance(node, ast.Expr) else node.value.value
+        if doc:
+            yield where, doc, classes
+        body = getattr(node, "body", [])
+        for prev, child in zip([None, *body], body):
+            if isinstance(child, ast.ClassDef):
+                yield from walk(child, f"{where}.{child.name}", [*classes, f"{where}.{child.name}"])
+            elif isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                yield from walk(child, f"{where}.{child.name}", classes)
+            elif (isinstance(prev, (ast.Assign, ast.AnnAssign)) and isinstance(child, ast.Expr)
+                  and isinstance(child.value, ast.Constant) and isinstance(child.value.value, str)):
+                yield from walk(child, f"{where} (line {child.lineno})", classes)
+
+    yield from walk(ast.parse(path.read_text()), module, [])
+
+
+def _role_candidates(module: str, target: str, classes: list[str]) -> list[str]:
+    """Where a role's ``target`` may point: relative to the module's package (a leading
+    dot), or absolute, or in the module, or in one of the enclosing classes."""
+    if target.startswith("."):
+        package = module if MODULES[module].name == "__init__.py" else module.rsplit(".", 1)[0]
+        return [package + target]
+    return [target, f"{module}.{target}", *(f"{c}.{target}" for c in classes)]
+
+
+def _unresolved_in_docstrings(module: str) -> list[str]:
+    bad = []
+    for where, doc, classes in _docstrings(module, MODULES[module]):
+        for name in DOTTED.findall(doc):
+            if not _resolves(name):
+                bad.append(f"{where}: {name}")
+        for target in ROLE.findall(doc):
+            target = target.strip().removesuffix("()")
+            if target.split(".")[0] in EXTERNAL or target.startswith("evohum."):
+                continue  # evohum's dotted names are checked above
+            if not any(_resolves(c) for c in _role_candidates(module, target, classes)):
+                bad.append(f"{where}: {target}")
+    return bad
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_every_cross_reference_in_a_docstring_resolves(module):
+    """A docstring's ``evohum.x.y`` and its :mod:/:class:/:func:/:meth:/... roles name
+    objects that exist, so a module moved in a restructure takes its references along."""
+    assert _unresolved_in_docstrings(module) == []
+
+
+def test_every_dotted_name_of_evohum_in_the_docs_pages_resolves():
+    """The mkdocs pages under docs/ (``::: evohum.x`` directives and prose) name only
+    what exists. (CHANGELOG.md names old modules on purpose and is not checked.)"""
+    bad = [f"{page.relative_to(ROOT)}:{i}: {name}" for page in sorted((ROOT / "docs").rglob("*.md"))
+           for i, line in enumerate(page.read_text(encoding="utf-8").splitlines(), 1)
+           for name in DOTTED.findall(line) if not _resolves(name)]
+    assert bad == []

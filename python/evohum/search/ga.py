@@ -49,7 +49,7 @@ class GeneticAlgorithm(SearchRecord):
     Parameters
     ----------
     options : GAOptions, dict or None
-        See :class:`evohum.config.GAOptions`; ``None`` -> the paper's settings.
+        See :class:`evohum.search.options.GAOptions`; ``None`` -> the paper's settings.
     n_groups : int
         Joint groups (chromosomes) per genome.
     n_slots : int

@@ -136,10 +136,10 @@ class _Frame:
 class NextAscentHillClimber(SearchRecord):
     """Next-ascent hill climbing with restarts, over genomes ``(n_groups, L, 2)``.
 
-    Parameters are those of :class:`evohum.ga.GeneticAlgorithm`, with
-    :class:`evohum.config.HillClimbOptions`.  ``ask()`` returns up to
+    Parameters are those of :class:`evohum.search.ga.GeneticAlgorithm`, with
+    :class:`evohum.search.options.HillClimbOptions`.  ``ask()`` returns up to
     ``batch_size`` genomes (fewer only at the end of the budget), ``tell()`` takes
-    their fitness and falls and returns the batch's :class:`evohum.ga.Summary`
+    their fitness and falls and returns the batch's :class:`evohum.search.record.Summary`
     (``generation`` = batch index).
     """
 

@@ -32,7 +32,7 @@ class GAOptions(Options):
         genes per joint group, Table 3.
     p_mut (0.1):
         per-gene probability of range mutation, Table 3 (read as in the paper's
-        text; see :func:`evohum.operators.range_mutation`).
+        text; see :func:`evohum.search.operators.range_mutation`).
     mutation_lower (-5), mutation_upper (5):
         range of the time perturbation in slots.  The paper does not give the
         bounds; +-5 slots is our choice (a local move, a few primitive actions).

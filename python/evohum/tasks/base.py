@@ -135,7 +135,7 @@ class Task:
         raise NotImplementedError
 
     def props(self) -> list[dict]:
-        """What the viewers draw besides the robot (docs: evohum.viewer): a bar, a
+        """What the viewers draw besides the robot (docs: :mod:`evohum.viz.viewer`): a bar, a
         target point, a point's trace, a physical prop and its path. Default: each of
         :meth:`scene_props` (a sphere as a ``"ball"``, a box as a ``"block"``) and its path;
         a task that overrides this and keeps its scene props drawn extends ``super().props()``."""

@@ -110,7 +110,7 @@ class HandstandV2Options(HandstandOptions):
     """handstand-v2 settings: v1's, plus ``hold_seconds`` (the final reference is held
     this long after the motion; the pose is scored at the end of the hold and a fall
     during it is a fall) and ``groups`` (the evolved joint groups, from
-    :data:`evohum.tasks._common.HOAP1_GROUPS`) and ``fall_handling``: ``"stop_scaled"``
+    :data:`evohum.tasks.common.HOAP1_GROUPS`) and ``fall_handling``: ``"stop_scaled"``
     (v1's: a fall ends the episode and the fitness there is scaled by the share of the
     episode survived) or ``"continue"`` (eq. (1)-(2) alone, as the paper writes them:
     the episode runs on after a fall, which is only reported; a fallen robot is never

@@ -154,8 +154,8 @@ def write_video(path, motion, boxes, props=None, fps: float = 25, size=(640, 480
 
     ``path`` ending in ``.mp4`` -> H.264 via imageio-ffmpeg; ``.gif`` -> an animated GIF.
     ``boxes``: the collision boxes; ``props``: as for
-    :func:`evohum.viewer.write_replay_html`. Frames are at ``t0 + k / fps`` (see
-    :func:`evohum.motion.sample_times`), each exactly ``size = (width, height)`` pixels.
+    :func:`evohum.viz.viewer.write_replay_html`. Frames are at ``t0 + k / fps`` (see
+    :func:`evohum.physics.motion.sample_times`), each exactly ``size = (width, height)`` pixels.
     Shows a tqdm progress bar when ``progress``. Written atomically. Returns the number
     of frames.
     """

@@ -482,7 +482,7 @@ def write_replay_html(path, tracks, boxes, props=None, fps: float = 50,
 
     ``tracks``: list of ``(label, Motion)``, e.g. ``[("GA", m1), ("hill climbing", m2)]``
     (a single ``Motion`` is accepted too). ``boxes``: the collision boxes
-    (:class:`~evohum.geometry.Box`). ``props``: prop dicts, e.g.
+    (:class:`~evohum.physics.geometry.Box`). ``props``: prop dicts, e.g.
     ``{"kind": "bar", "height": 0.30, "x": -0.05, "width": 0.6}`` (limbo bar: axis at
     ``height`` m, across y, centred at ``y`` = 0), ``{"kind": "point", "name": "target",
     "xyz": [x, y, z]}``, ``{"kind": "trace", "point": "waist"}`` (the live position of a

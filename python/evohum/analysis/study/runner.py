@@ -36,7 +36,7 @@ def run_study(spec: StudySpec, out: str | Path, *, resume: bool = False, jobs: i
               progress: bool = True, executor: cf.Executor | str | None = None,
               ray_address: str | None = None) -> dict:
     """Run (or continue) a study and write its outputs. Returns {"planned", "finished",
-    "ran", "failures", "files"}; raises :class:`Interrupted` at Ctrl-C (finished runs are kept).
+    "ran", "failures", "files"}; raises :class:`~evohum.analysis.study.execute.Interrupted` at Ctrl-C (finished runs are kept).
     ``executor`` and ``ray_address`` as for :func:`execute`."""
     out = Path(out)
     spec = spec.pinned()
