@@ -5,7 +5,7 @@ import importlib
 
 import pytest
 
-MODULES = ["evohum.physics.decoding", "evohum.physics.model", "evohum.physics.simulator", "evohum.search.options", "evohum.search.ga", "evohum.search.hillclimb"]
+MODULES = ["evohum.encoding", "evohum.search.genome", "evohum.physics.decoding", "evohum.physics.model", "evohum.physics.simulator", "evohum.search.options", "evohum.search.ga", "evohum.search.hillclimb"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -17,7 +17,7 @@ PACKAGE = ROOT / "python" / "evohum"
 
 #: Layers, lowest first. A module is in the layer of its longest matching prefix.
 LAYERS = [
-    ("foundation", ("evohum._version", "evohum._core", "evohum.options", "evohum.fileio")),
+    ("foundation", ("evohum._version", "evohum._core", "evohum.options", "evohum.fileio", "evohum.encoding")),
     ("parallel", ("evohum.parallel",)),
     ("search", ("evohum.search",)),
     ("physics", ("evohum.physics",)),
@@ -100,6 +100,13 @@ def test_search_and_physics_never_import_tasks_runs_analysis_or_the_cli():
     bad = [(m, d) for m, d, *_ in _edges() if LAYERS[layer(m)][0] in ("search", "physics", "parallel")
            and layer(d) in high]
     assert bad == []
+
+
+def test_search_and_physics_do_not_know_each_other():
+    """What both need of a genome (its representation) is evohum.encoding's, below both."""
+    crossing = [f"{m} imports {d}, line {line}" for m, d, _, _, line in _edges()
+                if {LAYERS[layer(m)][0], LAYERS[layer(d)][0]} == {"search", "physics"}]
+    assert crossing == []
 
 
 def test_there_are_no_import_circles():

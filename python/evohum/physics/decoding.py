@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from evohum import _core
+from evohum.encoding import TIME, speed_rows
 
 if TYPE_CHECKING:
     from evohum.physics.model import Model
@@ -106,8 +107,6 @@ class GenomeDecoder:
     def _apply_speed_genes(self, genome: np.ndarray) -> tuple[np.ndarray, list]:
         """The transitions ``(n_groups, L, 2)`` of a genome with speed genes, and the
         groups with each chromosome's speed, ``speed_levels[level]``."""
-        from evohum.search.genome import TIME, speed_rows
-
         levels = self.spec.speed_levels
         speed = speed_rows(genome) if genome.ndim == 3 else np.zeros(0, dtype=bool)
         if genome.ndim != 3 or genome.shape[1] < 2 or not (speed.sum(axis=1) == 1).all():

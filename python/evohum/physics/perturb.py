@@ -61,7 +61,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from evohum.physics.model import Model
-from evohum.search.genome import genome_key
+from evohum.encoding import genome_key
 
 if TYPE_CHECKING:
     from evohum.physics.config import PhysicsConfig

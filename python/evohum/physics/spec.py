@@ -132,7 +132,7 @@ class EpisodeSpec:
     speed_levels: the primitive speeds (rad/s) a chromosome's speed gene chooses from,
         level k meaning ``speed_levels[k]``; empty (the paper's): no speed genes, every
         chromosome moves at its group's ``speed`` or the episode's. With levels, every
-        chromosome carries one speed gene (:mod:`evohum.search.genome`), which sets its
+        chromosome carries one speed gene (:mod:`evohum.encoding`), which sets its
         speed whatever its group's.
     props: the free bodies in the scene (:class:`Prop`), each at rest at its position as
         the episode starts; the results report each one's course (``BatchResult``'s
