@@ -49,7 +49,10 @@ add_library(evohum_core STATIC
   cpp/model.cpp
   cpp/decoder.cpp
   cpp/world.cpp
+  cpp/world_contacts.cpp
+  cpp/world_torques.cpp
   cpp/episode.cpp
+  cpp/prefix_cache.cpp
   cpp/ode_errors.cpp)
 target_include_directories(evohum_core PUBLIC cpp)
 target_link_libraries(evohum_core PUBLIC PkgConfig::ODE Eigen3::Eigen urdfdom::urdfdom_model)

@@ -181,6 +181,8 @@ py::object setting_choices() {
   }
 }
 
+// evohum-size: the binding table, one declaration per bound name, in the one module body
+// pybind11 gives it.
 PYBIND11_MODULE(_core, m) {
   m.doc() = "evohum's C++ physics core (ODE). Private: use the evohum package.";
   ensure_ode_initialised();

@@ -161,67 +161,6 @@ int64_t genome_to_reference(const RobotModel& model, const std::vector<double>& 
   return n_steps + hold_steps;
 }
 
-size_t PrefixCache::capacity() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return capacity_;
-}
-
-void PrefixCache::set_capacity(size_t entries) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  capacity_ = entries;
-  evict_locked();
-}
-
-std::shared_ptr<const PrefixCache::Entry> PrefixCache::find(const Key& key) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  auto it = index_.find(key);
-  if (it == index_.end()) return nullptr;
-  lru_.splice(lru_.begin(), lru_, it->second);
-  return it->second->second;
-}
-
-void PrefixCache::store(const Key& key, std::shared_ptr<const Entry> entry) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (capacity_ == 0) return;
-  auto it = index_.find(key);
-  if (it != index_.end()) {
-    lru_.splice(lru_.begin(), lru_, it->second);
-    return;
-  }
-  lru_.emplace_front(key, std::move(entry));
-  index_[key] = lru_.begin();
-  ++stats_.stored;
-  evict_locked();
-}
-
-void PrefixCache::evict_locked() {
-  while (lru_.size() > capacity_) {
-    index_.erase(lru_.back().first);
-    lru_.pop_back();
-  }
-}
-
-void PrefixCache::count(bool resumed, int64_t steps_skipped) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  ++stats_.episodes;
-  if (resumed) ++stats_.resumed;
-  stats_.steps_skipped += steps_skipped;
-}
-
-PrefixCacheStats PrefixCache::stats() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  PrefixCacheStats s = stats_;
-  s.entries = static_cast<int64_t>(lru_.size());
-  return s;
-}
-
-void PrefixCache::clear() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  lru_.clear();
-  index_.clear();
-  stats_ = PrefixCacheStats{};
-}
-
 namespace {
 
 // splitmix64's finaliser: a well-mixed 64-bit function of a 64-bit word.
@@ -304,6 +243,9 @@ void write_pose(const Eigen::Isometry3d& t, double* out) {
 
 }  // namespace
 
+// evohum-size: one episode's step loop, whose steps share its state (welds, calm counts, the
+// prefix cache's hasher, the last sane state) through the lambdas below; it becomes smaller
+// once the episode's outcome (fall, flight, metrics) is defined once for both engines (#33).
 EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
                                        const EpisodeSettings& s) const {
   ensure_ode_initialised();

@@ -183,6 +183,8 @@ RobotModel RobotModel::from_urdf_file(const std::string& path,
   return from_urdf_string(buffer.str(), joint_order, path);
 }
 
+// evohum-size: the URDF read in one pass (parse, link order, joint order, each link's and
+// joint's numbers checked as it is copied), each error naming the element it is about.
 RobotModel RobotModel::from_urdf_string(const std::string& xml,
                                         const std::vector<std::string>& joint_order,
                                         const std::string& source) {

@@ -10,20 +10,6 @@
 namespace evohum {
 namespace {
 
-// Geom user data: the floor 0, robot geom g (g + 1), prop p (kPropTag + p).
-constexpr uintptr_t kPropTag = uintptr_t(1) << 30;
-struct GeomRef {
-  int robot = -1;  // robot geom index, or -1
-  int prop = -1;   // prop index, or -1 (both -1: the floor)
-};
-GeomRef geom_ref(dGeomID g) {
-  const auto d = reinterpret_cast<uintptr_t>(dGeomGetData(g));
-  if (d >= kPropTag) return {-1, static_cast<int>(d - kPropTag)};
-  return {static_cast<int>(d) - 1, -1};
-}
-// A prop contact bounces only above this approach speed (m/s), so a prop at rest settles.
-constexpr double kBounceMinSpeed = 0.1;
-
 void to_ode(const Eigen::Matrix3d& r, dMatrix3 out) {
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) out[4 * i + j] = r(i, j);
@@ -73,40 +59,6 @@ EffortWeld effort_weld_from_name(const std::string& name) {
 }
 
 std::string effort_weld_name(EffortWeld mode) { return mode == EffortWeld::Never ? "never" : "within_effort"; }
-
-PropShape prop_shape_from_name(const std::string& name) {
-  if (name == "sphere") return PropShape::Sphere;
-  if (name == "box") return PropShape::Box;
-  throw std::invalid_argument("unknown prop shape '" + name + "': use 'sphere' or 'box'");
-}
-
-std::string prop_shape_name(PropShape shape) { return shape == PropShape::Sphere ? "sphere" : "box"; }
-
-void PropSpec::validate() const {
-  const std::string who = "prop '" + name + "': ";
-  auto positive = [&](double x, const char* what) {
-    if (!(x > 0) || !std::isfinite(x))
-      throw std::invalid_argument(who + what + " should be a positive finite number, got " + std::to_string(x));
-  };
-  if (shape == PropShape::Sphere) {
-    positive(radius, "radius (m)");
-  } else {
-    for (int k = 0; k < 3; ++k) positive(size[k], "each of size (m)");
-  }
-  positive(mass, "mass (kg)");
-  if (!(friction >= 0) || !std::isfinite(friction))
-    throw std::invalid_argument(who + "friction should be finite and >= 0, got " + std::to_string(friction));
-  if (!(rolling_friction >= 0) || !std::isfinite(rolling_friction))
-    throw std::invalid_argument(who + "rolling_friction (m) should be finite and >= 0, got " +
-                                std::to_string(rolling_friction));
-  if (!(restitution >= 0 && restitution <= 1))
-    throw std::invalid_argument(who + "restitution should be in [0, 1], got " + std::to_string(restitution));
-  if (!position.allFinite()) throw std::invalid_argument(who + "position should be finite");
-}
-
-BodyState PropSpec::initial_state() const {
-  return {position.x(), position.y(), position.z(), 1, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-}
 
 World::World(const RobotModel& model, const PhysicsParams& params, const std::vector<double>& kp,
              const std::vector<double>& kd, const std::vector<char>& welded,
@@ -159,33 +111,7 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
   }
   applied_torque_.assign(static_cast<size_t>(n_dof), 0.0);
   demanded_torque_.assign(static_cast<size_t>(n_dof), 0.0);
-  if (params.servo == Servo::HighGain) {
-    // Feedback records the constraint forces of every step (it does not change them).
-    feedback_.resize(static_cast<size_t>(n_dof));
-    for (int i = 0; i < n_dof; ++i) {
-      dJointID j = joints_[static_cast<size_t>(i)];
-      if (!j) continue;
-      dJointSetHingeParam(j, dParamFMax, params.high_gain_effort_limit ? effort_[static_cast<size_t>(i)]
-                                                                       : params.high_gain_max_torque);
-      dJointSetHingeParam(j, dParamVel, 0.0);
-      dJointSetFeedback(j, &feedback_[static_cast<size_t>(i)]);
-    }
-    // The links each joint carries (its child and everything below), for subtree_torques.
-    const auto& links = model.links();
-    subtree_.assign(static_cast<size_t>(n_dof), {});
-    for (size_t l = 1; l < links.size(); ++l)
-      for (size_t a = l; a != 0;) {  // walk up from l: every joint above l carries it
-        const int ji = links[a].parent_joint;
-        if (ji < n_dof) subtree_[static_cast<size_t>(ji)].push_back(static_cast<int>(l));
-        a = static_cast<size_t>(model.joints()[static_cast<size_t>(ji)].parent);
-      }
-    pre_x_.assign(links.size(), Eigen::Vector3d::Zero());
-    pre_v_.assign(links.size(), Eigen::Vector3d::Zero());
-    pre_w_.assign(links.size(), Eigen::Vector3d::Zero());
-    pre_pose_.assign(links.size(), Eigen::Isometry3d::Identity());
-    pre_lever_.assign(static_cast<size_t>(n_dof), Eigen::Vector3d::Zero());
-    pre_axis_.assign(static_cast<size_t>(n_dof), Eigen::Vector3d::UnitZ());
-  }
+  if (params.servo == Servo::HighGain) set_up_torque_feedback();
 
   const size_t n_links = model.links().size();
   link_pairs_collide_.assign(n_links * n_links, 0);
@@ -196,6 +122,35 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
             a != b && link_body_[a] != link_body_[b] &&
             tree_distance(model, static_cast<int>(a), static_cast<int>(b)) >= params.self_collision_min_hops;
   contact_buffer_.resize(static_cast<size_t>(std::max(1, params.max_contacts)));
+}
+
+void World::set_up_torque_feedback() {
+  const int n_dof = model_.n_dof();
+  // Feedback records the constraint forces of every step (it does not change them).
+  feedback_.resize(static_cast<size_t>(n_dof));
+  for (int i = 0; i < n_dof; ++i) {
+    dJointID j = joints_[static_cast<size_t>(i)];
+    if (!j) continue;
+    dJointSetHingeParam(j, dParamFMax, params_.high_gain_effort_limit ? effort_[static_cast<size_t>(i)]
+                                                                     : params_.high_gain_max_torque);
+    dJointSetHingeParam(j, dParamVel, 0.0);
+    dJointSetFeedback(j, &feedback_[static_cast<size_t>(i)]);
+  }
+  // The links each joint carries (its child and everything below), for subtree_torques.
+  const auto& links = model_.links();
+  subtree_.assign(static_cast<size_t>(n_dof), {});
+  for (size_t l = 1; l < links.size(); ++l)
+    for (size_t a = l; a != 0;) {  // walk up from l: every joint above l carries it
+      const int ji = links[a].parent_joint;
+      if (ji < n_dof) subtree_[static_cast<size_t>(ji)].push_back(static_cast<int>(l));
+      a = static_cast<size_t>(model_.joints()[static_cast<size_t>(ji)].parent);
+    }
+  pre_x_.assign(links.size(), Eigen::Vector3d::Zero());
+  pre_v_.assign(links.size(), Eigen::Vector3d::Zero());
+  pre_w_.assign(links.size(), Eigen::Vector3d::Zero());
+  pre_pose_.assign(links.size(), Eigen::Isometry3d::Identity());
+  pre_lever_.assign(static_cast<size_t>(n_dof), Eigen::Vector3d::Zero());
+  pre_axis_.assign(static_cast<size_t>(n_dof), Eigen::Vector3d::UnitZ());
 }
 
 dJointID World::make_hinge(const JointSpec& joint, const Eigen::Isometry3d& child_frame, dBodyID child,
@@ -264,6 +219,8 @@ void World::build_one_body_per_link() {
   }
 }
 
+// evohum-size: the rigid clusters, their bodies, geoms and hinges in one pass, in the order
+// of ODE's creation calls, which sets QuickStep's row order and so the results' bits.
 void World::build_welded(const std::vector<char>& welded, const std::vector<double>& weld_angles) {
   welded_world_ = true;
   const int n_dof = model_.n_dof();
@@ -357,31 +314,6 @@ void World::build_welded(const std::vector<char>& welded, const std::vector<doub
                                  bodies_[static_cast<size_t>(cluster[static_cast<size_t>(joint.parent)])]));
   }
 }
-
-void World::build_props() {
-  for (size_t p = 0; p < props_.size(); ++p) {
-    const PropSpec& spec = props_[p];
-    spec.validate();
-    dBodyID body = dBodyCreate(world_);
-    dMass mass;
-    dGeomID g;
-    if (spec.shape == PropShape::Sphere) {
-      dMassSetSphereTotal(&mass, spec.mass, spec.radius);
-      g = dCreateSphere(space_, spec.radius);
-    } else {
-      dMassSetBoxTotal(&mass, spec.mass, spec.size.x(), spec.size.y(), spec.size.z());
-      g = dCreateBox(space_, spec.size.x(), spec.size.y(), spec.size.z());
-    }
-    dBodySetMass(body, &mass);
-    dGeomSetBody(g, body);
-    dGeomSetData(g, reinterpret_cast<void*>(kPropTag + p));
-    write(body, spec.initial_state());
-    prop_bodies_.push_back(body);
-  }
-  prop_robot_contact_.assign(props_.size(), -1);
-}
-
-BodyState World::prop_state(int prop) const { return read(prop_bodies_.at(static_cast<size_t>(prop))); }
 
 World::~World() {
   if (contacts_) dJointGroupDestroy(contacts_);
@@ -566,128 +498,6 @@ void World::step(const double* q_ref) {
     }
   }
   dJointGroupEmpty(contacts_);
-}
-
-double World::hinge_feedback_torque(int joint) const {
-  // feedback t1 is the torque on body 1 (the child) about its centre of mass; taken
-  // about the hinge anchor, its component along the axis is the motor's (and stop's)
-  // torque: the hinge's other rows act perpendicular to the axis.
-  // (Lever and axis as they were when the solver computed the forces.)
-  const size_t k = static_cast<size_t>(joint);
-  const dJointFeedback& fb = feedback_[k];
-  const Eigen::Vector3d f(fb.f1[0], fb.f1[1], fb.f1[2]), t(fb.t1[0], fb.t1[1], fb.t1[2]);
-  return (t - pre_lever_[k].cross(f)).dot(pre_axis_[k]);
-}
-
-void World::subtree_torques(std::vector<double>& out) const {
-  const auto& links = model_.links();
-  const auto& joints = model_.joints();
-  const size_t n_links = links.size();
-  const double inv_dt = 1.0 / params_.dt;
-  const Eigen::Vector3d g(0, 0, -params_.gravity);
-  // Per link, about the world origin: the wrench the rest of the world (gravity,
-  // contacts) exerts, minus the rate of change of the link's angular momentum.
-  std::vector<Eigen::Vector3d> force(n_links), moment(n_links);
-  // The step's forces act on the configuration at its start (as ODE's solver has it):
-  // positions, inertia and the gyroscopic term from then, accelerations from the
-  // velocity change the step made.
-  for (size_t l = 0; l < n_links; ++l) {
-    Eigen::Vector3d x, v, w;
-    link_motion(l, x, v, w);
-    const Eigen::Vector3d a = (v - pre_v_[l]) * inv_dt, alpha = (w - pre_w_[l]) * inv_dt;
-    const Eigen::Matrix3d R = pre_pose_[l].linear();
-    const Eigen::Matrix3d I = R * links[l].inertia * R.transpose();
-    const Eigen::Vector3d net = links[l].mass * (g - a);  // external minus inertial force
-    force[l] = net;
-    moment[l] = pre_x_[l].cross(net) - (I * alpha + pre_w_[l].cross(I * pre_w_[l]));
-  }
-  for (size_t c = 0; c < contact_records_.size(); ++c) {
-    const auto& rec = contact_records_[c];
-    const auto& fb = contact_feedback_[c];
-    const Eigen::Vector3d f1(fb.f1[0], fb.f1[1], fb.f1[2]), f2(fb.f2[0], fb.f2[1], fb.f2[2]);
-    if (rec.link_a >= 0) {
-      force[static_cast<size_t>(rec.link_a)] += f1;
-      moment[static_cast<size_t>(rec.link_a)] += rec.pos.cross(f1);
-    }
-    if (rec.link_b >= 0) {
-      force[static_cast<size_t>(rec.link_b)] += f2;
-      moment[static_cast<size_t>(rec.link_b)] += rec.pos.cross(f2);
-    }
-  }
-  out.assign(static_cast<size_t>(model_.n_dof()), 0.0);
-  for (int i = 0; i < model_.n_dof(); ++i) {
-    const auto& joint = joints[static_cast<size_t>(i)];
-    const Eigen::Isometry3d& child = pre_pose_[static_cast<size_t>(joint.child)];
-    const Eigen::Vector3d p = child.translation(), axis = child.linear() * joint.axis;
-    Eigen::Vector3d f = Eigen::Vector3d::Zero(), m = Eigen::Vector3d::Zero();
-    for (int l : subtree_[static_cast<size_t>(i)]) {
-      f += force[static_cast<size_t>(l)];
-      m += moment[static_cast<size_t>(l)];
-    }
-    // The joint supplies what the subtree lacks: minus the net external moment about p.
-    out[static_cast<size_t>(i)] = -(m - p.cross(f)).dot(axis);
-  }
-}
-
-void World::near_callback(void* data, dGeomID a, dGeomID b) { static_cast<World*>(data)->collide(a, b); }
-
-void World::collide(dGeomID a, dGeomID b) {
-  const GeomRef ra = geom_ref(a), rb = geom_ref(b);
-  const int ga = ra.robot, gb = rb.robot;
-  // The prop whose surface the contact takes (of two props, the first).
-  const int prop = ra.prop >= 0 && rb.prop >= 0 ? std::min(ra.prop, rb.prop) : std::max(ra.prop, rb.prop);
-  if (prop < 0) {
-    if (ga < 0 && gb < 0) return;
-    if (ga >= 0 && gb >= 0) {
-      const size_t la = static_cast<size_t>(geom_link_[static_cast<size_t>(ga)]);
-      const size_t lb = static_cast<size_t>(geom_link_[static_cast<size_t>(gb)]);
-      if (!link_pairs_collide_[la * model_.links().size() + lb]) return;
-    }
-  }
-  const int n = dCollide(a, b, static_cast<int>(contact_buffer_.size()), &contact_buffer_[0].geom,
-                         sizeof(dContact));
-  if (n <= 0) return;
-  const bool floor = (ga < 0 && ra.prop < 0) || (gb < 0 && rb.prop < 0);
-  if (prop < 0 && ga < 0) ground_contact_[static_cast<size_t>(gb)] = 1;
-  if (prop < 0 && gb < 0) ground_contact_[static_cast<size_t>(ga)] = 1;
-  if (prop >= 0 && !floor && (ga >= 0 || gb >= 0)) {
-    const int link = geom_link_[static_cast<size_t>(ga >= 0 ? ga : gb)];
-    int& touched = prop_robot_contact_[static_cast<size_t>(ra.prop >= 0 ? ra.prop : rb.prop)];
-    touched = touched < 0 ? link : std::min(touched, link);
-  }
-  for (int k = 0; k < n; ++k) {
-    const int i = params_.contacts_reversed ? n - 1 - k : k;
-    dContact& c = contact_buffer_[static_cast<size_t>(i)];
-    c.surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
-    c.surface.mu = params_.mu;
-    c.surface.soft_erp = params_.contact_erp;
-    c.surface.soft_cfm = params_.contact_cfm;
-    if (prop >= 0) {
-      const PropSpec& p = props_[static_cast<size_t>(prop)];
-      c.surface.mu = p.friction;
-      if (p.rolling_friction > 0) {
-        c.surface.mode |= dContactRolling;
-        c.surface.rho = c.surface.rho2 = p.rolling_friction;
-        c.surface.rhoN = 0;
-      }
-      if (p.restitution > 0) {
-        c.surface.mode |= dContactBounce;
-        c.surface.bounce = p.restitution;
-        c.surface.bounce_vel = kBounceMinSpeed;
-      }
-    }
-    dJointID j = dJointCreateContact(world_, contacts_, &c);
-    dJointAttach(j, dGeomGetBody(a), dGeomGetBody(b));
-    if (params_.servo == Servo::HighGain && (ga >= 0 || gb >= 0)) {
-      // The robot's side of the contact enters the subtree torques; a prop's or the
-      // floor's side is outside the robot.
-      contact_feedback_.emplace_back();
-      dJointSetFeedback(j, &contact_feedback_.back());
-      contact_records_.push_back({ga < 0 ? -1 : geom_link_[static_cast<size_t>(ga)],
-                                  gb < 0 ? -1 : geom_link_[static_cast<size_t>(gb)],
-                                  Eigen::Vector3d(c.geom.pos[0], c.geom.pos[1], c.geom.pos[2])});
-    }
-  }
 }
 
 double World::joint_torque(int joint) const { return applied_torque_[static_cast<size_t>(joint)]; }

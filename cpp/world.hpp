@@ -227,6 +227,8 @@ class World {
   void collide(dGeomID a, dGeomID b);
   void build_one_body_per_link();
   void build_welded(const std::vector<char>& welded, const std::vector<double>& weld_angles);
+  // High-gain: the hinges' motor limits and joint feedback, and what subtree_torques reads.
+  void set_up_torque_feedback();
   static BodyState read(dBodyID body);
   static void write(dBodyID body, const BodyState& s);
   double hinge_feedback_torque(int joint) const;

@@ -3,7 +3,9 @@ layer and imports only its own layer and those below; no import circles; no modu
 takes another's private names; only the CLI parses arguments; no module over 600
 lines, no function over 80 unless its docstring says why ("One function because");
 every module imports and every name in an ``__all__`` exists; every cross-reference
-in a docstring or a docs page names an object that exists."""
+in a docstring or a docs page names an object that exists; no C++ source in cpp/ over
+600 lines, no C++ function over 80, unless a ``// evohum-size: <reason>`` comment says
+why (at the file's head for the file, directly above the function for a function)."""
 
 import ast
 import importlib
@@ -271,3 +273,114 @@ def test_every_dotted_name_of_evohum_in_the_docs_pages_resolves():
            for i, line in enumerate(page.read_text(encoding="utf-8").splitlines(), 1)
            for name in DOTTED.findall(line) if not _resolves(name)]
     assert bad == []
+
+
+CPP = ROOT / "cpp"
+MAX_CPP_FILE_LINES = 600
+MAX_CPP_FUNCTION_LINES = 80
+#: The comment that lets a C++ file or function be longer, with its reason.
+CPP_WHY_LONG = re.compile(r"^\s*//\s*evohum-size:\s*(\S.{10,})$")
+
+
+def _cpp_code(text: str) -> str:
+    """``text`` with its comments, preprocessor lines and string and character literals
+    blanked (newlines kept, so that offsets keep their line)."""
+    token = re.compile(r'//[^\n]*|/\*.*?\*/|"(?:\\.|[^"\\\n])*"|\'(?:\\.|[^\'\\\n])*\'|^[ \t]*#(?:\\\n|[^\n])*',
+                       re.S | re.M)
+    return token.sub(lambda m: re.sub(r"[^\n]", " ", m.group(0)), text)
+
+
+def _cpp_functions(text: str):
+    """(name, first line, last line) of every function body in a C++ source: a brace
+    outside any function whose declaration ends in ``)`` (or in const, noexcept,
+    override, final, or a constructor's member initializers) opens one; namespaces,
+    classes, structs, enums and brace initializers are walked into or over."""
+    code = _cpp_code(text)
+    stack, header, header_at, out = [], "", 0, []
+    for i, ch in enumerate(code):
+        in_function = "function" in stack
+        if ch == "{":
+            if in_function or (stack and stack[-1] == "other"):
+                stack.append("block" if in_function else "other")
+                continue
+            head = header.strip()
+            before = head.rstrip()
+            initializers = re.search(r"\)\s*(?:const\s*)?(?:noexcept\s*)?:(?!:)", head)
+            if re.match(r"(namespace\b|extern\s*$)", head):
+                stack.append("namespace")
+            elif re.match(r"(template\s*<.*>\s*)?(class|struct|union|enum)\b", head, re.S) and "(" not in head:
+                stack.append("class")
+            elif (before.endswith(")") or re.search(r"\b(const|noexcept|override|final)$", before)
+                  or (initializers and before.endswith("}"))):
+                name = re.search(r"(operator\s*\S+?|[~\w:]+)\s*\(", head)
+                start = code.count("\n", 0, header_at + len(header) - len(header.lstrip())) + 1
+                stack.append("function")
+                out.append([name.group(1) if name else head[:40], start, None])
+            else:
+                stack.append("other")
+                header += ch
+                continue
+            header, header_at = "", i + 1
+        elif ch == "}":
+            kind = stack.pop() if stack else "namespace"
+            if kind == "function" and "function" not in stack:
+                out[-1][2] = code.count("\n", 0, i) + 1
+            if kind in ("function", "namespace", "class"):
+                header, header_at = "", i + 1
+            elif kind == "other" and not in_function:
+                header += ch
+        elif not in_function:
+            if ch == ";" and not (stack and stack[-1] == "other"):
+                header, header_at = "", i + 1
+            elif not (stack and stack[-1] == "other"):
+                header += ch
+    return [tuple(f) for f in out]
+
+
+def _cpp_says_why(lines: list[str], first: int) -> bool:
+    """Whether the comment block directly above line ``first`` (1-based) holds an
+    ``evohum-size`` reason."""
+    k = first - 2
+    while k >= 0 and lines[k].lstrip().startswith("//"):
+        if CPP_WHY_LONG.match(lines[k]):
+            return True
+        k -= 1
+    return False
+
+
+CPP_SOURCES = sorted(p.name for p in CPP.iterdir() if p.suffix in (".cpp", ".hpp", ".h", ".cc"))
+
+
+@pytest.mark.parametrize("source", CPP_SOURCES)
+def test_cpp_sources_and_functions_are_short_or_say_why(source):
+    text = (CPP / source).read_text(encoding="utf-8")
+    lines = text.splitlines()
+    if len(lines) > MAX_CPP_FILE_LINES:
+        head = next(i for i, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("//"))
+        assert any(CPP_WHY_LONG.match(line) for line in lines[:head]), (
+            f"cpp/{source}: {len(lines)} lines and no '// evohum-size: <reason>' at its head")
+    long = [f"{name} (line {first}): {last - first + 1} lines" for name, first, last in _cpp_functions(text)
+            if last - first + 1 > MAX_CPP_FUNCTION_LINES and not _cpp_says_why(lines, first)]
+    assert long == [], f"cpp/{source}: functions over {MAX_CPP_FUNCTION_LINES} lines with no '// evohum-size: <reason>' above"
+
+
+def test_the_cpp_function_finder_finds_the_functions_of_a_source():
+    text = """#include "foo.hpp"
+namespace evohum {
+namespace {
+struct Key { int a{0}; };
+const int kTable[] = {1, 2};
+}  // namespace
+Foo::Foo(int a, int b) : a_(a), b_{b} {
+  if (a) { b_ = 1; }
+}
+int Foo::get() const {
+  auto f = [](int x) { return x; };  // a { in a comment
+  return f(a_);
+}
+extern "C" {
+void c_entry() { }
+}
+}  // namespace evohum
+"""
+    assert _cpp_functions(text) == [("Foo::Foo", 7, 9), ("Foo::get", 10, 13), ("c_entry", 15, 15)]
