@@ -54,7 +54,8 @@ from evohum.run.results import versions_json
 from evohum.search.record import HISTORY_FIELDS
 from evohum.tasks import Task, get_task
 
-__all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines"]
+__all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines",
+           "load_plan"]
 
 FORMAT = "evohum-robot-ready-1"
 PLAN_FILE = "robot-ready.json"
@@ -195,6 +196,27 @@ def plan_for(task: str) -> Plan:
             return plan
     known = list(PLANS) + [p.task for p in PLANS.values()]
     raise ValueError(f"no robot-ready plan for task {task!r}{suggest(task, known, valid='listed')}")
+
+
+def load_plan(path: str | Path) -> Plan:
+    """A plan from a TOML or JSON file (the keys of :meth:`Plan.to_dict`; a stage's
+    ``effort_scale``, ``task`` and ``ga`` may be left out)."""
+    import tomllib
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"robot-ready plan file not found: {path}")
+    text = path.read_text()
+    try:
+        data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: not a valid {'TOML' if path.suffix == '.toml' else 'JSON'} plan ({e})") from None
+    if not isinstance(data, dict) or "task" not in data:
+        raise ValueError(f"{path}: a robot-ready plan needs a task and stages")
+    try:
+        return Plan.from_dict(data)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{path}: {e}") from None
 
 
 def is_robot_ready_dir(path: str | Path) -> bool:

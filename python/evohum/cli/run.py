@@ -8,7 +8,7 @@ import signal
 import sys
 from pathlib import Path
 
-from evohum.analysis.robot import RobotReadyRun, is_robot_ready_dir, plan_for, sendable_lines
+from evohum.analysis.robot import RobotReadyRun, is_robot_ready_dir, load_plan, plan_for, sendable_lines
 from evohum.cli.common import add_executor_arguments, read_json_file, write_failure_line
 from evohum.fileio import DirectoryBusy
 from evohum.parallel import ExecutorUnavailable, WorkerError, limit_blas_threads
@@ -42,6 +42,8 @@ def _parser() -> argparse.ArgumentParser:
                         "run of handstand, limbo or kick (GA stages: a strength curriculum, a robust refinement on "
                         "the HOAP-1's own motors, then the robustness report of the best and whether it is sendable; "
                         "docs/guide/robot-ready.md)")
+    p.add_argument("--plan", metavar="FILE", help="with --preset robot: the stages from a TOML or JSON plan file "
+                                                 "instead of the task's built-in plan (docs/guide/robot-ready.md)")
     p.add_argument("--algorithm", choices=("ga", "hillclimb", "both"), help="search algorithm(s) (default: both)")
     p.add_argument("--population", type=int, help="population size; hill climbing: evaluations per block (default 100)")
     p.add_argument("--generations", type=int, help="generations after the initial one (default 50)")
@@ -84,7 +86,9 @@ def _robot_ready(args, out: Path, placement: dict) -> int:
         if args.algorithm not in (None, "ga") or args.config:
             raise ValueError("--preset robot runs the GA stages of its plan: leave out --algorithm and --config "
                              "(docs/guide/robot-ready.md; --preset paper for the paper's runs)")
-        plan = plan_for(args.task).scaled(args.population, args.generations)
+        plan = (load_plan(args.plan) if args.plan else plan_for(args.task)).scaled(args.population, args.generations)
+        if args.plan and args.task not in (plan.task, parse_task_id(plan.task)[0]):
+            raise ValueError(f"the plan {args.plan} is for {plan.task}, not {args.task!r}")
         seed = 0 if args.seed is None else args.seed
         run = RobotReadyRun(plan, seed=seed, out=out, **placement)
     summary = run.run(resume=bool(args.resume), progress=not args.no_progress)
@@ -107,6 +111,8 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     try:
+        if args.plan and args.preset != "robot":
+            raise ValueError("--plan gives the stages of a robot-ready run: use it with --preset robot")
         if (args.resume and is_robot_ready_dir(args.resume)) or (not args.resume and args.preset == "robot"):
             out = Path(args.resume or args.out or f"runs/{args.task}-robot-seed{args.seed or 0}")
             return _robot_ready(args, out, placement)
