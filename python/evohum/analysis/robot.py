@@ -101,7 +101,10 @@ class Stage:
         run: dict[str, Any] = {"algorithm": "ga", "seed": seed}
         if start_from is not None:
             run["start_from"] = start_from
-        return {"run": run, "ga": {**self.ga, "population": self.population, "generations": self.generations},
+        sizes = {"population": self.population, "generations": self.generations}
+        # The sizes go to both search sections, as a study's do, so a stage's configuration
+        # (and its hash) is the study run's of the same settings.
+        return {"run": run, "ga": {**self.ga, **sizes}, "hillclimb": dict(sizes),
                 "physics": {} if self.effort_scale == 1.0 else {"effort_scale": self.effort_scale},
                 "task": dict(self.task)}
 
