@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from evohum.analysis.stats import bootstrap_ci, paired_comparison, success_rate
+from evohum.search.registry import GA, HC
 from evohum.tasks import parse_task_id
 
 __all__ = ["BEHAVIOUR_VERDICTS", "held", "exact_replay", "analyse", "markdown", "knee_course", "direction_verdict", "paired", "last_improvement", "KNEE_MARGIN_DEG"]
@@ -181,10 +182,10 @@ def analyse(study: str | Path, *, course: bool = True, exact: bool = False) -> d
     count C1/C2/K1 in the exact capped solution (v3 physics only; ValueError else)."""
     study = Path(study)
     spec, results = _runs(study)
-    if "ga" not in spec.algorithms:
+    if GA not in spec.algorithms:
         raise ValueError(f"{study}: the claims are the GA's, and this study ran {', '.join(spec.algorithms)} only")
-    both = "hillclimb" in spec.algorithms
-    wanted = {"ga", "hillclimb"} if both else {"ga"}
+    both = HC in spec.algorithms
+    wanted = {GA, HC} if both else {GA}
     groups: dict[tuple[str, str], list] = {}
     for r in results:
         if set(r.best) >= wanted:
@@ -193,42 +194,42 @@ def analyse(study: str | Path, *, course: bool = True, exact: bool = False) -> d
     for (variant, task_id), runs in groups.items():
         runs.sort(key=lambda r: r.run.job.seed)
         name = parse_task_id(task_id)[0]
-        ga = [r.best["ga"] for r in runs]
+        ga = [r.best[GA] for r in runs]
         entry = {"variant": variant, "task": task_id, "seeds": [r.run.job.seed for r in runs],
                  "algorithms": sorted(wanted)}
         verdict = BEHAVIOUR_VERDICTS.get(name)
         if verdict:
             ga_ok = [held(b, verdict) for b in ga]
-            entry["success"] = {"verdict": verdict, "ga": success_rate(ga_ok)}
+            entry["success"] = {"verdict": verdict, GA: success_rate(ga_ok)}
             if exact:
                 entry["success_exact"] = {alg: _exact(runs, alg, verdict) for alg in sorted(wanted)}
         if name == "handstand" and course:
-            entry["C1_course"] = [c for c in (knee_course(r.run.out / "best.json", "ga")
-                                              for r in runs if r.best["ga"]["metrics"].get("handstand")
-                                              and not r.best["ga"]["fell"]) if c]
+            entry["C1_course"] = [c for c in (knee_course(r.run.out / "best.json", GA)
+                                              for r in runs if r.best[GA]["metrics"].get("handstand")
+                                              and not r.best[GA]["fell"]) if c]
         if name == "limbo" and course:  # only a limbo that stays up says anything about its course
-            entry["C6_course"] = [c for c in (_trunk_pitch_course(r.run.out / "best.json", "ga")
-                                              for r in runs if not r.best["ga"]["fell"]) if c]
-            entry["C6_stable_bests"] = sum(not r.best["ga"]["fell"] for r in runs)
-        bests = {"ga": ga} if not both else {"ga": ga, "hillclimb": [r.best["hillclimb"] for r in runs]}
+            entry["C6_course"] = [c for c in (_trunk_pitch_course(r.run.out / "best.json", GA)
+                                              for r in runs if not r.best[GA]["fell"]) if c]
+            entry["C6_stable_bests"] = sum(not r.best[GA]["fell"] for r in runs)
+        bests = {GA: ga} if not both else {GA: ga, HC: [r.best[HC] for r in runs]}
         if name == "kick":
             distance = {alg: [float(b["metrics"]["ball_forward_cm"]) for b in of] for alg, of in bests.items()}
             entry["K_distance_cm"] = {alg: {"median": float(np.median(d)), "ci95": list(bootstrap_ci(d, np.median))}
                                       for alg, d in distance.items()}
             if both:
-                entry["K_distance_cm"]["paired_ga_minus_hc"] = paired(distance["ga"], distance["hillclimb"])
+                entry["K_distance_cm"]["paired_ga_minus_hc"] = paired(distance[GA], distance[HC])
         if not both:  # nothing to compare the GA with
             out.append(entry)
             continue
-        hc = bests["hillclimb"]
+        hc = bests[HC]
         if verdict:
             hc_ok = [held(b, verdict) for b in hc]
             entry["success"].update(hillclimb=success_rate(hc_ok), paired=paired(ga_ok, hc_ok, successes=True))
             if exact:
                 ex = entry["success_exact"]
-                ex["paired"] = paired(ex["ga"]["ok"], ex["hillclimb"]["ok"], successes=True)
-        h_ga = [r.history["ga"] for r in runs]
-        h_hc = [r.history["hillclimb"] for r in runs]
+                ex["paired"] = paired(ex[GA]["ok"], ex[HC]["ok"], successes=True)
+        h_ga = [r.history[GA] for r in runs]
+        h_hc = [r.history[HC] for r in runs]
         entry["C5_fall_rate"] = {"ga_mean": float(np.mean([_mean_fall_rate(h) for h in h_ga])),
                                  "hillclimb_mean": float(np.mean([_mean_fall_rate(h) for h in h_hc])),
                                  "paired_ga_minus_hc": paired([_mean_fall_rate(h) for h in h_ga],
@@ -271,7 +272,7 @@ def _jumps(c3: dict) -> str:
 def _kick_lines(g: dict) -> list[str]:
     """The K1 distance rows, and K2 when both algorithms ran."""
     k, lines = g["K_distance_cm"], []
-    for alg in (a for a in ("ga", "hillclimb") if a in k):
+    for alg in (a for a in (GA, HC) if a in k):
         lines.append(f"| K1 ({alg}) | the ball's forward travel: median {k[alg]['median']:.0f} cm "
                      f"[{k[alg]['ci95'][0]:.0f}, {k[alg]['ci95'][1]:.0f}] | (the kick needs >= 100 cm) |")
     if "paired_ga_minus_hc" in k:
@@ -294,7 +295,7 @@ def _exact_lines(g: dict) -> list[str]:
     """C1/C2/K1 counted in the exact capped solution, and the seeds that differ."""
     claim = {"handstand": "C1", "limbo": "C2", "kick": "K1"}[parse_task_id(g["task"])[0]]
     lines = []
-    for alg in (a for a in ("ga", "hillclimb") if a in g["success_exact"]):
+    for alg in (a for a in (GA, HC) if a in g["success_exact"]):
         e = g["success_exact"][alg]
         r = e["rate"]
         diff = "; ".join(f"seed {d['seed']}: {'holds' if d['verdict'] else 'fails'}"
@@ -318,7 +319,7 @@ def markdown(report: dict) -> str:
                   "| claim | evidence | verdict |", "|---|---|---|"]
         if "success" in g:
             s = g["success"]
-            for alg in (a for a in ("ga", "hillclimb") if a in s):
+            for alg in (a for a in (GA, HC) if a in s):
                 r = s[alg]
                 claim = {"handstand": "C1", "limbo": "C2", "kick": "K1"}[parse_task_id(g["task"])[0]]
                 lines.append(f"| {claim} ({alg}) | {s['verdict']}: "
@@ -346,7 +347,7 @@ def markdown(report: dict) -> str:
             fewer = ""
             if "success" in g:
                 s, d = g["success"], g["success"]["paired"]
-                fewer = (f"handstand GA {s['ga']['k']}/{s['ga']['n']}, HC {s['hillclimb']['k']}/{s['hillclimb']['n']}; "
+                fewer = (f"handstand GA {s[GA]['k']}/{s[GA]['n']}, HC {s[HC]['k']}/{s[HC]['n']}; "
                          f"GA - HC success rate {100 * d['effect']:.0f} points [{100 * d['ci95'][0]:.0f}, "
                          f"{100 * d['ci95'][1]:.0f}], sign test p = {d['p']:.3g}; ")
                 fewer_verdict = f"HC succeeds less often: {direction_verdict(d, 'reproduced', 'reversed')}; "
@@ -378,7 +379,7 @@ def markdown(report: dict) -> str:
                          f"{len(g['C6_course'])}; most forward pitch median "
                          f"{np.median([c['most_forward_deg'] for c in g['C6_course']]):.0f}° | "
                          f"{'observed' if k * 2 > len(g['C6_course']) else 'not observed'} in most seeds |")
-        if g.get("algorithms") == ["ga"]:
+        if g.get("algorithms") == [GA]:
             lines += ["", "The GA ran alone here: the claims that compare it with hill climbing (C3-C5, K2) "
                       "are not tested."]
         lines.append("")

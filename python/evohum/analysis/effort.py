@@ -39,6 +39,7 @@ import numpy as np
 from evohum.analysis.claims import BEHAVIOUR_VERDICTS, exact_replay, held
 from evohum.analysis.stats import bootstrap_ci, format_success, success_rate
 from evohum.fileio import atomic_path, atomic_write_text
+from evohum.search.registry import GA, HC, labels
 from evohum.tasks import parse_task_id
 
 __all__ = ["rows", "smallest_sufficient", "markdown", "write"]
@@ -50,7 +51,7 @@ def _effort_scale(run_dir: Path) -> float:
     return float(config["config"]["physics"].get("effort_scale", 1.0))
 
 
-def rows(studies: list[str | Path], algorithm: str = "ga", exact: bool = False, echo=None) -> list[dict]:
+def rows(studies: list[str | Path], algorithm: str = GA, exact: bool = False, echo=None) -> list[dict]:
     """One dict per (study, variant, task) with finished runs of ``algorithm``, sorted
     by effort scale: ``study``, ``variant``, ``task``, ``effort_scale``, ``seeds``,
     ``verdict`` (its name), ``success`` and ``torque_feasible`` (:func:`success_rate`
@@ -117,7 +118,7 @@ def smallest_sufficient(table: list[dict], at_least: int = 8) -> dict | None:
     return None
 
 
-def markdown(table: list[dict], algorithm: str = "ga", at_least: int = 8) -> str:
+def markdown(table: list[dict], algorithm: str = GA, at_least: int = 8) -> str:
     """The table and, per task, the smallest sufficient scale, as markdown."""
     exact = any("exact" in r for r in table)
     lines = [f"# Success against the motors' effort scale ({algorithm})", "",
@@ -191,7 +192,7 @@ def _plot(table: list[dict], path: Path, algorithm: str, at_least: int) -> None:
         ci = np.array([r["fitness_ci95"] for r in of_task])
         bx.errorbar(x, med, yerr=[med - ci[:, 0], ci[:, 1] - med], marker="o", capsize=4, label=task)
     ax.axhline(10 * at_least, color="grey", linestyle="--", linewidth=1, label=f"{at_least} of 10")
-    label = {"ga": "GA", "hillclimb": "hill-climbing"}[algorithm]
+    label = {HC: "hill-climbing"}.get(algorithm, labels("short").get(algorithm, algorithm))
     ax.set(xlabel="effort scale (x the HOAP-1's motors)", ylabel=f"{label} bests with the verdict (%)",
            ylim=(-5, 105), title="success, 95 % Wilson")
     top = max(r["fitness_ci95"][1] for r in table)
@@ -209,7 +210,7 @@ def _plot(table: list[dict], path: Path, algorithm: str, at_least: int) -> None:
     plt.close(fig)
 
 
-def write(studies: list[str | Path], out: str | Path, algorithm: str = "ga", at_least: int = 8,
+def write(studies: list[str | Path], out: str | Path, algorithm: str = GA, at_least: int = 8,
           exact: bool = False, echo=None) -> dict:
     """Write effort.csv, effort.md and effort.png into ``out``; returns the rows and the
     answer per task. ``exact``: also replay every best in the exact capped solution."""

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from evohum.fileio import directory_holder
+from evohum.search.registry import GA
 
 SUMMARIES = ("study.csv", "summary.md", "summary.json", "claims.md", "claims.json", "robustness.csv",
              "robustness.md")
@@ -55,10 +56,10 @@ def _finished_ga(study: Path) -> list[tuple[int, float, Path]]:
     rows, groups = [], set()
     for best in sorted(study.glob("runs/*/*/best.json")):
         data = json.loads(best.read_text())
-        if "ga" in data["algorithms"]:
+        if GA in data["algorithms"]:
             task_id, seed = best.parent.name.rsplit("-seed", 1)
             groups.add((best.parent.parent.name, task_id))
-            rows.append((int(seed), float(data["algorithms"]["ga"]["fitness"]), best.parent))
+            rows.append((int(seed), float(data["algorithms"][GA]["fitness"]), best.parent))
     if len(groups) > 1:
         raise ValueError(f"{study} holds {len(groups)} variant/task groups "
                          f"({', '.join('/'.join(g) for g in sorted(groups))}): publish a study of one")
@@ -115,7 +116,7 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     capped = bool(json.loads((runs[0][2] / "best.json").read_text()).get("physics", {}).get("high_gain_effort_limit"))
     _run(root, "-m", "evohum.claims", str(study), *(["--exact"] if capped else []))
     if robustness:  # the GA's bests: what a user would send to the robot
-        _run(root, "-m", "evohum.robustness", "--study", str(study), "--algorithm", "ga")
+        _run(root, "-m", "evohum.robustness", "--study", str(study), "--algorithm", GA)
     docs = root / "docs" / "studies" / spec.name
     docs.mkdir(parents=True, exist_ok=True)
     for name in SUMMARIES:
@@ -140,7 +141,7 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     target = root / "examples" / f"{example_name}.json"
     seeds = ", ".join(str(s) for s, _, _ in runs)
     budget = _budget(next(r for r in planned if r.out.resolve() == run_dir.resolve()).budgets)
-    _run(root, "-m", "evohum", "export", str(run_dir / "best.json"), str(target), "--algorithm", "ga",
+    _run(root, "-m", "evohum", "export", str(run_dir / "best.json"), str(target), "--algorithm", GA,
          "--how", f"evolved by the GA, not by hand: study {spec.name} ({how or 'docs/research/results.md'}), "
                   f"{task}, seed {median_seed}, the median GA best of seeds {seeds} (F = {median_fitness:.2f})",
          "--command", f"python -m evohum.study studies/{spec.name}.toml --out runs/{spec.name}",

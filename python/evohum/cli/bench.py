@@ -46,6 +46,7 @@ from evohum.physics.model import load_model
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.physics.spec import EpisodeSpec
 from evohum.search.genome import random_genome
+from evohum.search.registry import default_algorithm
 from evohum.tasks import Handstand
 
 
@@ -286,7 +287,7 @@ def _main_prefix_cache(args) -> int:
     best, task, physics = opened.best, opened.task, opened.physics
     spec = task.episode_spec(physics.dt)
     model = load_model()
-    genome = opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])
+    genome = opened.genome(default_algorithm(opened.algorithms))
     block = list(single_gene_neighbours(genome, spec.n_slots, args.batch, np.random.default_rng(0)))
     decoder = GenomeDecoder(model, spec)
     refs = [decoder(genome)] + [decoder(g) for g in block]

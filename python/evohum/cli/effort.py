@@ -9,6 +9,7 @@ from pathlib import Path
 
 import evohum.analysis.effort as _LIB
 from evohum.analysis.effort import write
+from evohum.search.registry import algorithm_names, default_algorithm
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -16,7 +17,7 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=_LIB.__doc__)
     p.add_argument("studies", nargs="+", type=Path, help="study directories (python -m evohum.study --out)")
     p.add_argument("--out", type=Path, required=True, help="folder for effort.csv, effort.md, effort.png")
-    p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
+    p.add_argument("--algorithm", default=default_algorithm(), choices=algorithm_names())
     p.add_argument("--at-least", type=int, default=8, metavar="K",
                    help="the rule: the verdict in at least K of 10 seeds (default 8)")
     p.add_argument("--exact", action="store_true",

@@ -14,6 +14,7 @@ from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import best_so_far
 from evohum.run.replay import ReplayDifference, ReplayMismatch, replay
 from evohum.run.results import write_best_json
+from evohum.search.registry import algorithm_names
 from evohum.tasks.base import torque_feasible
 
 
@@ -64,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
                                 epilog="Example: python -m evohum.replay examples/handstand.json --html handstand.html --video handstand.mp4")
     p.add_argument("file", help="best.json of a run, a genome file from examples/, or a run directory (an unfinished "
                                 "run: its best so far, from its checkpoint)")
-    p.add_argument("--algorithm", choices=("ga", "hillclimb"), action="append",
+    p.add_argument("--algorithm", choices=algorithm_names(), action="append",
                    help="which genome to replay (repeatable; default: all in the file, the first drives trajectory.csv)")
     p.add_argument("--out", help="folder for trajectory.csv, motion.csv, torques.csv, torques.png, filmstrip.png, "
                                  "replay.html (default: replay-<file stem>)")

@@ -20,6 +20,7 @@ from evohum.analysis.robustness import (
 from evohum.fileio import atomic_write_json, atomic_write_text
 from evohum.physics.engines import EngineUnavailable
 from evohum.physics.perturb import EXTRA_KINDS, KINDS
+from evohum.search.registry import algorithm_names
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -41,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--hold", type=float, default=5.0,
                    help="seconds the final pose must hold after the motion, the task's own hold included (default 5)")
     p.add_argument("--no-other-engine", action="store_true", help="skip the replay in the other engine")
-    p.add_argument("--algorithm", choices=("ga", "hillclimb"), action="append",
+    p.add_argument("--algorithm", choices=algorithm_names(), action="append",
                    help="which genome to assess (repeatable; default: all in the file)")
     p.add_argument("--out", help="folder for robustness.json and robustness.png (default: robustness-<file stem>)")
     p.add_argument("--workers", type=int, default=None, help="simulation processes (default: all cores)")

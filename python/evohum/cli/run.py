@@ -1,5 +1,6 @@
-"""``evohum run`` (``python -m evohum.experiment``): evolve a behaviour with the GA and/or
-next-ascent hill climbing into a run directory (docs/guide/run-directory.md)."""
+"""``evohum run`` (``python -m evohum.experiment``): evolve a behaviour with the GA, next-ascent
+hill climbing, CMA-ES or MAP-Elites (any registered search algorithm, or the paper's pair) into
+a run directory (docs/guide/run-directory.md, docs/guide/search.md)."""
 
 from __future__ import annotations
 
@@ -14,24 +15,27 @@ from evohum.fileio import DirectoryBusy
 from evohum.parallel import ExecutorUnavailable, WorkerError, limit_blas_threads
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import Experiment, saved_run
+from evohum.search.registry import DEFAULT_RUN, PAIR_NAME, PAPER_PAIR, algorithm_choices, run_algorithms
 from evohum.tasks import get_task, load_task_file, parse_task_id, task_ids, task_names
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m evohum.experiment",
-        description="Evolve a HOAP-1 behaviour with the paper's GA and/or next-ascent hill climbing. "
+        description="Evolve a HOAP-1 behaviour with the paper's GA and/or next-ascent hill climbing, or with "
+                    "CMA-ES or MAP-Elites at the same budget. "
                     "Defaults are the paper's Table 3 (population 100, 50 generations, 30 genes, "
                     "roulette wheel, p_mut 0.1, p_c 0.9, 0.27 rad/s).",
         epilog="Examples:\n"
                "  python -m evohum.experiment handstand --out runs/handstand\n"
                "  python -m evohum.experiment limbo --algorithm ga --generations 10 --seed 3\n"
+               "  python -m evohum.experiment handstand --algorithm cmaes --seed 100\n"
                "  python -m evohum.experiment --resume runs/handstand\n"
                "  python -m evohum.experiment handstand-v1 --seed 0      # the paper's literal reading\n"
                "  python -m evohum.experiment handstand --preset robot   # robust, on the robot's own motors\n"
                "  python -m evohum.experiment examples/tasks/reach_up.py --population 20\n"
                "  python -m evohum.experiment handstand --executor ray --ray-address auto   # on a Ray cluster\n"
-               "Config files are JSON with the sections task, ga, hillclimb, physics and run; "
+               "Config files are JSON with the sections task, ga, hillclimb, cmaes, mapelites, physics and run; "
                "see docs/guide/configuration.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -44,7 +48,9 @@ def _parser() -> argparse.ArgumentParser:
                         "docs/guide/robot-ready.md)")
     p.add_argument("--plan", metavar="FILE", help="with --preset robot: the stages from a TOML or JSON plan file "
                                                  "instead of the task's built-in plan (docs/guide/robot-ready.md)")
-    p.add_argument("--algorithm", choices=("ga", "hillclimb", "both"), help="search algorithm(s) (default: both)")
+    p.add_argument("--algorithm", choices=algorithm_choices(),
+                   help=f"search algorithm ({PAIR_NAME}: {' and '.join(PAPER_PAIR)}, the paper's pair; "
+                        f"default: {DEFAULT_RUN}; docs/guide/search.md)")
     p.add_argument("--population", type=int, help="population size; hill climbing: evaluations per block (default 100)")
     p.add_argument("--generations", type=int, help="generations after the initial one (default 50)")
     p.add_argument("--seed", type=int, help="random seed of the run (default 0)")
@@ -126,8 +132,9 @@ def main(argv: list[str] | None = None) -> int:
                 raise ValueError(f"cannot resume: {e}") from e
             if args.task and args.task not in (saved["task"], parse_task_id(saved["task"])[0], saved.get("task_file")):
                 raise ValueError(f"cannot resume {out} as {args.task!r}: it is a {saved['task']} run")
+            first = run_algorithms(saved["config"]["run"].get("algorithm", DEFAULT_RUN))[0]
             for name, value in overrides.items():
-                section = "run" if name in ("seed", "algorithm") else "ga"
+                section = "run" if name in ("seed", "algorithm") else first
                 if value is not None and saved["config"][section][name] != value:
                     raise ValueError(f"cannot resume {out} with --{name} {value}: the run was made with "
                                      f"{saved['config'][section][name]!r} (a resumed run keeps its configuration)")
@@ -139,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
             task_file = args.task if args.task.endswith(".py") else None
             task_cls = load_task_file(task_file) if task_file else get_task(args.task)
             config = read_json_file(args.config) if args.config else {}
-            algorithm = args.algorithm or config.get("run", {}).get("algorithm", "both")
+            algorithm = args.algorithm or config.get("run", {}).get("algorithm", DEFAULT_RUN)
             seed = args.seed if args.seed is not None else config.get("run", {}).get("seed", 0)
             out = Path(args.out or f"runs/{task_cls.name}-{algorithm}-seed{seed}")
             exp = Experiment(task_cls, config, out=out, task_file=task_file, **placement, **overrides)

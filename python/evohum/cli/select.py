@@ -8,6 +8,7 @@ from pathlib import Path
 
 import evohum.analysis.selection as _LIB
 from evohum.analysis.selection import markdown, select, selection_csv
+from evohum.search.registry import algorithm_names, default_algorithm
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -17,7 +18,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--validation-seed", type=int, required=True, help="seed of the worlds the choice is made in")
     p.add_argument("--test-seed", type=int, action="append", required=True,
                    help="seed of worlds to judge the chosen candidates in (repeatable)")
-    p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
+    p.add_argument("--algorithm", default=default_algorithm(), choices=algorithm_names())
     p.add_argument("--out", type=Path, help="also write the choice per seed to this CSV")
     args = p.parse_args(argv)
     args.test_seed = list(dict.fromkeys(args.test_seed))

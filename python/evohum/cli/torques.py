@@ -8,6 +8,7 @@ import argparse
 import evohum.diagnostics.torques as _LIB
 from evohum.diagnostics.torques import VARIANTS, replay_variants
 from evohum.physics.model import load_model
+from evohum.search.registry import algorithm_names, default_algorithm
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -15,7 +16,7 @@ def main(argv: list[str] | None = None) -> int:
                                 epilog="docs/research/robustness.md (\"What sendable assumes\") reports it on the "
                                        "sendable v2 bests of seeds 0-9.")
     p.add_argument("files", nargs="+", help="best.json or examples/ files")
-    p.add_argument("--algorithm", default="ga", choices=("ga", "hillclimb"))
+    p.add_argument("--algorithm", default=default_algorithm(), choices=algorithm_names())
     p.add_argument("--hold", type=float, default=5.0, help="seconds the final pose must hold (default 5)")
     p.add_argument("--cap", type=float, metavar="N", help="cap every motor at N N m instead of its joint's effort")
     args = p.parse_args(argv)

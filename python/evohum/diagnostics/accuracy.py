@@ -36,6 +36,7 @@ from evohum.physics.model import Model
 from evohum.physics.simulator import Simulator
 from evohum.search.genome import quiet_genome, random_genome
 from evohum.search.operators import range_mutation
+from evohum.search.registry import GA, HC
 from evohum.tasks import Task, parse_task_id
 
 __all__ = ["GenomeSet", "genome_set", "compare"]
@@ -103,7 +104,7 @@ def evolved_genomes(task: Task, roots: list[Path], limit: int, seed: int = 0) ->
         ckpt = run / "checkpoint.json"
         if ckpt.exists():
             tracks = json.loads(ckpt.read_text())["tracks"]
-            ga, hc = tracks.get("ga"), tracks.get("hillclimb")
+            ga, hc = tracks.get(GA), tracks.get(HC)
             # A finished GA keeps no population; the climber's current genome stays.
             if ga and ga["search"].get("population"):
                 candidates += [from_json(g) for g in ga["search"]["population"]]

@@ -49,6 +49,7 @@ from evohum.physics.engines.mujoco import (
 from evohum.physics.model import Model, load_model
 from evohum.physics.simulator import Simulator
 from evohum.search.genome import random_genome
+from evohum.search.registry import default_algorithm
 
 
 # The GA handstand of a source checkout (examples/ is not part of the wheel).
@@ -220,7 +221,7 @@ def one_episode(source: str | Path, changes: dict | None = None) -> dict:
     else:
         opened = open_best(source)
         task, physics = opened.task, opened.physics
-        genome = opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])
+        genome = opened.genome(default_algorithm(opened.algorithms))
     physics = PhysicsConfig.from_dict({**physics.to_dict(), **(changes or {})})
     model = load_model()
     with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
@@ -248,7 +249,7 @@ def servo_v3_table(paths: list[Path], *, batch: int, repeats: int, model: Model,
     for path in paths:
         opened = open_best(path)
         tasks.setdefault(opened.task.id, opened.task)
-        episodes.append((path.stem, opened.task, opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])))
+        episodes.append((path.stem, opened.task, opened.genome(default_algorithm(opened.algorithms))))
     for task_id, task in tasks.items():
         spec = task.episode_spec(0.001)
         length = episodes[[t.id for _, t, _ in episodes].index(task_id)][2].shape[1]
@@ -367,7 +368,7 @@ def chunk_cuts_table(path: str | Path, *, batch: int, workers: int, rounds: int,
     opened = open_best(path)
     spec = opened.task.episode_spec(opened.physics.dt)
     model = load_model()
-    genome = opened.genome("ga" if "ga" in opened.algorithms else opened.algorithms[0])
+    genome = opened.genome(default_algorithm(opened.algorithms))
     rng = np.random.default_rng(0)
     cuts = {"equal quarters": equal_quarter_bounds, "guided": chunk_bounds}
     report: dict = {name: {"wall_s": [], "cpu_s": [], "busy_cores": []} for name in cuts}

@@ -31,6 +31,7 @@ from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import load_model
 from evohum.physics.simulator import Simulator
 from evohum.run.replay import hold_check, open_best
+from evohum.search.registry import GA
 from evohum.tasks.evaluation import evaluate
 
 #: The servo variants replayed, by name: the changes to the file's physics.
@@ -40,7 +41,7 @@ VARIANTS = {"as evolved": {}, "capped": {"servo": "high_gain", "stepper": "dantz
                    "effort_weld": "never"}}
 
 
-def replay_variants(path: str, algorithm: str = "ga", hold: float = 5.0, model=None,
+def replay_variants(path: str, algorithm: str = GA, hold: float = 5.0, model=None,
                     cap: float | None = None) -> dict[str, dict]:
     """{variant: {"verdict": bool, "stays_up": bool, "fall_s": s or None, "peak_over_effort": ratio}}
     of one file's genome under each of :data:`VARIANTS`; ``cap`` (N m): the ``capped``

@@ -33,6 +33,7 @@ from evohum.run.experiment import Experiment
 from evohum.run.options import config_dict, resolve_config
 from evohum.run.replay import differences, open_best
 from evohum.search.genome import from_json, validate_genome
+from evohum.search.registry import GA, HC
 from evohum.tasks import get_task
 
 __all__ = ["Target", "TARGETS", "run_one", "seed_inputs", "REPO"]
@@ -207,9 +208,9 @@ def fuzz_best(data: bytes) -> None:
 
 #: The configuration of the run whose checkpoint seeds the checkpoint corpus
 #: (:func:`checkpoint_seed`): a checkpoint must match its run to be read further.
-CHECKPOINT_RUN = {"task": "limbo-v2", "config": {"task": {"duration": 1.0}, "ga": {"chromosome_length": 4, "population": 4,
+CHECKPOINT_RUN = {"task": "limbo-v2", "config": {"task": {"duration": 1.0}, GA: {"chromosome_length": 4, "population": 4,
                                                                                    "generations": 2},
-                                                 "hillclimb": {"batch_size": 2, "population": 4, "generations": 2},
+                                                 HC: {"batch_size": 2, "population": 4, "generations": 2},
                                                  "run": {"seed": 1}}}
 
 

@@ -1,13 +1,15 @@
 """Run the paper's experiments: ``python -m evohum.experiment {handstand,limbo}``.
 
-Evolves a behaviour with the genetic algorithm and/or next-ascent hill climbing at
-equal evaluation budgets, checkpointing after every generation, and writes a run
+Evolves a behaviour with one or more registered search algorithms (the paper's genetic
+algorithm and next-ascent hill climbing, CMA-ES, MAP-Elites: :mod:`evohum.search.registry`)
+at equal evaluation budgets, checkpointing after every generation, and writes a run
 directory (docs/guide/run-directory.md):
 
     config.json      the resolved configuration and the versions that produced it
     history.csv      one row per algorithm and generation (hill climbing: per block of
                      `population` evaluations)
     best.json        each algorithm's best genome, fitness and task metrics
+    archive.csv, archive.png   an archive's elites and their map (MAP-Elites)
     trajectory.csv   the best individual's reference angles, one row per physics step
     motion.csv       its simulated joint angles, reference points and link poses
     fitness.png, fall_rate.png, filmstrip.png, replay.html
@@ -36,9 +38,10 @@ from evohum.parallel import check_executor
 from evohum.physics.engines import engine_versions
 from evohum.physics.model import Model, load_model
 from evohum.physics.simulator import Simulator, ode_info
-from evohum.run.options import ALGORITHMS, config_dict, resolve_config
+from evohum.run.options import config_dict, resolve_config
 from evohum.run.results import (
     best_json,
+    write_archive,
     episode_json,
     file_sha256,
     genome_from_best,
@@ -47,9 +50,10 @@ from evohum.run.results import (
     write_figures,
     write_motion_files,
 )
-from evohum.search.ga import HISTORY_FIELDS, GeneticAlgorithm, Summary
+from evohum.search.base import SearchProblem
 from evohum.search.genome import genome_key, to_json
-from evohum.search.hillclimb import NextAscentHillClimber
+from evohum.search.record import HISTORY_FIELDS, Summary
+from evohum.search.registry import algorithm_names, get_algorithm, stream
 from evohum.tasks import Task, get_task, load_task_file
 from evohum.tasks.evaluation import evaluate
 
@@ -117,7 +121,8 @@ class Evaluator:
 
 class _Track:
     """Book-keeping of one algorithm in a run: its search object, its best individual,
-    and (hill climbing) the block of `population` evaluations being accumulated."""
+    and (an algorithm told in small batches, ``row_per_tell`` False: hill climbing) the
+    block of `population` evaluations being accumulated for its next history row."""
 
     def __init__(self, name: str, search, population: int):
         self.name = name
@@ -141,7 +146,7 @@ class _Track:
                 self.best_so_far = float(f)
                 self.best = {"genome": to_json(g), "fitness": float(f), "fell": bool(fl), "metrics": m,
                              "found_at_evaluation": self.evaluations}
-            if self.name == "hillclimb":
+            if not self.search.row_per_tell:
                 self.block_fitness.append(float(f))
                 self.block_fell.append(bool(fl))
                 if len(self.block_fitness) == self.population:
@@ -155,8 +160,18 @@ class _Track:
         self.block_fitness, self.block_fell = [], []
         return row
 
+    def rows(self, summary: Summary, genomes, fitness, fell, metrics) -> list[Summary]:
+        """The history rows one told batch completes: the tell's own summary, or the
+        blocks of `population` evaluations it fills (and, once done, a last partial one)."""
+        rows = [summary] if self.search.row_per_tell else []
+        rows += self.observe(genomes, fitness, fell, metrics)
+        self.done = self.search.done
+        if self.done and not self.search.row_per_tell:
+            rows += self.flush()
+        return rows
+
     def flush(self) -> list[Summary]:
-        """A last, partial hill-climbing block (only when the budget is not a multiple)."""
+        """A last, partial block (only when the budget is not a multiple)."""
         return [self._block_row()] if self.block_fitness else []
 
     def state(self) -> dict:
@@ -265,37 +280,34 @@ class Experiment:
         self.physics = self.config["physics"]
         self.spec = self.task.episode_spec(self.physics.dt)
         self.history: list[tuple] = []
-        seeds = np.random.SeedSequence(self.config["run"].seed).spawn(len(ALGORITHMS))
-        rngs = dict(zip(ALGORITHMS, (np.random.default_rng(s) for s in seeds)))
-        n_groups = len(self.spec.groups)
-        speed_levels = len(self.spec.speed_levels)  # > 0: every chromosome evolves its speed too
+        # Each algorithm draws from its own stream of the seed, its registration index
+        # (the GA 0, hill climbing 1, as they always were).
+        seeds = np.random.SeedSequence(self.config["run"].seed).spawn(len(algorithm_names()))
+        problem = SearchProblem(n_groups=len(self.spec.groups), n_slots=self.spec.n_slots,
+                                # > 0: every chromosome evolves its speed too
+                                speed_levels=len(self.spec.speed_levels),
+                                descriptors=tuple(self.task.descriptors), verdicts=tuple(self.task.verdicts))
         self.start = self._start_genome()
         self.tracks: dict[str, _Track] = {}
         for name in self.config["run"].algorithms:
-            if name == "ga":
-                search = GeneticAlgorithm(self.config["ga"], n_groups, self.spec.n_slots, rngs["ga"],
-                                          start=None if self.start is None else self.start[0],
-                                          speed_levels=speed_levels)
-                population = self.config["ga"].population
-            else:
-                search = NextAscentHillClimber(self.config["hillclimb"], n_groups, self.spec.n_slots,
-                                               rngs["hillclimb"], speed_levels=speed_levels)
-                population = self.config["hillclimb"].population
-            self.tracks[name] = _Track(name, search, population)
+            cls = get_algorithm(name)
+            search = cls.create(self.config[name], problem, np.random.default_rng(seeds[stream(name)]),
+                                start=None if self.start is None else self.start[0])
+            self.tracks[name] = _Track(name, search, self.config[name].population)
 
     def budget(self, algorithm: str) -> int:
-        """Evaluations ``algorithm`` ("ga", "hillclimb") may spend: population x (generations + 1)."""
-        options = self.config[algorithm]
-        return options.population * (options.generations + 1)
+        """Evaluations ``algorithm`` may spend: population x (generations + 1)."""
+        return get_algorithm(algorithm).budget(self.config[algorithm])
 
     def _start_genome(self) -> tuple[np.ndarray, dict] | None:
         """The warm start of ``run.start_from``: (genome, provenance), or None."""
         run = self.config["run"]
         if run.start_from is None:
             return None
-        if run.algorithms != ("ga",):
+        takers = [name for name in algorithm_names() if get_algorithm(name).takes_start]
+        if not all(name in takers for name in run.algorithms):
             raise ValueError(f"run option start_from seeds the GA's generation 0; this run's algorithm is "
-                             f"{run.algorithm!r} (set algorithm = 'ga')")
+                             f"{run.algorithm!r} (set algorithm = {' or '.join(map(repr, takers))})")
         path = Path(run.start_from)
         if not path.exists():
             recorded = self._recorded_start(run.start_from)
@@ -460,12 +472,8 @@ class Experiment:
                         t0 = time.perf_counter()
                         genomes = track.search.ask()
                         fitness, fell, metrics = evaluate(genomes)
-                        summary = track.search.tell(fitness, fell)
-                        rows = [summary] if name == "ga" else []
-                        rows += track.observe(genomes, fitness, fell, metrics)
-                        track.done = track.search.done
-                        if track.done and name == "hillclimb":
-                            rows += track.flush()
+                        summary = track.search.tell(fitness, fell, metrics)
+                        rows = track.rows(summary, genomes, fitness, fell, metrics)
                         self.history.extend(r.as_row(name) for r in rows)
                         track.seconds += time.perf_counter() - t0
                         self.save_checkpoint()
@@ -499,9 +507,13 @@ class Experiment:
         best = self.best_json()
         write_best_json(self.out / "best.json", best)
         replays = replay_best(best, self.model, sim, self.config["run"].motion_hz)
-        primary = "ga" if "ga" in replays else next(iter(replays))
+        primary = next(iter(replays))  # the run's first algorithm (the GA of the paper's pair)
         written = write_motion_files(self.out, replays, self.model, self.physics.dt, primary)
         written += write_figures(self.out, self.task, self.model, replays)
+        archives = {name: a for name, t in self.tracks.items() if (a := t.search.archive()) is not None}
+        for name, archive in archives.items():
+            stem = "archive" if len(archives) == 1 else f"archive-{name}"
+            written += write_archive(self.out, stem, archive, self.task.id, name)
         summary = {
             "task": self.task.id, "out": str(self.out),
             "algorithms": {name: {"best_fitness": t.best_so_far, "fell": t.best["fell"] if t.best else None,

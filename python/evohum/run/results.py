@@ -1,6 +1,7 @@
 """A run's results: ``best.json``, the replay of its genomes, ``trajectory.csv``,
 ``motion.csv``, ``torques.csv`` and the figures (``fitness.png``, ``fall_rate.png``,
-``filmstrip.png``, ``torques.png``, ``replay.html``).
+``filmstrip.png``, ``torques.png``, ``replay.html``), and an archive's ``archive.csv`` and
+``archive.png``.
 
 The experiment writes them at the end of a run; ``python -m evohum.replay`` rebuilds
 them from a ``best.json``. A ``best.json`` is self-contained: it records what its
@@ -10,31 +11,36 @@ physics, the model's hash, the evohum and ODE versions), see :func:`best_json`.
 
 from __future__ import annotations
 
+import csv
 import hashlib
+import io
+import json
 from pathlib import Path
 from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
 from evohum._version import __version__
-from evohum.fileio import atomic_write_json, write_trajectory
+from evohum.fileio import atomic_write_json, atomic_write_text, format_float, write_trajectory
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import Model
 from evohum.physics.motion import Motion, write_motion_csv
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.physics.spec import EpisodeSpec
 from evohum.physics.torques import TorqueTrace, at_range_stop, write_torques_csv
-from evohum.search.genome import from_json
+from evohum.search.genome import from_json, to_json
+from evohum.search.mapelites import Archive
+from evohum.search.registry import labels
 from evohum.tasks import Task
 
 __all__ = ["BEST_FORMAT", "ALGORITHM_LABELS", "episode_json", "file_sha256", "task_file_json", "versions_json",
            "best_json", "write_best_json", "genome_from_best", "replay_best", "Replayed", "write_motion_files", "write_figures", "saturation_highlights",
-           "evolved_joints"]
+           "evolved_joints", "write_archive", "ARCHIVE_FIELDS"]
 
 BEST_FORMAT = "evohum-best-1"
 
-#: How the figures and the viewer name the algorithms of a run.
-ALGORITHM_LABELS = {"ga": "genetic algorithm", "hillclimb": "hill climbing"}
+#: How the figures and the viewer name the algorithms of a run (the registry's track labels).
+ALGORITHM_LABELS = labels("track_label")
 
 
 def episode_json(spec: EpisodeSpec, physics: PhysicsConfig) -> dict:
@@ -199,4 +205,28 @@ def saturation_highlights(replays: Mapping[str, Replayed], model: Model) -> list
 
 def labelled(motions: Mapping[str, Motion]) -> Sequence[tuple[str, Motion]]:
     """``(label, Motion)`` tracks for the viewer and the video, in the given order."""
-    return [(ALGORITHM_LABELS.get(k, k), m) for k, m in motions.items()]
+    names = labels("track_label")
+    return [(names.get(k, k), m) for k, m in motions.items()]
+
+
+ARCHIVE_FIELDS = ("cell_0", "cell_1", "fitness", "fell", "marked", "found_at_evaluation")
+
+
+def write_archive(out: Path, stem: str, archive: Archive, task_id: str, algorithm: str) -> list[str]:
+    """``<stem>.csv`` (one row per elite, in cell order: its cell, its two descriptor
+    values under their metrics' names, fitness, fall, whether it holds the task's
+    verdicts, the evaluation that found it and its genome as JSON) and ``<stem>.png``
+    (the map: fitness by cell, the verdict's cells marked)."""
+    from evohum.viz import plots
+
+    d0, d1 = (d.metric for d in archive.descriptors)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow([*ARCHIVE_FIELDS[:2], d0, d1, *ARCHIVE_FIELDS[2:], "genome"])
+    for e in archive.elites:
+        writer.writerow([e.cell[0], e.cell[1], format_float(e.measures[0]), format_float(e.measures[1]),
+                         format_float(e.fitness), str(e.fell).lower(), str(e.marked).lower(), e.found_at,
+                         json.dumps(to_json(e.genome), separators=(",", ":"))])
+    atomic_write_text(out / f"{stem}.csv", buf.getvalue())
+    plots.plot_archive(archive, out / f"{stem}.png", f"{task_id}: {labels().get(algorithm, algorithm)} archive")
+    return [f"{stem}.csv", f"{stem}.png"]

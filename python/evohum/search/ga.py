@@ -28,8 +28,7 @@ import numpy as np
 from evohum.search.genome import initial_genome, to_json, validate_genome
 from evohum.search.operators import (
     crossover,
-    flip_mutation,
-    range_mutation,
+    mutate_genome,
     roulette_select,
     tournament_select,
 )
@@ -76,7 +75,11 @@ class GeneticAlgorithm(SearchRecord):
     post-processed.  An odd child count drops the last child of the last pair.
     """
 
-    algorithm = "ga"
+    name = algorithm = "ga"
+    Options = GAOptions
+    label, short, color = "genetic algorithm", "GA", "#1f5fa8"
+    always_configured = True  # the paper's: its section stays in every config.json
+    takes_start = True
 
     def __init__(self, options: GAOptions | Mapping[str, Any] | None, n_groups: int,
                  n_slots: int, rng: np.random.Generator, start: np.ndarray | None = None,
@@ -128,12 +131,13 @@ class GeneticAlgorithm(SearchRecord):
                 ]
         return [g.copy() for g in self._population]
 
-    def tell(self, fitness, fell) -> Summary:
+    def tell(self, fitness, fell, metrics=None) -> Summary:
         """Record the asked generation's results and breed the next one.
 
         fitness: float ``(population,)``, in ask() order, all finite (a task maps
         failures to a finite fitness; non-finite raises ``ValueError``).
         fell: bool ``(population,)``, whether each episode ended in a fall.
+        metrics: the evaluations' task metrics; the GA does not read them.
         Returns this generation's :class:`Summary`.
         """
         if self._population is None or self.done:
@@ -152,14 +156,9 @@ class GeneticAlgorithm(SearchRecord):
         return tournament_select(self.rng, fitness, k, self.options.tournament_size)
 
     def _mutate(self, genome: np.ndarray) -> np.ndarray:
-        o, out = self.options, genome.copy()
-        for g in range(self.n_groups):
-            out[g] = range_mutation(
-                self.rng, out[g], o.p_mut, o.mutation_lower, o.mutation_upper, self.n_slots, self.speed_levels
-            )
-            if o.p_flip > 0:  # no draws at 0, so the paper's setting is unaffected
-                out[g] = flip_mutation(self.rng, out[g], o.p_flip)
-        return out
+        o = self.options
+        return mutate_genome(self.rng, genome, o.p_mut, o.mutation_lower, o.mutation_upper, o.p_flip, self.n_slots,
+                             self.speed_levels)
 
     def _breed(self, population: list[np.ndarray], fitness: np.ndarray) -> list[np.ndarray]:
         o, rng = self.options, self.rng

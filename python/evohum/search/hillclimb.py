@@ -143,8 +143,23 @@ class NextAscentHillClimber(SearchRecord):
     (``generation`` = batch index).
     """
 
-    algorithm = "hillclimb"
+    name = algorithm = "hillclimb"
+    Options = HillClimbOptions
+    label, short, color = "next-ascent hill climbing", "HC", "#d0612a"
+    track_label = "hill climbing"
+    always_configured = True  # the paper's: its section stays in every config.json
+    row_per_tell = False  # told in small batches; history.csv has a row per `population` evaluations
+    inherits = ("chromosome_length", "mutation_lower", "mutation_upper")
     _unit = "batch"
+
+    @classmethod
+    def section_defaults(cls, own, sections):
+        """The GA's chromosome length and mutation range unless set, and batches of 10:
+        a batch's evaluations after an accepted move are spent without use, and 10 keeps
+        that waste small and both cores busy."""
+        own = dict(own)
+        own.setdefault("batch_size", 10)
+        return super().section_defaults(own, sections)
 
     def __init__(self, options: HillClimbOptions | Mapping[str, Any] | None, n_groups: int,
                  n_slots: int, rng: np.random.Generator, speed_levels: int = 0) -> None:
@@ -180,7 +195,7 @@ class NextAscentHillClimber(SearchRecord):
             self._pending = self._plan()
         return [g.copy() for g in self._pending[2]]
 
-    def tell(self, fitness, fell) -> Summary:
+    def tell(self, fitness, fell, metrics=None) -> Summary:
         """Replay the asked batch in order; see the module docstring.
 
         fitness: float ``(n,)`` finite, fell: bool ``(n,)``, ``n = len(ask())``.

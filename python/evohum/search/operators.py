@@ -32,6 +32,7 @@ __all__ = [
     "flip_mutation",
     "nonzero_offsets",
     "range_mutation",
+    "mutate_genome",
     "roulette_select",
     "tournament_select",
 ]
@@ -127,6 +128,19 @@ def flip_mutation(rng: np.random.Generator, chromosome: np.ndarray, p_flip: floa
         raise ValueError(f"p_flip should be in [0, 1], got {p_flip}")
     chrom[(rng.random(len(chrom)) < p_flip) & ~speed_rows(chrom), TYPE] ^= 1  # a speed gene is not a type
     return chrom
+
+
+def mutate_genome(rng: np.random.Generator, genome: np.ndarray, p_mut: float, lower: int, upper: int,
+                  p_flip: float, n_slots: int, speed_levels: int = 0) -> np.ndarray:
+    """The GA's mutation of a whole genome, on a copy: every chromosome range-mutated
+    (:func:`range_mutation`), then type-flipped (:func:`flip_mutation`) if ``p_flip > 0``
+    (no draws at 0, so the paper's setting is unaffected)."""
+    out = np.array(genome, dtype=np.int64, copy=True)
+    for g in range(len(out)):
+        out[g] = range_mutation(rng, out[g], p_mut, lower, upper, n_slots, speed_levels)
+        if p_flip > 0:
+            out[g] = flip_mutation(rng, out[g], p_flip)
+    return out
 
 
 def _cut_child(

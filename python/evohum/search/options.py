@@ -1,4 +1,5 @@
-"""The search's option tables: the ``ga`` and ``hillclimb`` sections of a configuration.
+"""The search's option tables: the ``ga``, ``hillclimb``, ``cmaes`` and ``mapelites`` sections
+of a configuration.
 
 >>> GAOptions.from_dict({"population": 20}).population
 20
@@ -17,7 +18,7 @@ from typing import ClassVar, Literal
 
 from evohum.options import Options
 
-__all__ = ["GAOptions", "HillClimbOptions"]
+__all__ = ["GAOptions", "HillClimbOptions", "CMAESOptions", "MapElitesOptions"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,13 +143,105 @@ class HillClimbOptions(Options):
             self._fail("batch_size", ">= 1 or None")
 
 
-def _check_change_prob(opts: GAOptions | HillClimbOptions) -> None:
+@dataclasses.dataclass(frozen=True)
+class CMAESOptions(Options):
+    """CMA-ES settings (pycma, :mod:`evohum.search.cmaes`; docs/guide/search.md).
+
+    population (100), generations (50):
+        lambda, the samples per generation, and the generations after the first, so a run
+        spends ``population * (generations + 1)`` evaluations, the GA's budget.
+    chromosome_length (30):
+        genes per joint group; unset, the GA section's (a task's default).
+    sigma0 (0.1):
+        the initial step size, in units of the whole episode for a transition time (0.1
+        of the episode) and of the type variables, which start at +-sigma0 (so a type flips
+        at a one-sigma step).
+    diagonal (False):
+        pycma's ``CMA_diagonal``: a diagonal covariance (linear cost in the dimension)
+        instead of the full one.
+    restart (True):
+        when pycma's own termination criteria hold (a flat or converged distribution),
+        start again from a new random mean, with the budget left.
+    initial_change_prob (None):
+        the mean's starting genome (and each restart's), as the GA's generation 0; unset,
+        the GA section's.
+    """
+
+    section: ClassVar[str] = "cmaes"
+
+    population: int = 100
+    generations: int = 50
+    chromosome_length: int = 30
+    sigma0: float = 0.1
+    diagonal: bool = False
+    restart: bool = True
+    initial_change_prob: float | None = None
+
+    def check(self) -> None:
+        if self.population < 2:
+            self._fail("population", ">= 2")
+        if self.generations < 0:
+            self._fail("generations", ">= 0")
+        if self.chromosome_length < 1:
+            self._fail("chromosome_length", ">= 1")
+        if not 0.0 < self.sigma0 <= 1.0:
+            self._fail("sigma0", "in (0, 1]")
+        _check_change_prob(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class MapElitesOptions(Options):
+    """MAP-Elites settings (an archive of pyribs, :mod:`evohum.search.mapelites`).
+
+    population (100), generations (50):
+        genomes per ask, and the asks after the first (random genomes), so a run spends
+        ``population * (generations + 1)`` evaluations, the GA's budget.
+    bins ([10, 10]):
+        cells of the archive along each of the task's two behaviour descriptors.
+    chromosome_length, p_mut, mutation_lower, mutation_upper, initial_change_prob:
+        the GA's genes and range mutation (the emitter is the GA's mutation of an elite
+        drawn uniformly from the archive); unset, the GA section's.
+    p_flip (0.05):
+        per-gene probability of flipping a type after range mutation. The GA's is 0 (the
+        paper's operator set), where crossover mixes types; MAP-Elites has no crossover, so
+        without a flip its types would never change from generation 0's.
+    """
+
+    section: ClassVar[str] = "mapelites"
+
+    population: int = 100
+    generations: int = 50
+    bins: tuple[int, int] = (10, 10)
+    chromosome_length: int = 30
+    p_mut: float = 0.1
+    mutation_lower: int = -5
+    mutation_upper: int = 5
+    p_flip: float = 0.05
+    initial_change_prob: float | None = None
+
+    def check(self) -> None:
+        if self.population < 1:
+            self._fail("population", ">= 1")
+        if self.generations < 0:
+            self._fail("generations", ">= 0")
+        if self.chromosome_length < 1:
+            self._fail("chromosome_length", ">= 1")
+        if min(self.bins) < 1:
+            self._fail("bins", "two whole numbers >= 1")
+        for name in ("p_mut", "p_flip"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                self._fail(name, "in [0, 1]")
+        _check_change_prob(self)
+        _check_bounds(self)
+
+
+def _check_change_prob(opts: Options) -> None:
     p = opts.initial_change_prob
     if p is not None and not (isinstance(p, (int, float)) and 0.0 <= p <= 1.0):
         opts._fail("initial_change_prob", "None or in [0, 1]")
 
 
-def _check_bounds(opts: GAOptions | HillClimbOptions) -> None:
+def _check_bounds(opts: Options) -> None:
     if opts.mutation_lower > opts.mutation_upper:
         raise ValueError(
             f"{opts.section} options need mutation_lower <= mutation_upper, "

@@ -11,6 +11,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from evohum.search.base import SearchAlgorithm
 from evohum.search.genome import from_json, validate_genome
 from evohum.search.operators import check_fitness
 
@@ -98,7 +99,7 @@ def check_state(state: Mapping[str, Any], algorithm: str, expected: dict[str, An
         raise ValueError(f"state rng is {state['rng'].get('bit_generator')}, this run's is {name}")
 
 
-class SearchRecord:
+class SearchRecord(SearchAlgorithm):
     """Best-so-far and the per-tell history, shared by the GA and the hill climber.
     The subclass sets ``generation``, ``evaluations``, ``history``, ``_best`` and
     ``_unit`` (what one tell is called, for messages)."""

@@ -11,6 +11,7 @@ import numpy as np
 
 from evohum.options import Options
 from evohum.physics.model import Model
+from evohum.search.base import Descriptor
 from evohum.physics.perturb import KINDS
 from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup, Prop
 
@@ -79,11 +80,15 @@ class Task:
     #: physics options this task version runs with unless a configuration says
     #: otherwise (keys of :class:`evohum.physics.config.PhysicsConfig`); empty: its defaults
     physics_defaults: ClassVar[dict[str, Any]] = {}
-    #: GA and hill-climbing options this task version runs with unless a configuration
-    #: says otherwise: {"ga": {...}, "hillclimb": {...}}; empty: their defaults (Table 3)
+    #: search options this task version runs with unless a configuration says otherwise:
+    #: {section: {...}} (the paper's two: :func:`evohum.search.registry.paper_defaults`);
+    #: the other algorithms take the GA's genes from it; empty: their defaults (Table 3)
     search_defaults: ClassVar[dict[str, dict[str, Any]]] = {}
     #: boolean metrics that say the behaviour succeeded (the study tool counts them)
     verdicts: ClassVar[tuple[str, ...]] = ()
+    #: two behaviour descriptors (task metrics and the ranges an archive spans) for a
+    #: quality-diversity search (MAP-Elites); empty: the task has none
+    descriptors: ClassVar[tuple[Descriptor, ...]] = ()
     #: the fitness of an episode whose physics failed (None: the score of its last sane
     #: state, as v1 has it); a failure is never a behaviour worth selecting
     unstable_fitness: ClassVar[float | None] = None

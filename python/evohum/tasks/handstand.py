@@ -29,6 +29,7 @@ from evohum.options import Options  # noqa: F401  (re-exported for task authors 
 from evohum.physics.model import Model
 from evohum.physics.perturb import KINDS as ROBUST_KINDS  # the robust_perturb default
 from evohum.physics.spec import BatchResult, JointGroup
+from evohum.search.base import Descriptor
 from evohum.tasks.base import Scores, Task, TaskOptions, mirrored
 from evohum.tasks.common import (
     CM,
@@ -56,6 +57,11 @@ class Handstand(Task):
     name = "handstand"
     version = 1
     verdicts = ("handstand",)
+    #: MAP-Elites' map: hip (waist) height against foot (ankle) height at the end, cm; a
+    #: handstand is the corner of high feet over a low waist, a crouch both low, a stand a
+    #: high waist over low feet
+    descriptors = (Descriptor("waist_alt_cm", 0.0, 50.0, "waist height at the end (cm)"),
+                   Descriptor("ankle_alt_cm", 0.0, 50.0, "ankle height at the end (cm)"))
     Options = HandstandOptions
     points = ("waist", "chest", "right_ankle", "left_ankle", "right_hand", "left_hand")
     stop_at_fall = True

@@ -39,6 +39,8 @@ from evohum.options import Options
 from evohum.physics.model import Model
 from evohum.physics.perturb import KINDS as ROBUST_KINDS
 from evohum.physics.spec import BatchResult, JointGroup, Prop
+from evohum.search.base import Descriptor
+from evohum.search.registry import paper_defaults
 from evohum.tasks.base import Scores, Task, TaskOptions
 from evohum.tasks.common import CM, V3Task, check_hold_and_robust_options, floor_contacts, geom_names
 
@@ -188,8 +190,11 @@ class Kick(V3Task, Task):
     # The motion has 20 slots of 0.2 s: 8 transitions per chromosome (the paper's 30
     # genes need at least 30 slots), and quiet initial genomes as the v2 limbo's (a
     # random 10-joint genome falls at once).
-    search_defaults = {"ga": {"chromosome_length": 8, "initial_change_prob": 0.1},
-                       "hillclimb": {"chromosome_length": 8, "initial_change_prob": 0.1}}
+    search_defaults = paper_defaults({"chromosome_length": 8, "initial_change_prob": 0.1})
+    #: MAP-Elites' map: how far the ball went forward (cm) and in which direction (deg off
+    #: straight ahead, 0-180)
+    descriptors = (Descriptor("ball_forward_cm", -50.0, 200.0, "ball forward (cm)"),
+                   Descriptor("ball_angle_deg", 0.0, 180.0, "ball direction off straight ahead (deg)"))
 
     def groups(self) -> tuple[JointGroup, ...]:
         o = self.options

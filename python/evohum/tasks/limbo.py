@@ -23,6 +23,8 @@ import numpy as np
 from evohum.physics.model import Model
 from evohum.physics.perturb import KINDS as ROBUST_KINDS  # the robust_perturb default
 from evohum.physics.spec import BatchResult, JointGroup
+from evohum.search.base import Descriptor
+from evohum.search.registry import paper_defaults
 from evohum.tasks.base import Scores, Task, TaskOptions, mirrored
 from evohum.tasks.common import (
     CM,
@@ -62,6 +64,10 @@ class Limbo(Task):
     name = "limbo"
     version = 1
     verdicts = ("clears_bar",)
+    #: MAP-Elites' map: the body's highest point (under the bar or not) and how far the
+    #: hands end from their target, cm
+    descriptors = (Descriptor("highest_point_cm", 0.0, 50.0, "highest point at the end (cm)"),
+                   Descriptor("hand_target_distance_cm", 0.0, 50.0, "hands' distance to the target (cm)"))
     Options = LimboOptions
     points = ("waist", "chest", "right_ankle", "left_ankle", "right_hand", "left_hand")
     stop_at_fall = True
@@ -183,7 +189,10 @@ class LimboV2(V2Task, Limbo):
     Options = LimboV2Options
     search_only_options = ("robust", "robust_perturb", "robust_draw", "bar_margin", "lean_margin_deg")
     verdicts = ("limbo_posture", "clears_bar")
-    search_defaults = {"ga": {"initial_change_prob": 0.02}, "hillclimb": {"initial_change_prob": 0.02}}
+    #: MAP-Elites' map: the trunk's lean back against the highest point (bar clearance)
+    descriptors = (Descriptor("trunk_lean_back_deg", -30.0, 90.0, "trunk lean back (deg)"),
+                   Descriptor("highest_point_cm", 0.0, 50.0, "highest point at the end (cm)"))
+    search_defaults = paper_defaults({"initial_change_prob": 0.02})
 
     def limbo_progress(self, lean_deg: np.ndarray, top_m: np.ndarray) -> np.ndarray:
         """(E,) g in [0, 1]: the mean (``progress = "min"``: the smaller) of the lean

@@ -1,5 +1,6 @@
 """The run directory's figures: fitness.png and fall_rate.png (the paper's Fig. 5, GA
-and hill climbing together) and filmstrip.png (snapshots as in Fig. 3 and 4)."""
+and hill climbing together), filmstrip.png (snapshots as in Fig. 3 and 4) and an
+archive's map (archive.png, MAP-Elites)."""
 
 from __future__ import annotations
 
@@ -17,13 +18,39 @@ from evohum.fileio import read_history  # noqa: E402,F401  (re-exported: plots.r
 from evohum.physics.geometry import BOX_FACES, Box, box_world_vertices  # noqa: E402
 from evohum.physics.motion import Motion  # noqa: E402
 from evohum.physics.torques import TorqueTrace  # noqa: E402
+from evohum.search.registry import labels  # noqa: E402
 from evohum.viz.video import ball_faces, block_faces  # noqa: E402
 from evohum.viz.viewer import PROP_BODY_KINDS, check_prop_refs, check_props  # noqa: E402
 
-__all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip", "plot_torques"]
+__all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip", "plot_torques", "plot_archive"]
 
-LABELS = {"ga": "genetic algorithm", "hillclimb": "next-ascent hill climbing"}
-COLORS = {"ga": "#1f5fa8", "hillclimb": "#d0612a"}
+#: The algorithms' names and colours in figures (the registry's)
+LABELS = labels("label")
+COLORS = {name: c for name, c in labels("color").items() if c}
+
+
+def plot_archive(archive, path: str | Path, title: str) -> Path:
+    """An archive's map (:class:`evohum.search.mapelites.Archive`): each cell coloured by
+    its elite's fitness (empty cells blank), and a star on the cells whose elite holds
+    the task's verdicts."""
+    grid = archive.grid()
+    x, y = archive.edges(0), archive.edges(1)
+    fig, ax = plt.subplots(figsize=(6.0, 4.8))
+    mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(grid).T, cmap="viridis", shading="flat")
+    fig.colorbar(mesh, ax=ax, label="fitness of the cell's elite")
+    marked = [e for e in archive.elites if e.marked]
+    if marked:
+        cx = [0.5 * (x[e.cell[0]] + x[e.cell[0] + 1]) for e in marked]
+        cy = [0.5 * (y[e.cell[1]] + y[e.cell[1] + 1]) for e in marked]
+        ax.scatter(cx, cy, marker="*", s=90, color="white", edgecolors="black", linewidths=0.8,
+                   label="elite holds the task's verdict")
+        ax.legend(fontsize=8, loc="upper right")
+    d0, d1 = archive.descriptors
+    ax.set_xlabel(d0.label or d0.metric)
+    ax.set_ylabel(d1.label or d1.metric)
+    ax.set_title(f"{title}: {len(archive.elites)} of {grid.size} cells filled, {len(marked)} with the verdict",
+                 fontsize=9)
+    return _save(fig, path)
 
 
 def _save(fig, path: str | Path, *, dpi: int = 120, tight: bool = True) -> Path:

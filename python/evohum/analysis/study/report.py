@@ -29,15 +29,16 @@ from evohum.fileio import (
     format_float,
     read_history,
 )
+from evohum.search.registry import labels
 
 SUMMARY_FORMAT = "evohum-study-summary-1"
 #: boolean metrics that are not success verdicts (when a task names no ``verdicts``)
 NOT_VERDICTS = frozenset({"fell", "unstable", "waist_penalty", "jumped"})
 CSV_FIELDS = ("variant", "task", "algorithm", "seed", "best_fitness", "fell")
 CSV_TAIL = ("evaluations", "fall_rate", "wall_seconds", "run_dir")
-LABELS = {"ga": "genetic algorithm", "hillclimb": "next-ascent hill climbing"}
-SHORT = {"ga": "GA", "hillclimb": "HC"}
-COLORS = {"ga": "#1f5fa8", "hillclimb": "#d0612a"}
+LABELS = labels("label")
+SHORT = labels("short")
+COLORS = labels("color")
 
 # ---------------------------------------------------------------------------------------
 # Results
@@ -183,7 +184,7 @@ def _group_stats(variant: str, task_id: str, results: list[RunResult], algorithm
                        "success": success}
     paired = None
     if len(algorithms) == 2:
-        ga, hc = per_seed["ga"], per_seed["hillclimb"]
+        ga, hc = (per_seed[a] for a in algorithms)
         seeds = sorted(set(ga) & set(hc))
 
         def pair(key: str, **kw) -> PairedComparison:

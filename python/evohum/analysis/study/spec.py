@@ -11,11 +11,13 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from evohum.options import suggest
-from evohum.run.options import ALGORITHMS, SECTIONS
+from evohum.run.options import sections
+from evohum.search.registry import PAIR_NAME, PAPER_PAIR, algorithm_choices, algorithm_names
 from evohum.tasks import get_task
 
 STUDY_FORMAT = "evohum-study-1"
 SPEC_KEYS = ("name", "description", "tasks", "algorithms", "seeds", "population", "generations", "base", "variants")
+SECTIONS = sections()
 VARIANT_KEYS = (*SECTIONS, "tasks")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 #: The most seeds a study may list: far more than any study runs, and a typo such as
@@ -64,16 +66,24 @@ def parse_seeds(value: Any) -> tuple[int, ...]:
 
 
 def _algorithms(value: Any) -> tuple[str, ...]:
+    """A study's algorithms: one registered algorithm, or the paper's pair (by its name,
+    or listed), in registration order; a run holds one of them or the pair."""
+    names = algorithm_names()
     if isinstance(value, str):
-        if value == "both":
-            return ALGORITHMS
+        if value == PAIR_NAME:
+            return PAPER_PAIR
         value = [value]
     if not isinstance(value, (list, tuple)) or not value:
-        raise ValueError(f"algorithms should be 'ga', 'hillclimb', 'both' or a list of them, got {value!r}")
+        raise ValueError(f"algorithms should be one of {', '.join(map(repr, algorithm_choices()))} or a list of "
+                         f"them, got {value!r}")
     for a in value:
-        if a not in ALGORITHMS:
-            raise ValueError(f"unknown algorithm {a!r} in the study spec{suggest(a, (*ALGORITHMS, 'both'), valid='listed')}")
-    return tuple(a for a in ALGORITHMS if a in value)
+        if a not in names:
+            raise ValueError(f"unknown algorithm {a!r} in the study spec{suggest(a, algorithm_choices(), valid='listed')}")
+    chosen = tuple(a for a in names if a in value)
+    if len(chosen) > 1 and chosen != PAPER_PAIR:
+        raise ValueError(f"a study runs one algorithm or the paper's pair ({PAIR_NAME!r}: {', '.join(PAPER_PAIR)}), "
+                         f"got {', '.join(chosen)}; make one study per algorithm")
+    return chosen
 
 
 def _sections(table: Any, where: str, allowed: tuple[str, ...]) -> dict:
@@ -91,7 +101,7 @@ def _sections(table: Any, where: str, allowed: tuple[str, ...]) -> dict:
                 if bad in value:
                     plural = "seeds" if bad == "seed" else "algorithms"
                     raise ValueError(f"{where}.run.{bad}: a study sets {plural!r} at the top of the spec, not per config")
-        if key in ("ga", "hillclimb"):
+        if key in algorithm_names():
             for bad in ("population", "generations"):
                 if bad in value:
                     raise ValueError(f"{where}.{key}.{bad}: set the budget with 'population' and 'generations' at the "
@@ -171,7 +181,7 @@ class StudySpec:
                 if not refs or any(r not in tasks for r in refs):
                     raise ValueError(f"variant {vname!r}: tasks should list some of the study's tasks {list(tasks)}, got {table['tasks']!r}")
                 variants[vname]["tasks"] = list(refs)
-        return cls(name=name, tasks=tasks, algorithms=_algorithms(data.get("algorithms", "both")),
+        return cls(name=name, tasks=tasks, algorithms=_algorithms(data.get("algorithms", PAIR_NAME)),
                    seeds=parse_seeds(data["seeds"]), population=budget["population"],
                    generations=budget["generations"], base=base, variants=variants, description=description)
 
@@ -192,8 +202,8 @@ class StudySpec:
 
     @property
     def algorithm(self) -> str:
-        """The experiment's ``run.algorithm``: "ga", "hillclimb" or "both"."""
-        return "both" if len(self.algorithms) == 2 else self.algorithms[0]
+        """The experiment's ``run.algorithm``: the one algorithm, or the pair's name."""
+        return PAIR_NAME if self.algorithms == PAPER_PAIR else self.algorithms[0]
 
     def pinned(self) -> "StudySpec":
         """The same spec with each registered task name made an explicit ``name-vN``
