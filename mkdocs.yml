@@ -44,6 +44,7 @@ nav:
       - Tasks: guide/tasks.md
       - Writing a task: guide/writing-a-task.md
       - Configuration: guide/configuration.md
+      - Search algorithms: guide/search.md
       - The chromosome: guide/decoding.md
       - Physics: guide/physics.md
       - Studies: study.md
