@@ -15,7 +15,7 @@ from evohum.fileio import DirectoryBusy
 from evohum.parallel import ExecutorUnavailable, WorkerError, limit_blas_threads
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import Experiment, saved_run
-from evohum.search.registry import DEFAULT_RUN, PAIR_NAME, PAPER_PAIR, algorithm_choices, run_algorithms
+from evohum.search.registry import DEFAULT_RUN, GA, PAIR_NAME, PAPER_PAIR, algorithm_choices, run_algorithms
 from evohum.tasks import get_task, load_task_file, parse_task_id, task_ids, task_names
 
 
@@ -89,7 +89,7 @@ def _robot_ready(args, out: Path, placement: dict) -> int:
     else:
         if not args.task:
             raise ValueError("a task is required (or --resume DIR)")
-        if args.algorithm not in (None, "ga") or args.config:
+        if args.algorithm not in (None, GA) or args.config:
             raise ValueError("--preset robot runs the GA stages of its plan: leave out --algorithm and --config "
                              "(docs/guide/robot-ready.md; --preset paper for the paper's runs)")
         plan = (load_plan(args.plan) if args.plan else plan_for(args.task)).scaled(args.population, args.generations)
