@@ -146,3 +146,29 @@ def test_the_cli_refuses_what_the_robot_preset_does_not_take(tmp_path, capsys):
     assert "--preset robot runs the GA stages" in capsys.readouterr().err
     assert run_main(["handstnd", "--preset", "robot", "--out", str(tmp_path / "y")]) == 2
     assert "did you mean 'handstand'" in capsys.readouterr().err
+
+
+def test_motor_duty_is_the_rms_torque_of_the_hold_against_the_probable_rated_torque():
+    from evohum.analysis.robot import motor_duty, rated_torque
+    from evohum.physics.torques import TorqueTrace
+
+    assert rated_torque(3.0) == 1.5 and rated_torque(4.5) == 2.0 and rated_torque(8.0) == 4.0
+    time = np.arange(1, 3001) * 0.001  # 3 s at 1 ms
+    torque = np.zeros((3000, 2))
+    torque[2000:, 0] = 3.0                       # held at its effort for the last second
+    torque[:, 1] = np.where(np.arange(3000) % 2, 1.0, -1.0)  # chatter of +-1 N·m throughout
+    duty = motor_duty(TorqueTrace(time, ["shoulder", "knee"], torque, np.array([3.0, 4.5])), hold_seconds=1.0)
+    assert duty["shoulder"]["rms_hold_nm"] == pytest.approx(3.0)
+    assert duty["shoulder"]["rms_nm"] == pytest.approx(3.0 / np.sqrt(3), rel=1e-3)
+    assert duty["shoulder"]["rated_nm"] == 1.5
+    assert duty["knee"]["rms_hold_nm"] == pytest.approx(1.0) and duty["knee"]["rated_nm"] == 2.0
+
+
+def test_the_summary_names_the_motors_held_above_their_rated_torque(finished):
+    out, summary, _ = finished
+    over = summary["motors_over_rated"]
+    assert isinstance(over, dict)
+    for joint, d in over.items():
+        assert d["rms_hold_nm"] > d["rated_nm"]
+    lines = sendable_lines(summary, "kick")
+    assert sum("motor duty:" in line for line in lines) == len(over)

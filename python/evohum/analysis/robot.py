@@ -55,7 +55,8 @@ from evohum.search.record import HISTORY_FIELDS
 from evohum.tasks import Task, get_task
 
 __all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines",
-           "load_plan"]
+           "load_plan", "motor_duty", "rated_torque",
+           "RATED_TORQUE"]
 
 FORMAT = "evohum-robot-ready-1"
 PLAN_FILE = "robot-ready.json"
@@ -227,6 +228,37 @@ def is_robot_ready_dir(path: str | Path) -> bool:
     return (Path(path) / PLAN_FILE).exists()
 
 
+#: The probable rated (continuous) torque of a joint by its effort (the model's limit,
+#: HOAP-3's maximum torque, models/README.md): HOAP-3's table gives two values per joint,
+#: "probably rated / max", 1.5 / 3 N·m and 2 / 4.5 N·m (tagged [H3], a stand-in for the
+#: HOAP-1's data). Another effort: half of it.
+RATED_TORQUE = {3.0: 1.5, 4.5: 2.0}
+
+
+def rated_torque(effort: float) -> float:
+    """The probable rated torque (N·m) of a joint of ``effort`` N·m (:data:`RATED_TORQUE`)."""
+    return RATED_TORQUE.get(round(float(effort), 6), 0.5 * float(effort))
+
+
+def motor_duty(trace, hold_seconds: float) -> dict[str, dict]:
+    """What the held pose asks of each motor, as a thermal check: per joint the RMS
+    torque (N·m) over the last ``hold_seconds`` of the episode and over the whole of
+    it, and the probable rated torque (:func:`rated_torque`). A servo's heating goes
+    with the RMS of its current, so a pose held above the rated torque for seconds may
+    trip or overheat a real motor even when no step is above the effort.
+    ``trace``: a :class:`~evohum.physics.torques.TorqueTrace` of the best's episode."""
+    import numpy as np
+
+    hold = trace.time >= trace.time[-1] - hold_seconds
+    out = {}
+    for j, name in enumerate(trace.joint_names):
+        tau = trace.torque[:, j]
+        out[name] = {"rms_hold_nm": round(float(np.sqrt(np.mean(tau[hold] ** 2))), 3),
+                     "rms_nm": round(float(np.sqrt(np.mean(tau ** 2))), 3),
+                     "rated_nm": rated_torque(trace.effort[j])}
+    return out
+
+
 # The files of the last stage's run directory that the robot-ready run's directory holds too.
 _COPIED = ("best.json", "trajectory.csv", "motion.csv", "torques.csv", "filmstrip.png", "torques.png", "replay.html")
 
@@ -344,6 +376,20 @@ class RobotReadyRun:
         plots.plot_fitness(course, self.out / "fitness.png", title)
         plots.plot_fall_rate(course, self.out / "fall_rate.png", title)
 
+    def _motors_over_rated(self) -> dict[str, dict]:
+        """The joints whose RMS torque over the final hold is above their probable rated
+        torque (:func:`motor_duty`), from the best's torques.csv (empty without one)."""
+        from evohum.physics.model import load_model
+        from evohum.physics.torques import read_torques_csv
+
+        path = self.out / "torques.csv"
+        if not path.exists():
+            return {}
+        options = self.task_cls.Options.from_dict(self.plan.stages[-1].task)
+        hold = float(getattr(options, "hold_seconds", 0.0)) or 1.0  # a task without a hold: its last second
+        duty = motor_duty(read_torques_csv(path, load_model().effort), hold)
+        return {j: d for j, d in duty.items() if d["rms_hold_nm"] > d["rated_nm"]}
+
     def _report(self, rows: list[dict], say) -> dict:
         """The robustness report of the best (robustness.json, robustness.png) and the
         summary the run ends with."""
@@ -368,6 +414,7 @@ class RobotReadyRun:
                        "other_engine": _other_summary(entry.get("other_engine")),
                        "torque_feasible": entry["nominal"].get("torque_feasible")},
             "sendable": bool(entry["sendable"]),
+            "motors_over_rated": self._motors_over_rated(),
             "wall_seconds": round(sum(r["stage_seconds"] for r in rows), 1),
         }
         atomic_write_json(self.out / "summary.json", summary)
@@ -394,6 +441,10 @@ def sendable_lines(summary: dict, primary: str) -> list[str]:
              f"in {other.get('engine', 'the other engine')}: "
              + ("not replayed" if in_other is None else "yes" if in_other else "no")
              + f"; within the motors' efforts: {'yes' if report['torque_feasible'] else 'no'}"]
+    for joint, d in (summary.get("motors_over_rated") or {}).items():
+        lines.append(f"  motor duty: {joint.replace('_', ' ')} holds at {d['rms_hold_nm']:.2f} N·m RMS over the final "
+                     f"hold, above its probable rated torque {d['rated_nm']:.2f} N·m: check the servo's continuous "
+                     "rating before sending")
     if summary["sendable"]:
         lines.append(f"  SENDABLE: {summary['out']}/trajectory.csv is the joint trajectory to send "
                      "(docs/guide/robot.md)")
