@@ -249,7 +249,8 @@ def motor_duty(trace, hold_seconds: float) -> dict[str, dict]:
     ``trace``: a :class:`~evohum.physics.torques.TorqueTrace` of the best's episode."""
     import numpy as np
 
-    hold = trace.time >= trace.time[-1] - hold_seconds
+    dt = float(np.median(np.diff(trace.time))) if len(trace.time) > 1 else 1.0
+    hold = slice(max(0, len(trace.time) - int(round(hold_seconds / dt))), None)  # the last hold_seconds' steps
     out = {}
     for j, name in enumerate(trace.joint_names):
         tau = trace.torque[:, j]
