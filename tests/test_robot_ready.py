@@ -172,3 +172,28 @@ def test_the_summary_names_the_motors_held_above_their_rated_torque(finished):
         assert d["rms_hold_nm"] > d["rated_nm"]
     lines = sendable_lines(summary, "kick")
     assert sum("motor duty:" in line for line in lines) == len(over)
+
+
+def test_restarts_run_the_curriculum_again_and_the_last_stage_continues_the_better_chain(tmp_path):
+    plan = Plan("kick-v1", (Stage("strong", 4, 1, effort_scale=1.5), Stage("mid", 4, 1, effort_scale=1.25),
+                            Stage("last", 4, 0)), report_worlds=1, restarts=2)
+    assert plan.episodes == 8 + 2 * 8 + 4
+    out = tmp_path / "run"
+    summary = RobotReadyRun(plan, seed=3, out=out, workers=1).run(progress=False, say=lambda s: None)
+    first = json.loads((out / "stages/2-mid/config.json").read_text())
+    second = json.loads((out / "stages/2-mid-r1/config.json").read_text())
+    assert first["config"]["run"]["seed"] == 1003 and second["config"]["run"]["seed"] == 101003
+    assert first["start"]["path"] == second["start"]["path"] == str(out / "stages/1-strong/best.json")
+    rows = {(r["name"], r["restart"]): r for r in summary["stages"]}
+    chosen = 0 if rows[("mid", 0)]["chosen"] else 1
+    assert rows[("mid", 1 - chosen)]["chosen"] is False and rows[("last", 0)]["chosen"]
+    mids = [rows[("mid", c)] for c in (0, 1)]
+    key = [(m["verdicts"].get("kick", False), m["best_fitness"]) for m in mids]
+    assert key[chosen] >= key[1 - chosen]
+    last = json.loads((out / "stages/3-last/config.json").read_text())
+    assert last["start"]["path"] == str(out / ("stages/2-mid/best.json" if chosen == 0 else "stages/2-mid-r1/best.json"))
+    assert "restart,chosen" in (out / "stages.csv").read_text().splitlines()[0]
+    assert len((out / "history.csv").read_text().splitlines()) == 1 + 2 + 2 + 1  # the chosen path's generations
+    with pytest.raises(ValueError, match="restarts"):
+        Plan("kick-v1", (Stage("a", 4, 1),), restarts=2)
+    assert "restarts" not in TINY.to_dict() and Plan.from_dict(plan.to_dict()) == plan

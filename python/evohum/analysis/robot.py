@@ -60,9 +60,11 @@ __all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_
 
 FORMAT = "evohum-robot-ready-1"
 PLAN_FILE = "robot-ready.json"
-#: A stage's run seed is the run's seed plus this times its index, so that no two
-#: stages draw the same random stream.
+#: A stage's run seed is the run's seed plus this times its index (plus
+#: :data:`RESTART_SEED_STRIDE` times its restart), so that no two stages draw the same
+#: random stream.
 STAGE_SEED_STRIDE = 1000
+RESTART_SEED_STRIDE = 100_000
 
 
 @dataclass(frozen=True)
@@ -113,12 +115,17 @@ class Stage:
 @dataclass(frozen=True)
 class Plan:
     """A robot-ready run's plan: the task id, its stages (the last on the robot's own
-    motors) and the report's worlds."""
+    motors), the report's worlds, and ``restarts``: how many times the stages between
+    the first and the last (the curriculum) run, each chain from the first stage's best
+    with random streams of its own; the last stage starts from the chain whose end holds
+    the task's behaviour with the highest fitness (a second search for a seed that one
+    search misses, as H22 found for v2's limbo)."""
 
     task: str
     stages: tuple[Stage, ...]
     report_worlds: int = 20
     report_seed: int = 0
+    restarts: int = 1
 
     def __post_init__(self) -> None:
         get_task(self.task)  # a known task
@@ -132,18 +139,29 @@ class Plan:
                              f"(effort_scale 1), got {self.stages[-1].effort_scale}: its best is what is sent")
         if self.report_worlds < 1:
             raise ValueError(f"report_worlds should be >= 1, got {self.report_worlds}")
+        if self.restarts < 1 or (self.restarts > 1 and len(self.stages) < 3):
+            raise ValueError(f"restarts should be >= 1, and more than 1 only with stages between the first and the "
+                             f"last to restart; got {self.restarts} with {len(self.stages)} stage(s)")
+
+    @property
+    def curriculum(self) -> range:
+        """The indices of the stages that restart: those between the first and the last."""
+        return range(1, len(self.stages) - 1)
 
     @property
     def episodes(self) -> int:
-        return sum(s.episodes for s in self.stages)
+        return sum(s.episodes * (self.restarts if k in self.curriculum else 1) for k, s in enumerate(self.stages))
 
     def to_dict(self) -> dict:
-        return {"task": self.task, "stages": [asdict(s) for s in self.stages],
-                "report_worlds": self.report_worlds, "report_seed": self.report_seed}
+        out = {"task": self.task, "stages": [asdict(s) for s in self.stages],
+               "report_worlds": self.report_worlds, "report_seed": self.report_seed}
+        if self.restarts != 1:  # left out at 1, so plans written before it read back the same
+            out["restarts"] = self.restarts
+        return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
-        keys = ("task", "stages", "report_worlds", "report_seed")
+        keys = ("task", "stages", "report_worlds", "report_seed", "restarts")
         for key in data:
             if key not in keys:
                 raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
@@ -156,14 +174,14 @@ class Plan:
                                      f"{suggest(key, stage_keys)}")
             stages.append(Stage(**s))
         return cls(task=data["task"], stages=tuple(stages), report_worlds=int(data.get("report_worlds", 20)),
-                   report_seed=int(data.get("report_seed", 0)))
+                   report_seed=int(data.get("report_seed", 0)), restarts=int(data.get("restarts", 1)))
 
     def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
         """This plan with every stage's population and/or generations replaced (a quick
         look or a test; the plan's own sizes are what was measured)."""
         stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
                              s.effort_scale, dict(s.task), dict(s.ga)) for s in self.stages)
-        return Plan(self.task, stages, self.report_worlds, self.report_seed)
+        return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts)
 
 
 #: The built-in plans, by task name (docs/guide/robot-ready.md gives the measurements
@@ -289,8 +307,9 @@ class RobotReadyRun:
             raise ValueError(f"{Path(out) / PLAN_FILE}: format {data.get('format')!r}, this evohum reads {FORMAT}")
         return cls(Plan.from_dict(data["plan"]), seed=data["seed"], out=out, **placement)
 
-    def stage_dir(self, k: int) -> Path:
-        return self.out / "stages" / f"{k + 1}-{self.plan.stages[k].name}"
+    def stage_dir(self, k: int, chain: int = 0) -> Path:
+        """Stage ``k``'s run directory (``chain``: its restart, 0 for the first)."""
+        return self.out / "stages" / (f"{k + 1}-{self.plan.stages[k].name}" + (f"-r{chain}" if chain else ""))
 
     def _plan_json(self) -> dict:
         return {"format": FORMAT, "plan": self.plan.to_dict(), "seed": self.seed,
@@ -313,30 +332,54 @@ class RobotReadyRun:
         with directory_lock(self.out, "robot-ready run"):
             if not resume:
                 atomic_write_json(plan_path, self._plan_json())
-            rows = []
-            start = None
-            for k, stage in enumerate(self.plan.stages):
-                rows.append(self._stage(k, stage, start, progress, say))
-                start = str(self.stage_dir(k) / "best.json")
-            self._write_course(rows)
-            return self._report(rows, say)
+            stages, last = self.plan.stages, len(self.plan.stages) - 1
+            rows = [self._stage(0, stages[0], None, progress, say)]
+            chains = []  # per restart: (its rows, the best.json its last stage ends with)
+            for chain in range(self.plan.restarts if self.plan.curriculum else 1):
+                start, chain_rows = str(self.stage_dir(0) / "best.json"), []
+                for k in self.plan.curriculum:
+                    chain_rows.append(self._stage(k, stages[k], start, progress, say, chain))
+                    start = str(self.stage_dir(k, chain) / "best.json")
+                chains.append((chain_rows, start))
+            chosen = self._choose([c[0] for c in chains])
+            path_rows = rows + chains[chosen][0]
+            if last > 0:
+                path_rows.append(self._stage(last, stages[last], chains[chosen][1], progress, say))
+            every = rows + [r for c in chains for r in c[0]] + path_rows[len(rows) + len(chains[chosen][0]):]
+            for r in every:
+                r["chosen"] = any(r is p for p in path_rows)
+            self._write_course(path_rows, every)
+            return self._report(path_rows, say, every)
 
-    def _stage(self, k: int, stage: Stage, start: str | None, progress: bool, say) -> dict:
-        """Run stage ``k`` (or take its finished result); its row of stages.csv."""
-        where = self.stage_dir(k)
+    def _choose(self, chains: list[list[dict]]) -> int:
+        """The restart the last stage continues: the one whose curriculum ends with the
+        task's first verdict held, then with the highest fitness (ties: the first)."""
+        if len(chains) == 1 or not chains[0]:
+            return 0
+        primary = self.task_cls.verdicts[0] if self.task_cls.verdicts else None
+        keys = [(bool(c[-1]["verdicts"].get(primary, False)) if primary else True, c[-1]["best_fitness"], -i)
+                for i, c in enumerate(chains)]
+        return max(range(len(chains)), key=lambda i: keys[i])
+
+    def _stage(self, k: int, stage: Stage, start: str | None, progress: bool, say, chain: int = 0) -> dict:
+        """Run stage ``k`` of restart ``chain`` (or take its finished result); its row of
+        stages.csv."""
+        where = self.stage_dir(k, chain)
         done = where / "stage.json"
         if done.exists():
             return read_json_file(done, "stage summary")
-        say(f"stage {k + 1}/{len(self.plan.stages)} {stage.name}: efforts x{stage.effort_scale:g}, "
+        say(f"stage {k + 1}/{len(self.plan.stages)} {stage.name}" + (f" (restart {chain + 1})" if chain else "")
+            + f": efforts x{stage.effort_scale:g}, "
             f"{stage.population} x {stage.generations + 1} genomes"
             + (f", each in {1 + stage.robust_worlds} worlds" if stage.robust_worlds else "")
             + ("" if start is None else ", from the previous stage's best"))
-        exp = Experiment(self.task_cls, stage.config(self.seed + STAGE_SEED_STRIDE * k, start), out=where,
-                         **self.placement)
+        seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain
+        last = k == len(self.plan.stages) - 1  # only its figures are the run directory's
+        exp = Experiment(self.task_cls, stage.config(seed, start), out=where, figures=last, **self.placement)
         t0 = time.perf_counter()
         summary = exp.run(resume=exp.checkpoint_path.exists(), progress=progress)
         ga = summary["algorithms"]["ga"]
-        row = {"stage": k + 1, "name": stage.name, "effort_scale": stage.effort_scale,
+        row = {"stage": k + 1, "name": stage.name, "restart": chain, "effort_scale": stage.effort_scale,
                "robust_worlds": stage.robust_worlds, "population": stage.population,
                "generations": stage.generations, "evaluations": ga["evaluations"],
                "best_fitness": ga["best_fitness"], "verdicts": ga["verdicts"],
@@ -344,15 +387,16 @@ class RobotReadyRun:
         atomic_write_json(done, row)
         return row
 
-    def _write_course(self, rows: list[dict]) -> None:
-        """history.csv (every stage, continued), stages.csv, fitness.png, fall_rate.png
-        and the last stage's files copied into the run directory."""
+    def _write_course(self, rows: list[dict], every: list[dict]) -> None:
+        """history.csv (the stages that led to the best, continued), stages.csv (every
+        stage, restarts too, marked whether it led to the best), fitness.png,
+        fall_rate.png and the last stage's files copied into the run directory."""
         from evohum.fileio import write_history
         from evohum.viz import plots
 
         history, generation, evaluations = [], 0, 0
-        for k in range(len(self.plan.stages)):
-            with open(self.stage_dir(k) / "history.csv", newline="") as f:
+        for row in rows:
+            with open(self.stage_dir(row["stage"] - 1, row.get("restart", 0)) / "history.csv", newline="") as f:
                 stage_rows = [r for r in csv.DictReader(f) if r["algorithm"] == "ga"]
             for r in stage_rows:
                 history.append(["ga", generation + int(r["generation"]), evaluations + int(r["evaluations"]),
@@ -363,10 +407,10 @@ class RobotReadyRun:
         write_history(self.out / "history.csv", HISTORY_FIELDS, history)
         buf = io.StringIO()
         columns = ["stage", "name", "effort_scale", "robust_worlds", "population", "generations", "evaluations",
-                   "best_fitness", "wall_seconds"]
+                   "best_fitness", "wall_seconds"] + (["restart", "chosen"] if self.plan.restarts > 1 else [])
         writer = csv.DictWriter(buf, columns, extrasaction="ignore", lineterminator="\n")
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows(every)
         atomic_write_text(self.out / "stages.csv", buf.getvalue())
         last = self.stage_dir(len(self.plan.stages) - 1)
         for name in _COPIED:
@@ -391,7 +435,7 @@ class RobotReadyRun:
         duty = motor_duty(read_torques_csv(path, load_model().effort), hold)
         return {j: d for j, d in duty.items() if d["rms_hold_nm"] > d["rated_nm"]}
 
-    def _report(self, rows: list[dict], say) -> dict:
+    def _report(self, rows: list[dict], say, every: list[dict] | None = None) -> dict:
         """The robustness report of the best (robustness.json, robustness.png) and the
         summary the run ends with."""
         from evohum.analysis.robustness import format_report, plot_report, robustness
@@ -409,14 +453,14 @@ class RobotReadyRun:
         entry = report["algorithms"]["ga"]
         summary = {
             "task": self.plan.task, "out": str(self.out), "seed": self.seed, "evohum": __version__,
-            "stages": rows, "best_fitness": rows[-1]["best_fitness"], "verdicts": rows[-1]["verdicts"],
+            "stages": every or rows, "best_fitness": rows[-1]["best_fitness"], "verdicts": rows[-1]["verdicts"],
             "report": {"worlds": report["worlds"], "seed": report["seed"],
                        "success_rates": entry["success_rates"], "survival_rate": entry["survival_rate"],
                        "other_engine": _other_summary(entry.get("other_engine")),
                        "torque_feasible": entry["nominal"].get("torque_feasible")},
             "sendable": bool(entry["sendable"]),
             "motors_over_rated": self._motors_over_rated(),
-            "wall_seconds": round(sum(r["stage_seconds"] for r in rows), 1),
+            "wall_seconds": round(sum(r["stage_seconds"] for r in (every or rows)), 1),
         }
         atomic_write_json(self.out / "summary.json", summary)
         say(format_report(report))

@@ -256,12 +256,15 @@ class Experiment:
     >>> exp.run()                                                                     # doctest: +SKIP
 
     ``workers``, ``executor`` and ``ray_address`` say where the episodes run, as for
-    :class:`~evohum.physics.simulator.Simulator`; they change no result.
+    :class:`~evohum.physics.simulator.Simulator`; they change no result. ``figures``:
+    False leaves out the figures and replay.html (a stage of a robot-ready run, whose
+    run directory draws its own; ``python -m evohum.replay`` draws them later).
     """
 
     def __init__(self, task: str | type[Task], config: dict | None = None, *, out: str | Path,
                  workers: int | None = None, model: Model | None = None, task_file: str | None = None,
-                 executor: str = "local", ray_address: str | None = None, **overrides: Any):
+                 executor: str = "local", ray_address: str | None = None, figures: bool = True, **overrides: Any):
+        self.figures = bool(figures)
         self.executor = check_executor(executor)
         if ray_address is not None and executor != "ray":
             raise ValueError(f"a Ray address ({ray_address}) is for the ray executor; this run's is {executor!r}")
@@ -509,7 +512,8 @@ class Experiment:
         replays = replay_best(best, self.model, sim, self.config["run"].motion_hz)
         primary = next(iter(replays))  # the run's first algorithm (the GA of the paper's pair)
         written = write_motion_files(self.out, replays, self.model, self.physics.dt, primary)
-        written += write_figures(self.out, self.task, self.model, replays)
+        if self.figures:
+            written += write_figures(self.out, self.task, self.model, replays)
         archives = {name: a for name, t in self.tracks.items() if (a := t.search.archive()) is not None}
         for name, archive in archives.items():
             stem = "archive" if len(archives) == 1 else f"archive-{name}"
