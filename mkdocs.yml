@@ -41,6 +41,7 @@ nav:
   - Guide:
       - Install: guide/install.md
       - Quick start: guide/quickstart.md
+      - Commands: guide/commands.md
       - Tasks: guide/tasks.md
       - Writing a task: guide/writing-a-task.md
       - Configuration: guide/configuration.md
