@@ -197,3 +197,18 @@ def test_restarts_run_the_curriculum_again_and_the_last_stage_continues_the_bett
     with pytest.raises(ValueError, match="restarts"):
         Plan("kick-v1", (Stage("a", 4, 1),), restarts=2)
     assert "restarts" not in TINY.to_dict() and Plan.from_dict(plan.to_dict()) == plan
+
+
+def test_runs_over_seeds_are_counted_with_wilson_intervals(finished, tmp_path, capsys):
+    from evohum.analysis.robot import robot_ready_rows
+    from evohum.cli.robot import main as robot_main
+
+    out, summary, _ = finished
+    rows = robot_ready_rows([out])
+    assert rows[0]["seed"] == 5 and rows[0]["sendable"] == summary["sendable"]
+    assert robot_main([str(out), "--out", str(tmp_path / "table")]) == 0
+    text = capsys.readouterr().out
+    assert f"sendable {int(summary['sendable'])}/1 [" in text
+    assert (tmp_path / "table/robot-ready.csv").read_text().startswith("run,task,seed,")
+    assert robot_main([str(tmp_path)]) == 2
+    assert "no summary.json" in capsys.readouterr().err

@@ -14,6 +14,7 @@
     evohum publish runs/confirm-handstand-v2
     evohum effort-scales runs/confirm-handstand-v3 runs/v3-effort-handstand-x1.5 --out docs/studies/v3-effort
     evohum fuzz urdf --runs 100000          python -m evohum.fuzz urdf --runs 100000
+    evohum robot-ready runs/handstand-robot-seed*   (robot-ready runs over seeds)
 
 Each subcommand hands the rest of the command line to its module's ``main(argv)``
 (``evohum.cli.<subcommand>``),
@@ -46,6 +47,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "limbo-bests": ("evohum.cli.limbo", "the limbo bests of several studies side by side: posture, bow or fell"),
     "effort-scales": ("evohum.cli.effort", "a behaviour's success against the motors' effort scale, over studies"),
     "fuzz": ("evohum.cli.fuzz", "fuzz one of the file readers with atheris, or replay the saved corpus"),
+    "robot-ready": ("evohum.cli.robot", "finished robot-ready runs side by side: sendable counts over seeds"),
 }
 
 
