@@ -457,3 +457,13 @@ def test_the_records_of_a_running_study_are_its_finished_runs(study, tmp_path):
         got = copy_records(a, tmp_path / "r")
     assert got["finished"] == 4 and got["interrupted"] == 0
     assert (tmp_path / "r" / RUNS[3].removeprefix("runs/") / "best.json").read_bytes() == (a / RUNS[3] / "best.json").read_bytes()
+
+
+def test_the_records_of_a_study_given_by_a_relative_path(study, tmp_path, monkeypatch):
+    from evohum.analysis.study.records import copy_records
+
+    _, a = study
+    monkeypatch.chdir(a.parent)
+    got = copy_records(a.name, tmp_path / "r")
+    assert got["finished"] == 4
+    assert (tmp_path / "r" / RUNS[3].removeprefix("runs/") / "best.json").read_bytes() == (a / RUNS[3] / "best.json").read_bytes()

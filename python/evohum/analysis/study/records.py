@@ -76,7 +76,7 @@ def copy_records(study: str | Path, dest: str | Path) -> dict:
             interrupted += run.status == "interrupted"
             continue
         finished += 1
-        rel = run.out.relative_to(study / "runs")
+        rel = run.out.resolve().relative_to((study / "runs").resolve())  # study may be given relative
         for name in RUN_RECORDS:
             written += _copy(run.out / name, dest / rel / name)
     written += _copy(study / "study.json", dest / "study.json")
