@@ -212,3 +212,12 @@ def test_runs_over_seeds_are_counted_with_wilson_intervals(finished, tmp_path, c
     assert (tmp_path / "table/robot-ready.csv").read_text().startswith("run,task,seed,")
     assert robot_main([str(tmp_path)]) == 2
     assert "no summary.json" in capsys.readouterr().err
+
+
+def test_a_run_without_the_behaviour_ends_with_the_plans_measured_advice(finished):
+    _, summary, _ = finished
+    missing = {**summary, "verdicts": {"kick": False}, "sendable": False, "when_missing": "try x1.25"}
+    assert sendable_lines(missing, "kick")[-1] == "  try x1.25"
+    found = {**summary, "verdicts": {"kick": True}, "when_missing": "try x1.25"}
+    assert "try x1.25" not in "\n".join(sendable_lines(found, "kick"))
+    assert PLANS["handstand"].when_missing and Plan.from_dict(PLANS["handstand"].to_dict()) == PLANS["handstand"]

@@ -126,6 +126,8 @@ class Plan:
     report_worlds: int = 20
     report_seed: int = 0
     restarts: int = 1
+    #: what the run's last lines say when its best lacks the behaviour (measured advice)
+    when_missing: str = ""
 
     def __post_init__(self) -> None:
         get_task(self.task)  # a known task
@@ -157,11 +159,13 @@ class Plan:
                "report_worlds": self.report_worlds, "report_seed": self.report_seed}
         if self.restarts != 1:  # left out at 1, so plans written before it read back the same
             out["restarts"] = self.restarts
+        if self.when_missing:
+            out["when_missing"] = self.when_missing
         return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
-        keys = ("task", "stages", "report_worlds", "report_seed", "restarts")
+        keys = ("task", "stages", "report_worlds", "report_seed", "restarts", "when_missing")
         for key in data:
             if key not in keys:
                 raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
@@ -174,14 +178,15 @@ class Plan:
                                      f"{suggest(key, stage_keys)}")
             stages.append(Stage(**s))
         return cls(task=data["task"], stages=tuple(stages), report_worlds=int(data.get("report_worlds", 20)),
-                   report_seed=int(data.get("report_seed", 0)), restarts=int(data.get("restarts", 1)))
+                   report_seed=int(data.get("report_seed", 0)), restarts=int(data.get("restarts", 1)),
+                   when_missing=str(data.get("when_missing", "")))
 
     def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
         """This plan with every stage's population and/or generations replaced (a quick
         look or a test; the plan's own sizes are what was measured)."""
         stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
                              s.effort_scale, dict(s.task), dict(s.ga)) for s in self.stages)
-        return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts)
+        return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts, self.when_missing)
 
 
 #: The built-in plans, by task name (docs/guide/robot-ready.md gives the measurements
@@ -194,7 +199,9 @@ PLANS: dict[str, Plan] = {
         Stage("x1.25", 50, 10, effort_scale=1.25),
         Stage("x1", 50, 10),
         Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run", "trunk_clearance": 0.01}),
-    )),
+    ), when_missing="a handstand on the HOAP-1's own motors is rare: in the ranking on seeds 0-9 this chain kept "
+                    "one at x1 in 2 of 10 seeds, and at x1.25 in 9 of 10 (docs/research/robot-ready.md); another "
+                    "--seed may find one; stronger shoulders (about 3.75 N·m) hold one in most seeds"),
     # The paper's search, then H19's refinement of v2's limbo: 12 common worlds and
     # margins under the bar and past the lean, so that the posture is not millimetres away.
     "limbo": Plan("limbo-v3", (
@@ -459,6 +466,7 @@ class RobotReadyRun:
                        "other_engine": _other_summary(entry.get("other_engine")),
                        "torque_feasible": entry["nominal"].get("torque_feasible")},
             "sendable": bool(entry["sendable"]),
+            "when_missing": self.plan.when_missing,
             "motors_over_rated": self._motors_over_rated(),
             "wall_seconds": round(sum(r["stage_seconds"] for r in (every or rows)), 1),
         }
@@ -504,6 +512,8 @@ def sendable_lines(summary: dict, primary: str) -> list[str]:
         if not report["torque_feasible"]:
             why.append("it asks a joint for more than its effort")
         lines.append("  NOT SENDABLE: " + ("; ".join(why) or "see robustness.json"))
+        if summary.get("when_missing") and not summary["verdicts"].get(primary, True):
+            lines.append("  " + summary["when_missing"])
     return lines
 
 
