@@ -16,6 +16,7 @@ from evohum.run.replay import ReplayDifference, ReplayMismatch, replay
 from evohum.run.results import write_best_json
 from evohum.search.registry import algorithm_names
 from evohum.tasks.base import torque_feasible
+from evohum.viz.camera import CAMERA_MODES
 
 
 def _torque_line(torque: dict, servo: str, at_stop: dict | None = None) -> str:
@@ -73,6 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--video", metavar="OUT.mp4", help="also render a video (.mp4 or .gif)")
     p.add_argument("--fps", type=float, default=25, help="video frame rate (default 25)")
     p.add_argument("--size", default="640x480", help="video size WIDTHxHEIGHT in pixels (default 640x480)")
+    p.add_argument("--camera", choices=CAMERA_MODES, default="auto",
+                   help="video framing: follow (the robot large, and a ball while it is within 1 m of it), fixed (one "
+                        "window over everywhere the robot and its props go) or auto (follow when the scene has a ball "
+                        "or a block; the default)")
     p.add_argument("--motion-hz", type=float, default=100.0, help="sampling rate of motion.csv (default 100)")
     p.add_argument("--hold", type=float, default=5.0, help="seconds to hold the final pose in the stay-up check (default 5)")
     p.add_argument("--model", metavar="FILE", help="robot model file (.json companion or .urdf; default: the packaged HOAP-1)")
@@ -97,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         warnings.simplefilter("always", ReplayDifference)
         try:
             report = replay(args.file, out, algorithms=args.algorithm, html=args.html, video=args.video,
-                            video_fps=args.fps, video_size=size, motion_hz=args.motion_hz, hold_seconds=args.hold,
+                            video_fps=args.fps, video_size=size, video_camera=args.camera, motion_hz=args.motion_hz, hold_seconds=args.hold,
                             model=args.model, task_file=args.task_file, allow_mismatch=args.allow_mismatch)
             error, code = None, 0
         except ReplayMismatch as e:

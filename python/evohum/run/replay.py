@@ -241,6 +241,7 @@ def current_metrics(path: str | Path, model: Model | None = None) -> dict:
 
 def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = None, html: str | Path | None = None,
            video: str | Path | None = None, video_fps: float = 25, video_size: tuple[int, int] = (640, 480),
+           video_camera: str = "auto",
            motion_hz: float = 100.0, hold_seconds: float = 5.0, progress: bool = True,
            model: Model | str | Path | None = None, task_file: str | Path | None = None,
            allow_mismatch: bool = False) -> dict:
@@ -251,6 +252,7 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
 
     ``model``: the robot (a Model or a model file; default the packaged HOAP-1).
     ``task_file``: the file of a task evolved from one (default: the recorded path).
+    ``video_camera``: the video's framing (:class:`~evohum.viz.camera.Camera`'s modes).
     Each :func:`differences` is warned as a :class:`ReplayDifference`. A replayed
     fitness or fall that differs from the stored one raises :class:`ReplayMismatch`
     before anything is written, unless ``allow_mismatch``."""
@@ -298,5 +300,5 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
         from evohum.viz.video import write_video
 
         write_video(video, replays[primary].motion, model.boxes, props=task.props(), fps=video_fps, size=video_size,
-                    progress=progress, title=f"{task.id} ({ALGORITHM_LABELS.get(primary, primary)})")
+                    progress=progress, camera=video_camera, title=f"{task.id} ({ALGORITHM_LABELS.get(primary, primary)})")
     return report

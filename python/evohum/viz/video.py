@@ -32,9 +32,10 @@ from evohum.physics.geometry import (
     quat_to_matrix,
 )
 from evohum.physics.motion import Motion, read_motion_csv
+from evohum.viz.camera import Camera, follow_windows, view_basis
 from evohum.viz.viewer import PROP_BODY_KINDS, TRACK_COLORS, check_prop_refs, check_props, prop_reach
 
-__all__ = ["write_video", "Box", "sphere_quads", "ball_faces", "block_faces"]
+__all__ = ["write_video", "Camera", "Box", "sphere_quads", "ball_faces", "block_faces"]
 
 _AZIM_DEG = 43.0  # the same start view as replay.html: from the robot's front-left
 _ELEV_DEG = 17.0
@@ -149,16 +150,21 @@ def _prop_boxes(props) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def write_video(path, motion, boxes, props=None, fps: float = 25, size=(640, 480),
-                progress: bool = True, title: str | None = None) -> int:
+                progress: bool = True, title: str | None = None, camera: Camera | str | None = None) -> int:
     """Render ``motion`` (a :class:`Motion` or the path of a ``motion.csv``) off-screen.
 
     ``path`` ending in ``.mp4`` -> H.264 via imageio-ffmpeg; ``.gif`` -> an animated GIF.
     ``boxes``: the collision boxes; ``props``: as for
     :func:`evohum.viz.viewer.write_replay_html`. Frames are at ``t0 + k / fps`` (see
     :func:`evohum.physics.motion.sample_times`), each exactly ``size = (width, height)`` pixels.
+    ``camera``: a :class:`~evohum.viz.camera.Camera` or a mode's name: ``"follow"``
+    keeps the robot large and follows it and a ball near it; ``"fixed"`` frames
+    everywhere the robot and its props go, in one window for the whole clip; the
+    default, ``"auto"``, follows when the scene has a ball or a block.
     Shows a tqdm progress bar when ``progress``. Written atomically. Returns the number
     of frames.
     """
+    camera = Camera.of(camera)
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".mp4", ".gif"):
@@ -186,7 +192,7 @@ def write_video(path, motion, boxes, props=None, fps: float = 25, size=(640, 480
     verts = box_world_vertices(m.link_poses, m.link_names, boxes)  # (F, nb, 8, 3)
     n_frames = m.n_frames
 
-    renderer = _Renderer(m, verts, boxes, props, width, height, title)
+    renderer = _Renderer(m, verts, boxes, props, width, height, title, camera)
     from tqdm import tqdm
 
     bar = tqdm(total=n_frames, desc=f"video {path.name}", unit="frame", disable=not progress,
@@ -261,13 +267,14 @@ class _Renderer:
     """One matplotlib figure, re-posed for every frame."""
 
     def __init__(self, m: Motion, verts: np.ndarray, boxes: list[Box], props: list[dict],
-                 width: int, height: int, title: str | None):
+                 width: int, height: int, title: str | None, camera: Camera | None = None):
         """One function because the scene's pieces are built once, in drawing order, from the same arrays."""
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
         from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
         self.m, self.verts, self.props = m, verts, props
+        self.camera = Camera.of(camera)
         self.width, self.height = width, height
         dpi = 100.0
         self.fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi, facecolor="#eef1f5")
@@ -319,6 +326,15 @@ class _Renderer:
         ax.set_ylim(*yl)
         ax.set_zlim(*zl)
         ax.set_box_aspect((2 * half, 2 * half, ztop), zoom=1.75)
+        self.windows = None
+        mode = self.camera.mode
+        if mode == "auto":
+            mode = "follow" if self.balls or self.blocks else "fixed"
+        if mode == "follow":
+            self.windows = self._follow()
+            # a window on the robot sees the floor behind it too: lay it 1.5 m around the robot
+            xl = (min(xl[0], float(rlo[0]) - 1.5), max(xl[1], float(rhi[0]) + 1.5))
+            yl = (min(yl[0], float(rlo[1]) - 1.5), max(yl[1], float(rhi[1]) + 1.5))
 
         # floor and grid (0.1 m), always drawn first
         floor = Poly3DCollection([[(xl[0], yl[0], 0), (xl[1], yl[0], 0), (xl[1], yl[1], 0),
@@ -371,6 +387,49 @@ class _Renderer:
         self.clock = self.fig.text(0.015, 0.02, "", ha="left", va="bottom", fontsize=10,
                                    color="#1d2430", family="monospace")
 
+    def _follow(self):
+        """The follow camera's windows (see :func:`~evohum.viz.camera.follow_windows`) and
+        what puts them on screen: per frame the 3-D cube ``(centre (F, 3), half side (F,))``
+        to give matplotlib as its limits."""
+        bodies = [(poses[:, :3], radius) for poses, radius, _ in self.balls]
+        bodies += [(poses[:, :3], 0.5 * float(np.linalg.norm(size))) for poses, size, _ in self.blocks]
+        # the scene's fixed pieces near the robot (a limbo bar and its posts, a target point)
+        n = self.m.n_frames
+        bodies += [(np.broadcast_to(c.mean(axis=0), (n, 3)), 0.5 * float(np.linalg.norm(np.ptp(c, axis=0))))
+                   for c, _, _ in self.static]
+        bodies += [(np.broadcast_to(np.asarray(p["xyz"], float), (n, 3)), 0.0) for p in self.props if p["kind"] == "point"]
+        centre, half = follow_windows(self.verts.reshape(n, -1, 3), bodies, self.m.time,
+                                      self.width / self.height, self.camera, _ELEV_DEG, _AZIM_DEG)
+        # calibrate matplotlib's orthographic projection: a cube of half side 1 m shows
+        # ``scale`` pixels a metre, its centre ``offset`` pixels from the frame's centre
+        right, up, towards = view_basis(_ELEV_DEG, _AZIM_DEG)
+        self._set_cube(np.zeros(3), 1.0)
+        self.canvas.draw()
+        px = self.pixels(np.array([np.zeros(3), right]))
+        scale = float(px[1, 0] - px[0, 0])
+        offset = px[0] - 0.5 * np.array([self.width, self.height])
+        side = 2.0 * scale * half / self.height  # pixels a metre: scale / side = (height / 2) / half
+        depth = float(np.mean(self.verts @ towards))
+        cube = (centre[:, :1] + offset[0] * side[:, None] / scale) * right \
+            + (centre[:, 1:] - offset[1] * side[:, None] / scale) * up + depth * towards
+        return cube, side
+
+    def _set_cube(self, centre: np.ndarray, half: float) -> None:
+        self.ax.set_xlim(centre[0] - half, centre[0] + half)
+        self.ax.set_ylim(centre[1] - half, centre[1] + half)
+        self.ax.set_zlim(centre[2] - half, centre[2] + half)
+        self.ax.set_box_aspect((1, 1, 1), zoom=1.0)
+
+    def pixels(self, xyz: np.ndarray) -> np.ndarray:
+        """World points ``(n, 3)`` m as pixels ``(n, 2)`` (column, row from the top) of the
+        frame as posed now (after :meth:`frame`)."""
+        from mpl_toolkits.mplot3d import proj3d
+
+        xyz = np.asarray(xyz, float).reshape(-1, 3)
+        x, y, _ = proj3d.proj_transform(xyz[:, 0], xyz[:, 1], xyz[:, 2], self.ax.get_proj())
+        d = self.ax.transData.transform(np.column_stack([x, y]))
+        return np.column_stack([d[:, 0], self.height - d[:, 1]])
+
     def _faces(self, k: int):
         cubes = [(self.verts[k, b], self.box_rgb[b], True) for b in range(self.verts.shape[1])]
         cubes += self.static
@@ -416,7 +475,13 @@ class _Renderer:
                 line.set_data_3d(xyz[: k + 1, 0], xyz[: k + 1, 1], xyz[: k + 1, 2])
             if dot is not None:
                 dot._offsets3d = (xyz[k : k + 1, 0], xyz[k : k + 1, 1], xyz[k : k + 1, 2])
-        self.clock.set_text(f"t = {self.m.time[k]:6.2f} s")
+        clock = f"t = {self.m.time[k]:6.2f} s"
+        if self.windows is not None:
+            cube, side = self.windows
+            self._set_cube(cube[k], float(side[k]))
+            for poses, _, _ in self.balls:  # it may have rolled out of the picture: how far, as the filmstrip says
+                clock += f"   ball {poses[k, 0] - poses[0, 0]:+.2f} m"
+        self.clock.set_text(clock)
         self.canvas.draw()
         img = np.asarray(self.canvas.buffer_rgba())[..., :3]
         h, w = img.shape[:2]
