@@ -245,12 +245,16 @@ def test_the_filmstrip_draws_the_ball_at_each_snapshot(tmp_path, monkeypatch):
     yellow = _ball_pixels(img)
     assert _ball_pixels(plain).sum() == 0
     assert yellow.sum() > 3 * 30, yellow.sum()  # a ball of some pixels in every panel
-    # in every third of the strip (a panel each), further right as it rolls (the camera
-    # looks from the robot's right side: +x is to the right)
+    # in every third of the strip (a panel each), further right of the robot as it rolls
+    # (the camera looks from the robot's right side: +x is to the right; each panel is
+    # framed on the robot and the ball near it, so the ball moves away from the robot)
+    r, g, b = (img[..., i].astype(int) for i in range(3))
+    blue = (b > r + 60) & (b > g + 20)  # the GA's robot
     thirds = np.array_split(np.arange(img.shape[1]), 3)
     cols = [np.nonzero(yellow[:, c].any(axis=0))[0] for c in thirds]
-    assert all(len(c) for c in cols)
-    right_edge = [c.max() / len(t) for c, t in zip(cols, thirds)]
+    robot = [np.nonzero(blue[:, c].any(axis=0))[0] for c in thirds]
+    assert all(len(c) for c in cols) and all(len(c) for c in robot)
+    right_edge = [(c.max() - np.median(rb)) / len(t) for c, rb, t in zip(cols, robot, thirds)]
     assert right_edge[2] > max(right_edge[:2]) + 0.08, right_edge
 
 
@@ -385,7 +389,9 @@ def test_the_filmstrip_and_the_video_draw_the_block_where_it_slides(tmp_path):
     thirds = np.array_split(np.arange(tan.shape[1]), 3)
     assert all(tan[:, c].sum() > 30 for c in thirds), [int(tan[:, c].sum()) for c in thirds]
 
-    n = write_video(tmp_path / "crate.gif", m, boxes, BLOCK_PROPS, fps=5, size=(320, 240), progress=False)
+    # the fixed camera: a follow camera would keep the crate near the same pixels as it slides
+    n = write_video(tmp_path / "crate.gif", m, boxes, BLOCK_PROPS, fps=5, size=(320, 240), progress=False,
+                    camera="fixed")
     frames = iio.imread(tmp_path / "crate.gif", index=None, plugin="pillow")[..., :3]
     assert frames.shape[0] == n
     # the video's robot is a tan-brown too: the crate is what differs from the same video without it

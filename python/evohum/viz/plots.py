@@ -20,9 +20,9 @@ from evohum.physics.motion import Motion  # noqa: E402
 from evohum.physics.torques import TorqueTrace  # noqa: E402
 from evohum.search.registry import labels  # noqa: E402
 from evohum.viz.video import ball_faces, block_faces  # noqa: E402
-from evohum.viz.viewer import PROP_BODY_KINDS, check_prop_refs, check_props  # noqa: E402
+from evohum.viz.viewer import check_prop_refs, check_props  # noqa: E402
 
-__all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip", "plot_torques", "plot_archive"]
+__all__ = ["read_history", "plot_fitness", "plot_fall_rate", "plot_filmstrip", "filmstrip_times", "plot_torques", "plot_archive"]
 
 #: The algorithms' names and colours in figures (the registry's)
 LABELS = labels("label")
@@ -129,6 +129,56 @@ def _draw_robot(ax, corners: np.ndarray, boxes: Sequence[Box], color: str, balls
     ax.add_collection3d(Poly3DCollection(faces, facecolors=shade, edgecolors=edges, linewidths=0.3))
 
 
+def filmstrip_times(motions: Sequence[tuple[str, Motion]], props: Sequence[dict] = ()) -> list[float]:
+    """The filmstrip's default snapshot times (s): six evenly spaced over the longest
+    motion (0, 4, ... 20 s for the paper's 20 s); with a ball or a block that leaves the
+    robot (a kick), 0, four snapshots up to when it is 0.8 BALL_VIEW m from the robot's
+    footprint (the last moment a panel frames it), and the end, so that the kick itself is seen and not only its outcome."""
+    end = max(float(m.time[-1]) for _, m in motions)
+    even = [end * k / 5 for k in range(6)]
+    gone = []
+    for _, m in motions:
+        if not m.prop_names:
+            continue
+        xy = m.link_poses[:, :, :2]
+        foot_lo, foot_hi = xy.min(axis=1), xy.max(axis=1)
+        for p in check_props(props):
+            if p["kind"] not in ("ball", "block") or p["prop"] not in m.prop_names:
+                continue
+            at = m.prop_pose(p["prop"])[:, :2]
+            gap = np.linalg.norm(np.maximum(0.0, np.maximum(foot_lo - at, at - foot_hi)), axis=1)
+            out = np.nonzero(gap > 0.8 * BALL_VIEW)[0]  # the last snapshot still frames it
+            if len(out):
+                gone.append(float(m.time[out[0]]))
+    if not gone or max(gone) > 0.6 * end:
+        return even
+    t_out = max(gone)
+    return [t_out * k / 4 for k in range(5)] + [end]
+
+
+def _panel_views(motion: Motion, frames: Sequence[int], corners: np.ndarray, props: Sequence[dict]):
+    """A filmstrip row's views: ``(centres (panels, 2) m, half side m, top m)``.
+
+    Each panel is framed on the robot at that moment and on a ball or block within
+    BALL_VIEW m of it (a kicked ball that rolls metres away must not shrink the robot to a
+    dot), at one scale for the whole row so that its poses compare, and up to the robot's
+    top (or a bar's, a target's): the room above is empty. A ball out of the view is not
+    drawn and its path is clipped to the view; the heading says how far it went."""
+    xy = motion.link_poses[frames, :, :2]  # (panels, links, 2)
+    foot_lo, foot_hi = xy.min(axis=1), xy.max(axis=1)
+    lo, hi = foot_lo.copy(), foot_hi.copy()
+    for p in props:
+        if p["kind"] not in ("ball", "block"):
+            continue
+        at = motion.prop_pose(p["prop"])[frames, :2]
+        near = np.all((at >= foot_lo - BALL_VIEW) & (at <= foot_hi + BALL_VIEW), axis=1)
+        lo[near], hi[near] = np.minimum(lo[near], at[near]), np.maximum(hi[near], at[near])
+    half = max(0.32, 0.5 * float(np.max(hi - lo)) + 0.12)
+    tops = [float(corners[..., 2].max())] + [float(q["height"]) + 0.02 for q in props if q["kind"] == "bar"]
+    tops += [float(q["xyz"][2]) for q in props if q["kind"] == "point"]
+    return 0.5 * (lo + hi), half, max(tops) + 0.05
+
+
 def plot_filmstrip(
     motions: Sequence[tuple[str, Motion]],
     boxes: Sequence[Box],
@@ -137,35 +187,24 @@ def plot_filmstrip(
     props: Sequence[dict] = (),
     title: str = "",
 ) -> Path:
-    """Snapshots of each motion (one row per motion) at ``times`` (s; default six evenly
-    spaced over the longest motion: 0, 4, ... 20 s for the paper's 20 s), drawn in 3D.
+    """Snapshots of each motion (one row per motion) at ``times`` (s; default
+    :func:`filmstrip_times`), drawn in 3D, each framed on the robot and a ball near it.
 
     ``props``: as for :func:`evohum.viz.viewer.write_replay_html`; a ``"ball"`` or a
     ``"block"`` is drawn at its pose in each snapshot, a ``"prop_trace"`` as its path so far."""
     props = check_props(props)
     if times is None:
-        end = max(float(m.time[-1]) for _, m in motions)
-        times = [end * k / 5 for k in range(6)]
+        times = filmstrip_times(motions, props)
     n_rows, n_cols = len(motions), len(times)
     fig = plt.figure(figsize=(2.2 * n_cols, 2.6 * n_rows))
     for r, (label, motion) in enumerate(motions):
         check_prop_refs(props, motion, f"filmstrip row {label!r}: ")
         frames = [int(np.argmin(np.abs(motion.time - t))) for t in times]
         corners = box_world_vertices(motion.link_poses[frames], motion.link_names, boxes)
-        # One fixed camera per row, framing everywhere the robot goes (as the paper's
-        # figures) and the ball while it stays within BALL_VIEW m of that: a kicked ball
-        # that rolls metres away must not shrink the robot to a dot. Its path is clipped
-        # to the view, and the title says how far it went.
-        xy = motion.link_poses[:, :, :2].reshape(-1, 2)
-        lo, hi = xy.min(axis=0) - BALL_VIEW, xy.max(axis=0) + BALL_VIEW
-        ball_xy = [motion.prop_pose(p["prop"])[: max(frames) + 1, :2] for p in props
-                   if p["kind"] in PROP_BODY_KINDS]
-        if ball_xy:
-            xy = np.concatenate([xy] + [b[np.all((b >= lo) & (b <= hi), axis=1)] for b in ball_xy])
-        centre = 0.5 * (xy.min(axis=0) + xy.max(axis=0))
-        half = max(0.32, 0.5 * float(np.max(xy.max(axis=0) - xy.min(axis=0))) + 0.12)
-        inside = (lambda p: np.all(np.abs(p[..., :2] - centre) <= half, axis=-1))
+        centres, half, ztop = _panel_views(motion, frames, corners, props)
         for c, (t, k) in enumerate(zip(times, frames)):
+            centre = centres[c]
+            inside = (lambda p, centre=centre: np.all(np.abs(p[..., :2] - centre) <= half, axis=-1))
             ax = fig.add_subplot(n_rows, n_cols, r * n_cols + c + 1, projection="3d")
             shown = [p for p in props if p["kind"] in ("ball", "block") and inside(motion.prop_pose(p["prop"])[k])]
             balls = [(motion.prop_pose(p["prop"])[k], p["radius"], p["color"]) for p in shown if p["kind"] == "ball"]
@@ -183,8 +222,8 @@ def plot_filmstrip(
                     ax.plot(so_far[:, 0], so_far[:, 1], so_far[:, 2], color=prop["color"], lw=1.0, alpha=0.9)
             ax.set_xlim(centre[0] - half, centre[0] + half)
             ax.set_ylim(centre[1] - half, centre[1] + half)
-            ax.set_zlim(0, 2 * half)
-            ax.set_box_aspect((1, 1, 1))
+            ax.set_zlim(0, ztop)
+            ax.set_box_aspect((1, 1, ztop / (2 * half)), zoom=1.25)
             ax.view_init(elev=12, azim=-70)
             xx, yy = np.meshgrid(np.linspace(centre[0] - half, centre[0] + half, 2), np.linspace(centre[1] - half, centre[1] + half, 2))
             ax.plot_surface(xx, yy, np.zeros_like(xx), color="#cccccc", alpha=0.3)
