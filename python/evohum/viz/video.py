@@ -5,7 +5,9 @@ back faces culled, painter's sort within one collection, flat Lambert shading an
 projected shadow on a grid floor). Why: it needs no display, no GPU and no OpenGL
 context (CI machines have none), matplotlib is already a dependency, and for ~130 quads a
 frame it renders a 640x480 frame in a few tens of milliseconds. Boxes are convex and do
-not interpenetrate much, so the painter's sort is good enough for a replay.
+not interpenetrate much, so the painter's sort is good enough for a replay. What each
+frame shows is the camera's (:mod:`evohum.viz.camera`): by default it follows the robot
+and a ball near it.
 
 Encoding: mp4 (H.264, yuv420p) through ``imageio`` + ``imageio-ffmpeg`` (the ffmpeg
 binary ships inside the imageio-ffmpeg wheel); GIF through Pillow (imageio's GIF
