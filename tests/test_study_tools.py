@@ -8,6 +8,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _best_json(entry: dict) -> str:
+    """A limbo-v2 best.json holding ``entry`` as the GA's (the fields a best.json is
+    checked for when read, evohum.rundir.read_best)."""
+    return json.dumps({"task": "limbo-v2", "episode": {"groups": [], "dt": 0.001},
+                       "algorithms": {"ga": {"genome": {}, **entry}}})
+
+
 def _load(name):
     """A tool's library functions and its CLI ``main`` in one namespace."""
     import evohum.analysis.limbo
@@ -33,7 +40,7 @@ def test_limbo_bests_tells_a_posture_from_a_bow_seed_by_seed(tmp_path, capsys):
         run = tmp_path / "study" / "runs" / "v2" / f"limbo-v2-seed{seed}"
         run.mkdir(parents=True)
         entry = {"fitness": 170.0 + seed, "fell": fell, "metrics": {**metrics, "highest_point_cm": 39.0}}
-        (run / "best.json").write_text(json.dumps({"algorithms": {"ga": entry}}))
+        (run / "best.json").write_text(_best_json(entry))
     assert [limbo_bests.classify(m, f) for m, f in kinds.values()] == ["posture", "bow", "standing", "fell"]
     assert limbo_bests.main([str(tmp_path / "study")]) == 0
     text = capsys.readouterr().out
@@ -48,12 +55,12 @@ def test_limbo_bests_reads_a_robust_best_as_the_nominal_world_says(tmp_path, cap
     entry = {"fitness": 160.8, "fell": True,   # any of the 13 worlds
              "metrics": {"fell": False, "limbo_posture": True, "clears_bar": True, "trunk_lean_back_deg": 62.0,
                          "highest_point_cm": 38.0, "robust": {"worlds": 13, "fell_worlds": 1}}}
-    (run / "best.json").write_text(json.dumps({"algorithms": {"ga": entry}}))
+    (run / "best.json").write_text(_best_json(entry))
     assert limbo_bests.main([str(tmp_path / "study")]) == 0
     assert "| 0 | posture: F 160.8, lean 62°, top 38.0 cm, falls in 1 of 13 worlds |" in capsys.readouterr().out
     # An unstable nominal episode is a fall, as the task's scores count it.
     entry["metrics"].update(unstable=True, limbo_posture=False)
-    (run / "best.json").write_text(json.dumps({"algorithms": {"ga": entry}}))
+    (run / "best.json").write_text(_best_json(entry))
     assert limbo_bests.main([str(tmp_path / "study")]) == 0
     assert "| 0 | fell: F 160.8" in capsys.readouterr().out
 

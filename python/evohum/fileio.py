@@ -1,20 +1,22 @@
-"""Run-directory files: atomic writes, history.csv, trajectory.csv, best.json."""
+"""Files written safely: atomic writes, bit-faithful floats, JSON files read with clear
+errors, and the directory locks of runs and studies. The run directory's own files
+(config.json, history.csv, best.json, trajectory.csv) are :mod:`evohum.rundir`'s."""
 
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
 import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Sequence
+from typing import Any, Iterator
 
-import numpy as np
+__all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_float", "read_json_file", "DirectoryBusy",
+           "directory_lock", "directory_holder"]
 
-__all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_float", "write_history", "read_history",
-           "write_trajectory", "load_best", "read_json_file", "DirectoryBusy", "directory_lock", "directory_holder"]
+#: Names this module held before the run directory's format had a module of its own.
+_MOVED = {"load_best": "read_best", "read_history": "read_history", "write_history": "write_history",
+          "write_trajectory": "write_trajectory"}
 
 
 LOCK_NAME = ".evohum.lock"
@@ -182,100 +184,6 @@ def format_float(x: float) -> str:
     return repr(float(x))
 
 
-def read_history(path: str | Path) -> dict[str, dict[str, np.ndarray]]:
-    """history.csv -> {algorithm: {column: array}}."""
-    out: dict[str, dict[str, list]] = {}
-    with open(path, newline="") as f:
-        for row in csv.DictReader(f):
-            cols = out.setdefault(row["algorithm"], {})
-            for key, value in row.items():
-                if key != "algorithm":
-                    cols.setdefault(key, []).append(float(value))
-    return {alg: {k: np.asarray(v) for k, v in cols.items()} for alg, cols in out.items()}
-
-
-def write_history(path: str | Path, header: Sequence[str], rows: Iterable[Sequence]) -> Path:
-    buf = io.StringIO()
-    buf.write(",".join(header) + "\n")
-    for row in rows:
-        buf.write(",".join(format_float(v) if isinstance(v, float) else str(v) for v in row) + "\n")
-    return atomic_write_text(path, buf.getvalue())
-
-
-def write_trajectory(path: str | Path, dt: float, joint_names: Sequence[str], refs: np.ndarray) -> Path:
-    """trajectory.csv: ``time,<joints>``, one row per physics step, radians."""
-    refs = np.asarray(refs, dtype=float)
-    time = np.arange(len(refs)) * dt
-    buf = io.StringIO()
-    buf.write("time," + ",".join(joint_names) + "\n")
-    np.savetxt(buf, np.column_stack([time, refs]), delimiter=",", fmt="%.9g")
-    return atomic_write_text(path, buf.getvalue())
-
-
-def load_best(path: str | Path) -> dict:
-    """Read a best.json (or an examples/ genome file) and check its shape."""
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"genome file not found: {path}")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError as e:
-        raise ValueError(f"{path}: a genome file is UTF-8 text ({e.reason} at byte {e.start})") from None
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{path}: not valid JSON: {e}") from None
-    if not isinstance(data, dict) or "task" not in data or "algorithms" not in data:
-        raise ValueError(f"{path}: not an evohum best.json (needs 'task' and 'algorithms')")
-    if not data["algorithms"]:
-        raise ValueError(f"{path}: holds no genome (the 'algorithms' table is empty)")
-    _check_best(data, path)
-    return data
-
-
-def _kind(value: Any, kinds, where: str, what: str, path: Path) -> None:
-    """A ValueError naming ``path`` and ``where`` unless ``value`` is one of ``kinds``
-    (a bool counts as a number only where ``bool`` is one of them)."""
-    kinds = kinds if isinstance(kinds, tuple) else (kinds,)
-    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
-        raise ValueError(f"{path}: {where} should be {what}, got {type(value).__name__} {value!r:.60}")
-
-
-def _check_best(data: dict, path: Path) -> None:
-    """The sections of a best.json have the shapes replay reads: text where a name is,
-    tables where sections are, a genome table per algorithm, numbers where they are read
-    as numbers. A ValueError names the file and the key."""
-    _kind(data["task"], str, "task", "a task id", path)
-    _kind(data["algorithms"], dict, "algorithms", "a table of algorithm -> entry", path)
-    for name, entry in data["algorithms"].items():
-        _kind(entry, dict, f"algorithms.{name}", "a table", path)
-        _kind(entry.get("genome"), dict, f"algorithms.{name}.genome", "a table of joint group -> genes", path)
-        if entry.get("fitness") is not None:
-            _kind(entry["fitness"], (int, float), f"algorithms.{name}.fitness", "a number", path)
-        _kind(entry.get("fell", False), bool, f"algorithms.{name}.fell", "true or false", path)
-        _kind(entry.get("metrics", {}), dict, f"algorithms.{name}.metrics", "a table", path)
-    for key in ("task_options", "physics", "model", "versions", "robust", "task_file"):
-        if data.get(key) is not None:
-            _kind(data[key], dict, key, "a table", path)
-    episode = data.get("episode")
-    _kind(episode, dict, "episode", "a table", path)
-    _kind(episode.get("groups"), list, "episode.groups", "a list of joint groups", path)
-    for i, group in enumerate(episode["groups"]):
-        _kind(group, dict, f"episode.groups[{i}]", "a table", path)
-        _kind(group.get("name"), str, f"episode.groups[{i}].name", "a name", path)
-    if "physics" not in data:
-        _kind(episode.get("dt"), (int, float), "episode.dt", "a number (s)", path)
-    if data.get("task_file") is not None:
-        for key in ("path", "sha256"):
-            _kind(data["task_file"].get(key), str, f"task_file.{key}", "text", path)
-    for key, value in (data.get("model") or {}).items():
-        if key == "sha256":
-            _kind(value, str, "model.sha256", "text", path)
-    versions = data.get("versions") or {}
-    if versions.get("ode") is not None:
-        _kind(versions["ode"], dict, "versions.ode", "a table", path)
-    if (data.get("robust") or {}).get("seed") is not None:
-        _kind(data["robust"]["seed"], int, "robust.seed", "a whole number", path)
-
-
 def read_json_file(path: str | Path, what: str = "configuration") -> dict:
     """A JSON object from ``path``; a file that is missing, not JSON or not an object is a
     ValueError naming the file (and the line and column of a syntax error)."""
@@ -293,3 +201,10 @@ def read_json_file(path: str | Path, what: str = "configuration") -> dict:
     if not isinstance(data, dict):
         raise ValueError(f"{path}: a {what} file holds a JSON object ({{...}}), got {type(data).__name__}")
     return data
+
+
+def __getattr__(name: str):
+    if name in _MOVED:
+        raise AttributeError(f"evohum.fileio.{name} is now evohum.rundir.{_MOVED[name]} (the run directory's format "
+                             "has its own module)")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from evohum.analysis.stats import bootstrap_ci, paired_comparison, success_rate
+from evohum.rundir import BEST
 from evohum.search.registry import GA, HC
 from evohum.tasks import parse_task_id
 
@@ -168,7 +169,7 @@ def _exact(runs, algorithm: str, verdict: str) -> dict:
     or fall differs from the stored one."""
     ok, differs = [], []
     for r in runs:
-        got = exact_replay(r.run.out / "best.json", algorithm, verdict)
+        got = exact_replay(r.run.out / BEST, algorithm, verdict)
         stored = r.best[algorithm]
         ok.append(got["verdict"])
         if got["verdict"] != held(stored, verdict) or got["fell"] != bool(stored["fell"]):
@@ -204,11 +205,11 @@ def analyse(study: str | Path, *, course: bool = True, exact: bool = False) -> d
             if exact:
                 entry["success_exact"] = {alg: _exact(runs, alg, verdict) for alg in sorted(wanted)}
         if name == "handstand" and course:
-            entry["C1_course"] = [c for c in (knee_course(r.run.out / "best.json", GA)
+            entry["C1_course"] = [c for c in (knee_course(r.run.out / BEST, GA)
                                               for r in runs if r.best[GA]["metrics"].get("handstand")
                                               and not r.best[GA]["fell"]) if c]
         if name == "limbo" and course:  # only a limbo that stays up says anything about its course
-            entry["C6_course"] = [c for c in (_trunk_pitch_course(r.run.out / "best.json", GA)
+            entry["C6_course"] = [c for c in (_trunk_pitch_course(r.run.out / BEST, GA)
                                               for r in runs if not r.best[GA]["fell"]) if c]
             entry["C6_stable_bests"] = sum(not r.best[GA]["fell"] for r in runs)
         bests = {GA: ga} if not both else {GA: ga, HC: [r.best[HC] for r in runs]}

@@ -3,7 +3,7 @@ scale, over several studies (study V3-E): ``evohum effort-scales STUDY... --out 
 
 Each study directory (``python -m evohum.study``, finished or not: finished runs count)
 contributes one row per variant and task: the effort scale its runs' physics record
-(``physics.effort_scale``, 1 when left out: the HOAP-1's own motors), and for the chosen
+(``physics.effort_scale`` as the run resolved it; 1, the HOAP-1's own motors, unless set), and for the chosen
 algorithm (the GA by default) over its seeds the task's behaviour verdict (the
 handstand's ``handstand``, the limbo's ``limbo_posture``, the kick's ``kick``; a best that
 fell never counts) with its 95 % Wilson interval, the torque-feasible share, and the
@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +38,8 @@ import numpy as np
 from evohum.analysis.claims import BEHAVIOUR_VERDICTS, exact_replay, held
 from evohum.analysis.stats import bootstrap_ci, format_success, success_rate
 from evohum.fileio import atomic_path, atomic_write_text
+from evohum.run.experiment import saved_config
+from evohum.rundir import BEST
 from evohum.search.registry import GA, HC, labels
 from evohum.tasks import parse_task_id
 
@@ -46,9 +47,9 @@ __all__ = ["rows", "smallest_sufficient", "markdown", "write"]
 
 
 def _effort_scale(run_dir: Path) -> float:
-    """The effort scale a run's physics records (its config.json; 1 when left out)."""
-    config = json.loads((run_dir / "config.json").read_text())
-    return float(config["config"]["physics"].get("effort_scale", 1.0))
+    """The effort scale of a run's physics: its config.json resolved as the run was
+    (:func:`evohum.run.experiment.saved_config`: a scale left out is its task's)."""
+    return float(saved_config(run_dir)["physics"].effort_scale)
 
 
 def rows(studies: list[str | Path], algorithm: str = GA, exact: bool = False, echo=None) -> list[dict]:
@@ -88,7 +89,7 @@ def rows(studies: list[str | Path], algorithm: str = GA, exact: bool = False, ec
             if exact:
                 replays = []
                 for r in results:
-                    replays.append(exact_replay(r.run.out / "best.json", algorithm, verdict))
+                    replays.append(exact_replay(r.run.out / BEST, algorithm, verdict))
                     if echo:
                         echo(f"  exact solution: {variant}/{task_id} seed {r.run.job.seed}: "
                              f"{verdict} {replays[-1]['verdict']}, F = {replays[-1]['fitness']:.2f}")

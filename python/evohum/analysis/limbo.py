@@ -14,9 +14,10 @@ world's). Then the count of each over the seeds, and what F, lean and top are.
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 from pathlib import Path
+
+from evohum.rundir import BEST, read_best
 
 
 def classify(metrics: dict, fell: bool) -> str:
@@ -33,9 +34,9 @@ def classify(metrics: dict, fell: bool) -> str:
 def bests(study: Path, algorithm: str) -> dict[str, dict[int, dict]]:
     """{variant: {seed: the algorithm's best entry of best.json}} of one study."""
     out: dict[str, dict[int, dict]] = {}
-    for path in sorted(study.glob("runs/*/*-seed*/best.json")):
+    for path in sorted(study.glob(f"runs/*/*-seed*/{BEST}")):
         variant, seed = path.parent.parent.name, int(path.parent.name.rsplit("-seed", 1)[1])
-        entry = json.loads(path.read_text())["algorithms"].get(algorithm)
+        entry = read_best(path)["algorithms"].get(algorithm)
         if entry is not None:
             out.setdefault(variant, {})[seed] = entry
     return out

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from evohum.fileio import directory_holder
+from evohum.rundir import BEST, read_best
 from evohum.search.registry import GA
 
 SUMMARIES = ("study.csv", "summary.md", "summary.json", "claims.md", "claims.json", "robustness.csv",
@@ -54,8 +55,8 @@ def _finished_ga(study: Path) -> list[tuple[int, float, Path]]:
     """(seed, GA best fitness, run directory) of every finished run, by seed. A study of
     one variant and one task only: the median seed of a pooled grid would mean nothing."""
     rows, groups = [], set()
-    for best in sorted(study.glob("runs/*/*/best.json")):
-        data = json.loads(best.read_text())
+    for best in sorted(study.glob(f"runs/*/*/{BEST}")):
+        data = read_best(best)
         if GA in data["algorithms"]:
             task_id, seed = best.parent.name.rsplit("-seed", 1)
             groups.add((best.parent.parent.name, task_id))
@@ -113,7 +114,7 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     if holder:  # its summaries are rewritten as its runs finish
         print(f"note: {study} is running now ({holder}): this publishes its finished runs so far")
     write_outputs(study, spec, planned)
-    capped = bool(json.loads((runs[0][2] / "best.json").read_text()).get("physics", {}).get("high_gain_effort_limit"))
+    capped = bool((read_best(runs[0][2] / BEST).get("physics") or {}).get("high_gain_effort_limit"))
     _run(root, "-m", "evohum.claims", str(study), *(["--exact"] if capped else []))
     if robustness:  # the GA's bests: what a user would send to the robot
         _run(root, "-m", "evohum.robustness", "--study", str(study), "--algorithm", GA)
@@ -131,7 +132,7 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     fitness = [f for _, f, _ in runs]
     order = sorted(runs, key=lambda r: r[1])
     median_seed, median_fitness, run_dir = order[(len(order) - 1) // 2]
-    task = json.loads((run_dir / "best.json").read_text())["task"]
+    task = read_best(run_dir / BEST)["task"]
     out = {"study": spec.name, "task": task, "seeds": [s for s, _, _ in runs], "median_seed": median_seed,
            "ga_best_median": float(np.median(fitness)), "claims": json.loads((study / "claims.json").read_text())}
     if example is None:
@@ -141,7 +142,7 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     target = root / "examples" / f"{example_name}.json"
     seeds = ", ".join(str(s) for s, _, _ in runs)
     budget = _budget(next(r for r in planned if r.out.resolve() == run_dir.resolve()).budgets)
-    _run(root, "-m", "evohum", "export", str(run_dir / "best.json"), str(target), "--algorithm", GA,
+    _run(root, "-m", "evohum", "export", str(run_dir / BEST), str(target), "--algorithm", GA,
          "--how", f"evolved by the GA, not by hand: study {spec.name} ({how or 'docs/research/results.md'}), "
                   f"{task}, seed {median_seed}, the median GA best of seeds {seeds} (F = {median_fitness:.2f})",
          "--command", f"python -m evohum.study studies/{spec.name}.toml --out runs/{spec.name}",

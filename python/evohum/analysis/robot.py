@@ -51,7 +51,16 @@ from evohum.fileio import atomic_write_json, atomic_write_text, directory_lock, 
 from evohum.options import suggest
 from evohum.run.experiment import Experiment
 from evohum.run.results import versions_json
-from evohum.search.record import HISTORY_FIELDS
+from evohum.rundir import (
+    BEST,
+    HISTORY,
+    HISTORY_FIELDS,
+    TRAJECTORY,
+    RunDir,
+    read_history,
+    read_history_rows,
+    write_history,
+)
 from evohum.tasks import Task, get_task
 
 __all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines",
@@ -286,7 +295,7 @@ def motor_duty(trace, hold_seconds: float) -> dict[str, dict]:
 
 
 # The files of the last stage's run directory that the robot-ready run's directory holds too.
-_COPIED = ("best.json", "trajectory.csv", "motion.csv", "torques.csv", "filmstrip.png", "torques.png", "replay.html")
+_COPIED = (BEST, TRAJECTORY, "motion.csv", "torques.csv", "filmstrip.png", "torques.png", "replay.html")
 
 
 class RobotReadyRun:
@@ -343,10 +352,10 @@ class RobotReadyRun:
             rows = [self._stage(0, stages[0], None, progress, say)]
             chains = []  # per restart: (its rows, the best.json its last stage ends with)
             for chain in range(self.plan.restarts if self.plan.curriculum else 1):
-                start, chain_rows = str(self.stage_dir(0) / "best.json"), []
+                start, chain_rows = str(self.stage_dir(0) / BEST), []
                 for k in self.plan.curriculum:
                     chain_rows.append(self._stage(k, stages[k], start, progress, say, chain))
-                    start = str(self.stage_dir(k, chain) / "best.json")
+                    start = str(self.stage_dir(k, chain) / BEST)
                 chains.append((chain_rows, start))
             chosen = self._choose([c[0] for c in chains])
             path_rows = rows + chains[chosen][0]
@@ -398,20 +407,19 @@ class RobotReadyRun:
         """history.csv (the stages that led to the best, continued), stages.csv (every
         stage, restarts too, marked whether it led to the best), fitness.png,
         fall_rate.png and the last stage's files copied into the run directory."""
-        from evohum.fileio import write_history
         from evohum.viz import plots
 
         history, generation, evaluations = [], 0, 0
         for row in rows:
-            with open(self.stage_dir(row["stage"] - 1, row.get("restart", 0)) / "history.csv", newline="") as f:
-                stage_rows = [r for r in csv.DictReader(f) if r["algorithm"] == "ga"]
+            stage = RunDir(self.stage_dir(row["stage"] - 1, row.get("restart", 0)))
+            stage_rows = [r for r in read_history_rows(stage.history) if r["algorithm"] == "ga"]
             for r in stage_rows:
                 history.append(["ga", generation + int(r["generation"]), evaluations + int(r["evaluations"]),
                                 *(r[c] for c in HISTORY_FIELDS[3:])])
             if stage_rows:
                 generation += int(stage_rows[-1]["generation"]) + 1
                 evaluations += int(stage_rows[-1]["evaluations"])
-        write_history(self.out / "history.csv", HISTORY_FIELDS, history)
+        write_history(self.out / HISTORY, HISTORY_FIELDS, history)
         buf = io.StringIO()
         columns = ["stage", "name", "effort_scale", "robust_worlds", "population", "generations", "evaluations",
                    "best_fitness", "wall_seconds"] + (["restart", "chosen"] if self.plan.restarts > 1 else [])
@@ -423,7 +431,7 @@ class RobotReadyRun:
         for name in _COPIED:
             if (last / name).exists():
                 shutil.copyfile(last / name, self.out / name)
-        course = plots.read_history(self.out / "history.csv")
+        course = read_history(self.out / HISTORY)
         title = f"{self.plan.task}, robot-ready ({' -> '.join(s.name for s in self.plan.stages)})"
         plots.plot_fitness(course, self.out / "fitness.png", title)
         plots.plot_fall_rate(course, self.out / "fall_rate.png", title)
@@ -453,7 +461,7 @@ class RobotReadyRun:
         if report is None or any(report.get(k) != v for k, v in settings.items()):
             say(f"robustness report: the best in {self.plan.report_worlds} perturbed worlds "
                 f"(seed {self.plan.report_seed}, never scored by the search) and in the other engine")
-            report = robustness(self.out / "best.json", worlds=self.plan.report_worlds, seed=self.plan.report_seed,
+            report = robustness(self.out / BEST, worlds=self.plan.report_worlds, seed=self.plan.report_seed,
                                 algorithms=["ga"], workers=self.placement["workers"])
             atomic_write_json(report_path, report)
         plot_report(report, self.out / "robustness.png")

@@ -40,6 +40,7 @@ from evohum.physics.perturb import RANGES, UNITS, World, default_kinds, draw
 from evohum.physics.simulator import Simulator
 from evohum.run.replay import open_best
 from evohum.run.results import versions_json
+from evohum.rundir import BEST
 from evohum.tasks.base import torque_feasible
 
 __all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
@@ -344,7 +345,7 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
                             for a in old["algorithms"].values())):
                 report = old
         if report is None:
-            report = robustness(study_dir / run_dir / "best.json", worlds=worlds, seed=seed, other=other,
+            report = robustness(study_dir / run_dir / BEST, worlds=worlds, seed=seed, other=other,
                                 algorithms=run["algorithms"], workers=workers)
             for a in report["algorithms"].values():
                 a.pop("worlds", None)  # the per-world list: kept in a single report, not in a study's

@@ -28,6 +28,7 @@ from pathlib import Path
 
 from evohum.analysis.robustness import study_report_name
 from evohum.analysis.stats import format_success, success_rate
+from evohum.rundir import BEST
 
 
 def _flag(text: str) -> bool | None:
@@ -62,7 +63,7 @@ def report_rows(study: Path, seed: int, algorithm: str) -> dict[int, dict[str, d
                                  "does not list: is the report from another study?")
             row = {"success_rate": float(r["success_rate"]), "survival_rate": float(r["survival_rate"]),
                    "nominal_verdict": bool(_flag(r["nominal_verdict"])), "other_verdict": _flag(r["other_verdict"]),
-                   "sendable": bool(_flag(r["sendable"])), "best": str(study / run_dir / "best.json")}
+                   "sendable": bool(_flag(r["sendable"])), "best": str(study / run_dir / BEST)}
             out.setdefault(s, {})[r["variant"]] = row
     return out
 

@@ -13,7 +13,7 @@ from evohum.fileio import directory_holder
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import best_so_far
 from evohum.run.replay import ReplayDifference, ReplayMismatch, replay
-from evohum.run.results import write_best_json
+from evohum.rundir import CONFIG, RunDir, write_best
 from evohum.search.registry import algorithm_names
 from evohum.tasks.base import torque_feasible
 from evohum.viz.camera import CAMERA_MODES
@@ -41,10 +41,11 @@ def _torque_line(torque: dict, servo: str, at_stop: dict | None = None) -> str:
 def _best_of_run_dir(run: Path, out: Path) -> Path:
     """A run directory's best.json; for an unfinished run, its best so far (from the
     checkpoint), written to ``out/best-so-far.json`` and said so."""
-    if (run / "best.json").exists():
-        return run / "best.json"
-    if not (run / "checkpoint.json").exists():
-        runs = sorted(p.parent for p in run.glob("runs/*/*/config.json"))
+    where = RunDir(run)
+    if where.best.exists():
+        return where.best
+    if not where.checkpoint.exists():
+        runs = sorted(p.parent for p in run.glob(f"runs/*/*/{CONFIG}"))
         if (run / "study.json").exists() and runs:
             raise FileNotFoundError(f"{run} is a study of {len(runs)} runs: replay one of them, e.g. {runs[0]}")
         raise FileNotFoundError(f"{run}: neither best.json nor checkpoint.json, so no run to replay there")
@@ -53,7 +54,7 @@ def _best_of_run_dir(run: Path, out: Path) -> Path:
     except ValueError as e:  # its checkpoint's checks speak of resuming
         raise ValueError(f"the best so far of {run} cannot be read here: {e}") from e
     out.mkdir(parents=True, exist_ok=True)
-    path = write_best_json(out / "best-so-far.json", best)
+    path = write_best(out / "best-so-far.json", best)
     holder = directory_holder(run)
     state = f"running now ({holder}; {how_far})" if holder else f"unfinished ({how_far})"
     print(f"{run} is {state}: replaying its best so far ({path})")

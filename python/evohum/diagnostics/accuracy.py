@@ -34,6 +34,7 @@ from evohum.diagnostics.bench import examples_dir
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import Model
 from evohum.physics.simulator import Simulator
+from evohum.rundir import BEST, CHECKPOINT, read_best, read_config
 from evohum.search.genome import quiet_genome, random_genome
 from evohum.search.operators import range_mutation
 from evohum.search.registry import GA, HC
@@ -90,18 +91,18 @@ def evolved_genomes(task: Task, roots: list[Path], limit: int, seed: int = 0) ->
     names = [g.name for g in task.groups()]
     n_slots = int(round(task.options.duration / task.options.slot_seconds))
     found: dict[bytes, np.ndarray] = {}
-    runs = sorted({p.parent for root in roots for name in ("best.json", "checkpoint.json")
+    runs = sorted({p.parent for root in roots for name in (BEST, CHECKPOINT)
                    for p in Path(root).rglob(name)})
     for run in runs:
-        best_path = run / "best.json"
-        meta = json.loads((best_path if best_path.exists() else run / "config.json").read_text())
+        best_path = run / BEST
+        meta = read_best(best_path) if best_path.exists() else read_config(run)
         episode = meta.get("episode", {})
         if (_task_name(meta.get("task")) != task.name or episode.get("n_slots") != n_slots
                 or [g["name"] for g in episode.get("groups", [])] != names):
             continue
         candidates = ([from_json([e["genome"][n] for n in names]) for e in meta["algorithms"].values()]
                       if best_path.exists() else [])
-        ckpt = run / "checkpoint.json"
+        ckpt = run / CHECKPOINT
         if ckpt.exists():
             tracks = json.loads(ckpt.read_text())["tracks"]
             ga, hc = tracks.get(GA), tracks.get(HC)

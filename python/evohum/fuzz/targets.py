@@ -32,6 +32,7 @@ from evohum.physics.spec import EpisodeSpec, JointGroup
 from evohum.run.experiment import Experiment
 from evohum.run.options import config_dict, resolve_config
 from evohum.run.replay import differences, open_best
+from evohum.rundir import BEST, CONFIG
 from evohum.search.genome import from_json, validate_genome
 from evohum.search.registry import GA, HC
 from evohum.tasks import get_task
@@ -151,7 +152,7 @@ def fuzz_model_json(data: bytes) -> None:
 def fuzz_config(data: bytes) -> None:
     """A run configuration (``--config FILE``) read with ``read_json_file`` and resolved
     for handstand-v2 and limbo-v2; what resolves must round-trip through its dict."""
-    path = _write("config.json", data)
+    path = _write(CONFIG, data)
     try:
         config = read_json_file(path)
     except Exception as e:  # noqa: BLE001
@@ -192,7 +193,7 @@ def fuzz_best(data: bytes) -> None:
     """A best.json or examples/ file opened as replay opens it (:func:`open_best`: the
     task and physics rebuilt), each genome read and checked against the rebuilt
     episode, and the differences from this evohum listed."""
-    path = _write("best.json", data)
+    path = _write(BEST, data)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:

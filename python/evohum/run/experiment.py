@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from evohum._version import __version__
-from evohum.fileio import atomic_write_json, directory_lock, load_best, read_json_file, write_history
+from evohum.fileio import atomic_write_json, directory_lock, read_json_file
 from evohum.parallel import check_executor
 from evohum.physics.engines import engine_versions
 from evohum.physics.model import Model, load_model
@@ -44,20 +44,31 @@ from evohum.run.results import (
     write_archive,
     episode_json,
     file_sha256,
-    genome_from_best,
     replay_best,
-    write_best_json,
     write_figures,
     write_motion_files,
 )
+from evohum.rundir import (
+    BEST,
+    CONFIG,
+    HISTORY,
+    HISTORY_FIELDS,
+    RunDir,
+    genome_from_best,
+    read_best,
+    read_config,
+    write_best,
+    write_config,
+    write_history,
+)
 from evohum.search.base import SearchProblem
 from evohum.search.genome import genome_key, to_json
-from evohum.search.record import HISTORY_FIELDS, Summary
+from evohum.search.record import Summary
 from evohum.search.registry import algorithm_names, get_algorithm, stream
 from evohum.tasks import Task, get_task, load_task_file
 from evohum.tasks.evaluation import evaluate
 
-__all__ = ["Experiment", "resolve_config", "saved_run", "best_so_far"]
+__all__ = ["Experiment", "resolve_config", "saved_run", "saved_config", "best_so_far"]
 
 CHECKPOINT_FORMAT = 1
 
@@ -215,10 +226,7 @@ def saved_run(out: str | Path) -> tuple[dict, type[Task]]:
     file, a task this evohum lacks, or a task file that now defines another task is a
     clear error."""
     out = Path(out)
-    cfg_path = out / "config.json"
-    if not cfg_path.exists():
-        raise FileNotFoundError(f"{out}: no config.json, so no run there")
-    saved = read_json_file(cfg_path, "run configuration")
+    saved = read_config(out)
     if saved.get("task_file"):
         task_cls = load_task_file(saved["task_file"])
         if task_cls(None).id != saved["task"]:
@@ -226,6 +234,14 @@ def saved_run(out: str | Path) -> tuple[dict, type[Task]]:
     else:
         task_cls = get_task(saved["task"])  # refuses a version this evohum lacks
     return saved, task_cls
+
+
+def saved_config(out: str | Path) -> dict:
+    """The configuration of the run in ``out`` resolved as it ran: every section of its
+    config.json with the defaults of its task (version) filled in, as
+    :func:`resolve_config` gives them (``saved_config(out)["physics"].effort_scale``)."""
+    saved, task_cls = saved_run(out)
+    return resolve_config(task_cls, saved["config"])
 
 
 def best_so_far(out: str | Path) -> tuple[dict, str]:
@@ -317,7 +333,7 @@ class Experiment:
             if recorded is not None:
                 return recorded
             raise FileNotFoundError(f"run option start_from: {path} does not exist")
-        best = load_best(path)
+        best = read_best(path)
         entry = best["algorithms"].get(run.start_algorithm)
         if entry is None:
             raise ValueError(f"run option start_from: {path} has no genome of {run.start_algorithm!r} "
@@ -337,10 +353,9 @@ class Experiment:
         start_from file has gone (moved with the run directory, say): the run began
         from the recorded genome, and its checkpoint was made with the recorded hash.
         None unless ``self.out`` holds a resumable run that recorded this start."""
-        config_path = self.out / "config.json"
-        if not (self.checkpoint_path.exists() and config_path.exists()):
+        if not (self.checkpoint_path.exists() and RunDir(self.out).config.exists()):
             return None
-        recorded = json.loads(config_path.read_text()).get("start")
+        recorded = read_config(self.out).get("start")
         if not recorded or recorded.get("path") != start_from or "genome" not in recorded:
             return None  # another start, or a run recorded before config.json kept the genome
         return np.asarray(recorded["genome"], dtype=np.int64), recorded
@@ -380,7 +395,7 @@ class Experiment:
     # -- checkpoints ---------------------------------------------------------------------
     @property
     def checkpoint_path(self) -> Path:
-        return self.out / "checkpoint.json"
+        return RunDir(self.out).checkpoint
 
     def save_checkpoint(self) -> None:
         atomic_write_json(self.checkpoint_path, {
@@ -459,7 +474,7 @@ class Experiment:
         else:
             if self.checkpoint_path.exists():
                 raise FileExistsError(f"{self.out} already holds a run; resume it with --resume {self.out} or choose another --out")
-            atomic_write_json(self.out / "config.json", self.config_json())
+            write_config(self.out, self.config_json())
             self.save_checkpoint()
         budgets = {name: self.budget(name) for name in self.tracks}
         from tqdm import tqdm
@@ -490,7 +505,7 @@ class Experiment:
             return self.write_results(sim)
 
     def _write_history(self) -> None:
-        write_history(self.out / "history.csv", HISTORY_FIELDS, self.history)
+        write_history(RunDir(self.out).history, HISTORY_FIELDS, self.history)
 
     # -- results -------------------------------------------------------------------------
     def best_json(self) -> dict:
@@ -508,7 +523,7 @@ class Experiment:
 
     def write_results(self, sim: Simulator) -> dict:
         best = self.best_json()
-        write_best_json(self.out / "best.json", best)
+        write_best(RunDir(self.out).best, best)
         replays = replay_best(best, self.model, sim, self.config["run"].motion_hz)
         primary = next(iter(replays))  # the run's first algorithm (the GA of the paper's pair)
         written = write_motion_files(self.out, replays, self.model, self.physics.dt, primary)
@@ -524,7 +539,7 @@ class Experiment:
                                   "evaluations": t.evaluations, "wall_seconds": round(t.seconds, 1),
                                   "verdicts": self._verdicts(t.best)}
                            for name, t in self.tracks.items()},
-            "files": ["config.json", "history.csv", "best.json", *written],
+            "files": [CONFIG, HISTORY, BEST, *written],
         }
         return summary
 

@@ -22,21 +22,18 @@ from pathlib import Path
 
 from evohum.fileio import atomic_write_text
 from evohum.run.replay import replay
+from evohum.rundir import RunDir, read_best
 
 
 def best_of(path: Path) -> dict:
     """best.json's document, from the file or from a run directory's checkpoint."""
-    if path.is_dir() and (path / "best.json").exists():
-        path = path / "best.json"
+    if path.is_dir() and RunDir(path).best.exists():
+        path = RunDir(path).best
     if path.is_file():
-        return json.loads(path.read_text())
-    from evohum.run.experiment import Experiment
-    from evohum.tasks import get_task
+        return read_best(path)
+    from evohum.run.experiment import best_so_far
 
-    saved = json.loads((path / "config.json").read_text())
-    exp = Experiment(get_task(saved["task"]), saved["config"], out=path, workers=1)
-    exp.load_checkpoint()
-    return exp.best_json()
+    return best_so_far(path)[0]
 
 
 def export_example(best_path: Path, out: Path, algorithms: list[str], provenance: dict[str, str],

@@ -20,7 +20,6 @@ from pathlib import Path
 
 import numpy as np
 
-from evohum.fileio import load_best
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import Model, load_model
 from evohum.physics.simulator import Simulator
@@ -28,7 +27,6 @@ from evohum.run.results import (
     ALGORITHM_LABELS,
     episode_json,
     file_sha256,
-    genome_from_best,
     labelled,
     replay_best,
     saturation_highlights,
@@ -36,6 +34,7 @@ from evohum.run.results import (
     write_figures,
     write_motion_files,
 )
+from evohum.rundir import genome_from_best, read_best
 from evohum.tasks import Task, get_task, load_task_file
 from evohum.tasks.evaluation import evaluate
 
@@ -174,7 +173,7 @@ def open_best(path: str | Path, task_file: str | Path | None = None,
     """Read a best.json and rebuild its task and physics (:func:`task_of`,
     :func:`physics_of`). ``algorithms``: those that must be in the file (a clear error
     names a missing one)."""
-    best = load_best(path)
+    best = read_best(path)
     task_cls, task_path = task_of(best, path, task_file)
     opened = OpenedBest(Path(path), best, task_cls, task_path, task_cls(best.get("task_options")),
                         physics_of(best, task_cls))

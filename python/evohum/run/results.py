@@ -21,14 +21,23 @@ from typing import Mapping, NamedTuple, Sequence
 import numpy as np
 
 from evohum._version import __version__
-from evohum.fileio import atomic_write_json, atomic_write_text, format_float, write_trajectory
+from evohum.fileio import atomic_write_text, format_float
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import Model
 from evohum.physics.motion import Motion, write_motion_csv
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.physics.spec import EpisodeSpec
 from evohum.physics.torques import TorqueTrace, at_range_stop, write_torques_csv
-from evohum.search.genome import from_json, to_json
+from evohum.rundir import (  # noqa: F401  (BEST_FORMAT, genome_from_best: re-exported, their old home)
+    BEST_FORMAT,
+    HISTORY,
+    TRAJECTORY,
+    genome_from_best,
+    read_history,
+    write_best,
+    write_trajectory,
+)
+from evohum.search.genome import to_json
 from evohum.search.mapelites import Archive
 from evohum.search.registry import labels
 from evohum.tasks import Task
@@ -36,8 +45,6 @@ from evohum.tasks import Task
 __all__ = ["BEST_FORMAT", "ALGORITHM_LABELS", "episode_json", "file_sha256", "task_file_json", "versions_json",
            "best_json", "write_best_json", "genome_from_best", "replay_best", "Replayed", "write_motion_files", "write_figures", "saturation_highlights",
            "evolved_joints", "write_archive", "ARCHIVE_FIELDS"]
-
-BEST_FORMAT = "evohum-best-1"
 
 #: How the figures and the viewer name the algorithms of a run (the registry's track labels).
 ALGORITHM_LABELS = labels("track_label")
@@ -102,17 +109,8 @@ def best_json(task: Task, spec: EpisodeSpec, physics: PhysicsConfig, model: Mode
     return best
 
 
-def write_best_json(path: str | Path, best: dict) -> Path:
-    return atomic_write_json(path, best)
-
-
-def genome_from_best(entry: dict, groups: list[dict]) -> np.ndarray:
-    """The genome array (n_groups, L, 2) of one algorithm's entry of best.json."""
-    table = entry["genome"]
-    missing = [g["name"] for g in groups if g["name"] not in table]
-    if missing:
-        raise ValueError(f"the genome has no chromosome for joint group {missing[0]!r}")
-    return from_json([table[g["name"]] for g in groups])
+#: The old name of :func:`evohum.rundir.write_best`.
+write_best_json = write_best
 
 
 class Replayed(NamedTuple):
@@ -156,7 +154,7 @@ def write_motion_files(out: Path, replays: Mapping[str, Replayed], model: Model,
     """``trajectory.csv``, ``motion.csv`` and ``torques.csv`` of the ``primary``
     algorithm's replay."""
     motion, refs, torques = replays[primary]
-    write_trajectory(out / "trajectory.csv", dt, model.joint_names, refs)
+    write_trajectory(out / TRAJECTORY, dt, model.joint_names, refs)
     write_motion_csv(out / "motion.csv", motion)
     write_torques_csv(out / "torques.csv", torques)
     return ["trajectory.csv", "motion.csv", "torques.csv"]
@@ -175,9 +173,9 @@ def write_figures(out: Path, task: Task, model: Model, replays: Mapping[str, Rep
 
     motions = {k: r.motion for k, r in replays.items()}
     written = []
-    history_path = out / "history.csv"
+    history_path = out / HISTORY
     if history_path.exists():
-        history = plots.read_history(history_path)
+        history = read_history(history_path)
         if history:
             plots.plot_fitness(history, out / "fitness.png", task.id)
             plots.plot_fall_rate(history, out / "fall_rate.png", task.id)

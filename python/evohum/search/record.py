@@ -11,22 +11,12 @@ from typing import Any, Callable
 
 import numpy as np
 
+from evohum.rundir import HISTORY_FIELDS  # re-exported: the columns of history.csv
 from evohum.search.base import SearchAlgorithm
 from evohum.search.genome import from_json, validate_genome
 from evohum.search.operators import check_fitness
 
 __all__ = ["HISTORY_FIELDS", "STATE_VERSION", "Summary", "SearchRecord", "check_results", "check_state"]
-
-#: Columns of ``history.csv`` (docs/guide/run-directory.md).
-HISTORY_FIELDS = (
-    "algorithm",
-    "generation",
-    "evaluations",
-    "best_fitness",
-    "best_so_far",
-    "mean_fitness",
-    "fall_rate",
-)
 
 #: Version of the saved search states (state_dict) both searches write.
 STATE_VERSION = 1

@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
-from evohum.fileio import read_history  # noqa: E402,F401  (re-exported: plots.read_history)
+from evohum.rundir import read_history  # noqa: E402,F401  (re-exported: plots.read_history)
 from evohum.physics.geometry import BOX_FACES, Box, box_world_vertices  # noqa: E402
 from evohum.physics.motion import Motion  # noqa: E402
 from evohum.physics.torques import TorqueTrace  # noqa: E402

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from evohum.analysis.study.spec import StudySpec
-from evohum.fileio import read_history
 from evohum.run.experiment import Experiment
+from evohum.rundir import BEST, CHECKPOINT, CONFIG, HISTORY, read_config, read_history
 from evohum.tasks import Task, get_task, load_task_file
 from evohum.tasks.evaluation import worlds_per_genome
 
@@ -96,7 +96,7 @@ class PlannedRun:
 
 
 def history_complete(run_dir: Path, budgets: dict) -> bool:
-    path = run_dir / "history.csv"
+    path = run_dir / HISTORY
     if not path.exists():
         return False
     try:
@@ -113,16 +113,15 @@ def history_complete(run_dir: Path, budgets: dict) -> bool:
 def _status(run: PlannedRun, expected_config: dict) -> None:
     """Set ``run.status`` from its directory; a directory holding another run raises."""
     d = run.out
-    cfg = d / "config.json"
-    if cfg.exists():
+    if (d / CONFIG).exists():
         try:
-            saved = json.loads(cfg.read_text())
-        except json.JSONDecodeError:
+            saved = read_config(d)
+        except ValueError:  # not a run's config.json (a fault named by read_config)
             saved = None
         if saved is None or saved.get("task") != run.task_id or saved.get("config") != expected_config:
             raise ValueError(f"{d} holds a run of another configuration than the spec asks for (was the spec or "
                              f"evohum changed?); move it away, or start the study in a new directory")
-    checkpoint = d / "checkpoint.json"
+    checkpoint = d / CHECKPOINT
     tracks = {}
     if checkpoint.exists():
         try:
@@ -139,7 +138,7 @@ def _status(run: PlannedRun, expected_config: dict) -> None:
             continue
     # finished: its bests and a complete history (a run restored from a study's records,
     # evohum.analysis.study.records, has no checkpoint)
-    if (d / "best.json").exists() and history_complete(d, run.budgets):
+    if (d / BEST).exists() and history_complete(d, run.budgets):
         run.status, run.done_evaluations = "finished", run.evaluations
     elif checkpoint.exists():
         run.status = "interrupted"
@@ -151,7 +150,7 @@ def _status(run: PlannedRun, expected_config: dict) -> None:
 def cell_config(config: dict, task_id: str, seed: int) -> dict:
     """A variant's config for one cell of the grid: ``run.start_from`` (a warm start,
     a path that differs per run) may name ``{task}`` (the task id) and ``{seed}``, e.g.
-    ``"runs/confirm-limbo-v2/runs/v2/{task}-seed{seed}/best.json"``."""
+    ``f"runs/confirm-limbo-v2/runs/v2/{task}-seed{seed}/{BEST}"``."""
     start = config.get("run", {}).get("start_from")
     if not isinstance(start, str):
         return config

@@ -27,11 +27,12 @@ from pathlib import Path
 from evohum.analysis.study.plan import plan_study
 from evohum.analysis.study.runner import load_study
 from evohum.fileio import atomic_path
+from evohum.rundir import BEST, CHECKPOINT, CONFIG, RECORDS
 
 __all__ = ["RUN_RECORDS", "copy_records", "restore_records"]
 
 #: The files of a finished run that the records keep.
-RUN_RECORDS = ("config.json", "best.json", "history.csv")
+RUN_RECORDS = RECORDS
 
 
 def _copy(src: Path, dst: Path) -> int:
@@ -95,10 +96,10 @@ def restore_records(records: str | Path, out: str | Path) -> dict:
     spec = _spec_of(records)
     _check_dest(out, spec, "study")
     restored = kept = 0
-    for best in sorted(records.glob("*/*/best.json")):
+    for best in sorted(records.glob(f"*/*/{BEST}")):
         rel = best.parent.relative_to(records)
         run = out / "runs" / rel
-        if (run / "config.json").exists() or (run / "checkpoint.json").exists():
+        if (run / CONFIG).exists() or (run / CHECKPOINT).exists():
             kept += 1
             continue
         missing = [n for n in RUN_RECORDS if not (best.parent / n).exists()]

@@ -27,8 +27,8 @@ from evohum.fileio import (
     atomic_write_json,
     atomic_write_text,
     format_float,
-    read_history,
 )
+from evohum.rundir import BEST, CHECKPOINT, HISTORY, read_history
 from evohum.search.registry import labels
 
 SUMMARY_FORMAT = "evohum-study-summary-1"
@@ -56,17 +56,17 @@ class RunResult:
 
 def load_result(run: PlannedRun) -> RunResult | None:
     d = run.out
-    if not ((d / "best.json").exists() and history_complete(d, run.budgets)):
+    if not ((d / BEST).exists() and history_complete(d, run.budgets)):
         return None
     from evohum.run.replay import (
         current_metrics,  # replay imports the study's neighbours; import late
     )
 
-    best = current_metrics(d / "best.json")  # a verdict added since the run is read as it is now
-    history = read_history(d / "history.csv")
+    best = current_metrics(d / BEST)  # a verdict added since the run is read as it is now
+    history = read_history(d / HISTORY)
     seconds = {}
     try:
-        tracks = json.loads((d / "checkpoint.json").read_text())["tracks"]
+        tracks = json.loads((d / CHECKPOINT).read_text())["tracks"]
         seconds = {a: float(t["seconds"]) for a, t in tracks.items()}
     except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError):
         pass
