@@ -3,7 +3,8 @@ layer and imports only its own layer and those below; no import circles; no modu
 takes another's private names; only the CLI parses arguments; no module over 600
 lines, no function over 80 unless its docstring says why ("One function because");
 every module imports and every name in an ``__all__`` exists; every cross-reference
-in a docstring or a docs page names an object that exists; no C++ source in cpp/ over
+in a docstring or a docs page names an object that exists; only evohum.rundir names
+a run directory's config.json, best.json and history.csv; no C++ source in cpp/ over
 600 lines, no C++ function over 80, unless a ``// evohum-size: <reason>`` comment says
 why (at the file's head for the file, directly above the function for a function)."""
 
@@ -19,7 +20,8 @@ PACKAGE = ROOT / "python" / "evohum"
 
 #: Layers, lowest first. A module is in the layer of its longest matching prefix.
 LAYERS = [
-    ("foundation", ("evohum._version", "evohum._core", "evohum.options", "evohum.fileio", "evohum.encoding")),
+    ("foundation", ("evohum._version", "evohum._core", "evohum.options", "evohum.fileio", "evohum.rundir",
+                    "evohum.encoding")),
     ("parallel", ("evohum.parallel",)),
     ("search", ("evohum.search",)),
     ("physics", ("evohum.physics",)),
@@ -384,3 +386,39 @@ void c_entry() { }
 }  // namespace evohum
 """
     assert _cpp_functions(text) == [("Foo::Foo", 7, 9), ("Foo::get", 10, 13), ("c_entry", 15, 15)]
+
+
+#: A run directory's files whose format evohum.rundir owns (names, reading, checks, writing).
+RUN_FILES = ("config.json", "best.json", "history.csv")
+#: Modules that may spell one of :data:`RUN_FILES` out as a path, each with its reason.
+RUN_FILE_SPELLERS = {
+    "evohum.rundir": "the module that owns the format",
+}
+
+
+def _code_strings(tree: ast.AST):
+    """(text, line) of every string constant that is not a docstring (f-string parts too)."""
+    docstrings = {id(node.body[0].value) for node in ast.walk(tree)
+                  if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+                  and node.body and isinstance(node.body[0], ast.Expr)
+                  and isinstance(node.body[0].value, ast.Constant) and isinstance(node.body[0].value.value, str)}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings:
+            yield node.value, node.lineno
+
+
+def test_only_the_run_directory_module_names_its_files():
+    """A path to config.json, best.json or history.csv (``out / "best.json"``, a glob
+    ``"runs/*/*/best.json"``) is spelt only in evohum.rundir: every other module takes
+    the name (``BEST``, ``RunDir(out).best``) and the reader (``read_best``, ...) from it,
+    so the format has one owner. A message or help text that mentions a file is prose,
+    not a path, and is not counted."""
+    spelt = []
+    for module, path in MODULES.items():
+        if module in RUN_FILE_SPELLERS:
+            continue
+        for text, line in _code_strings(ast.parse(path.read_text())):
+            for name in RUN_FILES:
+                if text == name or text.endswith("/" + name):
+                    spelt.append(f"{module}, line {line}: {text!r}")
+    assert spelt == [], "take the name and the reader from evohum.rundir:\n" + "\n".join(spelt)
