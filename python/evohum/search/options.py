@@ -76,12 +76,7 @@ class GAOptions(Options):
     omit_at_default: ClassVar[tuple[str, ...]] = ("initial_change_prob",)
 
     def check(self) -> None:
-        if self.population < 2:
-            self._fail("population", ">= 2")
-        if self.generations < 0:
-            self._fail("generations", ">= 0")
-        if self.chromosome_length < 1:
-            self._fail("chromosome_length", ">= 1")
+        _check_sizes(self, min_population=2)
         for name in ("p_mut", "p_crossover", "p_flip"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 self._fail(name, "in [0, 1]")
@@ -131,12 +126,7 @@ class HillClimbOptions(Options):
         return self.population * (self.generations + 1)
 
     def check(self) -> None:
-        if self.population < 1:
-            self._fail("population", ">= 1")
-        if self.generations < 0:
-            self._fail("generations", ">= 0")
-        if self.chromosome_length < 1:
-            self._fail("chromosome_length", ">= 1")
+        _check_sizes(self, min_population=1)
         _check_change_prob(self)
         _check_bounds(self)
         if self.batch_size is not None and self.batch_size < 1:
@@ -178,12 +168,7 @@ class CMAESOptions(Options):
     initial_change_prob: float | None = None
 
     def check(self) -> None:
-        if self.population < 2:
-            self._fail("population", ">= 2")
-        if self.generations < 0:
-            self._fail("generations", ">= 0")
-        if self.chromosome_length < 1:
-            self._fail("chromosome_length", ">= 1")
+        _check_sizes(self, min_population=2)
         if not 0.0 < self.sigma0 <= 1.0:
             self._fail("sigma0", "in (0, 1]")
         _check_change_prob(self)
@@ -220,12 +205,7 @@ class MapElitesOptions(Options):
     initial_change_prob: float | None = None
 
     def check(self) -> None:
-        if self.population < 1:
-            self._fail("population", ">= 1")
-        if self.generations < 0:
-            self._fail("generations", ">= 0")
-        if self.chromosome_length < 1:
-            self._fail("chromosome_length", ">= 1")
+        _check_sizes(self, min_population=1)
         if min(self.bins) < 1:
             self._fail("bins", "two whole numbers >= 1")
         for name in ("p_mut", "p_flip"):
@@ -233,6 +213,16 @@ class MapElitesOptions(Options):
                 self._fail(name, "in [0, 1]")
         _check_change_prob(self)
         _check_bounds(self)
+
+
+def _check_sizes(opts: Options, min_population: int) -> None:
+    """The sizes every search's options have: population, generations, chromosome_length."""
+    if opts.population < min_population:
+        opts._fail("population", f">= {min_population}")
+    if opts.generations < 0:
+        opts._fail("generations", ">= 0")
+    if opts.chromosome_length < 1:
+        opts._fail("chromosome_length", ">= 1")
 
 
 def _check_change_prob(opts: Options) -> None:
