@@ -209,8 +209,8 @@ PLANS: dict[str, Plan] = {
         Stage("x1", 50, 10),
         Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run", "trunk_clearance": 0.01}),
     ), when_missing="a handstand on the HOAP-1's own motors is rare: in the ranking on seeds 0-9 this chain kept "
-                    "one at x1 in 2 of 10 seeds, and at x1.25 in 9 of 10 (docs/research/robot-ready.md); another "
-                    "--seed may find one; stronger shoulders (about 3.75 N·m) hold one in most seeds"),
+                    "one at x1 in 2 of 10 seeds, and at x1.25 in 9 of 10, 4 of 10 sendable after its refinement "
+                    "(docs/research/robot-ready.md); another --seed may find one"),
     # The paper's search, then H19's refinement of v2's limbo: 12 common worlds and
     # margins under the bar and past the lean, so that the posture is not millimetres away.
     "limbo": Plan("limbo-v3", (
