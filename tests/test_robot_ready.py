@@ -170,8 +170,11 @@ def test_the_summary_names_the_motors_held_above_their_rated_torque(finished):
     assert isinstance(over, dict)
     for joint, d in over.items():
         assert d["rms_hold_nm"] > d["rated_nm"]
-    lines = sendable_lines(summary, "kick")
-    assert sum("motor duty:" in line for line in lines) == len(over)
+    held = {**summary, "verdicts": {"kick": True}, "motors_over_rated": {"right_knee": {"rms_hold_nm": 3.0,
+                                                                                     "rated_nm": 2.0}}}
+    assert sum("motor duty: right knee" in line for line in sendable_lines(held, "kick")) == 1
+    lost = {**held, "verdicts": {"kick": False}}  # no pose worth holding: no duty lines
+    assert not any("motor duty" in line for line in sendable_lines(lost, "kick"))
 
 
 def test_restarts_run_the_curriculum_again_and_the_last_stage_continues_the_better_chain(tmp_path):

@@ -502,7 +502,8 @@ def sendable_lines(summary: dict, primary: str) -> list[str]:
              f"in {other.get('engine', 'the other engine')}: "
              + ("not replayed" if in_other is None else "yes" if in_other else "no")
              + f"; within the motors' efforts: {'yes' if report['torque_feasible'] else 'no'}"]
-    for joint, d in (summary.get("motors_over_rated") or {}).items():
+    held = bool(summary["verdicts"].get(primary, True))
+    for joint, d in (summary.get("motors_over_rated") or {}).items() if held else ():  # a pose worth holding
         lines.append(f"  motor duty: {joint.replace('_', ' ')} holds at {d['rms_hold_nm']:.2f} N·m RMS over the final "
                      f"hold, above its probable rated torque {d['rated_nm']:.2f} N·m: check the servo's continuous "
                      "rating before sending")
