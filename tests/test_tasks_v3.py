@@ -107,7 +107,7 @@ def test_weld_within_effort_moves_as_the_unwelded_capped_motors_do_on_a_genome_t
         pytest.fail("no quiet genome of 20 stayed below every effort")
     a, b = (runs[w].recordings[0] for w in ("within_effort", "never"))
     assert a["q"].shape == b["q"].shape
-    # the accuracy table's tolerance (BENCHMARKS.md, "The v3 servos"): final points within 1 cm
+    # the accuracy table's tolerance (docs/research/benchmark-history.md, "The v3 servos"): final points within 1 cm
     assert np.max(np.abs(runs["within_effort"].final_points - runs["never"].final_points)) < 0.01
     assert np.max(np.abs(a["q"] - b["q"])) < 0.01
 

@@ -302,7 +302,7 @@ def servo_v3_table(paths: list[Path], *, batch: int, repeats: int, model: Model,
 
 
 def props_table(*, batch: int, repeats: int, model: Model, echo=print) -> dict:
-    """What a prop costs (BENCHMARKS.md, "Props"): ``batch`` quiet kick-v1 genomes, each
+    """What a prop costs (docs/research/benchmark-history.md, "Props"): ``batch`` quiet kick-v1 genomes, each
     simulated with kick-v1's ball and with the same episode spec but no props, on one
     core, the prefix cache off, best of ``repeats``. Per-step costs, since the ball
     changes how long an episode lasts (a fall ends it). Returns {"with_ball", "without"}:

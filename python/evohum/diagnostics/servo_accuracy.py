@@ -1,6 +1,6 @@
 """Accuracy and cost of the v3 servos (motors capped at the joints' efforts and speeds)
 against their exact solution, the way ``python -m evohum.accuracy`` measures a physics
-setting (BENCHMARKS.md, "Choosing the step" and "v3 servos").
+setting (docs/research/benchmark-history.md, "Choosing the step" and "The v3 servos").
 
     evohum servo-accuracy run LABEL [LABEL ...]   # one process, in turn
     evohum servo-accuracy report [--json FILE]

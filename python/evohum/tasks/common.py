@@ -16,13 +16,13 @@ CM = 100.0  # the paper's fitness is in centimetres
 
 #: The physics of the v2 tasks: OpenHRP's high-gain joints (the paper's simulator),
 #: solved exactly by ODE's Dantzig stepper, at the step chosen with
-#: ``python -m evohum.accuracy`` (BENCHMARKS.md, "Choosing the step").
+#: ``python -m evohum.accuracy`` (docs/research/benchmark-history.md, "Choosing the step").
 V2_PHYSICS = {"servo": "high_gain", "stepper": "dantzig", "dt": 0.001}
 
 #: The physics of the v3 tasks: v2's high-gain joints, saturating at each joint's effort
 #: and speed limit (the URDF ``<limit effort velocity>``), as the robot's motors do; a
 #: held joint stays welded only while its weld carries no more than its effort
-#: (BENCHMARKS.md, "The v3 servos": v2's cost, the exact capped solution's verdicts).
+#: (docs/research/benchmark-history.md, "The v3 servos": v2's cost, the exact capped solution's verdicts).
 V3_PHYSICS = {**V2_PHYSICS, "high_gain_effort_limit": True, "high_gain_velocity_limit": True,
               "effort_weld": "within_effort"}
 

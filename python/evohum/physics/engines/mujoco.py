@@ -12,7 +12,7 @@ least ``self_collision_min_hops`` joints apart (as in ODE), and one actuator per
   (force = clamp(kp (ref - q) - kd dq)), under ``implicitfast``;
 - ``high_gain``: a position actuator of ``MUJOCO_HIGH_GAIN_KP`` without damping, force
   limits or armature, under MuJoCo's ``discrete`` integrator (MuJoCo >= 3.13), which
-  treats its stiffness implicitly; BENCHMARKS.md ("MuJoCo beside the high-gain mode")
+  treats its stiffness implicitly; docs/research/benchmark-history.md ("MuJoCo beside the high-gain mode")
   measured the candidates. Both use the Newton solver.
 - ``high_gain`` with ``high_gain_effort_limit`` (the v3 servos): a compliant position
   servo capped at the joint's effort (``MUJOCO_CAPPED_KP``, ``MUJOCO_CAPPED_KV`` on the
@@ -44,7 +44,7 @@ __all__ = ["MUJOCO_HIGH_GAIN_KP", "MUJOCO_HIGH_GAIN", "MUJOCO_CAPPED_KP", "MUJOC
            "MUJOCO_CAPPED", "import_mujoco", "mujoco_model", "MujocoEngine",
            "MujocoHighGain"]
 
-# MuJoCo's counterpart of high-gain joints (measured in BENCHMARKS.md, "MuJoCo beside the
+# MuJoCo's counterpart of high-gain joints (measured in docs/research/benchmark-history.md, "MuJoCo beside the
 # high-gain mode"): position actuators this stiff, no damping, under MuJoCo's `discrete`
 # integrator, which solves the step in the metric M + h D + h^2 K, so that the actuators'
 # stiffness is implicit, joined with the contacts in one solve, and stable at any gain.
