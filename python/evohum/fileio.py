@@ -11,7 +11,8 @@ import tempfile
 from pathlib import Path
 from typing import Any, Iterator
 
-__all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_float", "read_json_file", "DirectoryBusy",
+__all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_float", "read_json_file", "read_table_file",
+           "DirectoryBusy",
            "directory_lock", "directory_holder"]
 
 #: Names this module held before the run directory's format had a module of its own.
@@ -182,6 +183,26 @@ def atomic_write_json(path: str | Path, obj: Any) -> Path:
 def format_float(x: float) -> str:
     """Shortest text that reads back as the same float (so files are bit-faithful)."""
     return repr(float(x))
+
+
+def read_table_file(path: str | Path, what: str) -> Any:
+    """The content of a TOML (``.toml``) or JSON (any other suffix) file that people
+    write by hand (a study spec, a robot-ready plan): a missing file is a
+    FileNotFoundError, text that is not UTF-8 or not valid TOML/JSON a ValueError, each
+    naming the file (``what`` says what it should have been)."""
+    import tomllib
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{what} not found: {path}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: a {what} is UTF-8 text ({e.reason} at byte {e.start})") from None
+    try:
+        return tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: not valid {'TOML' if path.suffix == '.toml' else 'JSON'}: {e}") from None
 
 
 def read_json_file(path: str | Path, what: str = "configuration") -> dict:

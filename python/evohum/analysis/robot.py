@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from evohum._version import __version__
-from evohum.fileio import atomic_write_json, atomic_write_text, directory_lock, read_json_file
+from evohum.fileio import atomic_write_json, atomic_write_text, directory_lock, read_json_file, read_table_file
 from evohum.options import suggest
 from evohum.run.experiment import Experiment
 from evohum.run.results import versions_json
@@ -239,16 +239,8 @@ def plan_for(task: str) -> Plan:
 def load_plan(path: str | Path) -> Plan:
     """A plan from a TOML or JSON file (the keys of :meth:`Plan.to_dict`; a stage's
     ``effort_scale``, ``task`` and ``ga`` may be left out)."""
-    import tomllib
-
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"robot-ready plan file not found: {path}")
-    text = path.read_text()
-    try:
-        data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
-        raise ValueError(f"{path}: not a valid {'TOML' if path.suffix == '.toml' else 'JSON'} plan ({e})") from None
+    data = read_table_file(path, "robot-ready plan")
     if not isinstance(data, dict) or "task" not in data:
         raise ValueError(f"{path}: a robot-ready plan needs a task and stages")
     try:

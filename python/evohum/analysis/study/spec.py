@@ -3,13 +3,12 @@ key by key."""
 
 
 import copy
-import json
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
 
+from evohum.fileio import read_table_file
 from evohum.options import suggest
 from evohum.run.options import sections
 from evohum.search.registry import PAIR_NAME, PAPER_PAIR, algorithm_choices, algorithm_names
@@ -247,16 +246,7 @@ def _task_ref(text: str, base_dir: str | Path | None) -> str:
 def load_spec(path: str | Path) -> StudySpec:
     """Read and check a spec file: TOML (``.toml``) or JSON (anything else)."""
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"study spec not found: {path}")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as e:
-        raise ValueError(f"{path}: a study spec is UTF-8 text ({e.reason} at byte {e.start})") from None
-    try:
-        data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
-        raise ValueError(f"{path}: not valid {'TOML' if path.suffix == '.toml' else 'JSON'}: {e}") from None
+    data = read_table_file(path, "study spec")
     try:
         return StudySpec.from_dict(data, base_dir=path.parent, default_name=path.stem)
     except (ValueError, TypeError) as e:
