@@ -83,7 +83,7 @@ def test_the_report_judges_the_best_in_worlds_the_search_never_scored_in(finishe
 
 def test_the_last_lines_say_whether_it_is_sendable_and_why_not(finished):
     _, summary, _ = finished
-    lines = sendable_lines(summary, "kick")
+    lines = sendable_lines(summary)
     assert lines[-1].startswith("  SENDABLE") or lines[-1].startswith("  NOT SENDABLE")
     if not summary["sendable"]:
         assert "NOT SENDABLE: " in lines[-1] and len(lines[-1]) > len("  NOT SENDABLE: ")
@@ -172,9 +172,9 @@ def test_the_summary_names_the_motors_held_above_their_rated_torque(finished):
         assert d["rms_hold_nm"] > d["rated_nm"]
     held = {**summary, "verdicts": {"kick": True}, "motors_over_rated": {"right_knee": {"rms_hold_nm": 3.0,
                                                                                      "rated_nm": 2.0}}}
-    assert sum("motor duty: right knee" in line for line in sendable_lines(held, "kick")) == 1
+    assert sum("motor duty: right knee" in line for line in sendable_lines(held)) == 1
     lost = {**held, "verdicts": {"kick": False}}  # no pose worth holding: no duty lines
-    assert not any("motor duty" in line for line in sendable_lines(lost, "kick"))
+    assert not any("motor duty" in line for line in sendable_lines(lost))
 
 
 def test_restarts_run_the_curriculum_again_and_the_last_stage_continues_the_better_chain(tmp_path):
@@ -220,7 +220,7 @@ def test_runs_over_seeds_are_counted_with_wilson_intervals(finished, tmp_path, c
 def test_a_run_without_the_behaviour_ends_with_the_plans_measured_advice(finished):
     _, summary, _ = finished
     missing = {**summary, "verdicts": {"kick": False}, "sendable": False, "when_missing": "try x1.25"}
-    assert sendable_lines(missing, "kick")[-1] == "  try x1.25"
+    assert sendable_lines(missing)[-1] == "  try x1.25"
     found = {**summary, "verdicts": {"kick": True}, "when_missing": "try x1.25"}
-    assert "try x1.25" not in "\n".join(sendable_lines(found, "kick"))
+    assert "try x1.25" not in "\n".join(sendable_lines(found))
     assert PLANS["handstand"].when_missing and Plan.from_dict(PLANS["handstand"].to_dict()) == PLANS["handstand"]

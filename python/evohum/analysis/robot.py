@@ -39,14 +39,16 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import shutil
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+
 from evohum._version import __version__
+from evohum.analysis.robustness import format_report, plot_report, primary_verdict, robustness
 from evohum.fileio import atomic_write_json, atomic_write_text, directory_lock, read_json_file, read_table_file
 from evohum.options import suggest
 from evohum.run.experiment import Experiment
@@ -273,8 +275,6 @@ def motor_duty(trace, hold_seconds: float) -> dict[str, dict]:
     with the RMS of its current, so a pose held above the rated torque for seconds may
     trip or overheat a real motor even when no step is above the effort.
     ``trace``: a :class:`~evohum.physics.torques.TorqueTrace` of the best's episode."""
-    import numpy as np
-
     dt = float(np.median(np.diff(trace.time))) if len(trace.time) > 1 else 1.0
     hold = slice(max(0, len(trace.time) - int(round(hold_seconds / dt))), None)  # the last hold_seconds' steps
     out = {}
@@ -364,9 +364,8 @@ class RobotReadyRun:
         task's first verdict held, then with the highest fitness (ties: the first)."""
         if len(chains) == 1 or not chains[0]:
             return 0
-        primary = self.task_cls.verdicts[0] if self.task_cls.verdicts else None
-        keys = [(bool(c[-1]["verdicts"].get(primary, False)) if primary else True, c[-1]["best_fitness"], -i)
-                for i, c in enumerate(chains)]
+        primary = primary_verdict({"task": self.plan.task})
+        keys = [(bool(c[-1]["verdicts"].get(primary, False)), c[-1]["best_fitness"], -i) for i, c in enumerate(chains)]
         return max(range(len(chains)), key=lambda i: keys[i])
 
     def _stage(self, k: int, stage: Stage, start: str | None, progress: bool, say, chain: int = 0) -> dict:
@@ -445,11 +444,9 @@ class RobotReadyRun:
     def _report(self, rows: list[dict], say, every: list[dict] | None = None) -> dict:
         """The robustness report of the best (robustness.json, robustness.png) and the
         summary the run ends with."""
-        from evohum.analysis.robustness import format_report, plot_report, robustness
-
         report_path = self.out / "robustness.json"
         settings = {"worlds": self.plan.report_worlds, "seed": self.plan.report_seed}
-        report = json.loads(report_path.read_text()) if report_path.exists() else None
+        report = read_json_file(report_path, "robustness report") if report_path.exists() else None
         if report is None or any(report.get(k) != v for k, v in settings.items()):
             say(f"robustness report: the best in {self.plan.report_worlds} perturbed worlds "
                 f"(seed {self.plan.report_seed}, never scored by the search) and in the other engine")
@@ -481,12 +478,21 @@ def _other_summary(other: dict | None) -> dict | None:
     return {k: v for k, v in other.items() if not isinstance(v, (list, dict))}
 
 
-def sendable_lines(summary: dict, primary: str) -> list[str]:
+def _held(summary: dict) -> tuple[str, float, bool | None]:
+    """A robot-ready summary's behaviour (the task's first verdict), the share of the
+    report's worlds it held in, and whether it held in the other engine (None: not
+    replayed), as :func:`evohum.analysis.robustness.sendable` reads them."""
+    primary, report = primary_verdict(summary), summary["report"]
+    other = report.get("other_engine") or {}
+    return (primary, report["success_rates"].get(primary, report["survival_rate"]),
+            other.get(primary, other.get("survived")))
+
+
+def sendable_lines(summary: dict) -> list[str]:
     """The last lines of a robot-ready run: what it found and whether it can be sent."""
     report = summary["report"]
-    rate = report["success_rates"].get(primary, report["survival_rate"])
+    primary, rate, in_other = _held(summary)
     other = report["other_engine"] or {}
-    in_other = other.get(primary, other.get("survived"))
     lines = [f"{summary['task']} robot-ready run finished: {summary['out']} ({summary['wall_seconds']:.0f} s)",
              f"  best fitness {summary['best_fitness']:.3f}; "
              + "; ".join(f"{k.replace('_', ' ')}: {'yes' if v else 'no'}" for k, v in summary["verdicts"].items()),
@@ -532,14 +538,14 @@ def robot_ready_rows(dirs) -> list[dict]:
         if not path.exists():
             raise FileNotFoundError(f"{d}: no summary.json (not a finished robot-ready run)")
         s = read_json_file(path, "robot-ready summary")
-        primary = get_task(s["task"]).verdicts[0] if get_task(s["task"]).verdicts else "survived"
-        report, other = s["report"], s["report"].get("other_engine") or {}
+        primary, rate, in_other = _held(s)
+        report = s["report"]
         over = s["motors_over_rated"] if "motors_over_rated" in s else RobotReadyRun.from_dir(d)._motors_over_rated()
         rows.append({"run": str(d), "task": s["task"], "seed": s["seed"], "best_fitness": s["best_fitness"],
                      "behaviour": bool(s["verdicts"].get(primary, False)),
                      "torque_feasible": bool(report.get("torque_feasible")),
-                     "success_rate": report["success_rates"].get(primary, report["survival_rate"]),
-                     "other_engine_behaviour": other.get(primary, other.get("survived")),
+                     "success_rate": rate,
+                     "other_engine_behaviour": in_other,
                      "sendable": bool(s["sendable"]),
                      "motors_over_rated": ";".join(sorted(over)),
                      "wall_seconds": s["wall_seconds"]})

@@ -43,7 +43,7 @@ from evohum.run.results import versions_json
 from evohum.rundir import BEST
 from evohum.tasks.base import torque_feasible
 
-__all__ = ["ROBUST_SURVIVAL", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
+__all__ = ["ROBUST_SURVIVAL", "primary_verdict", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
            "study_robustness", "study_robustness_markdown"]
 
 FORMAT = "evohum-robustness-1"
@@ -351,7 +351,7 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
                 a.pop("worlds", None)  # the per-world list: kept in a single report, not in a study's
             target.parent.mkdir(parents=True, exist_ok=True)
             atomic_write_json(target, report)
-        verdict = _primary_verdict(report)
+        verdict = primary_verdict(report)
         for name in run["algorithms"]:
             a = report["algorithms"][name]
             o = a.get("other_engine") or {"skipped": "not asked for"}
@@ -382,9 +382,10 @@ def _other_replayed(entry: dict) -> bool:
     return other is not None and "skipped" not in other
 
 
-def _primary_verdict(report: dict) -> str:
-    """The task's first verdict (``handstand``, ``limbo_posture``); ``survived`` for a
-    task without verdicts or one not in the registry (a task file)."""
+def primary_verdict(report: dict) -> str:
+    """The first verdict of the task ``report["task"]`` names (a report's or a robot-ready
+    summary's): ``handstand``, ``limbo_posture``; ``survived`` for a task without verdicts
+    or one not in the registry (a task file)."""
     from evohum.tasks import get_task
 
     try:

@@ -98,9 +98,8 @@ def _robot_ready(args, out: Path, placement: dict) -> int:
         seed = 0 if args.seed is None else args.seed
         run = RobotReadyRun(plan, seed=seed, out=out, **placement)
     summary = run.run(resume=bool(args.resume), progress=not args.no_progress)
-    primary = run.task_cls.verdicts[0] if run.task_cls.verdicts else "survived"
     print()
-    for line in sendable_lines(summary, primary):
+    for line in sendable_lines(summary):
         print(line)
     return 0 if summary["sendable"] else 3
 
