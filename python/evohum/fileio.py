@@ -5,13 +5,15 @@ errors, and the directory locks of runs and studies. The run directory's own fil
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
 import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
-__all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_float", "read_json_file", "read_table_file",
+__all__ = ["atomic_path", "atomic_write_text", "atomic_write_json", "format_float", "read_json_file", "read_table_file", "csv_text",
            "DirectoryBusy",
            "directory_lock", "directory_holder"]
 
@@ -178,6 +180,17 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 def atomic_write_json(path: str | Path, obj: Any) -> Path:
     return atomic_write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+def csv_text(columns: Sequence[str], rows: Iterable[Mapping[str, Any]], *, ignore_extra: bool = False) -> str:
+    """``rows`` (dicts) as CSV text under the header ``columns``, ``\n`` line ends: a
+    table's file (study robustness, robot-ready runs). A key outside ``columns`` is an
+    error unless ``ignore_extra``."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, list(columns), extrasaction="ignore" if ignore_extra else "raise", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
 
 
 def format_float(x: float) -> str:

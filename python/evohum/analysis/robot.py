@@ -37,8 +37,6 @@ Every stage checkpoints, so ``resume`` continues where a run stopped, to the sam
 
 from __future__ import annotations
 
-import csv
-import io
 import shutil
 import time
 from dataclasses import asdict, dataclass, field
@@ -49,7 +47,14 @@ import numpy as np
 
 from evohum._version import __version__
 from evohum.analysis.robustness import format_report, plot_report, primary_verdict, robustness
-from evohum.fileio import atomic_write_json, atomic_write_text, directory_lock, read_json_file, read_table_file
+from evohum.fileio import (
+    atomic_write_json,
+    atomic_write_text,
+    csv_text,
+    directory_lock,
+    read_json_file,
+    read_table_file,
+)
 from evohum.options import suggest
 from evohum.run.experiment import Experiment
 from evohum.run.results import versions_json
@@ -411,13 +416,9 @@ class RobotReadyRun:
                 generation += int(stage_rows[-1]["generation"]) + 1
                 evaluations += int(stage_rows[-1]["evaluations"])
         write_history(self.out / HISTORY, HISTORY_FIELDS, history)
-        buf = io.StringIO()
         columns = ["stage", "name", "effort_scale", "robust_worlds", "population", "generations", "evaluations",
                    "best_fitness", "wall_seconds"] + (["restart", "chosen"] if self.plan.restarts > 1 else [])
-        writer = csv.DictWriter(buf, columns, extrasaction="ignore", lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(every)
-        atomic_write_text(self.out / "stages.csv", buf.getvalue())
+        atomic_write_text(self.out / "stages.csv", csv_text(columns, every, ignore_extra=True))
         last = self.stage_dir(len(self.plan.stages) - 1)
         for name in _COPIED:
             if (last / name).exists():

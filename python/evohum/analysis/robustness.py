@@ -26,14 +26,13 @@ docs/guide/robustness.md describes the perturbations and the choices made.
 from __future__ import annotations
 
 import csv
-import io
 import json
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from evohum.fileio import atomic_write_json
+from evohum.fileio import atomic_write_json, csv_text
 from evohum.physics.engines import EngineUnavailable, other_engine
 from evohum.physics.model import Model, load_model
 from evohum.physics.perturb import RANGES, UNITS, World, default_kinds, draw
@@ -396,13 +395,10 @@ def primary_verdict(report: dict) -> str:
 
 
 def study_robustness_csv(rows: list[dict]) -> str:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=STUDY_COLUMNS, lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else ("" if r[k] is None else int(r[k]) if isinstance(r[k], bool) else r[k]))
-                    for k in STUDY_COLUMNS})
-    return buf.getvalue()
+    def cell(v):  # floats to 6 digits, flags as 0/1, a missing value empty
+        return f"{v:.6g}" if isinstance(v, float) else "" if v is None else int(v) if isinstance(v, bool) else v
+
+    return csv_text(STUDY_COLUMNS, ({k: cell(r[k]) for k in STUDY_COLUMNS} for r in rows))
 
 
 def study_robustness_markdown(rows: list[dict], *, worlds: int, seed: int) -> str:

@@ -6,13 +6,11 @@ Wilson intervals per task (docs/guide/robot-ready.md)."""
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import sys
 from pathlib import Path
 
 from evohum.analysis.robot import ROBOT_COLUMNS, robot_ready_markdown, robot_ready_rows
-from evohum.fileio import atomic_write_text
+from evohum.fileio import atomic_write_text, csv_text
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,12 +28,8 @@ def main(argv: list[str] | None = None) -> int:
     md = robot_ready_markdown(rows)
     print(md)
     if args.out:
-        buf = io.StringIO()
-        writer = csv.DictWriter(buf, ROBOT_COLUMNS, lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(rows)
         out = Path(args.out)
-        atomic_write_text(out / "robot-ready.csv", buf.getvalue())
+        atomic_write_text(out / "robot-ready.csv", csv_text(ROBOT_COLUMNS, rows))
         atomic_write_text(out / "robot-ready.md", md)
         print(f"wrote {out}/robot-ready.csv, robot-ready.md")
     return 0
