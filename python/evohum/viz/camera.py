@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Camera", "view_basis", "follow_windows"]
+__all__ = ["Camera", "view_basis", "follow_windows", "footprint_gap"]
 
 CAMERA_MODES = ("auto", "follow", "fixed")
 
@@ -128,6 +128,12 @@ def _running_max(a: np.ndarray, w: int) -> np.ndarray:
     return np.max(np.stack([padded[i : i + len(a)] for i in range(2 * w + 1)]), axis=0)
 
 
+def footprint_gap(foot_lo: np.ndarray, foot_hi: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """How far (m, on the floor) each point ``at (F, 2)`` lies outside the robot's
+    footprint, the box ``foot_lo .. foot_hi (F, 2)`` of its links' x, y; 0 inside it."""
+    return np.linalg.norm(np.maximum(0.0, np.maximum(foot_lo - at, at - foot_hi)), axis=1)
+
+
 def follow_windows(robot: np.ndarray, bodies, times: np.ndarray, aspect: float,
                    camera: Camera, elev_deg: float, azim_deg: float) -> tuple[np.ndarray, np.ndarray]:
     """The follow camera's window per frame: ``(centre (F, 2), half_height (F,))``, m in
@@ -148,8 +154,7 @@ def follow_windows(robot: np.ndarray, bodies, times: np.ndarray, aspect: float,
     tallest = float(np.max(hi[:, 1] - lo[:, 1]))
     for centres, radius in bodies:
         centres = np.asarray(centres, float)
-        gap = np.linalg.norm(np.maximum(0.0, np.maximum(foot_lo - centres[:, :2], centres[:, :2] - foot_hi)), axis=1)
-        near = gap <= camera.reach
+        near = footprint_gap(foot_lo, foot_hi, centres[:, :2]) <= camera.reach
         seen = centres @ basis
         lo[near] = np.minimum(lo[near], seen[near] - radius)
         hi[near] = np.maximum(hi[near], seen[near] + radius)

@@ -19,6 +19,7 @@ from evohum.physics.geometry import BOX_FACES, Box, box_world_vertices  # noqa: 
 from evohum.physics.motion import Motion  # noqa: E402
 from evohum.physics.torques import TorqueTrace  # noqa: E402
 from evohum.search.registry import labels  # noqa: E402
+from evohum.viz.camera import footprint_gap  # noqa: E402
 from evohum.viz.video import ball_faces, block_faces  # noqa: E402
 from evohum.viz.viewer import check_prop_refs, check_props  # noqa: E402
 
@@ -146,8 +147,7 @@ def filmstrip_times(motions: Sequence[tuple[str, Motion]], props: Sequence[dict]
             if p["kind"] not in ("ball", "block") or p["prop"] not in m.prop_names:
                 continue
             at = m.prop_pose(p["prop"])[:, :2]
-            gap = np.linalg.norm(np.maximum(0.0, np.maximum(foot_lo - at, at - foot_hi)), axis=1)
-            out = np.nonzero(gap > 0.8 * BALL_VIEW)[0]  # the last snapshot still frames it
+            out = np.nonzero(footprint_gap(foot_lo, foot_hi, at) > 0.8 * BALL_VIEW)[0]  # the last snapshot still frames it
             if len(out):
                 gone.append(float(m.time[out[0]]))
     if not gone or max(gone) > 0.6 * end:
