@@ -1,15 +1,10 @@
-"""Genomes: one chromosome of ``L`` (time, type) genes per joint group.
+"""Genomes as a search makes them: how it draws (:func:`random_genome`,
+:func:`quiet_genome`) and post-processes them.
 
-A genome is an ``int64`` array of shape ``(n_groups, L, 2)``.  ``genome[g, k]`` is
-gene ``k`` of joint group ``g``: column 0 (:data:`TIME`) is its transition time ``t``
-in slots, ``0 <= t < n_slots``; column 1 (:data:`TYPE`) is its type ``p`` in {0, 1}.
-Within a chromosome the times are distinct and the smallest is 0 (docs/guide/decoding.md,
-"A chromosome").  Gene order carries no meaning (paper section 3.1), so two genomes
-that differ only in gene order are the same individual: :func:`genome_key` gives
-them one identity for caching. That representation (:data:`TIME`, :data:`TYPE`,
-:data:`SPEED_TYPE`, :func:`validate_genome`, :func:`genome_key`, the JSON form) is
-:mod:`evohum.encoding`'s, which physics shares; this module re-exports it and adds how
-a search draws (:func:`random_genome`, :func:`quiet_genome`) and post-processes genomes.
+What a genome is (an ``int64`` array ``(n_groups, L, 2)`` of (time, type) genes), its
+checks, key and JSON form (:data:`TIME`, :data:`TYPE`, :data:`SPEED_TYPE`,
+:func:`validate_genome`, :func:`genome_key`) are :mod:`evohum.encoding`'s, which physics
+shares; this module re-exports them.
 
 A search with ``speed_levels`` K > 0 evolves each chromosome's primitive speed too:
 every chromosome then carries one more gene, its *speed gene* ``(level, 2)``, with
