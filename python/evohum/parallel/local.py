@@ -92,6 +92,13 @@ class WorkerPool(cf.ProcessPoolExecutor):
             if p.is_alive():
                 p.kill()
                 p.join()
+        # Wait for the executor's manager thread too: it closes its wake-up pipe as it ends,
+        # and on Python 3.11 the interpreter's exit hook can write to that pipe while it is
+        # being closed (OSError: Bad file descriptor at exit after a SIGTERM). Ended before
+        # we return, the thread's pipe is closed and the exit hook leaves it alone.
+        manager = getattr(self, "_executor_manager_thread", None)
+        if manager is not None and manager.is_alive():
+            manager.join(max(1.0, deadline - time.monotonic()))
 
 
 def chunk_bounds(n_items: int, workers: int) -> np.ndarray:
