@@ -62,6 +62,7 @@ nav:
       - Results: research/results.md
       - Robustness: research/robustness.md
       - Robot-ready behaviours: research/robot-ready.md
+      - Search beyond the paper: research/search.md
       - Benchmarks: benchmarks.md
       - Benchmark history: research/benchmark-history.md
       - Fuzzing results: research/fuzzing.md
