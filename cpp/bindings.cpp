@@ -12,6 +12,7 @@
 #include "episode.hpp"
 #include "model.hpp"
 #include "ode_errors.hpp"
+#include "outcome.hpp"
 
 namespace py = pybind11;
 using namespace evohum;
@@ -181,6 +182,44 @@ py::object setting_choices() {
   }
 }
 
+// The outcome rules of outcome.hpp over a chunk of c steps, for the MuJoCo engine,
+// which rolls its episodes out in chunks (physics/engines/mujoco.py).
+py::array_t<double> torso_tilt_chunk(const FloatArray& up_z) {
+  if (up_z.ndim() != 1) throw std::invalid_argument("up_z should be (steps,)");
+  py::array_t<double> out(up_z.shape(0));
+  for (py::ssize_t i = 0; i < up_z.shape(0); ++i) out.mutable_data()[i] = outcome::torso_tilt(up_z.data()[i]);
+  return out;
+}
+
+using BoolArray = py::array_t<bool, py::array::c_style | py::array::forcecast>;
+
+py::array_t<bool> fall_mask_chunk(const FloatArray& tilt, const BoolArray& contact, const FloatArray& lowest_z,
+                                  const std::vector<bool>& fall_flags, double max_torso_tilt, double fall_clearance) {
+  const std::vector<char> fall_geoms(fall_flags.begin(), fall_flags.end());
+  const py::ssize_t c = tilt.shape(0), g = static_cast<py::ssize_t>(fall_geoms.size());
+  if (tilt.ndim() != 1 || contact.ndim() != 2 || contact.shape(0) != c || contact.shape(1) != g)
+    throw std::invalid_argument("tilt should be (steps,) and contact (steps, geoms) with one column per fall flag");
+  if (fall_clearance > 0 && (lowest_z.ndim() != 2 || lowest_z.shape(0) != c || lowest_z.shape(1) != g))
+    throw std::invalid_argument("with a fall clearance, lowest_z should be (steps, geoms)");
+  py::array_t<bool> out(c);
+  for (py::ssize_t i = 0; i < c; ++i) {
+    const bool* touch = contact.data() + i * g;
+    const double* lowest = fall_clearance > 0 ? lowest_z.data() + i * g : nullptr;
+    out.mutable_data()[i] = outcome::is_fall(
+        tilt.data()[i], max_torso_tilt, fall_geoms, fall_clearance, [&](size_t k) { return touch[k]; },
+        [&](size_t k) { return lowest[k]; });
+  }
+  return out;
+}
+
+py::array_t<int64_t> flight_runs_chunk(const BoolArray& airborne, int64_t run) {
+  if (airborne.ndim() != 1) throw std::invalid_argument("airborne should be (steps,)");
+  py::array_t<int64_t> out(airborne.shape(0));
+  for (py::ssize_t i = 0; i < airborne.shape(0); ++i)
+    out.mutable_data()[i] = run = outcome::flight_run_after(run, airborne.data()[i]);
+  return out;
+}
+
 // evohum-size: the binding table, one declaration per bound name, in the one module body
 // pybind11 gives it.
 PYBIND11_MODULE(_core, m) {
@@ -194,6 +233,16 @@ PYBIND11_MODULE(_core, m) {
   m.def("ode_configuration", &ode_configuration);
   m.def("_trigger_ode_debug_error", &trigger_ode_debug_error,
         "Raise an error through ODE's own debug handler (tests the handler).");
+
+  m.def("torso_tilt", &torso_tilt_chunk, py::arg("up_z"),
+        "The torso's tilt (rad) after each step from its z axis's z component (steps,): outcome.hpp's rule.");
+  m.def("fall_mask", &fall_mask_chunk, py::arg("tilt"), py::arg("contact"), py::arg("lowest_z"),
+        py::arg("fall_geoms"), py::arg("max_torso_tilt"), py::arg("fall_clearance"),
+        "Whether each step's state is a fall (steps,): outcome.hpp's rule. contact, lowest_z: (steps, geoms).");
+  m.def("flight_runs", &flight_runs_chunk, py::arg("airborne"), py::arg("run"),
+        "The flight run after each step (steps,), from the run before the first: outcome.hpp's rule.");
+  m.def("scaled_efforts", &scaled_efforts, py::arg("model"), py::arg("physics"),
+        "Every joint's effort (N m) as an episode uses it: the model's times physics.effort_scale.");
 
   m.def(
       "decode_chromosome",

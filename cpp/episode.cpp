@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "ode_errors.hpp"
+#include "outcome.hpp"
 
 namespace evohum {
 
@@ -244,8 +245,8 @@ void write_pose(const Eigen::Isometry3d& t, double* out) {
 }  // namespace
 
 // evohum-size: one episode's step loop, whose steps share its state (welds, calm counts, the
-// prefix cache's hasher, the last sane state) through the lambdas below; it becomes smaller
-// once the episode's outcome (fall, flight, metrics) is defined once for both engines (#33).
+// prefix cache's hasher, the last sane state) through the lambdas below. What a fall, a
+// flight and the tilt are is outcome.hpp's, shared with the MuJoCo engine.
 EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
                                        const EpisodeSettings& s) const {
   ensure_ode_initialised();
@@ -270,9 +271,7 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
   // A capped motor at its cap reads back its effort to within rounding: only more than
   // that is over it (a range stop's force, which has no limit). Otherwise exactly 1.
   const double over_effort_factor = high_gain && physics_.high_gain_effort_limit ? 1 + 1e-9 : 1.0;
-  std::vector<double> effort(static_cast<size_t>(n_dof));
-  for (int j = 0; j < n_dof; ++j)
-    effort[static_cast<size_t>(j)] = model_.joints()[static_cast<size_t>(j)].effort * physics_.effort_scale;
+  const std::vector<double> effort = scaled_efforts(model_, physics_);
 
   // High-gain: a joint is welded (its links one rigid body) while its reference holds
   // still. welded_at(i) says which joints are welded during step i: those still from
@@ -391,7 +390,7 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
       r.min_point_z[p] = std::min(r.min_point_z[p], x.z());
       r.max_point_z[p] = std::max(r.max_point_z[p], x.z());
     }
-    const double tilt = std::acos(std::min(1.0, std::max(-1.0, w->link_pose(0).linear()(2, 2))));
+    const double tilt = outcome::torso_tilt(w->link_pose(0).linear()(2, 2));
     r.max_torso_tilt = std::max(r.max_torso_tilt, tilt);
     return tilt;
   };
@@ -506,7 +505,8 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
     }
     const auto& contact = w->ground_contact();
     const bool airborne = std::none_of(contact.begin(), contact.end(), [](char c) { return c != 0; });
-    if (!r.unstable && airborne && s.max_flight_steps >= 0 && r.flight_steps + 1 > s.max_flight_steps) {
+    if (!r.unstable && outcome::breaks_flight_limit(outcome::flight_run_after(r.flight_steps, airborne),
+                                                    s.max_flight_steps)) {
       r.unstable = true;
       r.unstable_reason = "the robot flew " + std::to_string(r.flight_steps + 1) + " steps with nothing on the floor at step " +
                           std::to_string(i) + " (a jump that only the servos' unbounded torques allow)";
@@ -531,19 +531,15 @@ EpisodeResult Simulator::run_reference(const double* refs, int64_t n_steps,
         r.prop_first_contact_link[p] = link;
       }
     }
-    if (airborne) {
-      r.longest_flight_steps = std::max(r.longest_flight_steps, ++r.flight_steps);
-    } else {
-      r.flight_steps = 0;
-    }
+    r.flight_steps = outcome::flight_run_after(r.flight_steps, airborne);
+    r.longest_flight_steps = std::max(r.longest_flight_steps, r.flight_steps);
     const double tilt = observe_points();
     if (recording && r.steps % s.record_every == 0) record_frame(static_cast<double>(r.steps) * physics_.dt);
     w->snapshot(last_sane);
     if (!r.fell) {
-      bool fell = tilt > s.max_torso_tilt;
-      for (size_t g = 0; !fell && g < s.fall_geoms.size(); ++g)
-        fell = s.fall_geoms[g] &&
-               (contact[g] || (s.fall_clearance > 0 && w->geom_lowest_z(static_cast<int>(g)) < s.fall_clearance));
+      const bool fell = outcome::is_fall(
+          tilt, s.max_torso_tilt, s.fall_geoms, s.fall_clearance, [&](size_t g) { return contact[g] != 0; },
+          [&](size_t g) { return w->geom_lowest_z(static_cast<int>(g)); });
       if (fell) {
         r.fell = true;
         r.fall_step = r.steps;

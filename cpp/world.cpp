@@ -60,6 +60,16 @@ EffortWeld effort_weld_from_name(const std::string& name) {
 
 std::string effort_weld_name(EffortWeld mode) { return mode == EffortWeld::Never ? "never" : "within_effort"; }
 
+std::vector<double> scaled_efforts(const RobotModel& model, const PhysicsParams& params) {
+  if (!(params.effort_scale > 0) || !std::isfinite(params.effort_scale))
+    throw std::invalid_argument("effort_scale should be a positive finite number, got " +
+                                std::to_string(params.effort_scale));
+  std::vector<double> effort;
+  effort.reserve(model.joints().size());
+  for (const auto& joint : model.joints()) effort.push_back(joint.effort * params.effort_scale);
+  return effort;
+}
+
 World::World(const RobotModel& model, const PhysicsParams& params, const std::vector<double>& kp,
              const std::vector<double>& kd, const std::vector<char>& welded,
              const std::vector<double>& weld_angles, const std::vector<PropSpec>& props)
@@ -68,9 +78,6 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
   const int n_dof = model.n_dof();
   if (static_cast<int>(kp.size()) != n_dof || static_cast<int>(kd.size()) != n_dof)
     throw std::invalid_argument("kp.size and kd.size should be " + std::to_string(n_dof));
-  if (!(params.effort_scale > 0) || !std::isfinite(params.effort_scale))
-    throw std::invalid_argument("effort_scale should be a positive finite number, got " +
-                                std::to_string(params.effort_scale));
   const bool any_weld = std::any_of(welded.begin(), welded.end(), [](char c) { return c != 0; });
   if (any_weld) {
     if (params.servo != Servo::HighGain)
@@ -105,10 +112,8 @@ World::World(const RobotModel& model, const PhysicsParams& params, const std::ve
   ground_contact_.assign(geom_link_.size(), 0);
   build_props();
 
-  for (int i = 0; i < n_dof; ++i) {
-    effort_.push_back(model.joints()[static_cast<size_t>(i)].effort * params.effort_scale);
-    velocity_.push_back(model.joints()[static_cast<size_t>(i)].velocity);
-  }
+  effort_ = scaled_efforts(model, params);
+  for (int i = 0; i < n_dof; ++i) velocity_.push_back(model.joints()[static_cast<size_t>(i)].velocity);
   applied_torque_.assign(static_cast<size_t>(n_dof), 0.0);
   demanded_torque_.assign(static_cast<size_t>(n_dof), 0.0);
   if (params.servo == Servo::HighGain) set_up_torque_feedback();

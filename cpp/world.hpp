@@ -157,6 +157,11 @@ struct PropSpec {
   BodyState initial_state() const;
 };
 
+// Every joint's effort as the episode uses it (N m): the model's effort times
+// params.effort_scale. The one place the scale is applied: the world, the episode's
+// over-effort count and (through the binding) the Python scenario all read it.
+std::vector<double> scaled_efforts(const RobotModel& model, const PhysicsParams& params);
+
 class World {
  public:
   // welded (n_dof flags, or empty): joints held rigidly at weld_angles (rad). Their two

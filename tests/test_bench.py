@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from evohum.diagnostics.bench import FALL_RAMP_RATE, scenarios
 from evohum.physics.config import PhysicsConfig
-from evohum.physics.engines.mujoco import MujocoHighGain
+from evohum.physics.engines.mujoco_highgain import MujocoHighGain
 from evohum.physics.simulator import Simulator
 from evohum.tasks import Handstand
 

@@ -8,6 +8,7 @@ The MuJoCo comparisons are skipped when the mujoco package is missing
 import importlib.util
 import json
 import sys
+from pathlib import Path
 from dataclasses import replace
 
 import numpy as np
@@ -272,9 +273,10 @@ def test_mujoco_episodes_are_bit_identical_for_any_worker_count_and_chunking(mod
     for workers in (1, 2):
         with Simulator(model, spec, physics("mujoco", "pd"), workers=workers, points=task.points) as sim:
             out.append(sim.run_genomes(genomes))
-    engine = MujocoEngine(model, spec, physics("mujoco", "pd"), list(task.points))
+    scenario = evohum.Scenario(model, spec, physics("mujoco", "pd"), tuple(task.points))
+    engine = MujocoEngine(scenario)
     engine.CHUNK = 77  # the rollout's chunks carry the solver's warm start: no trace in the result
-    decoder = evohum.physics.GenomeDecoder(model, spec)
+    decoder = evohum.physics.GenomeDecoder(scenario)
     out.append(engine.run_references(np.stack([decoder(g) for g in genomes])))
     for key in ("final_points", "final_links", "final_q", "peak_torque", "over_effort_steps", "steps", "fall_step",
                 "min_point_z", "max_torso_tilt", "final_ground_contact"):
@@ -306,7 +308,7 @@ def test_an_evolution_run_on_mujoco_is_byte_identical_with_one_and_two_workers(t
 def test_a_mujoco_episode_that_breaks_its_speed_bounds_reports_its_last_sane_state(model):
     from evohum.physics.engines.mujoco import MujocoEngine
 
-    engine = MujocoEngine(model, SPEC, physics("mujoco", "pd"), list(TASK.points))
+    engine = MujocoEngine(evohum.Scenario(model, SPEC, physics("mujoco", "pd"), tuple(TASK.points)))
     engine.max_angular_speed = 0.5  # rad/s: a joint driven faster breaks it
     refs = np.tile(model.standby, (600, 1))
     refs[:, model.joint_index("right_shoulder_pitch")] = model.standby[6] - 2.0 * 0.001 * np.arange(600)
@@ -363,3 +365,27 @@ def test_fall_clearance_is_a_fall_within_that_distance_of_the_floor(model, engin
         with Simulator(model, replace(spec, fall_clearance=-0.01), physics(engine, "pd"), workers=1,
                        points=TASK.points) as sim:
             sim.run_references(refs)
+
+
+def test_the_outcome_rules_are_the_cores_and_both_engines_apply_them():
+    """A fall, a flight and the torso's tilt are defined once (cpp/outcome.hpp): the ODE
+    episode applies them per step, the MuJoCo engine per chunk through these bindings."""
+    import math
+
+    from evohum import _core
+
+    tilt = np.array([0.1, 0.6, 0.2, 0.2])
+    contact = np.array([[0, 0], [0, 0], [0, 1], [1, 0]], dtype=bool)
+    # the tilt beyond 0.5 rad, or a fall geom (only the first) touching the floor
+    assert _core.fall_mask(tilt, contact, np.empty((0, 0)), [True, False], 0.5, 0.0).tolist() == [False, True, False, True]
+    # with a 1 cm clearance, a fall geom's lowest point within it is a fall too (the second geom is no fall geom)
+    lowest = np.array([[0.02, 0.0], [0.005, 0.0], [np.inf, 0.0], [0.5, 0.0]])
+    assert _core.fall_mask(np.zeros(4), np.zeros((4, 2), bool), lowest, [True, False], 0.5, 0.01).tolist() == \
+        [False, True, False, False]
+    with pytest.raises(ValueError, match="lowest_z should be"):
+        _core.fall_mask(np.zeros(4), np.zeros((4, 2), bool), np.empty((0, 0)), [True, False], 0.5, 0.01)
+    # a flight run grows while nothing touches the floor and restarts at 0 on a touch
+    assert _core.flight_runs(np.array([1, 1, 0, 1, 1, 1], dtype=bool), 2).tolist() == [3, 4, 0, 1, 2, 3]
+    assert _core.torso_tilt(np.array([1.0, 0.0, -1.0, 1.5])).tolist() == [0.0, math.acos(0.0), math.pi, 0.0]
+    source = (Path(evohum.__file__).parent / "physics" / "engines" / "mujoco.py").read_text()
+    assert "np.arccos" not in source and "max_torso_tilt) |" not in source  # no definition of its own

@@ -3,6 +3,7 @@ v2 task option robust = K) scores each genome in K worlds besides the nominal on
 byte-identical for any worker count and after resume; a genome seen before costs
 nothing."""
 
+import importlib.util
 import json
 import math
 
@@ -55,9 +56,9 @@ def test_a_world_stays_within_the_stated_ranges(model):
     # keeps its exact reference (so high-gain welding still applies).
     refs = np.tile(model.standby, (spec.n_steps, 1))
     refs[:, 3] = model.standby[3] + 0.001 * np.arange(spec.n_steps)
-    played = w.apply_references(refs, model, spec) - np.asarray(w.start_offset)
+    played = w.apply_references(refs, evohum.Scenario(model, spec)) - np.asarray(w.start_offset)
     assert np.allclose(played[0], refs[0]) and np.all(np.diff(played[:, 3]) >= -1e-12)
-    held = w.apply_references(np.tile(model.standby, (spec.n_steps, 1)), model, spec)
+    held = w.apply_references(np.tile(model.standby, (spec.n_steps, 1)), evohum.Scenario(model, spec))
     assert np.array_equal(held, np.tile(changed.standby, (spec.n_steps, 1)))
 
 
@@ -245,6 +246,55 @@ def test_worlds_per_genome_counts_the_nominal_world_and_the_robust_ones():
 
     assert worlds_per_genome(get_task("limbo-v2")()) == 1
     assert worlds_per_genome(get_task("limbo-v2")({"robust": 12})) == 13
+
+
+needs_mujoco = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="needs evohum[mujoco]")
+
+
+def test_robust_engines_is_checked_left_out_at_its_default_and_counted_per_genome():
+    from evohum.tasks import get_task
+    from evohum.tasks.evaluation import worlds_per_genome
+
+    assert "robust_engines" not in HandstandV2().options.to_dict()
+    assert worlds_per_genome(get_task("handstand-v3")({"robust": 6, "robust_engines": ["mujoco"]})) == 8
+    assert worlds_per_genome(get_task("kick-v1")({"robust_engines": ["mujoco"]})) == 2
+    for bad in (["mujocoo"], ["mujoco", "mujoco"]):
+        with pytest.raises(ValueError, match="'robust_engines'.*distinct physics engines"):
+            LimboV2({"robust_engines": bad})
+    with pytest.raises(ValueError, match="unknown physics engine 'bullet'"):
+        perturb.World.in_engine("bullet")
+
+
+def test_a_world_in_another_engine_changes_the_engine_and_nothing_else(model):
+    world = perturb.World.in_engine("mujoco")
+    assert world.only_engine and not world.kinds and world.to_json()["engine"] == "mujoco"
+    scenario = evohum.Scenario(model, HandstandV2({"duration": 1.0}).episode_spec(HIGH_GAIN.dt), HIGH_GAIN)
+    moved = world.apply(scenario)
+    assert moved.physics == HIGH_GAIN.replace(engine="mujoco") and moved.model is model and moved.spec is scenario.spec
+    assert perturb.World.in_engine("ode").apply(scenario) is scenario  # already the nominal's engine
+    drawn = perturb.draw([0, 1], model, scenario.spec, HIGH_GAIN)
+    assert not drawn.only_engine and drawn.engine is None
+
+
+@needs_mujoco
+def test_robust_engines_score_each_genome_in_the_nominal_world_of_each_engine_too(model):
+    """The ensemble's MuJoCo world is the nominal one run in MuJoCo: its score is the one a
+    MuJoCo simulator gives, and the fitness the mean over ODE's worlds and it."""
+    task = HandstandV2({"duration": 1.0, "hold_seconds": 0.2, "robust": 1, "robust_engines": ["mujoco"]})
+    plain = HandstandV2({"duration": 1.0, "hold_seconds": 0.2})
+    spec = task.episode_spec(HIGH_GAIN.dt)
+    genomes = [evohum.genome.random_genome(np.random.default_rng(i), 3, 4, spec.n_slots) for i in range(2)]
+    with Simulator(model, spec, HIGH_GAIN, workers=1, points=task.points) as sim:
+        fitness, fell, metrics = Evaluator(task, model, sim, seed=4)(genomes)
+        ode = plain.evaluate(sim.run_genomes(np.stack(genomes)), model)
+        drawn = [perturb.robust_worlds(4, g, 1, model, spec, HIGH_GAIN)[0] for g in genomes]
+        perturbed = plain.evaluate(sim.run_genomes(np.stack(genomes), worlds=drawn), model)
+    with Simulator(model, spec, HIGH_GAIN.replace(engine="mujoco"), workers=1, points=task.points) as other:
+        mujoco = plain.evaluate(other.run_genomes(np.stack(genomes)), model)
+    for i in range(2):
+        assert fitness[i] == np.mean([ode.fitness[i], perturbed.fitness[i], mujoco.fitness[i]])
+        assert fell[i] == (ode.fell[i] or perturbed.fell[i] or mujoco.fell[i])
+        assert metrics[i]["robust"]["worlds"] == 3
 
 
 def test_the_armature_kind_scales_mujocos_joint_armature_and_leaves_every_other_value(model):

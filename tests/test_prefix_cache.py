@@ -9,6 +9,7 @@ import pytest
 from evohum.physics.decoding import GenomeDecoder
 from evohum.physics.engines import make_engine
 from evohum.physics.engines.ode import prefix_cache_entries
+from evohum.physics.scenario import Scenario
 from evohum.run.results import genome_from_best
 from evohum.search.hillclimb import apply_move, neighbour_moves
 from evohum.search.operators import crossover
@@ -56,7 +57,7 @@ def handstand():
 
 
 def _run(model, task, physics, spec, refs, capacity):
-    engine = make_engine(model, spec, physics, task.points)
+    engine = make_engine(Scenario(model, spec, physics, tuple(task.points)))
     engine.core.prefix_cache_capacity = capacity
     return engine, [engine.run_references(r[None]) for r in refs]
 
@@ -87,7 +88,7 @@ def limbo_v3():
 @pytest.mark.parametrize("relatives", ["handstand", "limbo_v3"])
 def test_episodes_started_from_stored_states_equal_full_episodes(model, relatives, request):
     task, physics, spec, family = request.getfixturevalue(relatives)
-    decoder = GenomeDecoder(model, spec)
+    decoder = GenomeDecoder(Scenario(model, spec, physics))
     refs = [decoder(g) for g in family]
     _, full = _run(model, task, physics, spec, refs, 0)
     engine, cached = _run(model, task, physics, spec, refs, 10_000)
@@ -106,9 +107,9 @@ def test_episodes_started_from_stored_states_equal_full_episodes(model, relative
 
 def test_a_state_stored_under_other_settings_is_not_used(model, handstand):
     task, physics, spec, family = handstand
-    decoder = GenomeDecoder(model, spec)
+    decoder = GenomeDecoder(Scenario(model, spec, physics))
     refs = decoder(family[0])
-    engine = make_engine(model, spec, physics, task.points)
+    engine = make_engine(Scenario(model, spec, physics, tuple(task.points)))
     engine.run_references(refs[None])
     stored = engine.core.prefix_cache_stats()["stored"]
     assert stored > 0
@@ -116,7 +117,7 @@ def test_a_state_stored_under_other_settings_is_not_used(model, handstand):
     strict.max_torso_tilt = 0.3  # rad: the handstand's inversion is a fall now
     raw = engine.core.run_references(np.ascontiguousarray(refs[None]), strict)
     assert engine.core.prefix_cache_stats()["resumed"] == 0
-    fresh = make_engine(model, spec, physics, task.points)
+    fresh = make_engine(Scenario(model, spec, physics, tuple(task.points)))
     fresh.core.prefix_cache_capacity = 0
     expected = fresh.core.run_references(np.ascontiguousarray(refs[None]), strict)
     assert raw["fell"][0] and np.array_equal(raw["final_links"], expected["final_links"])
@@ -129,7 +130,7 @@ def test_quickstep_high_gain_restores_ode_s_random_seed(model, handstand):
     task, _, _, family = handstand
     physics = PhysicsConfig.from_dict({**HandstandV2.physics_defaults, "stepper": "quickstep"})
     spec = task.episode_spec(physics.dt)
-    decoder = GenomeDecoder(model, spec)
+    decoder = GenomeDecoder(Scenario(model, spec, physics))
     refs = [decoder(g) for g in family[:4]]
     _, full = _run(model, task, physics, spec, refs, 0)
     engine, cached = _run(model, task, physics, spec, refs, 10_000)
@@ -140,7 +141,7 @@ def test_quickstep_high_gain_restores_ode_s_random_seed(model, handstand):
 
 def test_the_cache_keeps_at_most_its_capacity_and_zero_turns_it_off(model, handstand):
     task, physics, spec, family = handstand
-    decoder = GenomeDecoder(model, spec)
+    decoder = GenomeDecoder(Scenario(model, spec, physics))
     refs = decoder(family[0])
     engine, _ = _run(model, task, physics, spec, [refs], 5)
     assert engine.core.prefix_cache_stats()["entries"] == 5

@@ -30,8 +30,8 @@ N_SLOTS, STEPS_PER_SLOT, SPEED, DT = 12, 7, 40.0, 0.001  # fast enough to reach 
 def decoder(model):
     spec = evohum.EpisodeSpec(groups=(evohum.JointGroup("knee", ("right_knee", "left_knee")),
                                       evohum.JointGroup("elbow", ("right_elbow", "left_elbow"), signs=(1, -1))),
-                              n_slots=N_SLOTS, steps_per_slot=STEPS_PER_SLOT, speed=SPEED, dt=DT, hold_steps=3)
-    return GenomeDecoder(model, spec), spec
+                              n_slots=N_SLOTS, steps_per_slot=STEPS_PER_SLOT, speed=SPEED, hold_steps=3)
+    return GenomeDecoder(evohum.Scenario(model, spec, evohum.PhysicsConfig(dt=DT))), spec
 
 
 @st.composite

@@ -21,6 +21,7 @@ def test_readme_python_example_simulates_the_task_on_its_own_servos():
     exec(compile(re.findall(r"```python\n(.*?)```", README.read_text(), re.S)[0], str(README), "exec"), namespace)
     result, scores, model = namespace["result"], namespace["scores"], namespace["model"]
     assert namespace["task"].version == 3 and result.servo == "high_gain"
-    assert namespace["physics"].high_gain_effort_limit and namespace["physics"].high_gain_velocity_limit
+    physics = namespace["scenario"].physics
+    assert physics.high_gain_effort_limit and physics.high_gain_velocity_limit
     assert all(m["torque_feasible"] for m in scores.metrics)  # capped motors, no range stop
     assert (result.peak_torque <= model.effort[None, :] + 1e-9).all()

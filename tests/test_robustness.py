@@ -160,3 +160,34 @@ def test_the_report_judges_a_stored_file_without_its_search_only_options(tmp_pat
     assert plain["nominal"]["handstand"] and not plain["nominal"]["fell"]
     assert searched_report["nominal"] == plain["nominal"]
     assert searched_report["worlds"] == plain["worlds"]
+
+
+def test_a_search_that_saw_the_other_engine_gets_that_engines_perturbed_worlds_held_out(tmp_path, model):
+    """With MuJoCo in the search's ensemble (robust_engines), the report's nominal MuJoCo
+    replay is no longer held out: the perturbed worlds run in MuJoCo too, and sendable is
+    also counted on them (sendable_held_out)."""
+    import pytest
+
+    if importlib.util.find_spec("mujoco") is None:
+        pytest.skip("needs evohum[mujoco]")
+    from evohum.tasks import HandstandV2
+
+    reports = {}
+    for engines in ((), ("mujoco",)):
+        task = HandstandV2({"duration": 1.0, "hold_seconds": 0.2, "speed": 0.0, "robust_engines": list(engines)})
+        physics = PhysicsConfig.from_dict(HandstandV2.physics_defaults)
+        spec = task.episode_spec(physics.dt)
+        genome = np.array([[[0, 1], [1, 0]]] * len(spec.groups))
+        with Simulator(model, spec, physics, workers=1, points=task.points) as sim:
+            scores = task.evaluate(sim.run_genomes(genome), model)
+        entry = {"genome": to_json(genome), "fitness": float(scores.fitness[0]), "fell": False, "metrics": {}}
+        path = tmp_path / f"standing-{len(engines)}.json"
+        path.write_text(json.dumps(best_json(task, spec, physics, model, {"reference": entry})))
+        reports[engines] = robustness(path, worlds=2, hold_seconds=0.2, workers=1)
+    plain, seen = reports[()]["algorithms"]["reference"], reports[("mujoco",)]["algorithms"]["reference"]
+    assert "other_engine_seen_by_search" not in reports[()] and "sendable_held_out" not in plain
+    assert reports[("mujoco",)]["other_engine_seen_by_search"] is True
+    assert set(seen["other_engine_worlds"]) == {"success_rate", "survival_rate"}
+    assert seen["other_engine_worlds"]["survival_rate"] == 1.0  # standing holds in MuJoCo's perturbed worlds
+    assert seen["sendable_held_out"] is False and seen["sendable"] is False  # standing is no handstand
+    assert seen["other_engine"] == plain["other_engine"]  # the nominal replay is the same either way

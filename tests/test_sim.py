@@ -1,5 +1,6 @@
 """The Python API over the core: models, batches, workers, determinism and bad inputs."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -336,21 +337,23 @@ def test_a_dropped_robot_flies_until_it_lands(model):
     assert r.final_ground_contact[0].any()
 
 
-def test_the_episode_spec_carries_dt_and_a_simulator_refuses_another(model):
-    """dt is one setting: the task lays its episode out in the physics' steps, and a spec
-    laid out in other steps is refused by name rather than played at the wrong speed."""
+def test_dt_is_the_physics_alone_and_the_scenario_lays_the_episode_out_in_it(model):
+    """dt is one setting, the physics': the spec's layout is in steps (it has no dt of its
+    own), and the scenario gives the times, so a layout cannot disagree with its step."""
     from evohum.tasks import Limbo
 
     physics = evohum.PhysicsConfig(dt=0.002)
-    spec = Limbo().episode_spec(physics.dt)
-    assert spec.dt == 0.002 and spec.steps_per_slot == 100 and spec.seconds == pytest.approx(20.0)
-    with pytest.raises(ValueError, match=r"steps of 0\.001 s and the physics steps 0\.002 s"):
-        evohum.Simulator(model, Limbo().episode_spec(0.001), physics, workers=1)
-    with pytest.raises(ValueError, match="dt should be finite and > 0"):
-        evohum.EpisodeSpec(groups=spec.groups, n_slots=1, steps_per_slot=1, speed=0.27, dt=0.0)
-    # The decoder steps in the spec's dt: half the step, half the angle per step.
+    scenario = evohum.Scenario.of_task(model, Limbo(), physics)
+    spec = scenario.spec
+    assert not hasattr(spec, "dt") and "dt" not in {f.name for f in dataclasses.fields(spec)}
+    assert scenario.dt == 0.002 and spec.steps_per_slot == 100 and scenario.seconds == pytest.approx(20.0)
+    with evohum.Simulator(scenario, workers=1) as sim:
+        assert sim.physics.dt == 0.002 and sim.spec is spec
+    with pytest.raises(TypeError, match="give no others"):
+        evohum.Simulator(scenario, spec, workers=1)
+    # The decoder steps in the physics' dt: half the step, half the angle per step.
     genome = np.array([[[0, 1]]] * len(spec.groups), dtype=np.int64)
-    fine = evohum.physics.GenomeDecoder(model, Limbo().episode_spec(0.001))(genome)
-    coarse = evohum.physics.GenomeDecoder(model, spec)(genome)
+    fine = evohum.physics.GenomeDecoder(evohum.Scenario.of_task(model, Limbo(), evohum.PhysicsConfig()))(genome)
+    coarse = evohum.physics.GenomeDecoder(scenario)(genome)
     assert len(fine) == 2 * len(coarse)
     assert np.allclose(fine[2::2][: len(coarse) - 1], coarse[1:], atol=1e-12)

@@ -9,6 +9,7 @@ import pytest
 
 from evohum.physics import EpisodeSpec, JointGroup
 from evohum.physics.decoding import GenomeDecoder
+from evohum.physics.scenario import Scenario
 from evohum.search.ga import GeneticAlgorithm
 from evohum.search.genome import SPEED_TYPE, genome_key, postprocess, random_genome, speed_rows, validate_genome
 from evohum.search.hillclimb import NextAscentHillClimber, apply_move, neighbour_moves
@@ -99,15 +100,15 @@ def test_the_decoder_drives_each_chromosome_at_its_speed_level(model):
     levels = (0.2, 0.5, 1.0, 2.0)
     spec = EpisodeSpec(groups=(JointGroup("rk", ("right_knee",)), JointGroup("lk", ("left_knee",))),
                        n_slots=4, steps_per_slot=100, speed=0.27, speed_levels=levels)
-    decoder = GenomeDecoder(model, spec)
+    decoder = GenomeDecoder(Scenario(model, spec))
     genome = np.array([[[0, 1], [2, 1], [1, SPEED_TYPE]], [[0, 1], [2, 1], [3, SPEED_TYPE]]], dtype=np.int64)
     refs = decoder(genome)
     rk, lk = model.joint_index("right_knee"), model.joint_index("left_knee")
-    dt = spec.dt
+    dt = Scenario(model, spec).dt
     # both bend for every slot (a still gene after the first), at 0.5 and 2 rad/s, until their ranges end
     assert refs[10, rk] - refs[9, rk] == pytest.approx(0.5 * dt)
     assert refs[10, lk] - refs[9, lk] == pytest.approx(2.0 * dt)
-    plain = GenomeDecoder(model, EpisodeSpec(groups=spec.groups, n_slots=4, steps_per_slot=100, speed=0.27))
+    plain = GenomeDecoder(Scenario(model, EpisodeSpec(groups=spec.groups, n_slots=4, steps_per_slot=100, speed=0.27)))
     with pytest.raises(ValueError, match="speed gene"):
         plain(genome)
     with pytest.raises(ValueError, match="one speed gene"):

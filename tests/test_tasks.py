@@ -163,7 +163,7 @@ def test_v2_option_jump_failure_ends_a_long_flight_as_a_physics_failure(model):
         default, strict = get_task(task_id)(), get_task(task_id)({"jump": "failure"})
         assert math.isinf(default.episode_spec(0.001).max_flight_seconds) and "jump" not in default.to_dict()
         assert strict.episode_spec(0.001).max_flight_seconds == strict.max_flight_seconds == 0.1
-        assert strict.episode_spec(0.001).max_flight_steps == 100
+        assert evohum.Scenario.of_task(evohum.load_model(), strict).max_flight_steps == 100
         with pytest.raises(ValueError, match="jump"):
             get_task(task_id)({"jump": "hop"})
     assert math.isinf(Handstand().episode_spec(0.001).max_flight_seconds)  # v1: never

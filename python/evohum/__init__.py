@@ -14,7 +14,8 @@ Public API::
 
     model = evohum.load_model()                    # the packaged HOAP-1
     q = evohum.decode_chromosome(times, types, n_slots=..., steps_per_slot=..., dt=..., speed=...)
-    with evohum.Simulator(model, spec) as sim:     # spec: evohum.EpisodeSpec
+    scenario = evohum.Scenario.of_task(model, evohum.tasks.get_task("handstand")())
+    with evohum.Simulator(scenario) as sim:        # or Simulator(model, spec): an evohum.EpisodeSpec
         result = sim.run_genomes(genomes)          # evohum.BatchResult
 """
 
@@ -24,6 +25,7 @@ from evohum.parallel import WorkerError
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.decoding import decode_chromosome
 from evohum.physics.model import Model, ReferencePoint, load_model
+from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.physics.spec import BatchResult, EpisodeSpec, JointGroup, Prop
 from evohum.search import genome
@@ -37,6 +39,7 @@ __all__ = [
     "Model",
     "PhysicsConfig",
     "ReferencePoint",
+    "Scenario",
     "Simulator",
     "WorkerError",
     "decode_chromosome",

@@ -92,13 +92,14 @@ def _recorded(best_path: Path, algorithm: str, every_s: float = 0.05):
     """(model, task, recording) of one best genome re-simulated, a frame every ``every_s``
     seconds (the recording's time, q, points, links and torque)."""
     from evohum.physics.model import load_model
+    from evohum.physics.scenario import Scenario
     from evohum.physics.simulator import Simulator
     from evohum.run.replay import open_best
 
     opened = open_best(best_path, algorithms=[algorithm])
     task, physics, genome = opened.task, opened.physics, opened.genome(algorithm)
     model = load_model()
-    with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+    with Simulator(Scenario.of_task(model, task, physics), workers=1) as sim:
         every = max(1, int(round(every_s / physics.dt)))
         rec = sim.run_genomes(genome[None], record_every=every).recordings[0]
     return model, task, rec

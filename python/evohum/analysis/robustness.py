@@ -36,6 +36,7 @@ from evohum.fileio import atomic_write_json, csv_text
 from evohum.physics.engines import EngineUnavailable, other_engine
 from evohum.physics.model import Model, load_model
 from evohum.physics.perturb import RANGES, UNITS, World, default_kinds, draw
+from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator
 from evohum.run.replay import open_best
 from evohum.run.results import versions_json
@@ -100,7 +101,11 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=None,
     perturbed (None: :func:`evohum.physics.perturb.default_kinds`, the props too for a
     task that has them). ``full_range``: every world at the full range of every kind (default:
     a size in [0, 1] of the range per world and kind). ``hold_seconds``: how long the
-    final pose must hold after the motion. ``other``: also replay in the other engine."""
+    final pose must hold after the motion. ``other``: also replay in the other engine;
+    when the search scored in that engine's nominal world (task option ``robust_engines``),
+    that replay is no longer held out, so the perturbed worlds are run in it too and
+    each genome gets ``other_engine_worlds`` and ``sendable_held_out`` (sendable, and the
+    behaviour in at least 90 % of those worlds)."""
     if worlds < 1:
         raise ValueError(f"worlds should be >= 1, got {worlds}")
     if hold_seconds < 0:
@@ -109,7 +114,8 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=None,
     # judged by the task's own rule, without the search's margins (Task.judged)
     task, physics = opened.task.judged(), opened.physics
     model = model if isinstance(model, Model) else load_model(model)
-    spec = task.episode_spec(physics.dt)
+    scenario = Scenario.of_task(model, task, physics)
+    spec = scenario.spec
     extra = max(0, int(round((hold_seconds - task.hold_seconds()) / physics.dt)))
     names = algorithms or opened.algorithms
     kinds = default_kinds(spec) if kinds is None else kinds
@@ -124,44 +130,62 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=None,
     }
     genomes = {name: opened.genome(name) for name in names}
     runs: dict[str, dict] = {}
-    hold_spec = replace(spec, stop_at_fall=True)
-    with Simulator(model, spec, physics, workers=workers, points=task.points) as sim, \
-            Simulator(model, hold_spec, physics, workers=1 if extra == 0 else workers, points=task.points) as hold_sim:
+    holding = scenario.replace(spec=replace(spec, stop_at_fall=True))
+    with Simulator(scenario, workers=workers) as sim, \
+            Simulator(holding, workers=1 if extra == 0 else workers) as hold_sim:
         for name, genome in genomes.items():
             runs[name] = {"worlds": _assess(sim, hold_sim, task, model, genome, [None, *drawn], extra)}
     if other:
         other_physics = replace(physics, engine=other_engine(physics.engine))
+        seen = other_physics.engine in opened.task.robust_scoring().engines
+        if seen:
+            report["other_engine_seen_by_search"] = True
         try:
-            with Simulator(model, spec, other_physics, workers=1, points=task.points) as sim, \
-                    Simulator(model, hold_spec, other_physics, workers=1, points=task.points) as hold_sim:
+            with Simulator(scenario.replace(physics=other_physics), workers=1) as sim, \
+                    Simulator(holding.replace(physics=other_physics), workers=1) as hold_sim:
                 for name, genome in genomes.items():
-                    runs[name]["other"] = {"engine": other_physics.engine,
-                                           **_assess(sim, hold_sim, task, model, genome, [None], extra)[0]}
+                    # a search that scored in the other engine has seen its nominal world:
+                    # the report's perturbed worlds are then run there too, held out
+                    assessed = _assess(sim, hold_sim, task, model, genome, [None, *drawn] if seen else [None], extra)
+                    runs[name]["other"] = {"engine": other_physics.engine, **assessed[0]}
+                    if seen:
+                        runs[name]["other_worlds"] = assessed[1:]
             report["versions"].update(versions_json(other_physics))
         except EngineUnavailable as e:
             for name in genomes:
                 runs[name]["other"] = {"engine": other_physics.engine, "skipped": str(e)}
     primary = task.verdicts[0] if task.verdicts else "survived"
     for name, run in runs.items():
-        nominal, perturbed = run["worlds"][0], run["worlds"][1:]
-        fitness = np.array([w["fitness"] for w in perturbed])
-        survived = np.array([w["survived"] for w in perturbed])
-        worst = int(np.argmin(fitness))
-        survival = float(survived.mean())
-        report["algorithms"][name] = {
-            "stored_fitness": _stored_nominal(opened.best, name),
-            "nominal": nominal,
-            "survival_rate": survival,
-            "success_rates": {v: float(np.mean([w[v] for w in perturbed])) for v in task.verdicts},
-            "fitness": _stats(fitness),
-            "worst": {"world": worst, **perturbed[worst], **drawn[worst].to_json()},
-            "other_engine": run.get("other"),
-            "verdict": "robust" if nominal["survived"] and survival >= ROBUST_SURVIVAL else "fragile",
-            "worlds": [{**w, **d.to_json()} for w, d in zip(perturbed, drawn)],
-        }
-        a = report["algorithms"][name]
-        a["sendable"] = sendable(*_behaviour(a, primary), torque_feasible=nominal["torque_feasible"])
+        report["algorithms"][name] = _summary(run, drawn, primary, task.verdicts, _stored_nominal(opened.best, name))
     return report
+
+
+def _summary(run: dict, drawn: list, primary: str, verdicts, stored) -> dict:
+    """One genome's entry of a report from its assessed worlds (``run``: ``worlds``, the
+    nominal first, ``other``, and ``other_worlds`` when the search saw that engine)."""
+    nominal, perturbed = run["worlds"][0], run["worlds"][1:]
+    fitness = np.array([w["fitness"] for w in perturbed])
+    survived = np.array([w["survived"] for w in perturbed])
+    worst = int(np.argmin(fitness))
+    survival = float(survived.mean())
+    a = {
+        "stored_fitness": stored,
+        "nominal": nominal,
+        "survival_rate": survival,
+        "success_rates": {v: float(np.mean([w[v] for w in perturbed])) for v in verdicts},
+        "fitness": _stats(fitness),
+        "worst": {"world": worst, **perturbed[worst], **drawn[worst].to_json()},
+        "other_engine": run.get("other"),
+        "verdict": "robust" if nominal["survived"] and survival >= ROBUST_SURVIVAL else "fragile",
+        "worlds": [{**w, **d.to_json()} for w, d in zip(perturbed, drawn)],
+    }
+    a["sendable"] = sendable(*_behaviour(a, primary), torque_feasible=nominal["torque_feasible"])
+    if "other_worlds" in run:  # the other engine's held-out worlds, and sendable counted on them
+        held = float(np.mean([w.get(primary, w["survived"]) for w in run["other_worlds"]]))
+        a["other_engine_worlds"] = {"success_rate": held,
+                                    "survival_rate": float(np.mean([w["survived"] for w in run["other_worlds"]]))}
+        a["sendable_held_out"] = bool(a["sendable"] and held >= ROBUST_SURVIVAL)
+    return a
 
 
 def _behaviour(entry: dict, verdict: str) -> tuple[bool, bool | None, float]:
@@ -231,6 +255,14 @@ def format_report(report: dict) -> str:
     lines += ["  ".join(c.ljust(wd) for c, wd in zip(r, widths)).rstrip() for r in rows]
     if other is not None and "skipped" in other:
         lines.append(f"(the {other['engine']} replay was skipped: {other['skipped']})")
+    if report.get("other_engine_seen_by_search"):
+        lines.append(f"the search scored in {other['engine']}'s nominal world, so its replay there is not held out; "
+                     f"in the {report['worlds']} perturbed worlds run in {other['engine']} too:")
+        for name, a in report["algorithms"].items():
+            held = a.get("other_engine_worlds")
+            if held is not None:
+                lines.append(f"  {name}: the behaviour in {100 * held['success_rate']:.0f} % of them; sendable on "
+                             f"held-out worlds: {'yes' if a['sendable_held_out'] else 'no'}")
     for name, a in report["algorithms"].items():
         if a["stored_fitness"] is not None and a["stored_fitness"] != a["nominal"]["fitness"]:
             lines.append(f"note: {name}'s nominal fitness {a['nominal']['fitness']!r} is not the stored "
@@ -285,6 +317,11 @@ def plot_report(report: dict, path: str | Path) -> Path:
 STUDY_COLUMNS = ("variant", "task", "algorithm", "seed", "nominal_fitness", "nominal_verdict", "nominal_survived",
                  "survival_rate", "success_rate", "other_engine", "other_survived", "other_verdict", "robust",
                  "stays_up", "torque_feasible", "sendable")
+
+
+#: The columns added when a run's search scored in the other engine (``robust_engines``):
+#: the behaviour's share of the perturbed worlds run in that engine, and sendable on them.
+HELD_OUT_COLUMNS = ("other_worlds_success_rate", "sendable_held_out")
 
 
 def study_report_name(seed: int) -> str:
@@ -351,29 +388,35 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
             target.parent.mkdir(parents=True, exist_ok=True)
             atomic_write_json(target, report)
         verdict = primary_verdict(report)
-        for name in run["algorithms"]:
-            a = report["algorithms"][name]
-            o = a.get("other_engine") or {"skipped": "not asked for"}
-            held, held_other, success = _behaviour(a, verdict)
-            row = {"variant": run["variant"], "task": run["task"], "algorithm": name, "seed": run["seed"],
-                   "nominal_fitness": a["nominal"]["fitness"],
-                   "nominal_verdict": held,
-                   "nominal_survived": bool(a["nominal"]["survived"]),
-                   "survival_rate": a["survival_rate"],
-                   "success_rate": success,
-                   "other_engine": o.get("engine", "") if "skipped" not in o else "",
-                   "other_survived": bool(o.get("survived", False)) if "skipped" not in o else None,
-                   "other_verdict": held_other,
-                   "robust": a["verdict"] == "robust"}
-            row["stays_up"] = bool(row["nominal_verdict"] and row["other_survived"] and a["survival_rate"] >= ROBUST_SURVIVAL)
-            row["torque_feasible"] = bool(a["nominal"]["torque_feasible"])
-            row["sendable"] = sendable(held, held_other, success, torque_feasible=row["torque_feasible"])
-            out_rows.append(row)
+        out_rows += [_study_row(run, name, report["algorithms"][name], verdict) for name in run["algorithms"]]
         if bar is not None:
             bar.update(1)
     if bar is not None:
         bar.close()
     return out_rows
+
+
+def _study_row(run: dict, name: str, a: dict, verdict: str) -> dict:
+    """One row of :func:`study_robustness` (:data:`STUDY_COLUMNS`) from a report's entry ``a``."""
+    o = a.get("other_engine") or {"skipped": "not asked for"}
+    held, held_other, success = _behaviour(a, verdict)
+    row = {"variant": run["variant"], "task": run["task"], "algorithm": name, "seed": run["seed"],
+           "nominal_fitness": a["nominal"]["fitness"],
+           "nominal_verdict": held,
+           "nominal_survived": bool(a["nominal"]["survived"]),
+           "survival_rate": a["survival_rate"],
+           "success_rate": success,
+           "other_engine": o.get("engine", "") if "skipped" not in o else "",
+           "other_survived": bool(o.get("survived", False)) if "skipped" not in o else None,
+           "other_verdict": held_other,
+           "robust": a["verdict"] == "robust"}
+    row["stays_up"] = bool(row["nominal_verdict"] and row["other_survived"] and a["survival_rate"] >= ROBUST_SURVIVAL)
+    row["torque_feasible"] = bool(a["nominal"]["torque_feasible"])
+    row["sendable"] = sendable(held, held_other, success, torque_feasible=row["torque_feasible"])
+    if "sendable_held_out" in a:  # the search saw the other engine: R1 counts on its held-out worlds
+        row["other_worlds_success_rate"] = a["other_engine_worlds"]["success_rate"]
+        row["sendable_held_out"] = a["sendable_held_out"]
+    return row
 
 
 def _other_replayed(entry: dict) -> bool:
@@ -398,7 +441,8 @@ def study_robustness_csv(rows: list[dict]) -> str:
     def cell(v):  # floats to 6 digits, flags as 0/1, a missing value empty
         return f"{v:.6g}" if isinstance(v, float) else "" if v is None else int(v) if isinstance(v, bool) else v
 
-    return csv_text(STUDY_COLUMNS, ({k: cell(r[k]) for k in STUDY_COLUMNS} for r in rows))
+    columns = STUDY_COLUMNS + (HELD_OUT_COLUMNS if any("sendable_held_out" in r for r in rows) else ())
+    return csv_text(columns, ({k: cell(r.get(k)) for k in columns} for r in rows))
 
 
 def study_robustness_markdown(rows: list[dict], *, worlds: int, seed: int) -> str:
@@ -428,4 +472,10 @@ def study_robustness_markdown(rows: list[dict], *, worlds: int, seed: int) -> st
                      f"{100 * q[1]:.0f} [{100 * q[0]:.0f}, {100 * q[2]:.0f}] % | {rate([r['robust'] for r in rs])} | "
                      f"{rate([r['other_survived'] for r in rs])} | {rate([r['stays_up'] for r in rs])} | "
                      f"{rate([r['torque_feasible'] for r in rs])} | {rate([r['sendable'] for r in rs])} |")
+    for (variant, task, alg), rs in sorted(groups.items()):
+        held = [r["sendable_held_out"] for r in rs if "sendable_held_out" in r]
+        if held:  # the search scored in the other engine's nominal world: count on its held-out worlds
+            lines += ["", f"{variant} / {task} / {alg}: the search scored in the other engine's nominal world, so "
+                      f"its replay there is not held out; sendable with the perturbed worlds run in that engine too "
+                      f"(the behaviour in >= 90 % of them): **{rate(held)}**."]
     return "\n".join(lines) + "\n"

@@ -38,10 +38,8 @@ from evohum.diagnostics.bench import (
 from evohum.fileio import atomic_write_json
 from evohum.parallel import limit_blas_threads
 from evohum.physics.config import PhysicsConfig
-from evohum.physics.engines.mujoco import (
-    MUJOCO_HIGH_GAIN,
-    MujocoHighGain,
-)
+from evohum.physics.engines.mujoco import MUJOCO_HIGH_GAIN
+from evohum.physics.engines.mujoco_highgain import MujocoHighGain
 from evohum.physics.model import load_model
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.physics.spec import EpisodeSpec
@@ -276,6 +274,7 @@ def _main_chunks(args, batch: int) -> int:
 def _main_prefix_cache(args) -> int:
     from evohum.physics.decoding import GenomeDecoder
     from evohum.physics.engines import make_engine
+    from evohum.physics.scenario import Scenario
     from evohum.run.replay import open_best
 
     path = Path(args.prefix_cache)
@@ -285,11 +284,12 @@ def _main_prefix_cache(args) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     best, task, physics = opened.best, opened.task, opened.physics
-    spec = task.episode_spec(physics.dt)
     model = load_model()
+    scenario = Scenario.of_task(model, task, physics)
+    spec = scenario.spec
     genome = opened.genome(default_algorithm(opened.algorithms))
     block = list(single_gene_neighbours(genome, spec.n_slots, args.batch, np.random.default_rng(0)))
-    decoder = GenomeDecoder(model, spec)
+    decoder = GenomeDecoder(scenario)
     refs = [decoder(genome)] + [decoder(g) for g in block]
     print(f"evohum {__version__} bench: the prefix cache on {path.name} ({best['task']}, {physics.servo}, "
           f"dt {physics.dt * 1e3:g} ms), the incumbent then {len(block)} single-gene neighbours, one core, "
@@ -299,7 +299,7 @@ def _main_prefix_cache(args) -> int:
     results = {}
     for r in range(args.repeats):
         for mode in (("off", "on") if r % 2 == 0 else ("on", "off")):
-            engine = make_engine(model, spec, physics, task.points)
+            engine = make_engine(scenario)
             engine.core.prefix_cache_capacity = 0 if mode == "off" else int(_core.Simulator.default_prefix_cache_entries)
             t0 = time.perf_counter()
             results[mode] = [engine.run_references(x[None]) for x in refs]

@@ -33,6 +33,7 @@ import numpy as np
 from evohum.diagnostics.bench import examples_dir
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import Model
+from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator
 from evohum.rundir import BEST, CHECKPOINT, read_best, read_config
 from evohum.search.genome import quiet_genome, random_genome
@@ -152,8 +153,9 @@ def genome_set(task: Task, *, n_random: int = 30, n_quiet: int = 30, n_mutants: 
 
 
 def _run(model: Model, gs: GenomeSet, physics: PhysicsConfig, workers: int):
-    spec = gs.task.episode_spec(physics.dt)
-    with Simulator(model, spec, physics, workers=workers, points=gs.task.points) as sim:
+    scenario = Scenario.of_task(model, gs.task, physics)
+    spec = scenario.spec
+    with Simulator(scenario, workers=workers) as sim:
         sim.run_genomes(gs.genomes[:workers])  # start the workers before timing
         t0 = time.perf_counter()
         result = sim.run_genomes(gs.genomes)

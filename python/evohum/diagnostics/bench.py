@@ -47,6 +47,7 @@ from evohum.physics.engines.mujoco import (
     mujoco_model,
 )
 from evohum.physics.model import Model, load_model
+from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator
 from evohum.search.genome import random_genome
 from evohum.search.registry import default_algorithm
@@ -224,7 +225,7 @@ def one_episode(source: str | Path, changes: dict | None = None) -> dict:
         genome = opened.genome(default_algorithm(opened.algorithms))
     physics = PhysicsConfig.from_dict({**physics.to_dict(), **(changes or {})})
     model = load_model()
-    with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+    with Simulator(Scenario.of_task(model, task, physics), workers=1) as sim:
         result = sim.run_genomes([genome])
     return {"steps": int(result.steps[0]), "fell": bool(task.evaluate(result, model).fell[0])}
 
@@ -270,7 +271,7 @@ def servo_v3_table(paths: list[Path], *, batch: int, repeats: int, model: Model,
     sims = {}
     for label, ph in settings.items():
         for task_id, task in tasks.items():
-            sims[label, task_id] = Simulator(model, task.episode_spec(ph.dt), ph, workers=1, points=task.points)
+            sims[label, task_id] = Simulator(Scenario.of_task(model, task, ph), workers=1)
     table = {}
     for name, task, genome in episodes:
         row = {}

@@ -35,6 +35,7 @@ from evohum.analysis.stats import fisher_exact_greater
 from evohum.diagnostics.accuracy import genome_set
 from evohum.fileio import atomic_path
 from evohum.physics.config import PhysicsConfig
+from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator
 from evohum.tasks import get_task
 
@@ -148,8 +149,9 @@ def run(label: str, sets: list, model, data: Path, echo=print, effort_scale: flo
         physics = physics.replace(effort_scale=effort_scale)
     out = {}
     for gs in sets:
-        spec = gs.task.episode_spec(physics.dt)
-        with Simulator(model, spec, physics, workers=1, points=gs.task.points) as sim:
+        scenario = Scenario.of_task(model, gs.task, physics)
+        spec = scenario.spec
+        with Simulator(scenario, workers=1) as sim:
             t0 = time.perf_counter()
             result = sim.run_genomes(gs.genomes)
             wall = time.perf_counter() - t0

@@ -29,6 +29,7 @@ from dataclasses import replace
 
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import load_model
+from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator
 from evohum.run.replay import hold_check, open_best
 from evohum.search.registry import GA
@@ -60,7 +61,7 @@ def replay_variants(path: str, algorithm: str = GA, hold: float = 5.0, model=Non
         physics = PhysicsConfig.from_dict({**opened.physics.to_dict(), **changes}) if changes else opened.physics
         if physics.servo == "pd":
             physics = replace(physics, stepper="quickstep")  # the v1 tasks' pd physics
-        with Simulator(model, task.episode_spec(physics.dt), physics, workers=1, points=task.points) as sim:
+        with Simulator(Scenario.of_task(model, task, physics), workers=1) as sim:
             metrics = evaluate(task, model, sim, [genome]).metrics[0]
             held = hold_check(sim, genome, hold)
         peak = metrics["torque"]["peak_nm"]

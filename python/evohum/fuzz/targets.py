@@ -27,6 +27,7 @@ from evohum.fuzz.check import Finding, deliberate
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.decoding import GenomeDecoder
 from evohum.physics.model import default_model_path, load_model
+from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator
 from evohum.physics.spec import EpisodeSpec, JointGroup
 from evohum.run.experiment import Experiment
@@ -252,8 +253,8 @@ def fuzz_checkpoint(data: bytes) -> None:
 @functools.lru_cache(maxsize=None)
 def _decoder() -> tuple[GenomeDecoder, EpisodeSpec]:
     task = get_task("limbo-v2")(None)
-    spec = task.episode_spec(PhysicsConfig.from_dict(task.physics_defaults).dt)
-    return GenomeDecoder(_model(), spec), spec
+    scenario = Scenario.of_task(_model(), task)
+    return GenomeDecoder(scenario), scenario.spec
 
 
 def _check_references(refs: np.ndarray, spec: EpisodeSpec) -> None:

@@ -12,8 +12,7 @@ from evohum import _core
 from evohum.encoding import TIME, speed_rows
 
 if TYPE_CHECKING:
-    from evohum.physics.model import Model
-    from evohum.physics.spec import EpisodeSpec
+    from evohum.physics.scenario import Scenario
 
 __all__ = ["decode_chromosome", "GenomeDecoder"]
 
@@ -76,7 +75,8 @@ def decode_chromosome(
 
 
 class GenomeDecoder:
-    """Genomes to reference trajectories for one model and episode layout: the decoded
+    """Genomes to reference trajectories for one scenario's model, episode layout and
+    step (:class:`~evohum.physics.scenario.Scenario`): the decoded
     chromosomes of the joint groups (docs/guide/decoding.md), the other joints holding the
     model's standby pose, then the last row held for the episode's ``hold_steps``.
 
@@ -85,8 +85,9 @@ class GenomeDecoder:
     ``(n_steps, n_joints)`` array (rad) a genome ``(n_groups, L, 2)`` drives the servos with.
     """
 
-    def __init__(self, model: "Model", spec: "EpisodeSpec"):
-        self.model, self.spec, self.dt = model, spec, float(spec.dt)
+    def __init__(self, scenario: "Scenario"):
+        model, spec = scenario.model, scenario.spec
+        self.model, self.spec, self.dt = model, spec, float(scenario.dt)
         self.groups = [([model.joint_index(j) for j in g.joints], list(g.signs), list(g.offsets), float(g.speed or 0.0))
                        for g in spec.groups]
         self._standby = model.standby.tolist()

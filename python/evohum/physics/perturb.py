@@ -65,6 +65,7 @@ from evohum.encoding import genome_key
 
 if TYPE_CHECKING:
     from evohum.physics.config import PhysicsConfig
+    from evohum.physics.scenario import Scenario
     from evohum.physics.spec import EpisodeSpec
 
 __all__ = ["KINDS", "EXTRA_KINDS", "ALL_KINDS", "RANGES", "UNITS", "World", "draw", "default_kinds", "genome_seed",
@@ -123,7 +124,9 @@ class World:
     timing: per inner slot boundary (n_slots - 1 of them), its shift in s.
     contact_cfm_scale, contact_erp_scale: factors on the physics' contact CFM and ERP.
     prop_change: per scene prop, (mass, friction, rolling friction) factors and its
-    start's (dx, dy) m. armature_scale: a factor on the physics' ``armature``."""
+    start's (dx, dy) m. armature_scale: a factor on the physics' ``armature``.
+    engine: the physics engine the world runs in (None: the nominal's); a world with an
+    engine and nothing perturbed (:meth:`World.in_engine`) is the nominal world in that engine."""
 
     seed: tuple[int, ...]
     size: tuple[tuple[str, float], ...]
@@ -138,6 +141,22 @@ class World:
     contact_erp_scale: float | None = None
     prop_change: tuple[tuple[float, float, float, float, float], ...] | None = None
     armature_scale: float | None = None
+    engine: str | None = None
+
+    @classmethod
+    def in_engine(cls, engine: str) -> "World":
+        """The nominal world, run in ``engine`` (``"ode"`` or ``"mujoco"``)."""
+        from evohum.physics.config import ENGINES
+
+        if engine not in ENGINES:
+            raise ValueError(f"unknown physics engine {engine!r}; known: {', '.join(ENGINES)}")
+        return cls(seed=(), size=(), engine=engine)
+
+    @property
+    def only_engine(self) -> bool:
+        """True for :meth:`World.in_engine`'s worlds: another engine, nothing perturbed."""
+        return self.engine is not None and not self.size and all(
+            getattr(self, f) is None for f in self.__dataclass_fields__ if f not in ("seed", "size", "engine"))
 
     @property
     def kinds(self) -> tuple[str, ...]:
@@ -149,7 +168,8 @@ class World:
         return {k: float(u) * UNITS[k][2] for k, u in self.size}
 
     def to_json(self) -> dict:
-        return {"seed": list(self.seed), "sizes": {k: round(v, 6) for k, v in self.sizes().items()}}
+        out = {"seed": list(self.seed), "sizes": {k: round(v, 6) for k, v in self.sizes().items()}}
+        return out if self.engine is None else {**out, "engine": self.engine}
 
     # -- the model -----------------------------------------------------------------------
     def apply_model(self, model: Model) -> Model:
@@ -178,7 +198,9 @@ class World:
     # -- the physics ---------------------------------------------------------------------
     def apply_physics(self, physics: "PhysicsConfig") -> "PhysicsConfig":
         """The physics of this world: the contact softness and the MuJoCo armature changed
-        (the nominal physics when neither is perturbed)."""
+        (the nominal physics when neither is perturbed), in the world's engine if it has one."""
+        if self.engine is not None and self.engine != physics.engine:
+            physics = replace(physics, engine=self.engine)
         if self.armature_scale is not None:
             physics = replace(physics, armature=float(physics.armature * self.armature_scale))
         if self.contact_cfm_scale is None:
@@ -198,16 +220,26 @@ class World:
         return replace(spec, props=props)
 
     # -- the references ------------------------------------------------------------------
-    def apply_references(self, refs: np.ndarray, model: Model, spec: "EpisodeSpec") -> np.ndarray:
-        """The nominal references ``(steps, n_joints)`` as this world plays them: the
-        motion's slot boundaries moved in time, then the start offset added. Rows after
-        the motion (a hold) stay the motion's last row (plus the offset)."""
+    def apply_references(self, refs: np.ndarray, scenario: "Scenario") -> np.ndarray:
+        """The nominal references ``(steps, n_joints)`` of ``scenario`` (the nominal one)
+        as this world plays them: the motion's slot boundaries moved in time, then the
+        start offset added. Rows after the motion (a hold) stay the motion's last row
+        (plus the offset)."""
         refs = np.asarray(refs, dtype=float)
         if self.timing is not None:
-            refs = _warp(refs, self.timing, spec)
+            refs = _warp(refs, self.timing, scenario.spec, scenario.dt)
         if self.start_offset is not None:
-            refs = self._offset(refs, model)
+            refs = self._offset(refs, scenario.model)
         return refs
+
+    def apply(self, scenario: "Scenario") -> "Scenario":
+        """The scenario of this world: its model, episode (props) and physics changed as
+        the world says (the nominal scenario when nothing changes)."""
+        model, spec, physics = (self.apply_model(scenario.model), self.apply_spec(scenario.spec),
+                                self.apply_physics(scenario.physics))
+        if model is scenario.model and spec is scenario.spec and physics is scenario.physics:
+            return scenario
+        return scenario.replace(model=model, spec=spec, physics=physics)
 
 
 def _perturbed_urdf(model: Model, mass_scale, com_shift) -> str:
@@ -236,13 +268,13 @@ def _perturbed_urdf(model: Model, mass_scale, com_shift) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _warp(refs: np.ndarray, shifts: Sequence[float], spec: "EpisodeSpec") -> np.ndarray:
-    """Resample the motion so that its event at slot boundary k (time k * slot) happens
-    at k * slot + shifts[k - 1]; the start and the end of the motion stay put."""
+def _warp(refs: np.ndarray, shifts: Sequence[float], spec: "EpisodeSpec", dt: float) -> np.ndarray:
+    """Resample the motion (in steps of ``dt`` s) so that its event at slot boundary k
+    (time k * slot) happens at k * slot + shifts[k - 1]; the start and the end of the
+    motion stay put."""
     n_motion = spec.n_slots * spec.steps_per_slot
     if n_motion < 2 or len(refs) < n_motion:
         return refs
-    dt = spec.dt
     slot = spec.steps_per_slot * dt
     nominal = np.arange(spec.n_slots + 1) * slot
     actual = nominal.copy()
@@ -293,7 +325,7 @@ def draw(seed: Sequence[int], model: Model, spec: "EpisodeSpec", physics: "Physi
         "friction": rng.uniform(*RANGES["friction"]),
         "gains": 1.0 + u["gains"] * RANGES["gains"] * rng.uniform(-1, 1, (2, n_joints)),
         "start": u["start"] * RANGES["start"] * rng.uniform(-1, 1, n_joints),
-        "timing": u["timing"] * RANGES["timing"] * spec.steps_per_slot * spec.dt * rng.uniform(-1, 1, n_bounds),
+        "timing": u["timing"] * RANGES["timing"] * spec.steps_per_slot * physics.dt * rng.uniform(-1, 1, n_bounds),
     }
     if "friction" in strata:  # its place in the range, instead of the seed's draw above
         lo, hi = RANGES["friction"]

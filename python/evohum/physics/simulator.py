@@ -30,7 +30,6 @@ executor changes no result.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import difflib
 import os
 import pickle
 import time
@@ -49,6 +48,7 @@ from evohum.physics.config import PhysicsConfig, ode_info
 from evohum.physics.decoding import GenomeDecoder
 from evohum.physics.engines import make_engine
 from evohum.physics.model import Model
+from evohum.physics.scenario import Scenario
 from evohum.physics.spec import BatchResult, EpisodeSpec
 
 __all__ = ["Simulator", "EpisodeRunner", "build_runner", "run_cut", "software", "WORKER_RETRIES"]
@@ -65,17 +65,18 @@ WORKER_RETRIES = 1
 
 
 class EpisodeRunner:
-    """One process's engine for a task's episodes (a local worker's, a Ray actor's, or the
-    Simulator's own for ``workers=1``)."""
+    """One process's engine for a scenario's episodes (a local worker's, a Ray actor's,
+    or the Simulator's own for ``workers=1``)."""
 
-    def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
-
-        self.model, self.spec, self.physics, self.point_names = model, spec, physics, point_names
-        if spec.dt != physics.dt:
-            raise ValueError(f"the episode spec is laid out in steps of {spec.dt} s and the physics steps {physics.dt} s: "
-                             "build the spec for the physics (task.episode_spec(physics.dt), or EpisodeSpec(..., dt=...))")
-        self.engine = make_engine(model, spec, physics, point_names)  # validates everything
-        self.decoder = GenomeDecoder(model, spec)
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.model, self.spec, self.physics = scenario.model, scenario.spec, scenario.physics
+        self.point_names = list(scenario.point_names)
+        self.engine = make_engine(scenario)  # validates everything
+        self.decoder = GenomeDecoder(scenario)
+        # the nominal world in another engine (World.in_engine), built once per process:
+        # every episode starts from the engine's settled state, so reuse changes no result
+        self._in_engine: dict[str, object] = {}
 
     def run(self, kind: str, data: np.ndarray, record_every: int, worlds: Sequence | None = None) -> BatchResult:
 
@@ -86,10 +87,13 @@ class EpisodeRunner:
             refs = self.decoder(data[e]) if kind == "genomes" else data[e]
             world = None if worlds is None else worlds[e]
             engine = self.engine
-            if world is not None:  # a changed model (a fresh engine) and changed references
-                engine = make_engine(world.apply_model(self.model), world.apply_spec(self.spec),
-                                     world.apply_physics(self.physics), self.point_names)
-                refs = world.apply_references(refs, self.model, self.spec)
+            if world is not None and world.only_engine:
+                if world.engine not in self._in_engine:
+                    self._in_engine[world.engine] = make_engine(world.apply(self.scenario))
+                engine = self._in_engine[world.engine]
+            elif world is not None:  # a changed model (a fresh engine) and changed references
+                engine = make_engine(world.apply(self.scenario))
+                refs = world.apply_references(refs, self.scenario)
             parts.append(engine.run_references(refs[None], record_every))
         return BatchResult.concatenate(parts)
 
@@ -110,7 +114,7 @@ def build_runner(model_bytes: bytes, sha256: str, spec: EpisodeSpec, physics: Ph
     if model.sha256 != sha256:
         raise ValueError(f"the robot model in a simulation worker hashes {model.sha256[:12]}..., "
                          f"the parent's {sha256[:12]}...: it differs from the parent's")
-    return EpisodeRunner(model, spec, physics, point_names)
+    return EpisodeRunner(Scenario(model, spec, physics, tuple(point_names)))
 
 
 # One runner per local worker process, built by its pool's initializer.
@@ -157,12 +161,14 @@ def run_cut(sim: "Simulator", genomes, bounds: np.ndarray) -> tuple[BatchResult,
 
 
 class Simulator:
-    """Evaluates batches of episodes of one task's :class:`EpisodeSpec`.
+    """Evaluates batches of episodes of one :class:`~evohum.physics.scenario.Scenario`.
 
-    ``workers``: processes to spread a batch over (default: all cores; 1 = in this
-    process). Results are bit-identical for any worker count. Use as a context manager
-    or call :meth:`close` to stop the workers. ``physics.engine`` picks the engine
-    (each worker builds its own: one ODE simulator or one MjModel per process).
+    ``Simulator(scenario)``, or ``Simulator(model, spec, physics, points=...)``, which
+    builds the scenario of a hand-made episode layout. ``workers``: processes to spread
+    a batch over (default: all cores; 1 = in this process). Results are bit-identical
+    for any worker count. Use as a context manager or call :meth:`close` to stop the
+    workers. ``physics.engine`` picks the engine (each worker builds its own: one ODE
+    simulator or one MjModel per process).
 
     ``executor``: ``"local"`` (the worker processes above) or ``"ray"``: ``workers``
     Ray actors (default: the cluster's CPUs), each holding one engine, on the cluster
@@ -184,29 +190,32 @@ class Simulator:
 
     def __init__(
         self,
-        model: Model,
-        spec: EpisodeSpec,
-        physics: PhysicsConfig = PhysicsConfig(),
+        scenario: Scenario | Model,
+        spec: EpisodeSpec | None = None,
+        physics: PhysicsConfig | None = None,
         *,
         workers: int | None = None,
         points: Sequence[str] | None = None,
         executor: str = "local",
         ray_address: str | None = None,
     ):
-        self.model = model
-        self.spec = spec
-        self.physics = physics
-        self.point_names = list(model.reference_points) if points is None else list(points)
-        for name in self.point_names:
-            if name not in model.reference_points:
-                close = difflib.get_close_matches(name, list(model.reference_points), n=1)
-                raise ValueError(f"unknown reference point {name!r}" + (f"; did you mean {close[0]!r}?" if close else ""))
+        if isinstance(scenario, Scenario):
+            if spec is not None or physics is not None or points is not None:
+                raise TypeError("Simulator(scenario) takes the scenario's spec, physics and points: give no others")
+        elif spec is None:
+            raise TypeError("Simulator needs a Scenario, or a model and an EpisodeSpec")
+        else:
+            scenario = Scenario(scenario, spec, PhysicsConfig() if physics is None else physics,
+                                None if points is None else tuple(points))
+        self.scenario = scenario
+        self.model, self.spec, self.physics = scenario.model, scenario.spec, scenario.physics
+        self.point_names = list(scenario.point_names)
         self.executor = check_executor(executor)
         if ray_address is not None and executor != "ray":
             raise ValueError(f"ray_address {ray_address!r} is for executor='ray' (this Simulator's is {executor!r})")
         if workers is not None and int(workers) < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
-        self._local = EpisodeRunner(model, spec, physics, self.point_names)  # validates everything here
+        self._local = EpisodeRunner(scenario)  # validates everything here
         self._pool: WorkerPool | None = None
         self._ray = None
         if self.executor == "ray":

@@ -137,9 +137,9 @@ class EpisodeSpec:
     props: the free bodies in the scene (:class:`Prop`), each at rest at its position as
         the episode starts; the results report each one's course (``BatchResult``'s
         prop fields, recordings' ``"props"``). Their names must differ.
-    dt (s): the physics step the episode is laid out in (``steps_per_slot`` steps of
-        ``dt`` per slot); a :class:`~evohum.physics.Simulator` refuses a spec whose dt
-        is not its physics'. ``Task.episode_spec(physics.dt)`` sets it.
+    The layout is in physics steps; the step itself is the physics' ``dt``, and the times
+    it makes (an episode's seconds, ``max_flight_seconds`` in steps) are the
+    :class:`~evohum.physics.scenario.Scenario`'s, which holds both.
     """
 
     groups: tuple[JointGroup, ...]
@@ -153,13 +153,10 @@ class EpisodeSpec:
     max_height: float = math.inf
     max_flight_seconds: float = math.inf
     fall_clearance: float = 0.0
-    dt: float = 0.001
     props: tuple[Prop, ...] = ()
     speed_levels: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
-        if not (self.dt > 0 and math.isfinite(self.dt)):
-            raise ValueError(f"EpisodeSpec dt should be finite and > 0 s, got {self.dt}")
         object.__setattr__(self, "props", tuple(Prop.coerce(p) for p in self.props))
         names = [p.name for p in self.props]
         if len(set(names)) != len(names):
@@ -176,18 +173,6 @@ class EpisodeSpec:
     def n_steps(self) -> int:
         """Physics steps of an episode: the decoded motion, then the hold."""
         return self.n_slots * self.steps_per_slot + self.hold_steps
-
-    @property
-    def seconds(self) -> float:
-        """An episode's length (s): ``n_steps * dt``."""
-        return self.n_steps * self.dt
-
-    @property
-    def max_flight_steps(self) -> int | None:
-        """The longest flight that does not end the episode, in steps of ``dt`` (None: no limit)."""
-        if not math.isfinite(self.max_flight_seconds):
-            return None
-        return int(math.floor(self.max_flight_seconds / self.dt + 1e-9))
 
 
 @dataclass

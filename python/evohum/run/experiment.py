@@ -37,6 +37,7 @@ from evohum.fileio import atomic_write_json, directory_lock, read_json_file
 from evohum.parallel import check_executor
 from evohum.physics.engines import engine_versions
 from evohum.physics.model import Model, load_model
+from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.run.options import config_dict, resolve_config
 from evohum.run.results import (
@@ -297,7 +298,8 @@ class Experiment:
         self.workers = workers
         self.model = model or load_model()
         self.physics = self.config["physics"]
-        self.spec = self.task.episode_spec(self.physics.dt)
+        self.scenario = Scenario.of_task(self.model, self.task, self.physics)
+        self.spec = self.scenario.spec
         self.history: list[tuple] = []
         # Each algorithm draws from its own stream of the seed, its registration index
         # (the GA 0, hill climbing 1, as they always were).
@@ -479,8 +481,7 @@ class Experiment:
         budgets = {name: self.budget(name) for name in self.tracks}
         from tqdm import tqdm
 
-        with Simulator(self.model, self.spec, self.physics, workers=self.workers, points=self.task.points,
-                       executor=self.executor, ray_address=self.ray_address) as sim:
+        with Simulator(self.scenario, workers=self.workers, executor=self.executor, ray_address=self.ray_address) as sim:
             evaluate = Evaluator(self.task, self.model, sim, self.config["run"].seed)
             bar = tqdm(total=sum(budgets.values()), initial=sum(t.evaluations for t in self.tracks.values()),
                        unit="ep", desc=self.task.id, dynamic_ncols=True, disable=not progress)

@@ -22,6 +22,7 @@ import numpy as np
 
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import Model, load_model
+from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator
 from evohum.run.results import (
     ALGORITHM_LABELS,
@@ -195,7 +196,7 @@ def exact_scores(path: str | Path, algorithm: str, model: Model | None = None) -
                          "solution to replay in (this is for v3 physics)")
     physics = opened.physics.replace(effort_weld="never")
     model = model or load_model()
-    with Simulator(model, opened.task.episode_spec(physics.dt), physics, workers=1, points=opened.task.points) as sim:
+    with Simulator(Scenario.of_task(model, opened.task, physics), workers=1) as sim:
         scores = opened.score(model, sim, algorithm)
     return {"fell": bool(scores.fell[0]), "fitness": float(scores.fitness[0]), "metrics": scores.metrics[0]}
 
@@ -224,8 +225,7 @@ def current_metrics(path: str | Path, model: Model | None = None) -> dict:
     if key in _RESCORED:
         return _RESCORED[key]
     out = {}
-    with Simulator(model, opened.task.episode_spec(opened.physics.dt), opened.physics, workers=1,
-                   points=opened.task.points) as sim:
+    with Simulator(Scenario.of_task(model, opened.task, opened.physics), workers=1) as sim:
         for name, entry in table.items():
             scores = opened.score(model, sim, name)
             if float(scores.fitness[0]) != entry.get("fitness"):
@@ -260,11 +260,10 @@ def replay(path: str | Path, out: str | Path, *, algorithms: list[str] | None = 
     model = model if isinstance(model, Model) else load_model(model)
     algorithms = algorithms or opened.algorithms
     chosen = {**best, "algorithms": {k: best["algorithms"][k] for k in algorithms}}
-    spec = task.episode_spec(physics.dt)
     found = differences(best, task=task, task_file=task_path, physics=physics, model=model)
     for text in found:
         warnings.warn(f"{path}: {text}", ReplayDifference, stacklevel=2)
-    with Simulator(model, spec, physics, workers=1, points=task.points) as sim:
+    with Simulator(Scenario.of_task(model, task, physics), workers=1) as sim:
         report = {}
         for name, entry in chosen["algorithms"].items():
             scores = opened.score(model, sim, name)

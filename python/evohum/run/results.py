@@ -53,7 +53,7 @@ ALGORITHM_LABELS = labels("track_label")
 def episode_json(spec: EpisodeSpec, physics: PhysicsConfig) -> dict:
     """The episode layout a saved genome needs to be replayed."""
     return {"n_slots": spec.n_slots, "steps_per_slot": spec.steps_per_slot,
-            "dt": spec.dt, "speed": spec.speed, "hold_steps": spec.hold_steps,
+            "dt": physics.dt, "speed": spec.speed, "hold_steps": spec.hold_steps,
             "groups": [{"name": g.name, "joints": list(g.joints)} for g in spec.groups],
             "fall_on_contact": list(spec.fall_on_contact), "stop_at_fall": spec.stop_at_fall}
 
@@ -102,8 +102,9 @@ def best_json(task: Task, spec: EpisodeSpec, physics: PhysicsConfig, model: Mode
                        for name, entry in algorithms.items()},
     })
     robust = task.robust_scoring()
-    if robust.worlds:
-        best["robust"] = {"worlds": robust.worlds, "seed": int(seed), "aggregate": "mean"}
+    if robust.extra:
+        best["robust"] = {"worlds": robust.worlds, **({"engines": list(robust.engines)} if robust.engines else {}),
+                          "seed": int(seed), "aggregate": "mean"}
         if robust.draw != "genome":
             best["robust"]["draw"] = robust.draw
     return best
@@ -143,7 +144,7 @@ def replay_best(best: dict, model: Model, sim: Simulator, motion_hz: float) -> d
                         prop_names=list(sim.spec.prop_names), prop_poses=rec["props"][keep])
         # frame 0 is the start (no step before it); frame k > 0 holds step k's torque
         torques = TorqueTrace(time=rec["time"][1:], joint_names=list(model.joint_names), torque=rec["torque"][1:],
-                              effort=np.asarray(model.effort) * sim.physics.effort_scale,
+                              effort=np.array(sim.scenario.efforts),
                               at_stop=at_range_stop(rec["q"][1:], model.lower, model.upper))
         out[name] = Replayed(motion, sim.reference(genome), torques)
     return out

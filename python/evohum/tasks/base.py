@@ -22,11 +22,18 @@ __all__ = ["Task", "TaskOptions", "Scores", "RobustScoring", "mirrored", "torque
 class RobustScoring:
     """How a task scores a genome: in the nominal world only (``worlds`` 0), or also in
     ``worlds`` perturbed ones perturbing ``kinds``, drawn per genome, per run or
-    stratified (``draw``; docs/guide/robustness.md)."""
+    stratified (``draw``), and in the nominal world of each of ``engines`` (the other
+    physics engines; docs/guide/robustness.md)."""
 
     worlds: int = 0
     kinds: tuple[str, ...] = KINDS
     draw: str = "genome"
+    engines: tuple[str, ...] = ()
+
+    @property
+    def extra(self) -> int:
+        """Episodes a genome costs besides the nominal one: the perturbed worlds and the engines'."""
+        return self.worlds + len(self.engines)
 
 
 @dataclass(frozen=True)
@@ -188,7 +195,6 @@ class Task:
             max_height=float(self.max_height),
             max_flight_seconds=float(self.flight_failure_after()),
             fall_clearance=float(self.fall_clearance()),
-            dt=float(dt),
             props=tuple(self.scene_props()),
         )
 

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from evohum.physics.config import ENGINES
 from evohum.physics.geometry import box_world_vertices
 from evohum.physics.model import Model
 from evohum.physics.perturb import ALL_KINDS
@@ -94,6 +95,9 @@ def check_hold_and_robust_options(options) -> None:
     bad = [k for k in kinds if k not in ALL_KINDS]
     if not kinds or bad or len(set(kinds)) != len(kinds):
         options._fail("robust_perturb", f"distinct perturbation kinds from {', '.join(ALL_KINDS)}")
+    engines = tuple(options.robust_engines)
+    if any(e not in ENGINES for e in engines) or len(set(engines)) != len(engines):
+        options._fail("robust_engines", f"distinct physics engines from {', '.join(ENGINES)}")
 
 
 def check_v2_options(options, task: str) -> None:
@@ -128,9 +132,10 @@ class V2Task:
         return select_groups(self.options.groups, self.id)
 
     def robust_scoring(self) -> RobustScoring:
-        """The ``robust``, ``robust_perturb`` and ``robust_draw`` options."""
+        """The ``robust``, ``robust_perturb``, ``robust_draw`` and ``robust_engines`` options."""
         o = self.options
-        return RobustScoring(worlds=int(o.robust), kinds=tuple(o.robust_perturb), draw=o.robust_draw)
+        return RobustScoring(worlds=int(o.robust), kinds=tuple(o.robust_perturb), draw=o.robust_draw,
+                             engines=tuple(o.robust_engines))
 
 
 class V3Task(V2Task):

@@ -17,36 +17,40 @@ __all__ = ["evaluate", "worlds_per_genome"]
 
 def worlds_per_genome(task: Task) -> int:
     """Episodes one new genome costs under the task's options: the nominal world, and
-    with ``robust = K`` the K perturbed ones (1 + K)."""
-    return 1 + task.robust_scoring().worlds
+    with ``robust = K`` the K perturbed ones, and one per ``robust_engines`` entry (1 + K + E)."""
+    return 1 + task.robust_scoring().extra
 
 
 def evaluate(task: Task, model: Model, sim: Simulator, genomes: Sequence[np.ndarray], *,
              seed: int = 0) -> Scores:
     """Score genomes as the task's options say: each in the nominal world, or, with
     ``robust = K > 0``, in the nominal world and K perturbed worlds (:func:`robust_worlds`
-    of the run seed ``seed``), aggregated as docs/guide/robustness.md describes: the fitness is
-    the mean over the K + 1 worlds, a fall in any world is a fall, and the metrics are
+    of the run seed ``seed``) and, with ``robust_engines``, the nominal world in each of
+    those engines, aggregated as docs/guide/robustness.md describes: the fitness is the
+    mean over the 1 + K + E worlds, a fall in any world is a fall, and the metrics are
     the nominal world's plus a ``robust`` summary."""
     robust = task.robust_scoring()
     K, kinds, how = robust.worlds, robust.kinds, robust.draw
+    in_engines = [World.in_engine(e) for e in robust.engines]
     genomes = [np.asarray(g) for g in genomes]
-    if K == 0:
+    if robust.extra == 0:
         result = sim.run_genomes(np.stack(genomes))
         return task.evaluate(result, model)
+    n = 1 + robust.extra
     worlds: list[World | None] = []
     batch = []
     for g in genomes:
-        worlds += [None, *robust_worlds(seed, g, K, model, sim.spec, sim.physics, kinds, common=how == "run",
-                                        stratified=how == "stratified")]
-        batch += [g] * (K + 1)
+        drawn = robust_worlds(seed, g, K, model, sim.spec, sim.physics, kinds, common=how == "run",
+                              stratified=how == "stratified") if K else []
+        worlds += [None, *drawn, *in_engines]
+        batch += [g] * n
     scores = task.evaluate(sim.run_genomes(np.stack(batch), worlds=worlds), model)
-    fitness = scores.fitness.reshape(len(genomes), K + 1)
-    fell = scores.fell.reshape(len(genomes), K + 1)
+    fitness = scores.fitness.reshape(len(genomes), n)
+    fell = scores.fell.reshape(len(genomes), n)
     metrics = []
     for i in range(len(genomes)):
-        m = scores.metrics[i * (K + 1)]
-        m["robust"] = {"worlds": K + 1, "fitness_nominal": float(fitness[i, 0]),
+        m = scores.metrics[i * n]
+        m["robust"] = {"worlds": n, "fitness_nominal": float(fitness[i, 0]),
                        "fitness_mean": float(fitness[i].mean()), "fitness_min": float(fitness[i].min()),
                        "fell_worlds": int(fell[i].sum())}
         metrics.append(m)

@@ -127,6 +127,10 @@ class HandstandV2Options(HandstandOptions):
     and the genome) or ``"run"`` (the same worlds for every genome of the run, H18) or
     ``"stratified"`` (common worlds whose sizes and friction cover their ranges, one
     world per stratum: Latin hypercube sampling, H21).
+    ``robust_engines`` (default none): also score each genome in the nominal world of
+    these physics engines (``["mujoco"]``: a behaviour that needs one engine's contacts
+    or servos scores low; the robustness report's nominal check in that engine is then
+    no longer held out).
     ``jump``: what a flight over ``max_flight_seconds`` (a jump) does: ``"verdict"``
     (the default) denies the handstand verdict only; ``"failure"`` (H15) ends the
     episode there as a physics failure, scored 0 like one. ``trunk_clearance`` (m,
@@ -136,7 +140,7 @@ class HandstandV2Options(HandstandOptions):
     softer one (MuJoCo's head contact sinks 4-11 mm deeper at the dive). The
     robustness report judges without it (:meth:`Task.judged`)."""
 
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "jump",
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines", "jump",
                                                   "trunk_clearance")
     task_id: ClassVar[str] = "handstand-v2"  # named in option errors
 
@@ -146,6 +150,7 @@ class HandstandV2Options(HandstandOptions):
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
     robust_draw: Literal["genome", "run", "stratified"] = "genome"
+    robust_engines: tuple[str, ...] = ()
     jump: Literal["verdict", "failure"] = "verdict"
     trunk_clearance: float = 0.0
 
@@ -161,7 +166,7 @@ class HandstandV2(V2Task, Handstand):
     pose (docs/guide/tasks.md lists every difference from v1 and from the paper)."""
 
     Options = HandstandV2Options
-    search_only_options = ("robust", "robust_perturb", "robust_draw", "trunk_clearance")
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "trunk_clearance")
 
     def fall_clearance(self) -> float:
         return float(self.options.trunk_clearance)

@@ -124,6 +124,10 @@ class LimboV2Options(LimboOptions):
     and the genome) or ``"run"`` (the same worlds for every genome of the run, H18) or
     ``"stratified"`` (common worlds whose sizes and friction cover their ranges, one
     world per stratum: Latin hypercube sampling, H21).
+    ``robust_engines`` (default none): also score each genome in the nominal world of
+    these physics engines (``["mujoco"]``: a behaviour that needs one engine's contacts
+    or servos scores low; the robustness report's nominal check in that engine is then
+    no longer held out).
 
     ``reward``: what a stable robot earns besides ``k1 - distance``.
     ``"limbo"`` (the default, a deviation chosen by study R2, docs/research/reproduction.md):
@@ -146,8 +150,8 @@ class LimboV2Options(LimboOptions):
     # reward is always written out: it changed default before limbo-v2 was first
     # shipped, and a configuration without it is refused on resume rather than read
     # with the new default.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "jump", "progress",
-                                                  "bar_margin", "lean_margin_deg")
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines", "jump",
+                                                  "progress", "bar_margin", "lean_margin_deg")
     task_id: ClassVar[str] = "limbo-v2"  # named in option errors
 
     hold_seconds: float = 5.0
@@ -156,6 +160,7 @@ class LimboV2Options(LimboOptions):
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
     robust_draw: Literal["genome", "run", "stratified"] = "genome"
+    robust_engines: tuple[str, ...] = ()
     jump: Literal["verdict", "failure"] = "verdict"
     reward: Literal["paper", "limbo"] = "limbo"
     progress: Literal["mean", "min"] = "mean"
@@ -187,7 +192,7 @@ class LimboV2(V2Task, Limbo):
     joints almost every random genome falls within a second)."""
 
     Options = LimboV2Options
-    search_only_options = ("robust", "robust_perturb", "robust_draw", "bar_margin", "lean_margin_deg")
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "bar_margin", "lean_margin_deg")
     verdicts = ("limbo_posture", "clears_bar")
     #: MAP-Elites' map: the trunk's lean back against the highest point (bar clearance)
     descriptors = (Descriptor("trunk_lean_back_deg", -30.0, 90.0, "trunk lean back (deg)"),

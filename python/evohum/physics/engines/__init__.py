@@ -1,8 +1,10 @@
 """Physics engines behind one interface (docs/guide/engines.md).
 
-An engine simulates one world: a robot model (its URDF, masses, friction, gains and
-standby pose), an :class:`~evohum.physics.spec.EpisodeSpec` (reference points, fall criteria)
-and a :class:`~evohum.physics.config.PhysicsConfig` (servo mode, dt). It starts every episode
+An engine simulates one world, a :class:`~evohum.physics.scenario.Scenario`: a robot
+model (its URDF, masses, friction, gains and standby pose), an
+:class:`~evohum.physics.spec.EpisodeSpec` (fall criteria, props), a
+:class:`~evohum.physics.config.PhysicsConfig` (servo mode, dt), the reference points and
+the efforts as scaled. It starts every episode
 from the state the robot settles into standing in its standby pose, and turns
 reference trajectories into a :class:`~evohum.physics.spec.BatchResult`:
 
@@ -23,23 +25,23 @@ from evohum.physics.engines.errors import EngineUnavailable
 
 if TYPE_CHECKING:
     from evohum.physics.config import PhysicsConfig
-    from evohum.physics.model import Model
-    from evohum.physics.spec import EpisodeSpec
+    from evohum.physics.scenario import Scenario
 
 __all__ = ["EngineUnavailable", "make_engine", "engine_versions", "other_engine"]
 
 
-def make_engine(model: "Model", spec: "EpisodeSpec", physics: "PhysicsConfig", point_names: list[str]):
-    """The engine ``physics.engine`` names, for this model, episode layout and physics."""
-    if physics.engine == "ode":
+def make_engine(scenario: "Scenario"):
+    """The engine ``scenario.physics.engine`` names, for this scenario."""
+    engine = scenario.physics.engine
+    if engine == "ode":
         from evohum.physics.engines.ode import OdeEngine
 
-        return OdeEngine(model, spec, physics, point_names)
-    if physics.engine == "mujoco":
+        return OdeEngine(scenario)
+    if engine == "mujoco":
         from evohum.physics.engines.mujoco import MujocoEngine
 
-        return MujocoEngine(model, spec, physics, point_names)
-    raise ValueError(f"unknown physics engine {physics.engine!r}")  # PhysicsConfig refuses it first
+        return MujocoEngine(scenario)
+    raise ValueError(f"unknown physics engine {engine!r}")  # PhysicsConfig refuses it first
 
 
 def engine_versions(physics: "PhysicsConfig") -> dict:

@@ -34,15 +34,16 @@ import time
 
 import numpy as np
 
+from evohum import _core
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.engines.errors import EngineUnavailable
 from evohum.physics.geometry import box_world_vertices
 from evohum.physics.model import Model
-from evohum.physics.spec import BatchResult, EpisodeSpec, resolve_geoms
+from evohum.physics.scenario import Scenario, scaled_efforts
+from evohum.physics.spec import BatchResult, resolve_geoms
 
 __all__ = ["MUJOCO_HIGH_GAIN_KP", "MUJOCO_HIGH_GAIN", "MUJOCO_CAPPED_KP", "MUJOCO_CAPPED_KV", "MUJOCO_CAPPED_ARMATURE",
-           "MUJOCO_CAPPED", "import_mujoco", "mujoco_model", "MujocoEngine",
-           "MujocoHighGain"]
+           "MUJOCO_CAPPED", "import_mujoco", "mujoco_model", "MujocoEngine"]
 
 # MuJoCo's counterpart of high-gain joints (measured in docs/research/benchmark-history.md, "MuJoCo beside the
 # high-gain mode"): position actuators this stiff, no damping, under MuJoCo's `discrete`
@@ -99,15 +100,16 @@ def _tree_hops(model: Model) -> np.ndarray:
     return hops
 
 
-def _add_actuators(mj, spec, model: Model, physics: PhysicsConfig) -> None:
-    """One actuator per joint, for the servo the physics names (the module's docstring)."""
+def _add_actuators(mj, spec, model: Model, physics: PhysicsConfig, efforts: np.ndarray) -> None:
+    """One actuator per joint, for the servo the physics names (the module's docstring);
+    ``efforts`` (n_joints,) N m, as scaled (:func:`~evohum.physics.scenario.scaled_efforts`)."""
     capped = physics.servo == "high_gain" and physics.high_gain_effort_limit
     if capped:
         for i, name in enumerate(model.joint_names):
             joint = spec.joint(name)
             joint.actfrclimited = mj.mjtLimited.mjLIMITED_FALSE
             joint.armature = physics.armature  # MUJOCO_CAPPED_ARMATURE unless a world perturbs it
-            effort = float(model.effort[i]) * physics.effort_scale
+            effort = float(efforts[i])
             actuator = spec.add_actuator(name=name, target=name, trntype=mj.mjtTrn.mjTRN_JOINT)
             actuator.set_to_position(kp=MUJOCO_CAPPED_KP, kv=MUJOCO_CAPPED_KV)
             actuator.ctrllimited = mj.mjtLimited.mjLIMITED_FALSE
@@ -131,7 +133,7 @@ def _add_actuators(mj, spec, model: Model, physics: PhysicsConfig) -> None:
                 name=name, target=name, trntype=mj.mjtTrn.mjTRN_JOINT,
                 gainprm=[model.kp[i]] + [0] * 9, biasprm=[0, -model.kp[i], -model.kd[i]] + [0] * 7,
                 biastype=mj.mjtBias.mjBIAS_AFFINE, forcelimited=True,
-                forcerange=[-model.effort[i] * physics.effort_scale, model.effort[i] * physics.effort_scale],
+                forcerange=[-efforts[i], efforts[i]],
                 ctrllimited=False,
             )
 
@@ -209,7 +211,7 @@ def mujoco_model(model: Model, physics: PhysicsConfig, points=None, clearance_ge
         for b in range(a + 1, len(model.link_names)):
             if physics.self_collision_min_hops <= 0 or hops[a, b] < physics.self_collision_min_hops:
                 spec.add_exclude(bodyname1=model.link_names[a], bodyname2=model.link_names[b])
-    _add_actuators(mj, spec, model, physics)
+    _add_actuators(mj, spec, model, physics, scaled_efforts(model, physics))
     _add_props(mj, spec, model, physics, props)
     if points is not None:
         for p in points:
@@ -269,7 +271,9 @@ class MujocoEngine:
     max_speed = 50.0
     max_angular_speed = 500.0
 
-    def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
+    def __init__(self, scenario: Scenario):
+        model, spec, physics, point_names = scenario.model, scenario.spec, scenario.physics, scenario.point_names
+        self.scenario = scenario
         if not (spec.fall_clearance >= 0 and np.isfinite(spec.fall_clearance)):
             raise ValueError(f"fall_clearance must be finite and >= 0 (m), got {spec.fall_clearance}")
         mj = import_mujoco(physics.servo)
@@ -311,7 +315,7 @@ class MujocoEngine:
                                         adr[f"zaxis/{g}"] + 2] for g in clearance_geoms], dtype=int).reshape(-1, 4)
         self.clearance_half = np.array([m.geom_size[m.geom(g).id] for g in clearance_geoms]).reshape(-1, 3)
         self.kp, self.kd = (np.asarray(a, dtype=float) for a in (model.kp, model.kd))
-        self.effort = np.asarray(model.effort, dtype=float) * physics.effort_scale
+        self.effort = scenario.efforts
         self.high_gain = physics.servo == "high_gain"
         self.capped = self.high_gain and physics.high_gain_effort_limit
         if self.capped:
@@ -413,11 +417,11 @@ class MujocoEngine:
         sens0 = self.initial_sensors
         points = sens0[self.point_adr]
         min_z, max_z = points[:, 2].copy(), points[:, 2].copy()
-        max_tilt = _tilt(sens0[self.up_adr][None])[0]
+        max_tilt = float(_core.torso_tilt(sens0[self.up_adr][2:])[0])
         peak = np.zeros(D)
         over = np.zeros(D, dtype=np.int64)
         flight = longest_flight = 0  # steps with no geom on the floor: the run in progress, the longest
-        max_flight = self.spec.max_flight_steps
+        max_flight = self.scenario.max_flight_steps
         contact = np.zeros(len(self.geom_names), dtype=bool)
         steps, fell, fall_step, unstable, reason = 0, False, -1, False, ""
         K = len(self.prop_qpos)
@@ -459,7 +463,7 @@ class MujocoEngine:
                     reason_of = f"the robot was thrown {top[np.argmax(thrown)]:.3f} m into the air"
                 sane &= ~thrown
             # The flight run after each step (0 when a geom touches the floor).
-            runs = _flight_run(~(sens[:, self.contact_adr] > 0).any(axis=1), flight)
+            runs = _core.flight_runs(~(sens[:, self.contact_adr] > 0).any(axis=1), flight)
             if max_flight is not None:  # a jump: unstable at the first step beyond the limit
                 jumped = sane & (runs > max_flight)
                 if jumped.any() and (sane.all() or np.argmax(jumped) < np.argmin(sane)):
@@ -474,7 +478,7 @@ class MujocoEngine:
             if c == 0:
                 break
             pts = after[:, self.point_adr]                       # (c, P, 3)
-            tilt = _tilt(after[:, self.up_adr])
+            tilt = _core.torso_tilt(after[:, self.up_adr[2]])
             touch = sens[:, self.contact_adr] > 0                # (c, G): contacts of each step
             q_after = states[:, self.qpos0 + self.qadr]
             ctrl = controls[steps:steps + c]
@@ -487,11 +491,13 @@ class MujocoEngine:
                 demand = (self.kp * (ctrl - before[:, self.qpos0 + self.qadr])
                           - self.kd * before[:, self.qvel0 + self.vadr])
                 applied = np.clip(demand, -self.effort, self.effort)
-            falls = (tilt > self.spec.max_torso_tilt) | np.any(touch & self.fall_geoms, axis=1)
-            if len(self.clearance_adr):  # a fall geom's lowest point, after the step, within the clearance
-                z = after[:, self.clearance_adr]                 # (c, G, 4)
-                lowest = z[..., 0] - np.sum(np.abs(z[..., 1:]) * self.clearance_half, axis=2)
-                falls |= np.any(lowest < self.spec.fall_clearance, axis=1)
+            lowest = np.empty((0, 0))
+            if len(self.clearance_adr):  # each fall geom's lowest point after the step (the others: none)
+                z = after[:, self.clearance_adr]                 # (c, fall geoms, 4)
+                lowest = np.full(touch.shape, np.inf)
+                lowest[:, self.fall_geoms] = z[..., 0] - np.sum(np.abs(z[..., 1:]) * self.clearance_half, axis=2)
+            falls = _core.fall_mask(tilt, touch, lowest, self.fall_geoms.tolist(), float(self.spec.max_torso_tilt),
+                                    float(self.spec.fall_clearance) if len(self.clearance_adr) else 0.0)
             if not fell and falls.any():
                 k = int(np.argmax(falls))
                 fell, fall_step = True, steps + k + 1
@@ -536,65 +542,3 @@ class MujocoEngine:
             prop_peak_speed=prop_peak[None], prop_first_contact_step=prop_touch_step[None],
             prop_first_contact_link=prop_touch_link[None], recordings=[recording], servo=self.physics.servo,
         )
-
-
-def _flight_run(airborne: np.ndarray, run: int) -> np.ndarray:
-    """(c,) the flight run after each step of a chunk (0 where a geom touches the floor),
-    ``run`` the run in progress before the chunk."""
-    k = np.arange(len(airborne))
-    last_touch = np.maximum.accumulate(np.where(airborne, -1, k))
-    return np.where(last_touch < 0, run + k + 1, k - last_touch)
-
-
-def _tilt(up: np.ndarray) -> np.ndarray:
-    """Angles (rad) of z axes ``(..., 3)`` from the vertical."""
-    return np.arccos(np.clip(up[..., 2], -1.0, 1.0))
-
-
-class MujocoHighGain:
-    """The bench's MuJoCo high-gain counterpart (:func:`mujoco_model`) started from
-    evohum's settled start pose (the root's pose and the standby angles, at rest), to
-    time MuJoCo beside evohum on the same start.
-
-    As in evohum's high-gain mode, step i ends at the reference of step i + 1: that is
-    the control of step i, and the tracking error compares the angles after step i
-    with it."""
-
-    def __init__(self, model: Model, physics: PhysicsConfig, initial_links: np.ndarray):
-        mj = import_mujoco(physics.servo)
-        if physics.servo != "high_gain":
-            raise ValueError(f"MujocoHighGain needs servo 'high_gain', got {physics.servo!r}")
-        self.model = model
-        self.m, _ = mujoco_model(model, physics)
-        self.d = mj.MjData(self.m)
-        self.d.qpos[:7] = np.asarray(initial_links)[0]
-        self.qpos = np.array([self.m.jnt_qposadr[self.m.joint(name).id] for name in model.joint_names])
-        self.d.qpos[self.qpos] = model.standby
-        mj.mj_forward(self.m, self.d)
-        kind = mj.mjtState.mjSTATE_FULLPHYSICS
-        self.initial = np.empty(mj.mj_stateSize(self.m, kind))
-        mj.mj_getState(self.m, self.d, self.initial, kind)
-        self.ctrl = np.array([self.m.actuator_ctrladr[self.m.actuator(name).id] for name in model.joint_names])
-
-    @staticmethod
-    def targets(ref: np.ndarray) -> np.ndarray:
-        """The angles each step ends at: ``ref[i + 1]`` (the last step holds the last)."""
-        return ref[np.minimum(np.arange(len(ref)) + 1, len(ref) - 1)]
-
-    def run(self, ref: np.ndarray) -> np.ndarray:
-        """Roll out references ``(steps, n_joints)``; the states ``(steps, nstate)`` after
-        each step (time, qpos, qvel, ...)."""
-        from mujoco import rollout
-
-        control = np.zeros((1, len(ref), self.m.nu))
-        control[0][:, self.ctrl] = self.targets(ref)
-        state, _ = rollout.rollout(self.m, self.d, self.initial[None], control)
-        return state[0]
-
-    def joint_angles(self, state: np.ndarray) -> np.ndarray:
-        return state[:, 1 + self.qpos]
-
-    def tracking_error(self, state: np.ndarray, ref: np.ndarray) -> float:
-        """The worst |q - q_ref| (rad) over the steps and joints (inf if the state is not finite)."""
-        q = self.joint_angles(state)
-        return float(np.max(np.abs(q - self.targets(ref)))) if np.all(np.isfinite(state)) else float("inf")

@@ -8,9 +8,8 @@ import os
 import numpy as np
 
 from evohum import _core
-from evohum.physics.config import PhysicsConfig
-from evohum.physics.model import Model
-from evohum.physics.spec import BatchResult, EpisodeSpec, resolve_geoms
+from evohum.physics.scenario import Scenario
+from evohum.physics.spec import BatchResult, resolve_geoms
 
 __all__ = ["OdeEngine", "prefix_cache_entries"]
 
@@ -32,14 +31,16 @@ def prefix_cache_entries() -> int:
 
 
 class OdeEngine:
-    """One C++ simulator: the model's world in ODE, settled in standby at construction."""
+    """One C++ simulator: the scenario's world in ODE, settled in standby at construction
+    (the core scales the efforts by the same function as the scenario)."""
 
     name = "ode"
 
-    def __init__(self, model: Model, spec: EpisodeSpec, physics: PhysicsConfig, point_names: list[str]):
-        self.model, self.spec, self.point_names = model, spec, point_names
+    def __init__(self, scenario: Scenario):
+        model, spec, physics = scenario.model, scenario.spec, scenario.physics
+        self.model, self.spec, self.point_names = model, spec, list(scenario.point_names)
         self.servo = physics.servo
-        self.max_flight_steps = spec.max_flight_steps
+        self.max_flight_steps = scenario.max_flight_steps
         self.core = _core.Simulator(
             model.core, physics.to_core(model.mu), model.kp.tolist(), model.kd.tolist(),
             model.standby.tolist(), physics.settle_time, physics.seed, physics.drop_height,
