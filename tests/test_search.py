@@ -285,6 +285,19 @@ def test_a_map_elites_run_writes_its_archive_and_its_best_is_the_archives(tmp_pa
     best = json.loads((out / "best.json").read_text())["algorithms"]["mapelites"]
     assert best["fitness"] == max(float(r["fitness"]) for r in rows)
     assert sum(r["marked"] == "true" for r in rows) == 0 or best["metrics"]["handstand"]
+    # any elite replays by its cell, to its archived fitness; an empty cell names filled ones near it
+    from evohum.cli.replay import main as replay_main
+
+    other = min(rows, key=lambda r: float(r["fitness"]))
+    cell = f"{other['cell_0']},{other['cell_1']}"
+    assert replay_main([str(out / "best.json"), "--cell", cell, "--out", str(tmp_path / "cell")]) == 0
+    chosen = json.loads((tmp_path / "cell" / f"best-cell-{other['cell_0']}-{other['cell_1']}.json").read_text())
+    assert chosen["algorithms"]["mapelites"]["fitness"] == float(other["fitness"])
+    assert (tmp_path / "cell" / "filmstrip.png").exists()
+    filled = {(int(r["cell_0"]), int(r["cell_1"])) for r in rows}
+    empty = next((i, j) for i in range(10) for j in range(10) if (i, j) not in filled)
+    assert replay_main([str(out / "best.json"), "--cell", "{},{}".format(*empty), "--out", str(tmp_path / "e")]) == 2
+    assert replay_main([str(out / "best.json"), "--cell", "x", "--out", str(tmp_path / "e")]) == 2
 
 
 def io_text(path):

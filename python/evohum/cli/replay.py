@@ -13,8 +13,10 @@ from evohum.fileio import directory_holder
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import best_so_far
 from evohum.run.replay import ReplayDifference, ReplayMismatch, replay
-from evohum.rundir import CONFIG, RunDir, write_best
-from evohum.search.registry import algorithm_names
+from evohum.run.results import best_of_cell, read_archive
+from evohum.rundir import CONFIG, RunDir, read_best, write_best
+from evohum.search.base import SearchAlgorithm
+from evohum.search.registry import algorithm_names, get_algorithm
 from evohum.tasks.base import torque_feasible
 from evohum.viz.camera import CAMERA_MODES
 
@@ -61,6 +63,30 @@ def _best_of_run_dir(run: Path, out: Path) -> Path:
     return path
 
 
+def _best_of_cell(best_path: Path, cell: str, out: Path) -> Path:
+    """``out/best-cell-I-J.json``: the run's best.json with the MAP-Elites entry replaced
+    by the elite of archive cell ``I,J`` (the archive.csv beside ``best_path``)."""
+    try:
+        i, j = (int(v) for v in cell.split(","))
+    except ValueError:
+        raise ValueError(f"--cell should be I,J (two cell indices), got {cell!r}") from None
+    best = read_best(best_path)
+    # the entries of algorithms that keep an archive: archive.csv, or archive-<name>.csv beside others
+    entries = [name for name in best["algorithms"] if get_algorithm(name).archive is not SearchAlgorithm.archive]
+    if not entries:
+        raise ValueError(f"{best_path} holds no entry of an algorithm with an archive (its algorithms: "
+                         f"{', '.join(best['algorithms'])}): --cell replays a MAP-Elites run")
+    name = entries[0]
+    archive = best_path.parent / f"archive-{name}.csv"
+    archive = archive if archive.exists() else best_path.parent / "archive.csv"
+    if not archive.exists():
+        raise FileNotFoundError(f"{archive} does not exist: the run's archive is not beside {best_path}")
+    out.mkdir(parents=True, exist_ok=True)
+    path = write_best(out / f"best-cell-{i}-{j}.json", best_of_cell(best, read_archive(archive), (i, j), name))
+    print(f"replaying the elite of cell {i},{j} of {archive} ({path})")
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m evohum.replay", description=_LIB.__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -83,6 +109,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--hold", type=float, default=5.0, help="seconds to hold the final pose in the stay-up check (default 5)")
     p.add_argument("--model", metavar="FILE", help="robot model file (.json companion or .urdf; default: the packaged HOAP-1)")
     p.add_argument("--task-file", metavar="FILE", help="the .py file of a task evolved from a file (default: the path it records)")
+    p.add_argument("--cell", metavar="I,J",
+                   help="a MAP-Elites run: replay the elite of this archive cell (from archive.csv beside the file) "
+                        "instead of the run's best; its best.json is written to OUT/best-cell-I-J.json")
     p.add_argument("--allow-mismatch", action="store_true",
                    help="replay even when the fitness differs from the stored one (otherwise an error, exit status 3)")
     args = p.parse_args(argv)
@@ -92,6 +121,12 @@ def main(argv: list[str] | None = None) -> int:
         try:
             args.file = _best_of_run_dir(given, out)
         except (ValueError, FileNotFoundError, TypeError, KeyError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+    if args.cell is not None:
+        try:
+            args.file = _best_of_cell(Path(args.file), args.cell, out)
+        except (ValueError, FileNotFoundError, KeyError) as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
     try:

@@ -44,7 +44,7 @@ from evohum.tasks import Task
 
 __all__ = ["BEST_FORMAT", "ALGORITHM_LABELS", "episode_json", "file_sha256", "task_file_json", "versions_json",
            "best_json", "write_best_json", "genome_from_best", "replay_best", "Replayed", "write_motion_files", "write_figures", "saturation_highlights",
-           "evolved_joints", "write_archive", "ARCHIVE_FIELDS"]
+           "evolved_joints", "write_archive", "ARCHIVE_FIELDS", "read_archive", "best_of_cell"]
 
 #: How the figures and the viewer name the algorithms of a run (the registry's track labels).
 ALGORITHM_LABELS = labels("track_label")
@@ -229,3 +229,43 @@ def write_archive(out: Path, stem: str, archive: Archive, task_id: str, algorith
     atomic_write_text(out / f"{stem}.csv", buf.getvalue())
     plots.plot_archive(archive, out / f"{stem}.png", f"{task_id}: {labels().get(algorithm, algorithm)} archive")
     return [f"{stem}.csv", f"{stem}.png"]
+
+
+def read_archive(path: str | Path) -> list[dict]:
+    """The elites of an ``archive.csv`` (:func:`write_archive`), one dict per row: ``cell``
+    ``(i, j)``, the two descriptor values under their metrics' names, ``fitness``,
+    ``fell``, ``marked``, ``found_at_evaluation`` and ``genome`` (its JSON form)."""
+    path = Path(path)
+    with path.open(newline="") as f:
+        reader = csv.DictReader(f)
+        missing = [c for c in (*ARCHIVE_FIELDS, "genome") if c not in (reader.fieldnames or [])]
+        if missing:
+            raise ValueError(f"{path} is no MAP-Elites archive: it lacks the columns {', '.join(missing)}")
+        rows = []
+        for row in reader:
+            rows.append({**row, "cell": (int(row["cell_0"]), int(row["cell_1"])), "fitness": float(row["fitness"]),
+                         "fell": row["fell"] == "true", "marked": row["marked"] == "true",
+                         "found_at_evaluation": int(row["found_at_evaluation"]), "genome": json.loads(row["genome"])})
+    return rows
+
+
+def best_of_cell(best: dict, elites: list[dict], cell: tuple[int, int], algorithm: str) -> dict:
+    """``best`` (a run's best.json) with ``algorithm``'s entry replaced by the elite of
+    ``cell`` in ``elites`` (:func:`read_archive`), so that replay, the robustness report
+    and the viewer read that elite as the run's best; an empty cell names the filled
+    ones nearest to it."""
+    chosen = [e for e in elites if e["cell"] == tuple(cell)]
+    if not chosen:
+        near = sorted(elites, key=lambda e: (e["cell"][0] - cell[0]) ** 2 + (e["cell"][1] - cell[1]) ** 2)[:3]
+        names = ", ".join("{},{}".format(*e["cell"]) for e in near)
+        raise ValueError(f"cell {cell[0]},{cell[1]} of the archive is empty"
+                         + (f"; filled cells near it: {names}" if near else ": the archive holds no elite"))
+    e = chosen[0]
+    groups = [g["name"] for g in best["episode"]["groups"]]
+    if len(groups) != len(e["genome"]):
+        raise ValueError(f"the archive's genomes have {len(e['genome'])} chromosomes, the run's episode "
+                         f"{len(groups)} joint groups: is the archive this run's?")
+    entry = {"genome": dict(zip(groups, e["genome"])), "fitness": e["fitness"], "fell": e["fell"], "metrics": {},
+             "cell": list(e["cell"]), "marked": e["marked"]}
+    return {**best, "algorithms": {algorithm: entry}}
+
