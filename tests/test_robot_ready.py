@@ -224,3 +224,17 @@ def test_a_run_without_the_behaviour_ends_with_the_plans_measured_advice(finishe
     found = {**summary, "verdicts": {"kick": True}, "when_missing": "try x1.25"}
     assert "try x1.25" not in "\n".join(sendable_lines(found))
     assert PLANS["handstand"].when_missing and Plan.from_dict(PLANS["handstand"].to_dict()) == PLANS["handstand"]
+
+
+def test_a_search_that_saw_the_other_engine_is_sendable_only_on_its_held_out_worlds(finished):
+    """With MuJoCo in the last stage's ensemble (robust_engines), the report's nominal MuJoCo
+    replay is no longer held out: the last lines give the behaviour's share of the perturbed
+    worlds run there too, and NOT SENDABLE names it when it is under 90 %."""
+    _, summary, _ = finished
+    report = {**summary["report"], "other_engine": {"engine": "mujoco", "survived": True, "kick": True},
+              "success_rates": {"kick": 1.0}, "torque_feasible": True,
+              "other_engine_worlds": {"success_rate": 0.55, "survival_rate": 0.9}}
+    lost = {**summary, "verdicts": {"kick": True}, "sendable": False, "report": report}
+    text = "\n".join(sendable_lines(lost))
+    assert "scored in mujoco's nominal world: there, kick in 55 % of the same perturbed worlds" in text
+    assert "NOT SENDABLE: it holds in 55 % of the worlds in mujoco (needs 90 %)" in text

@@ -462,8 +462,11 @@ class RobotReadyRun:
             "report": {"worlds": report["worlds"], "seed": report["seed"],
                        "success_rates": entry["success_rates"], "survival_rate": entry["survival_rate"],
                        "other_engine": _other_summary(entry.get("other_engine")),
-                       "torque_feasible": entry["nominal"].get("torque_feasible")},
-            "sendable": bool(entry["sendable"]),
+                       "torque_feasible": entry["nominal"].get("torque_feasible"),
+                       **({"other_engine_worlds": entry["other_engine_worlds"]} if "other_engine_worlds" in entry
+                          else {})},
+            # the search scored in the other engine: sendable is counted on its held-out worlds too
+            "sendable": bool(entry.get("sendable_held_out", entry["sendable"])),
             "when_missing": self.plan.when_missing,
             "motors_over_rated": self._motors_over_rated(),
             "wall_seconds": round(sum(r["stage_seconds"] for r in (every or rows)), 1),
@@ -501,6 +504,10 @@ def sendable_lines(summary: dict) -> list[str]:
              f"in {other.get('engine', 'the other engine')}: "
              + ("not replayed" if in_other is None else "yes" if in_other else "no")
              + f"; within the motors' efforts: {'yes' if report['torque_feasible'] else 'no'}"]
+    held_out = report.get("other_engine_worlds")
+    if held_out is not None:  # the search saw the other engine's nominal world
+        lines.append(f"  the search scored in {other.get('engine')}'s nominal world: there, {primary} in "
+                     f"{100 * held_out['success_rate']:.0f} % of the same perturbed worlds")
     held = bool(summary["verdicts"].get(primary, True))
     for joint, d in (summary.get("motors_over_rated") or {}).items() if held else ():  # a pose worth holding
         lines.append(f"  motor duty: {joint.replace('_', ' ')} holds at {d['rms_hold_nm']:.2f} N·m RMS over the final "
@@ -517,6 +524,9 @@ def sendable_lines(summary: dict) -> list[str]:
             why.append(f"it holds in {100 * rate:.0f} % of the worlds (needs 90 %)")
         if in_other is False:
             why.append(f"it fails in {other.get('engine')}")
+        elif held_out is not None and held_out["success_rate"] < 0.9:
+            why.append(f"it holds in {100 * held_out['success_rate']:.0f} % of the worlds in {other.get('engine')} "
+                       "(needs 90 %)")
         if not report["torque_feasible"]:
             why.append("it asks a joint for more than its effort")
         lines.append("  NOT SENDABLE: " + ("; ".join(why) or "see robustness.json"))
