@@ -274,6 +274,10 @@ def test_a_world_in_another_engine_changes_the_engine_and_nothing_else(model):
     assert perturb.World.in_engine("ode").apply(scenario) is scenario  # already the nominal's engine
     drawn = perturb.draw([0, 1], model, scenario.spec, HIGH_GAIN)
     assert not drawn.only_engine and drawn.engine is None
+    genome = evohum.genome.random_genome(np.random.default_rng(0), 3, 4, scenario.spec.n_slots)
+    with Simulator(scenario, workers=1) as sim:  # the nominal world's own engine: the nominal episode
+        out = sim.run_genomes(np.stack([genome] * 2), worlds=[None, perturb.World.in_engine("ode")])
+    assert np.array_equal(out.final_links[0], out.final_links[1]) and out.fell[0] == out.fell[1]
 
 
 @needs_mujoco

@@ -87,10 +87,11 @@ class EpisodeRunner:
             refs = self.decoder(data[e]) if kind == "genomes" else data[e]
             world = None if worlds is None else worlds[e]
             engine = self.engine
-            if world is not None and world.only_engine:
-                if world.engine not in self._in_engine:
-                    self._in_engine[world.engine] = make_engine(world.apply(self.scenario))
-                engine = self._in_engine[world.engine]
+            if world is not None and world.only_engine:  # the nominal world, in its engine
+                if world.engine != self.physics.engine:
+                    if world.engine not in self._in_engine:
+                        self._in_engine[world.engine] = make_engine(world.apply(self.scenario))
+                    engine = self._in_engine[world.engine]
             elif world is not None:  # a changed model (a fresh engine) and changed references
                 engine = make_engine(world.apply(self.scenario))
                 refs = world.apply_references(refs, self.scenario)
