@@ -87,7 +87,7 @@ def _best_of_cell(best_path: Path, cell: str, out: Path) -> Path:
     return path
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m evohum.replay", description=_LIB.__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog="Example: python -m evohum.replay examples/handstand.json --html handstand.html --video handstand.mp4")
@@ -114,6 +114,11 @@ def main(argv: list[str] | None = None) -> int:
                         "instead of the run's best; its best.json is written to OUT/best-cell-I-J.json")
     p.add_argument("--allow-mismatch", action="store_true",
                    help="replay even when the fitness differs from the stored one (otherwise an error, exit status 3)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = _parser()
     args = p.parse_args(argv)
     given = Path(args.file)
     out = Path(args.out or f"replay-{given.stem if given.suffix == '.json' else given.resolve().name}")

@@ -9,6 +9,7 @@ handed an initializer and functions to call, as DEAP's ``toolbox.map`` seam is.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import concurrent.futures.process as cf_process
 import multiprocessing as mp
 import signal
 import threading
@@ -65,6 +66,29 @@ def _init_worker(ignore_sigint: bool, initializer: Callable | None, initargs: tu
         initializer(*initargs)
 
 
+class _LockedWakeup(cf_process._ThreadWakeup):
+    """The executor's wake-up pipe with a lock around its use, as Python 3.12 gave it.
+    On 3.11 the interpreter's exit hook (``concurrent.futures.process._python_exit``)
+    calls ``wakeup()`` without the executor's lock while the manager thread may be in
+    ``close()``: the write then meets a closed descriptor (``OSError: Bad file descriptor``
+    printed at exit after a SIGTERM). Under one lock a wake-up after the close sees it
+    closed and does nothing."""
+
+    _lock: threading.Lock
+
+    def close(self) -> None:
+        with self._lock:
+            super().close()
+
+    def wakeup(self) -> None:
+        with self._lock:
+            super().wakeup()
+
+    def clear(self) -> None:
+        with self._lock:
+            super().clear()
+
+
 class WorkerPool(cf.ProcessPoolExecutor):
     """A :class:`concurrent.futures.ProcessPoolExecutor` of ``workers`` processes started
     by :func:`start_method`, each set up by :func:`worker_setup` and then
@@ -74,6 +98,11 @@ class WorkerPool(cf.ProcessPoolExecutor):
                  ignore_sigint: bool = True):
         super().__init__(max_workers=workers, mp_context=mp.get_context(start_method()),
                          initializer=_init_worker, initargs=(ignore_sigint, initializer, initargs))
+        wakeup = getattr(self, "_executor_manager_thread_wakeup", None)
+        if wakeup is not None and not hasattr(wakeup, "_lock"):  # Python 3.11: _LockedWakeup
+            # the same object (the result queue holds it too), given the lock and its methods
+            wakeup._lock = threading.Lock()
+            wakeup.__class__ = _LockedWakeup
 
     def stop(self, grace: float = 30.0) -> None:
         """Stop now: cancel the calls not started, send SIGTERM to the workers (a worker
