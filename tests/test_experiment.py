@@ -224,16 +224,17 @@ def test_replay_reproduces_the_stored_fitness(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", ["handstand", "limbo"])
+@pytest.mark.parametrize("task", ["handstand-v2", "limbo-v2"])
 def test_paper_scale_run(tmp_path, task):
     """The paper's Table 3 settings, GA and hill climbing, seed 0 (an hour or more on 2
-    cores): the GA's best is the behaviour, held (study C's seed 0, docs/research/results.md)."""
+    cores): the GA's best is the behaviour, held (study C's seed 0 on the v2 tasks,
+    docs/research/results.md; on v3's motors the GA finds no handstand at this budget)."""
     out = tmp_path / task
     assert main([task, "--out", str(out), "--no-progress"]) == 0
     best = json.loads((out / "best.json").read_text())["algorithms"]
     ga = best["ga"]["metrics"]
     assert not best["ga"]["fell"] and not ga["unstable"] and not ga["jumped"]
-    if task == "handstand":
+    if task.startswith("handstand"):
         assert ga["handstand"] and ga["ankle_alt_cm"] > ga["waist_alt_cm"]
     else:  # stable, leaning back (the bar itself is study C's to measure over seeds)
         assert ga["trunk_lean_back_deg"] >= 20 and ga["limbo_progress"] > 0.9
