@@ -181,7 +181,7 @@ def _summary(run: dict, drawn: list, primary: str, verdicts, stored) -> dict:
     }
     a["sendable"] = sendable(*_behaviour(a, primary), torque_feasible=nominal["torque_feasible"])
     if "other_worlds" in run:  # the other engine's held-out worlds, and sendable counted on them
-        held = float(np.mean([w.get(primary, w["survived"]) for w in run["other_worlds"]]))
+        held = float(np.mean([w[primary] for w in run["other_worlds"]]))  # primary: a verdict, or "survived"
         a["other_engine_worlds"] = {"success_rate": held,
                                     "survival_rate": float(np.mean([w["survived"] for w in run["other_worlds"]]))}
         a["sendable_held_out"] = bool(a["sendable"] and held >= ROBUST_SURVIVAL)

@@ -13,9 +13,8 @@ from evohum.fileio import directory_holder
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import best_so_far
 from evohum.run.replay import ReplayDifference, ReplayMismatch, replay
-from evohum.run.results import best_of_cell, read_archive
+from evohum.run.results import archive_stem, best_of_cell, read_archive
 from evohum.rundir import CONFIG, RunDir, read_best, write_best
-from evohum.search.base import SearchAlgorithm
 from evohum.search.registry import algorithm_names, get_algorithm
 from evohum.tasks.base import torque_feasible
 from evohum.viz.camera import CAMERA_MODES
@@ -71,14 +70,14 @@ def _best_of_cell(best_path: Path, cell: str, out: Path) -> Path:
     except ValueError:
         raise ValueError(f"--cell should be I,J (two cell indices), got {cell!r}") from None
     best = read_best(best_path)
-    # the entries of algorithms that keep an archive: archive.csv, or archive-<name>.csv beside others
-    entries = [name for name in best["algorithms"] if get_algorithm(name).archive is not SearchAlgorithm.archive]
+    entries = [name for name in best["algorithms"] if get_algorithm(name).keeps_archive]
     if not entries:
         raise ValueError(f"{best_path} holds no entry of an algorithm with an archive (its algorithms: "
                          f"{', '.join(best['algorithms'])}): --cell replays a MAP-Elites run")
     name = entries[0]
-    archive = best_path.parent / f"archive-{name}.csv"
-    archive = archive if archive.exists() else best_path.parent / "archive.csv"
+    # the run's only archive, or one of several beside it
+    archive = best_path.parent / f"{archive_stem(name, several=True)}.csv"
+    archive = archive if archive.exists() else best_path.parent / f"{archive_stem(name, several=False)}.csv"
     if not archive.exists():
         raise FileNotFoundError(f"{archive} does not exist: the run's archive is not beside {best_path}")
     out.mkdir(parents=True, exist_ok=True)

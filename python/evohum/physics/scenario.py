@@ -25,8 +25,6 @@ import dataclasses
 import difflib
 import math
 from dataclasses import dataclass, field
-from typing import Sequence
-
 import numpy as np
 
 from evohum.physics.config import PhysicsConfig
@@ -91,19 +89,9 @@ class Scenario:
         return self.physics.dt
 
     @property
-    def n_steps(self) -> int:
-        """Physics steps of an episode: the decoded motion, then the hold."""
-        return self.spec.n_steps
-
-    @property
     def seconds(self) -> float:
         """An episode's length, s: ``n_steps * dt``."""
         return self.spec.n_steps * self.dt
-
-    @property
-    def slot_seconds(self) -> float:
-        """One time slot, s: ``steps_per_slot * dt``."""
-        return self.spec.steps_per_slot * self.dt
 
     @property
     def max_flight_steps(self) -> int | None:
@@ -111,7 +99,3 @@ class Scenario:
         if not math.isfinite(self.spec.max_flight_seconds):
             return None
         return int(math.floor(self.spec.max_flight_seconds / self.dt + 1e-9))
-
-    def with_points(self, names: Sequence[str]) -> "Scenario":
-        """This scenario reporting the reference points ``names``."""
-        return self.replace(point_names=tuple(names))

@@ -88,15 +88,21 @@ class EpisodeRunner:
             world = None if worlds is None else worlds[e]
             engine = self.engine
             if world is not None and world.only_engine:  # the nominal world, in its engine
-                if world.engine != self.physics.engine:
-                    if world.engine not in self._in_engine:
-                        self._in_engine[world.engine] = make_engine(world.apply(self.scenario))
-                    engine = self._in_engine[world.engine]
+                engine = self._engine_in(world)
             elif world is not None:  # a changed model (a fresh engine) and changed references
                 engine = make_engine(world.apply(self.scenario))
                 refs = world.apply_references(refs, self.scenario)
             parts.append(engine.run_references(refs[None], record_every))
         return BatchResult.concatenate(parts)
+
+    def _engine_in(self, world) -> object:
+        """The engine of the nominal world in ``world.engine`` (:meth:`~evohum.physics.perturb.World.in_engine`):
+        this runner's own, or one built the first time and kept."""
+        if world.engine == self.physics.engine:
+            return self.engine
+        if world.engine not in self._in_engine:
+            self._in_engine[world.engine] = make_engine(world.apply(self.scenario))
+        return self._in_engine[world.engine]
 
 
 def software() -> dict:

@@ -41,6 +41,7 @@ from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator, ode_info
 from evohum.run.options import config_dict, resolve_config
 from evohum.run.results import (
+    archive_stem,
     best_json,
     write_archive,
     episode_json,
@@ -532,7 +533,7 @@ class Experiment:
             written += write_figures(self.out, self.task, self.model, replays)
         archives = {name: a for name, t in self.tracks.items() if (a := t.search.archive()) is not None}
         for name, archive in archives.items():
-            stem = "archive" if len(archives) == 1 else f"archive-{name}"
+            stem = archive_stem(name, len(archives) > 1)
             written += write_archive(self.out, stem, archive, self.task.id, name)
         summary = {
             "task": self.task.id, "out": str(self.out),

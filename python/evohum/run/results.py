@@ -44,7 +44,7 @@ from evohum.tasks import Task
 
 __all__ = ["BEST_FORMAT", "ALGORITHM_LABELS", "episode_json", "file_sha256", "task_file_json", "versions_json",
            "best_json", "write_best_json", "genome_from_best", "replay_best", "Replayed", "write_motion_files", "write_figures", "saturation_highlights",
-           "evolved_joints", "write_archive", "ARCHIVE_FIELDS", "read_archive", "best_of_cell"]
+           "evolved_joints", "write_archive", "ARCHIVE_FIELDS", "archive_stem", "read_archive", "best_of_cell"]
 
 #: How the figures and the viewer name the algorithms of a run (the registry's track labels).
 ALGORITHM_LABELS = labels("track_label")
@@ -209,6 +209,12 @@ def labelled(motions: Mapping[str, Motion]) -> Sequence[tuple[str, Motion]]:
 
 
 ARCHIVE_FIELDS = ("cell_0", "cell_1", "fitness", "fell", "marked", "found_at_evaluation")
+
+
+def archive_stem(algorithm: str, several: bool) -> str:
+    """The name (without suffix) of a run's archive files: ``archive``, or
+    ``archive-<algorithm>`` when the run keeps ``several`` archives."""
+    return f"archive-{algorithm}" if several else "archive"
 
 
 def write_archive(out: Path, stem: str, archive: Archive, task_id: str, algorithm: str) -> list[str]:

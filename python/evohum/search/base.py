@@ -15,6 +15,8 @@ know, is a class attribute here, never a test of the algorithm's name elsewhere:
 ``always_configured``  its options section is in every run's configuration, run or not
                        (the paper's two, whose config.json must stay as it was)
 ``takes_start``        it accepts a warm start genome (``run.start_from``)
+``keeps_archive``      it keeps an archive of behaviours (:meth:`SearchAlgorithm.archive`), which a run
+                       writes (``archive.csv``) and replay reads by cell
 ``inherits``           keys its section takes from the GA's section when it does not set
                        them itself (the chromosome length, a task's initial genomes)
 
@@ -82,6 +84,7 @@ class SearchAlgorithm:
     row_per_tell: ClassVar[bool] = True
     always_configured: ClassVar[bool] = False
     takes_start: ClassVar[bool] = False
+    keeps_archive: ClassVar[bool] = False
     inherits: ClassVar[tuple[str, ...]] = ()
 
     @classmethod

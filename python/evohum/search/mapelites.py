@@ -96,6 +96,7 @@ class MapElites(SearchRecord):
     name = algorithm = "mapelites"
     Options = MapElitesOptions
     label, short, color = "MAP-Elites", "ME", "#8e44ad"
+    keeps_archive = True
     inherits = ("chromosome_length", "p_mut", "mutation_lower", "mutation_upper", "initial_change_prob")
 
     @classmethod

@@ -196,7 +196,7 @@ def plan_study(spec: StudySpec, out: str | Path, model=None) -> list[PlannedRun]
                 run = PlannedRun(job=job, task_id=exp.task.id, rel_dir=rel,
                                  algorithms=spec.algorithms, budgets=budgets,
                                  verdicts=tuple(verdicts) if verdicts else None,
-                                 episode_steps=exp.spec.n_steps, episode_seconds=exp.spec.n_steps * exp.physics.dt,
+                                 episode_steps=exp.spec.n_steps, episode_seconds=exp.scenario.seconds,
                                  worlds=worlds_per_genome(exp.task))
                 _status(run, resolved)
                 runs.append(run)
