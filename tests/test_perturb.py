@@ -16,7 +16,8 @@ from evohum.tasks import evaluation
 from evohum.run.experiment import Experiment, Evaluator
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
-from evohum.tasks import HandstandV2, Limbo, LimboV2
+from evohum.physics.scenario import Scenario
+from evohum.tasks import HandstandV2, Kick, Limbo, LimboV2
 
 HIGH_GAIN = PhysicsConfig(servo="high_gain", stepper="dantzig", dt=0.005)
 ROBUST = {"task": {"duration": 1.0, "hold_seconds": 0.2, "robust": 2}, "physics": {"dt": 0.005},
@@ -141,6 +142,29 @@ def test_robust_scores_are_the_mean_over_the_worlds_and_a_seen_genome_costs_noth
     assert fitness[0] == fitness[2] == each.fitness.mean() and fell[0] == each.fell.any()
     assert metrics[0]["robust"] == {"worlds": 3, "fitness_nominal": each.fitness[0], "fitness_mean": fitness[0],
                                     "fitness_min": each.fitness.min(), "fell_worlds": int(each.fell.sum())}
+
+
+def test_robust_score_min_is_the_worst_worlds_fitness_and_a_search_only_option(model):
+    """``robust_score = "min"`` (H-RR6): the fitness is the worst of the genome's worlds,
+    the same worlds and falls as the mean's; the report judges without it."""
+    options = {"duration": 1.0, "hold_seconds": 0.2, "robust": 3, "robust_draw": "run"}
+    mean_task, min_task = Kick(options), Kick({**options, "robust_score": "min"})
+    scenario = Scenario.of_task(model, min_task, PhysicsConfig(**min_task.physics_defaults))
+    spec = scenario.spec
+    genomes = [evohum.genome.random_genome(np.random.default_rng(i), len(spec.groups), 4, spec.n_slots)
+               for i in range(3)]
+    with Simulator(scenario, workers=1) as sim:
+        mean = evaluation.evaluate(mean_task, model, sim, genomes, seed=2)
+        worst = evaluation.evaluate(min_task, model, sim, genomes, seed=2)
+    assert [m["robust"] for m in worst.metrics] == [m["robust"] for m in mean.metrics]
+    assert list(worst.fitness) == [m["robust"]["fitness_min"] for m in mean.metrics]
+    assert list(mean.fitness) == [m["robust"]["fitness_mean"] for m in mean.metrics]
+    assert list(worst.fell) == list(mean.fell)
+    assert "robust_score" not in mean_task.options.to_dict()
+    assert min_task.options.to_dict()["robust_score"] == "min"
+    assert min_task.judged().options.robust_score == "mean"
+    with pytest.raises(ValueError, match="robust_score"):
+        HandstandV2({"robust_score": "median"})
 
 
 def test_a_robust_run_is_byte_identical_with_one_and_two_workers_and_after_resume(tmp_path, monkeypatch):

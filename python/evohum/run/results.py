@@ -104,7 +104,7 @@ def best_json(task: Task, spec: EpisodeSpec, physics: PhysicsConfig, model: Mode
     robust = task.robust_scoring()
     if robust.extra:
         best["robust"] = {"worlds": robust.worlds, **({"engines": list(robust.engines)} if robust.engines else {}),
-                          "seed": int(seed), "aggregate": "mean"}
+                          "seed": int(seed), "aggregate": robust.score}
         if robust.draw != "genome":
             best["robust"]["draw"] = robust.draw
     return best

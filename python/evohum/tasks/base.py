@@ -23,12 +23,14 @@ class RobustScoring:
     """How a task scores a genome: in the nominal world only (``worlds`` 0), or also in
     ``worlds`` perturbed ones perturbing ``kinds``, drawn per genome, per run or
     stratified (``draw``), and in the nominal world of each of ``engines`` (the other
-    physics engines; docs/guide/robustness.md)."""
+    physics engines; docs/guide/robustness.md); the genome's fitness is the ``score``
+    over those worlds: their ``"mean"`` or their ``"min"`` (the worst world's)."""
 
     worlds: int = 0
     kinds: tuple[str, ...] = KINDS
     draw: str = "genome"
     engines: tuple[str, ...] = ()
+    score: str = "mean"
 
     @property
     def extra(self) -> int:

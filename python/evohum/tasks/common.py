@@ -132,10 +132,11 @@ class V2Task:
         return select_groups(self.options.groups, self.id)
 
     def robust_scoring(self) -> RobustScoring:
-        """The ``robust``, ``robust_perturb``, ``robust_draw`` and ``robust_engines`` options."""
+        """The ``robust``, ``robust_perturb``, ``robust_draw``, ``robust_engines`` and
+        ``robust_score`` options."""
         o = self.options
         return RobustScoring(worlds=int(o.robust), kinds=tuple(o.robust_perturb), draw=o.robust_draw,
-                             engines=tuple(o.robust_engines))
+                             engines=tuple(o.robust_engines), score=o.robust_score)
 
 
 class V3Task(V2Task):

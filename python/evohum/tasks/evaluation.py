@@ -27,8 +27,9 @@ def evaluate(task: Task, model: Model, sim: Simulator, genomes: Sequence[np.ndar
     ``robust = K > 0``, in the nominal world and K perturbed worlds (:func:`robust_worlds`
     of the run seed ``seed``) and, with ``robust_engines``, the nominal world in each of
     those engines, aggregated as docs/guide/robustness.md describes: the fitness is the
-    mean over the 1 + K + E worlds, a fall in any world is a fall, and the metrics are
-    the nominal world's plus a ``robust`` summary."""
+    mean over the 1 + K + E worlds (or, with ``robust_score = "min"``, the worst world's),
+    a fall in any world is a fall, and the metrics are the nominal world's plus a
+    ``robust`` summary."""
     robust = task.robust_scoring()
     K, kinds, how = robust.worlds, robust.kinds, robust.draw
     in_engines = [World.in_engine(e) for e in robust.engines]
@@ -54,4 +55,5 @@ def evaluate(task: Task, model: Model, sim: Simulator, genomes: Sequence[np.ndar
                        "fitness_mean": float(fitness[i].mean()), "fitness_min": float(fitness[i].min()),
                        "fell_worlds": int(fell[i].sum())}
         metrics.append(m)
-    return Scores(fitness=fitness.mean(axis=1), fell=fell.any(axis=1), metrics=metrics)
+    score = fitness.min(axis=1) if robust.score == "min" else fitness.mean(axis=1)
+    return Scores(fitness=score, fell=fell.any(axis=1), metrics=metrics)

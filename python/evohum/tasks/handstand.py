@@ -131,6 +131,9 @@ class HandstandV2Options(HandstandOptions):
     these physics engines (``["mujoco"]``: a behaviour that needs one engine's contacts
     or servos scores low; the robustness report's nominal check in that engine is then
     no longer held out).
+    ``robust_score`` (default ``"mean"``): a genome's fitness over its worlds, their
+    mean or their ``"min"`` (the worst world's: a miss in one world is not averaged
+    away, H-RR6, docs/research/robot-ready.md).
     ``jump``: what a flight over ``max_flight_seconds`` (a jump) does: ``"verdict"``
     (the default) denies the handstand verdict only; ``"failure"`` (H15) ends the
     episode there as a physics failure, scored 0 like one. ``trunk_clearance`` (m,
@@ -140,7 +143,8 @@ class HandstandV2Options(HandstandOptions):
     softer one (MuJoCo's head contact sinks 4-11 mm deeper at the dive). The
     robustness report judges without it (:meth:`Task.judged`)."""
 
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines", "jump",
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines",
+                                                  "robust_score", "jump",
                                                   "trunk_clearance")
     task_id: ClassVar[str] = "handstand-v2"  # named in option errors
 
@@ -151,6 +155,7 @@ class HandstandV2Options(HandstandOptions):
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
     robust_draw: Literal["genome", "run", "stratified"] = "genome"
     robust_engines: tuple[str, ...] = ()
+    robust_score: Literal["mean", "min"] = "mean"
     jump: Literal["verdict", "failure"] = "verdict"
     trunk_clearance: float = 0.0
 
@@ -166,7 +171,8 @@ class HandstandV2(V2Task, Handstand):
     pose (docs/guide/tasks.md lists every difference from v1 and from the paper)."""
 
     Options = HandstandV2Options
-    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "trunk_clearance")
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score",
+                           "trunk_clearance")
 
     def fall_clearance(self) -> float:
         return float(self.options.trunk_clearance)

@@ -128,6 +128,9 @@ class LimboV2Options(LimboOptions):
     these physics engines (``["mujoco"]``: a behaviour that needs one engine's contacts
     or servos scores low; the robustness report's nominal check in that engine is then
     no longer held out).
+    ``robust_score`` (default ``"mean"``): a genome's fitness over its worlds, their
+    mean or their ``"min"`` (the worst world's: a miss in one world is not averaged
+    away, H-RR6, docs/research/robot-ready.md).
 
     ``reward``: what a stable robot earns besides ``k1 - distance``.
     ``"limbo"`` (the default, a deviation chosen by study R2, docs/research/reproduction.md):
@@ -150,7 +153,8 @@ class LimboV2Options(LimboOptions):
     # reward is always written out: it changed default before limbo-v2 was first
     # shipped, and a configuration without it is refused on resume rather than read
     # with the new default.
-    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines", "jump",
+    omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines",
+                                                  "robust_score", "jump",
                                                   "progress", "bar_margin", "lean_margin_deg")
     task_id: ClassVar[str] = "limbo-v2"  # named in option errors
 
@@ -161,6 +165,7 @@ class LimboV2Options(LimboOptions):
     robust_perturb: tuple[str, ...] = ROBUST_KINDS
     robust_draw: Literal["genome", "run", "stratified"] = "genome"
     robust_engines: tuple[str, ...] = ()
+    robust_score: Literal["mean", "min"] = "mean"
     jump: Literal["verdict", "failure"] = "verdict"
     reward: Literal["paper", "limbo"] = "limbo"
     progress: Literal["mean", "min"] = "mean"
@@ -192,7 +197,8 @@ class LimboV2(V2Task, Limbo):
     joints almost every random genome falls within a second)."""
 
     Options = LimboV2Options
-    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "bar_margin", "lean_margin_deg")
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score",
+                           "bar_margin", "lean_margin_deg")
     verdicts = ("limbo_posture", "clears_bar")
     #: MAP-Elites' map: the trunk's lean back against the highest point (bar clearance)
     descriptors = (Descriptor("trunk_lean_back_deg", -30.0, 90.0, "trunk lean back (deg)"),
