@@ -44,7 +44,7 @@ from evohum.rundir import BEST
 from evohum.tasks.base import torque_feasible
 
 __all__ = ["ROBUST_SURVIVAL", "primary_verdict", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
-           "study_robustness", "study_robustness_markdown"]
+           "study_robustness", "study_robustness_markdown", "study_row", "other_replayed"]
 
 FORMAT = "evohum-robustness-1"
 #: The survival rate a genome needs (with the nominal world) to be called robust: the
@@ -377,7 +377,7 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
             # Reused when made alike: the same worlds, genomes, and the other engine
             # replayed (not skipped, say for a missing MuJoCo) exactly when asked for now.
             if (old.get("worlds") == worlds and old.get("seed") == seed and sorted(old["algorithms"]) == sorted(run["algorithms"])
-                    and all(_other_replayed(a) == other and "torque_feasible" in a["nominal"]
+                    and all(other_replayed(a) == other and "torque_feasible" in a["nominal"]
                             for a in old["algorithms"].values())):
                 report = old
         if report is None:
@@ -388,7 +388,7 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
             target.parent.mkdir(parents=True, exist_ok=True)
             atomic_write_json(target, report)
         verdict = primary_verdict(report)
-        out_rows += [_study_row(run, name, report["algorithms"][name], verdict) for name in run["algorithms"]]
+        out_rows += [study_row(run, name, report["algorithms"][name], verdict) for name in run["algorithms"]]
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -396,7 +396,7 @@ def study_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, 
     return out_rows
 
 
-def _study_row(run: dict, name: str, a: dict, verdict: str) -> dict:
+def study_row(run: dict, name: str, a: dict, verdict: str) -> dict:
     """One row of :func:`study_robustness` (:data:`STUDY_COLUMNS`) from a report's entry ``a``."""
     o = a.get("other_engine") or {"skipped": "not asked for"}
     held, held_other, success = _behaviour(a, verdict)
@@ -419,7 +419,8 @@ def _study_row(run: dict, name: str, a: dict, verdict: str) -> dict:
     return row
 
 
-def _other_replayed(entry: dict) -> bool:
+def other_replayed(entry: dict) -> bool:
+    """Whether a report's entry was replayed in the other engine (not skipped)."""
     other = entry.get("other_engine")
     return other is not None and "skipped" not in other
 

@@ -31,6 +31,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--study", metavar="DIR", help="report on every run's best of the study in DIR instead (writes "
                    "DIR/robustness.csv, DIR/robustness.md and one report per run in DIR/robustness/; with --seed S "
                    "other than 0, DIR/robustness-seedS.*; resumable)")
+    p.add_argument("--archive", action="store_true",
+                   help="with --study: judge every marked elite (all the task's verdicts) of the study's MAP-Elites "
+                        "archives instead of each run's best (writes DIR/archive-robustness.csv and .md; resumable)")
     p.add_argument("--worlds", type=int, default=20, help="perturbed worlds per genome (default 20)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbed worlds (default 0)")
     p.add_argument("--perturb", default=None,
@@ -51,10 +54,14 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if (args.file is None) == (args.study is None):
         p.error("give a FILE or --study DIR (one of them)")
+    if args.archive and not args.study:
+        p.error("--archive judges the archives of a study: give --study DIR")
     kinds = None if args.perturb is None else [k.strip() for k in args.perturb.split(",") if k.strip()]
     if args.study:
         if kinds is not None or args.full_range or args.hold != 5.0:
             p.error("--study uses the default perturbations, sizes and hold (so that its runs compare)")
+        if args.archive:
+            return _archive_main(args)
         try:
             rows = study_robustness(args.study, worlds=args.worlds, seed=args.seed, algorithms=args.algorithm,
                                     other=not args.no_other_engine, workers=args.workers)
@@ -81,4 +88,23 @@ def main(argv: list[str] | None = None) -> int:
     plot_report(report, out / "robustness.png")
     print(format_report(report))
     print(f"wrote {out}/robustness.json, robustness.png")
+    return 0
+
+
+def _archive_main(args) -> int:
+    """``--study DIR --archive``: every marked elite of the study's archives."""
+    from evohum.analysis.repertoire import archive_robustness, archive_robustness_csv, repertoire_markdown
+
+    try:
+        rows, runs = archive_robustness(args.study, worlds=args.worlds, seed=args.seed,
+                                        other=not args.no_other_engine, workers=args.workers)
+    except (ValueError, FileNotFoundError, EngineUnavailable) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    study, stem = Path(args.study), "archive-" + study_report_name(args.seed)
+    atomic_write_text(study / f"{stem}.csv", archive_robustness_csv(rows))
+    md = repertoire_markdown(runs, worlds=args.worlds, seed=args.seed)
+    atomic_write_text(study / f"{stem}.md", md)
+    print(md)
+    print(f"wrote {study}/{stem}.csv, {stem}.md")
     return 0
