@@ -15,6 +15,7 @@
     evohum effort-scales runs/confirm-handstand-v3 runs/v3-effort-handstand-x1.5 --out docs/studies/v3-effort
     evohum fuzz urdf --runs 100000          python -m evohum.fuzz urdf --runs 100000
     evohum robot-ready runs/handstand-robot-seed*   (robot-ready runs over seeds)
+    evohum compare docs/studies/confirm-handstand-v3 runs/s1-cmaes-handstand --task handstand-v3
 
 Each subcommand hands the rest of the command line to its module's ``main(argv)``
 (``evohum.cli.<subcommand>``),
@@ -48,6 +49,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "effort-scales": ("evohum.cli.effort", "a behaviour's success against the motors' effort scale, over studies"),
     "fuzz": ("evohum.cli.fuzz", "fuzz one of the file readers with atheris, or replay the saved corpus"),
     "robot-ready": ("evohum.cli.robot", "finished robot-ready runs side by side: sendable counts over seeds"),
+    "compare": ("evohum.cli.compare", "algorithms of several studies side by side on one task, paired on seeds"),
 }
 
 

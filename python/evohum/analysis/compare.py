@@ -1,0 +1,194 @@
+"""Algorithms from several studies side by side on one task (``evohum compare``;
+docs/research/search.md, S1 and S2).
+
+A study answers for the algorithms it ran; a new algorithm is often run later, on the
+seeds an older study already holds. This module reads the ``study.csv`` of each study
+given (a study directory, or its ``study.csv`` alone, as ``docs/studies/`` keeps them),
+takes one task's rows, and puts the algorithms side by side:
+
+- per algorithm: runs, success (all the task's verdicts) with its 95 % Wilson interval,
+  the best fitness and the wall time per run (median and quartiles);
+- per pair of algorithms, on their common seeds: the exact sign test of success (only
+  the seeds where one succeeds and the other does not carry evidence) and the
+  Wilcoxon signed-rank test of the best fitness;
+- the paper's Fig. 5 against **evaluations**: best-so-far and fall rate, the mean over
+  seeds with a 95 % bootstrap band, for every algorithm whose runs' ``history.csv``
+  are at hand (a ``study.csv`` alone carries none: the table then still counts it).
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+from pathlib import Path
+
+import numpy as np
+
+from evohum.analysis.stats import bootstrap_band, format_success, paired_comparison, sign_test, success_rate
+from evohum.fileio import atomic_path, csv_text
+from evohum.rundir import HISTORY, read_history
+from evohum.search.registry import labels
+
+__all__ = ["COMPARE_COLUMNS", "compare_rows", "compare_table", "compare_markdown", "plot_compare"]
+
+#: The columns of compare.csv: one row per algorithm.
+COMPARE_COLUMNS = ("algorithm", "study", "runs", "seeds", "successes", "success_low", "success_high",
+                   "best_median", "best_q25", "best_q75", "wall_median_s", "wall_q25_s", "wall_q75_s", "histories")
+
+_NOT_VERDICTS = ("variant", "task", "algorithm", "seed", "best_fitness", "fell", "evaluations", "fall_rate",
+                 "wall_seconds", "run_dir")
+
+
+def _study_csv(source: str | Path) -> Path:
+    path = Path(source)
+    table = path if path.suffix == ".csv" else path / "study.csv"
+    if not table.exists():
+        raise FileNotFoundError(f"{table} does not exist: give a study directory (python -m evohum.study --out) "
+                                f"or its study.csv")
+    return table
+
+
+def compare_rows(sources: list[str | Path], task: str, variants: dict[str, str] | None = None) -> list[dict]:
+    """The rows of ``task`` from every source's study.csv, each with ``study`` (the source),
+    ``success`` (every verdict column 1), and ``history`` (the run's history.csv path, or
+    None when the run directory is not at hand). An algorithm must come from one source
+    and one variant only (``variants`` picks one by algorithm where a study has several)."""
+    rows: list[dict] = []
+    seen: dict[str, str] = {}
+    for source in sources:
+        table = _study_csv(source)
+        with table.open(newline="") as f:
+            reader = csv.DictReader(f)
+            verdicts = [c for c in (reader.fieldnames or []) if c not in _NOT_VERDICTS]
+            for r in reader:
+                if r["task"] != task or (variants and r["algorithm"] in variants
+                                         and r["variant"] != variants[r["algorithm"]]):
+                    continue
+                key = f"{table} / {r['variant']}"
+                if seen.setdefault(r["algorithm"], key) != key:
+                    raise ValueError(f"{r['algorithm']} on {task} is in both {seen[r['algorithm']]} and {key}: "
+                                     f"say which with --variant {r['algorithm']}=VARIANT")
+                history = table.parent / r["run_dir"] / HISTORY
+                rows.append({**r, "study": str(table.parent), "seed": int(r["seed"]),
+                             "best_fitness": float(r["best_fitness"]), "wall_seconds": float(r["wall_seconds"]),
+                             "success": bool(verdicts) and all(r[v] == "1" for v in verdicts),
+                             "history": history if history.exists() else None})
+    if not rows:
+        raise ValueError(f"no run of task {task!r} in {', '.join(map(str, sources))}")
+    return rows
+
+
+def _by_algorithm(rows: list[dict]) -> dict[str, list[dict]]:
+    out: dict[str, list[dict]] = {}
+    for r in rows:
+        out.setdefault(r["algorithm"], []).append(r)
+    return {a: sorted(rs, key=lambda r: r["seed"]) for a, rs in out.items()}
+
+
+def compare_table(rows: list[dict]) -> list[dict]:
+    """One row per algorithm (:data:`COMPARE_COLUMNS`)."""
+    out = []
+    for alg, rs in _by_algorithm(rows).items():
+        s = success_rate([r["success"] for r in rs])
+        best = np.percentile([r["best_fitness"] for r in rs], [25, 50, 75])
+        wall = np.percentile([r["wall_seconds"] for r in rs], [25, 50, 75])
+        out.append({"algorithm": alg, "study": rs[0]["study"], "runs": len(rs),
+                    "seeds": ",".join(str(r["seed"]) for r in rs), "successes": s["k"],
+                    "success_low": s["wilson95"][0], "success_high": s["wilson95"][1],
+                    "best_median": best[1], "best_q25": best[0], "best_q75": best[2],
+                    "wall_median_s": wall[1], "wall_q25_s": wall[0], "wall_q75_s": wall[2],
+                    "histories": sum(r["history"] is not None for r in rs)})
+    return out
+
+
+def _pairs(rows: list[dict]) -> list[dict]:
+    groups = _by_algorithm(rows)
+    out = []
+    for a, b in itertools.combinations(groups, 2):
+        ra, rb = ({r["seed"]: r for r in groups[x]} for x in (a, b))
+        common = sorted(set(ra) & set(rb))
+        sa = [float(ra[s]["success"]) for s in common]
+        sb = [float(rb[s]["success"]) for s in common]
+        fitness = paired_comparison([ra[s]["best_fitness"] for s in common],
+                                    [rb[s]["best_fitness"] for s in common], n_boot=2000)
+        out.append({"a": a, "b": b, "n": len(common),
+                    "only_a": int(sum(x > y for x, y in zip(sa, sb))), "only_b": int(sum(y > x for x, y in zip(sa, sb))),
+                    "sign_p": sign_test(sa, sb) if common else float("nan"),
+                    "fitness_effect": fitness.effect, "fitness_p": fitness.p_value})
+    return out
+
+
+def compare_markdown(rows: list[dict], task: str) -> str:
+    """The table, the paired tests, and a note on the algorithms without histories."""
+    names = labels("label")
+    lines = [f"{task}: each algorithm's runs from its study (`evohum compare`). Success: every verdict of the "
+             "task by the run's best, nominally.", "",
+             "| algorithm | study | runs | success | best fitness, median [IQR] | wall per run, median [IQR] |",
+             "|---|---|---|---|---|---|"]
+    for t in compare_table(rows):
+        s = {"k": t["successes"], "n": t["runs"], "wilson95": [t["success_low"], t["success_high"]]}
+        lines.append(f"| {names.get(t['algorithm'], t['algorithm'])} | {t['study']} | {t['runs']} | "
+                     f"{format_success(s)} | {t['best_median']:.2f} [{t['best_q25']:.2f}, {t['best_q75']:.2f}] | "
+                     f"{t['wall_median_s'] / 60:.1f} [{t['wall_q25_s'] / 60:.1f}, {t['wall_q75_s'] / 60:.1f}] min |")
+    lines += ["", "Paired on common seeds: success by the exact sign test, best fitness by the Wilcoxon "
+              "signed-rank test (median difference a - b).", "",
+              "| a | b | pairs | a only | b only | sign test p | best fitness, a - b | Wilcoxon p |",
+              "|---|---|---|---|---|---|---|---|"]
+    for p in _pairs(rows):
+        lines.append(f"| {names.get(p['a'], p['a'])} | {names.get(p['b'], p['b'])} | {p['n']} | {p['only_a']} | "
+                     f"{p['only_b']} | {p['sign_p']:.3f} | {p['fitness_effect']:+.2f} | {p['fitness_p']:.3f} |")
+    missing = [names.get(t["algorithm"], t["algorithm"]) for t in compare_table(rows) if t["histories"] < t["runs"]]
+    if missing:
+        lines += ["", f"Not in the figure (their runs' history.csv are not at hand): {', '.join(missing)}."]
+    return "\n".join(lines) + "\n"
+
+
+def plot_compare(rows: list[dict], path: str | Path, title: str) -> Path | None:
+    """Best-so-far (top) and fall rate (bottom) against evaluations: per algorithm the mean
+    over its seeds with a 95 % bootstrap band, each seed faintly. None when no run has a
+    history at hand."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names, colors = labels("label"), labels("color")
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True, height_ratios=(3, 2))
+    drawn = False
+    for alg, rs in _by_algorithm(rows).items():
+        hs = [read_history(r["history"])[alg] for r in rs if r["history"] is not None]
+        if not hs:
+            continue
+        length = min(len(h["evaluations"]) for h in hs)
+        evals = hs[0]["evaluations"][:length]
+        for ax, key, scale in ((top, "best_so_far", 1.0), (bottom, "fall_rate", 100.0)):
+            m = np.stack([h[key][:length] for h in hs]) * scale
+            band = bootstrap_band(m)
+            for row in m:
+                ax.plot(evals, row, color=colors.get(alg), lw=0.6, alpha=0.25)
+            ax.fill_between(evals, band.low, band.high, color=colors.get(alg), alpha=0.22, lw=0)
+            ax.plot(evals, band.center, color=colors.get(alg), lw=2.0,
+                    label=f"{names.get(alg, alg)} (mean of {len(hs)} seeds, 95 % band)")
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    top.set_ylabel("best fitness so far")
+    top.set_title(title, fontsize=10)
+    top.grid(alpha=0.3)
+    top.legend(fontsize=7, loc="best")
+    bottom.set_ylabel("fall rate (%)")
+    bottom.set_ylim(-2, 102)
+    bottom.set_xlabel("evaluations")
+    bottom.grid(alpha=0.3)
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", metadata={"Software": None})
+    plt.close(fig)
+    return Path(path)
+
+
+def compare_csv(rows: list[dict]) -> str:
+    def cell(v):
+        return f"{v:.6g}" if isinstance(v, float) else v
+
+    return csv_text(COMPARE_COLUMNS, ({k: cell(t[k]) for k in COMPARE_COLUMNS} for t in compare_table(rows)))

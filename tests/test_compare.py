@@ -1,0 +1,67 @@
+"""``evohum compare``: algorithms of several studies paired on their common seeds, on
+hand-made study.csv files whose counts are known."""
+
+import csv
+import io
+
+import pytest
+
+from evohum.analysis.compare import compare_markdown, compare_rows, compare_table
+from evohum.cli.compare import main
+
+HEADER = "variant,task,algorithm,seed,best_fitness,fell,handstand,torque_feasible,evaluations,fall_rate,wall_seconds,run_dir\n"
+
+
+def _study(directory, rows, histories=False):
+    """A study.csv with ``rows`` (variant, algorithm, seed, fitness, handstand) and, with
+    ``histories``, a history.csv per run whose best so far climbs to the fitness."""
+    directory.mkdir(parents=True)
+    lines = [HEADER]
+    for variant, alg, seed, fitness, ok in rows:
+        run_dir = f"runs/{variant}/handstand-v3-seed{seed}"
+        lines.append(f"{variant},handstand-v3,{alg},{seed},{fitness},0,{ok},1,300,0.5,{60.0 * seed},{run_dir}\n")
+        if histories:
+            (directory / run_dir).mkdir(parents=True)
+            (directory / run_dir / "history.csv").write_text(
+                "algorithm,generation,evaluations,best_fitness,best_so_far,mean_fitness,fall_rate\n"
+                + "".join(f"{alg},{g},{100 * (g + 1)},{fitness},{fitness * (g + 1) / 3},1.0,0.5\n" for g in range(3)))
+    (directory / "study.csv").write_text("".join(lines))
+    return directory
+
+
+@pytest.fixture
+def studies(tmp_path):
+    old = _study(tmp_path / "old", [("v3", a, s, 40.5, 0) for a in ("ga", "hillclimb") for s in (1, 2, 3, 4)])
+    new = _study(tmp_path / "new", [("x", "cmaes", 1, 47.0, 1), ("x", "cmaes", 2, 45.0, 1), ("x", "cmaes", 3, 40.0, 0),
+                                    ("x", "cmaes", 5, 48.0, 1)], histories=True)
+    return old, new
+
+
+def test_algorithms_are_counted_and_paired_on_their_common_seeds(studies, tmp_path):
+    old, new = studies
+    rows = compare_rows([old / "study.csv", new], "handstand-v3")
+    table = {t["algorithm"]: t for t in compare_table(rows)}
+    assert table["cmaes"]["successes"] == 3 and table["cmaes"]["runs"] == 4 and table["ga"]["successes"] == 0
+    assert table["cmaes"]["histories"] == 4 and table["ga"]["histories"] == 0
+    assert table["cmaes"]["seeds"] == "1,2,3,5" and table["cmaes"]["wall_median_s"] == pytest.approx(150.0)
+    md = compare_markdown(rows, "handstand-v3")
+    # seeds 1-3 are common: CMA-ES alone succeeds on 2 of them, the exact sign test p = 0.5
+    assert "| genetic algorithm | CMA-ES | 3 | 0 | 2 | 0.500 |" in md
+    assert "Not in the figure (their runs' history.csv are not at hand): genetic algorithm, next-ascent" in md
+    out = tmp_path / "out"
+    assert main([str(old), str(new), "--task", "handstand-v3", "--out", str(out)]) == 0
+    assert (out / "evaluations-handstand-v3.png").stat().st_size > 0
+    written = list(csv.DictReader(io.StringIO((out / "compare.csv").read_text())))
+    assert [r["algorithm"] for r in written] == ["ga", "hillclimb", "cmaes"]
+
+
+def test_an_algorithm_in_two_studies_or_no_run_of_the_task_is_an_error(studies, tmp_path, capsys):
+    old, new = studies
+    twice = _study(tmp_path / "twice", [("y", "cmaes", 1, 41.0, 0)])
+    assert main([str(new), str(twice), "--task", "handstand-v3"]) == 2
+    assert "say which with --variant cmaes=VARIANT" in capsys.readouterr().err
+    assert main([str(new), str(twice), "--task", "handstand-v3", "--variant", "cmaes=y"]) == 0
+    assert main([str(old), "--task", "limbo-v3"]) == 2
+    assert "no run of task 'limbo-v3'" in capsys.readouterr().err
+    assert main([str(tmp_path / "nowhere"), "--task", "handstand-v3"]) == 2
+    assert main([str(old), "--task", "handstand-v3", "--variant", "cmaes"]) == 2
