@@ -131,6 +131,25 @@ def test_bad_plans_are_refused_by_name():
         Plan("nosuchtask", (Stage("a", 4, 1),))
 
 
+def test_a_first_stage_may_run_another_algorithm_and_the_ga_continues_from_its_best(tmp_path):
+    plan = Plan("kick-v1", (Stage("search", 4, 1, algorithm="cmaes", ga={"sigma0": 0.25}), Stage("robust", 4, 1)),
+                report_worlds=1)
+    assert Plan.from_dict(json.loads(json.dumps(plan.to_dict()))) == plan
+    assert "algorithm" not in TINY.to_dict()["stages"][0]  # plans written before it read back the same
+    RobotReadyRun(plan, seed=2, out=tmp_path / "r", workers=1).run(progress=False, say=lambda line: None)
+    first = json.loads((tmp_path / "r/stages/1-search/config.json").read_text())
+    assert first["config"]["run"]["algorithm"] == "cmaes" and first["config"]["cmaes"]["sigma0"] == 0.25
+    second = json.loads((tmp_path / "r/stages/2-robust/config.json").read_text())
+    assert second["config"]["run"]["start_from"].endswith("1-search/best.json")
+    course = (tmp_path / "r/history.csv").read_text().splitlines()[1:]
+    assert [line.split(",")[0] for line in course] == ["cmaes"] * 2 + ["ga"] * 2
+    assert [int(line.split(",")[2]) for line in course] == [4, 8, 12, 16]
+    with pytest.raises(ValueError, match="only the first stage may run it"):
+        Plan("kick-v1", (Stage("a", 4, 1), Stage("b", 4, 1, algorithm="cmaes")))
+    with pytest.raises(ValueError, match="did you mean 'cmaes'"):
+        Stage("a", 4, 1, algorithm="cmaess")
+
+
 def test_every_built_in_plan_ends_on_the_robots_motors_and_round_trips():
     for name, plan in PLANS.items():
         assert plan_for(name) is plan and plan_for(plan.task) is plan
@@ -203,7 +222,7 @@ def test_restarts_run_the_curriculum_again_and_the_last_stage_continues_the_bett
 
 
 def test_runs_over_seeds_are_counted_with_wilson_intervals(finished, tmp_path, capsys):
-    from evohum.analysis.robot import robot_ready_rows
+    from evohum.analysis.robot_table import robot_ready_rows
     from evohum.cli.robot import main as robot_main
 
     out, summary, _ = finished

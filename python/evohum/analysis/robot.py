@@ -25,7 +25,7 @@ Layout of ``OUT``::
     stages/1-strong/ ...   one run directory per stage
     best.json, trajectory.csv, motion.csv, torques.csv, filmstrip.png, torques.png,
     replay.html            the last stage's, copied
-    history.csv            every stage's GA rows, generations and evaluations continued
+    history.csv            every stage's rows (its algorithm's), generations and evaluations continued
     stages.csv             each stage: name, effort scale, robust worlds, generations,
                            evaluations, episodes, best fitness, seconds
     fitness.png, fall_rate.png   the whole course
@@ -69,10 +69,10 @@ from evohum.rundir import (
     write_history,
 )
 from evohum.tasks import Task, get_task
+from evohum.search.registry import get_algorithm
 
 __all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines",
-           "load_plan", "motor_duty", "rated_torque", "robot_ready_rows", "robot_ready_markdown", "ROBOT_COLUMNS",
-           "RATED_TORQUE"]
+           "load_plan", "motor_duty", "rated_torque", "held_behaviour", "RATED_TORQUE"]
 
 FORMAT = "evohum-robot-ready-1"
 PLAN_FILE = "robot-ready.json"
@@ -85,10 +85,11 @@ RESTART_SEED_STRIDE = 100_000
 
 @dataclass(frozen=True)
 class Stage:
-    """One stage: a GA run of ``population`` x (``generations`` + 1) evaluations with
-    every effort x ``effort_scale`` and the task options ``task`` (e.g. ``robust``,
-    ``trunk_clearance``); ``ga``: further GA options. Each stage but the first starts
-    from the previous stage's best."""
+    """One stage: a run of ``algorithm`` (the GA by default; any registered algorithm
+    for the first stage, the GA's warm start for the others) of ``population`` x
+    (``generations`` + 1) evaluations with every effort x ``effort_scale`` and the task
+    options ``task`` (e.g. ``robust``, ``trunk_clearance``); ``ga``: further options of
+    the stage's algorithm. Each stage but the first starts from the previous stage's best."""
 
     name: str
     population: int
@@ -96,10 +97,12 @@ class Stage:
     effort_scale: float = 1.0
     task: dict = field(default_factory=dict)
     ga: dict = field(default_factory=dict)
+    algorithm: str = "ga"
 
     def __post_init__(self) -> None:
         if not self.name or "/" in self.name:
             raise ValueError(f"a stage's name should be a short word, got {self.name!r}")
+        get_algorithm(self.algorithm)  # a registered one (the error suggests the close names)
         if self.population < 2 or self.generations < 0:
             raise ValueError(f"stage {self.name!r}: population should be >= 2 and generations >= 0, "
                              f"got {self.population} and {self.generations}")
@@ -115,17 +118,27 @@ class Stage:
         """The episodes the stage costs at most (every evaluation a new genome)."""
         return self.population * (self.generations + 1) * (1 + self.robust_worlds)
 
-    def config(self, seed: int, start_from: str | None) -> dict:
-        """The stage's run configuration."""
-        run: dict[str, Any] = {"algorithm": "ga", "seed": seed}
+    def config(self, seed: int, start_from: str | None, start_algorithm: str = "ga") -> dict:
+        """The stage's run configuration (from ``start_algorithm``'s best in ``start_from``)."""
+        run: dict[str, Any] = {"algorithm": self.algorithm, "seed": seed}
         if start_from is not None:
             run["start_from"] = start_from
+            if start_algorithm != "ga":  # the default left out: the hashes of GA-only plans stay
+                run["start_algorithm"] = start_algorithm
         sizes = {"population": self.population, "generations": self.generations}
         # The sizes go to both search sections, as a study's do, so a stage's configuration
         # (and its hash) is the study run's of the same settings.
-        return {"run": run, "ga": {**self.ga, **sizes}, "hillclimb": dict(sizes),
-                "physics": {} if self.effort_scale == 1.0 else {"effort_scale": self.effort_scale},
-                "task": dict(self.task)}
+        config = {"run": run, "ga": dict(sizes), "hillclimb": dict(sizes),
+                  "physics": {} if self.effort_scale == 1.0 else {"effort_scale": self.effort_scale},
+                  "task": dict(self.task)}
+        config[self.algorithm] = {**self.ga, **sizes}
+        return config
+
+    def to_dict(self) -> dict:
+        out = asdict(self)
+        if self.algorithm == "ga":  # left out for the GA, so plans written before it read back the same
+            del out["algorithm"]
+        return out
 
 
 @dataclass(frozen=True)
@@ -155,6 +168,10 @@ class Plan:
         if self.stages[-1].effort_scale != 1.0:
             raise ValueError(f"the last stage ({self.stages[-1].name!r}) must run on the robot's own motors "
                              f"(effort_scale 1), got {self.stages[-1].effort_scale}: its best is what is sent")
+        later = [s for s in self.stages[1:] if not get_algorithm(s.algorithm).takes_start]
+        if later:
+            raise ValueError(f"stage {later[0].name!r} ({later[0].algorithm}) starts from the previous stage's best, "
+                             f"which {later[0].algorithm} cannot take: only the first stage may run it")
         if self.report_worlds < 1:
             raise ValueError(f"report_worlds should be >= 1, got {self.report_worlds}")
         if self.restarts < 1 or (self.restarts > 1 and len(self.stages) < 3):
@@ -171,7 +188,7 @@ class Plan:
         return sum(s.episodes * (self.restarts if k in self.curriculum else 1) for k, s in enumerate(self.stages))
 
     def to_dict(self) -> dict:
-        out = {"task": self.task, "stages": [asdict(s) for s in self.stages],
+        out = {"task": self.task, "stages": [s.to_dict() for s in self.stages],
                "report_worlds": self.report_worlds, "report_seed": self.report_seed}
         if self.restarts != 1:  # left out at 1, so plans written before it read back the same
             out["restarts"] = self.restarts
@@ -185,7 +202,7 @@ class Plan:
         for key in data:
             if key not in keys:
                 raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
-        stage_keys = ("name", "population", "generations", "effort_scale", "task", "ga")
+        stage_keys = ("name", "population", "generations", "effort_scale", "task", "ga", "algorithm")
         stages = []
         for i, s in enumerate(data.get("stages", [])):
             for key in s:
@@ -201,7 +218,7 @@ class Plan:
         """This plan with every stage's population and/or generations replaced (a quick
         look or a test; the plan's own sizes are what was measured)."""
         stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
-                             s.effort_scale, dict(s.task), dict(s.ga)) for s in self.stages)
+                             s.effort_scale, dict(s.task), dict(s.ga), s.algorithm) for s in self.stages)
         return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts, self.when_missing)
 
 
@@ -387,10 +404,11 @@ class RobotReadyRun:
             + ("" if start is None else ", from the previous stage's best"))
         seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain
         last = k == len(self.plan.stages) - 1  # only its figures are the run directory's
-        exp = Experiment(self.task_cls, stage.config(seed, start), out=where, figures=last, **self.placement)
+        config = stage.config(seed, start, self.plan.stages[k - 1].algorithm if k else "ga")
+        exp = Experiment(self.task_cls, config, out=where, figures=last, **self.placement)
         t0 = time.perf_counter()
         summary = exp.run(resume=exp.checkpoint_path.exists(), progress=progress)
-        ga = summary["algorithms"]["ga"]
+        ga = summary["algorithms"][stage.algorithm]
         row = {"stage": k + 1, "name": stage.name, "restart": chain, "effort_scale": stage.effort_scale,
                "robust_worlds": stage.robust_worlds, "population": stage.population,
                "generations": stage.generations, "evaluations": ga["evaluations"],
@@ -408,9 +426,10 @@ class RobotReadyRun:
         history, generation, evaluations = [], 0, 0
         for row in rows:
             stage = RunDir(self.stage_dir(row["stage"] - 1, row.get("restart", 0)))
-            stage_rows = [r for r in read_history_rows(stage.history) if r["algorithm"] == "ga"]
+            algorithm = self.plan.stages[row["stage"] - 1].algorithm
+            stage_rows = [r for r in read_history_rows(stage.history) if r["algorithm"] == algorithm]
             for r in stage_rows:
-                history.append(["ga", generation + int(r["generation"]), evaluations + int(r["evaluations"]),
+                history.append([algorithm, generation + int(r["generation"]), evaluations + int(r["evaluations"]),
                                 *(r[c] for c in HISTORY_FIELDS[3:])])
             if stage_rows:
                 generation += int(stage_rows[-1]["generation"]) + 1
@@ -452,10 +471,11 @@ class RobotReadyRun:
             say(f"robustness report: the best in {self.plan.report_worlds} perturbed worlds "
                 f"(seed {self.plan.report_seed}, never scored by the search) and in the other engine")
             report = robustness(self.out / BEST, worlds=self.plan.report_worlds, seed=self.plan.report_seed,
-                                algorithms=["ga"], workers=self.placement["workers"])
+                                algorithms=[self.plan.stages[-1].algorithm],
+                                workers=self.placement["workers"])
             atomic_write_json(report_path, report)
         plot_report(report, self.out / "robustness.png")
-        entry = report["algorithms"]["ga"]
+        entry = report["algorithms"][self.plan.stages[-1].algorithm]
         summary = {
             "task": self.plan.task, "out": str(self.out), "seed": self.seed, "evohum": __version__,
             "stages": every or rows, "best_fitness": rows[-1]["best_fitness"], "verdicts": rows[-1]["verdicts"],
@@ -482,7 +502,7 @@ def _other_summary(other: dict | None) -> dict | None:
     return {k: v for k, v in other.items() if not isinstance(v, (list, dict))}
 
 
-def _held(summary: dict) -> tuple[str, float, bool | None]:
+def held_behaviour(summary: dict) -> tuple[str, float, bool | None]:
     """A robot-ready summary's behaviour (the task's first verdict), the share of the
     report's worlds it held in, and whether it held in the other engine (None: not
     replayed), as :func:`evohum.analysis.robustness.sendable` reads them."""
@@ -495,7 +515,7 @@ def _held(summary: dict) -> tuple[str, float, bool | None]:
 def sendable_lines(summary: dict) -> list[str]:
     """The last lines of a robot-ready run: what it found and whether it can be sent."""
     report = summary["report"]
-    primary, rate, in_other = _held(summary)
+    primary, rate, in_other = held_behaviour(summary)
     other = report["other_engine"] or {}
     lines = [f"{summary['task']} robot-ready run finished: {summary['out']} ({summary['wall_seconds']:.0f} s)",
              f"  best fitness {summary['best_fitness']:.3f}; "
@@ -533,50 +553,3 @@ def sendable_lines(summary: dict) -> list[str]:
         if summary.get("when_missing") and not summary["verdicts"].get(primary, True):
             lines.append("  " + summary["when_missing"])
     return lines
-
-
-# -- over seeds ---------------------------------------------------------------------------
-ROBOT_COLUMNS = ("run", "task", "seed", "best_fitness", "behaviour", "torque_feasible", "success_rate",
-                 "other_engine_behaviour", "sendable", "motors_over_rated", "wall_seconds")
-
-
-def robot_ready_rows(dirs) -> list[dict]:
-    """One row per finished robot-ready run directory (its summary.json): what a
-    table over seeds shows. A directory without a summary is refused by name."""
-    rows = []
-    for d in map(Path, dirs):
-        path = d / "summary.json"
-        if not path.exists():
-            raise FileNotFoundError(f"{d}: no summary.json (not a finished robot-ready run)")
-        s = read_json_file(path, "robot-ready summary")
-        primary, rate, in_other = _held(s)
-        report = s["report"]
-        over = s["motors_over_rated"] if "motors_over_rated" in s else RobotReadyRun.from_dir(d)._motors_over_rated()
-        rows.append({"run": str(d), "task": s["task"], "seed": s["seed"], "best_fitness": s["best_fitness"],
-                     "behaviour": bool(s["verdicts"].get(primary, False)),
-                     "torque_feasible": bool(report.get("torque_feasible")),
-                     "success_rate": rate,
-                     "other_engine_behaviour": in_other,
-                     "sendable": bool(s["sendable"]),
-                     "motors_over_rated": ";".join(sorted(over)),
-                     "wall_seconds": s["wall_seconds"]})
-    return rows
-
-
-def robot_ready_markdown(rows: list[dict]) -> str:
-    """The rows as a table, and per task the counts with their 95 % Wilson intervals."""
-    from evohum.analysis.stats import format_success, success_rate
-
-    lines = ["| run | seed | F | behaviour | in the worlds | other engine | torques | sendable | motors above rated |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        other = "–" if r["other_engine_behaviour"] is None else "yes" if r["other_engine_behaviour"] else "no"
-        lines.append(f"| {r['run']} | {r['seed']} | {r['best_fitness']:.2f} | {'yes' if r['behaviour'] else 'no'} | "
-                     f"{100 * r['success_rate']:.0f} % | {other} | {'within' if r['torque_feasible'] else 'over'} | "
-                     f"{'**yes**' if r['sendable'] else 'no'} | {r['motors_over_rated'] or '–'} |")
-    lines.append("")
-    for task in sorted({r["task"] for r in rows}):
-        these = [r for r in rows if r["task"] == task]
-        lines.append(f"- {task}: behaviour {format_success(success_rate(r['behaviour'] for r in these))}, "
-                     f"sendable {format_success(success_rate(r['sendable'] for r in these))}")
-    return "\n".join(lines) + "\n"

@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from evohum.analysis.robot import ROBOT_COLUMNS, robot_ready_markdown, robot_ready_rows
+from evohum.analysis.robot_table import ROBOT_COLUMNS, robot_ready_markdown, robot_ready_rows
 from evohum.fileio import atomic_write_text, csv_text
 
 
