@@ -377,6 +377,11 @@ def test_every_shipped_study_spec_checks(path, tmp_path, capsys, monkeypatch):
                 if not example.exists():
                     example = sorted(examples.glob(f"{task}-*ga.json"))[0]
                 shutil.copy(example, target)
+                algorithm = spec.base["run"].get("start_algorithm")
+                if algorithm:  # a start from another algorithm's best: the example's genome under its name
+                    best = json.loads(target.read_text())
+                    best["algorithms"] = {algorithm: next(iter(best["algorithms"].values()))}
+                    target.write_text(json.dumps(best))
     assert main([str(path), "--out", str(tmp_path / path.stem), "--dry-run"]) == 0
     assert "run(s) to do" in capsys.readouterr().out
 
