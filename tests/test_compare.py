@@ -65,3 +65,27 @@ def test_an_algorithm_in_two_studies_or_no_run_of_the_task_is_an_error(studies, 
     assert "no run of task 'limbo-v3'" in capsys.readouterr().err
     assert main([str(tmp_path / "nowhere"), "--task", "handstand-v3"]) == 2
     assert main([str(old), "--task", "handstand-v3", "--variant", "cmaes"]) == 2
+
+
+def test_exact_replays_the_bests_at_hand_in_the_exact_capped_solution(tmp_path):
+    """With ``exact``, a run whose best.json is at hand (here the shipped limbo-v3 GA
+    example, which holds its posture without the welds too) is counted in the exact
+    capped solution; a run without one is not replayed."""
+    import shutil
+    from pathlib import Path
+
+    directory = tmp_path / "s"
+    (directory / "runs/v/limbo-v3-seed108").mkdir(parents=True)
+    shutil.copy(Path(__file__).resolve().parents[1] / "examples/limbo-v3-ga.json",
+                directory / "runs/v/limbo-v3-seed108/best.json")
+    (directory / "study.csv").write_text(
+        "variant,task,algorithm,seed,best_fitness,fell,limbo_posture,clears_bar,torque_feasible,evaluations,"
+        "fall_rate,wall_seconds,run_dir\n"
+        "v,limbo-v3,ga,108,176.73,0,1,1,1,5100,0.3,1800,runs/v/limbo-v3-seed108\n"
+        "v,limbo-v3,hillclimb,108,170.0,0,1,1,1,5100,0.4,700,runs/v/limbo-v3-seed999\n")
+    rows = compare_rows([directory], "limbo-v3", exact=True)
+    assert [r["success_exact"] for r in rows] == [True, None]
+    table = {t["algorithm"]: t for t in compare_table(rows)}
+    assert (table["ga"]["exact_runs"], table["ga"]["exact_successes"]) == (1, 1)
+    assert table["hillclimb"]["exact_runs"] == 0
+    assert "| not replayed |" in compare_markdown(rows, "limbo-v3")

@@ -7,7 +7,10 @@ given (a study directory, or its ``study.csv`` alone, as ``docs/studies/`` keeps
 takes one task's rows, and puts the algorithms side by side:
 
 - per algorithm: runs, success (all the task's verdicts) with its 95 % Wilson interval,
-  the best fitness and the wall time per run (median and quartiles);
+  the best fitness and the wall time per run (median and quartiles); with ``exact``,
+  success also in the exact capped solution (each best replayed with no welds within
+  effort, :func:`evohum.run.replay.exact_scores`; v3 physics), where the best.json is
+  at hand;
 - per pair of algorithms, on their common seeds: the exact sign test of success (only
   the seeds where one succeeds and the other does not carry evidence) and the
   Wilcoxon signed-rank test of the best fitness;
@@ -26,14 +29,15 @@ import numpy as np
 
 from evohum.analysis.stats import bootstrap_band, format_success, paired_comparison, sign_test, success_rate
 from evohum.fileio import atomic_path, csv_text
-from evohum.rundir import HISTORY, read_history
+from evohum.rundir import BEST, HISTORY, read_history
 from evohum.search.registry import labels
 
 __all__ = ["COMPARE_COLUMNS", "compare_rows", "compare_table", "compare_markdown", "plot_compare"]
 
 #: The columns of compare.csv: one row per algorithm.
 COMPARE_COLUMNS = ("algorithm", "study", "runs", "seeds", "successes", "success_low", "success_high",
-                   "best_median", "best_q25", "best_q75", "wall_median_s", "wall_q25_s", "wall_q75_s", "histories")
+                   "best_median", "best_q25", "best_q75", "wall_median_s", "wall_q25_s", "wall_q75_s", "histories",
+                   "exact_runs", "exact_successes")
 
 _NOT_VERDICTS = ("variant", "task", "algorithm", "seed", "best_fitness", "fell", "evaluations", "fall_rate",
                  "wall_seconds", "run_dir")
@@ -48,11 +52,14 @@ def _study_csv(source: str | Path) -> Path:
     return table
 
 
-def compare_rows(sources: list[str | Path], task: str, variants: dict[str, str] | None = None) -> list[dict]:
+def compare_rows(sources: list[str | Path], task: str, variants: dict[str, str] | None = None, *,
+                 exact: bool = False) -> list[dict]:
     """The rows of ``task`` from every source's study.csv, each with ``study`` (the source),
-    ``success`` (every verdict column 1), and ``history`` (the run's history.csv path, or
-    None when the run directory is not at hand). An algorithm must come from one source
-    and one variant only (``variants`` picks one by algorithm where a study has several)."""
+    ``success`` (every verdict column 1), ``history`` (the run's history.csv path, or
+    None when the run directory is not at hand) and, with ``exact``, ``success_exact``
+    (every verdict, not fallen, in the exact capped solution; None without the run's
+    best.json). An algorithm must come from one source and one variant only
+    (``variants`` picks one by algorithm where a study has several)."""
     rows: list[dict] = []
     seen: dict[str, str] = {}
     for source in sources:
@@ -73,9 +80,23 @@ def compare_rows(sources: list[str | Path], task: str, variants: dict[str, str] 
                              "best_fitness": float(r["best_fitness"]), "wall_seconds": float(r["wall_seconds"]),
                              "success": bool(verdicts) and all(r[v] == "1" for v in verdicts),
                              "history": history if history.exists() else None})
+                if exact:
+                    rows[-1]["success_exact"] = _exact_success(table.parent / r["run_dir"] / BEST, r["algorithm"],
+                                                               verdicts)
     if not rows:
         raise ValueError(f"no run of task {task!r} in {', '.join(map(str, sources))}")
     return rows
+
+
+def _exact_success(best: Path, algorithm: str, verdicts: list[str]) -> bool | None:
+    """Every verdict held, and no fall, by ``algorithm``'s best replayed in the exact
+    capped solution; None when the best.json is not at hand."""
+    from evohum.run.replay import exact_scores
+
+    if not best.exists():
+        return None
+    got = exact_scores(best, algorithm)
+    return bool(verdicts) and not got["fell"] and all(bool(got["metrics"].get(v)) for v in verdicts)
 
 
 def _by_algorithm(rows: list[dict]) -> dict[str, list[dict]]:
@@ -97,7 +118,9 @@ def compare_table(rows: list[dict]) -> list[dict]:
                     "success_low": s["wilson95"][0], "success_high": s["wilson95"][1],
                     "best_median": best[1], "best_q25": best[0], "best_q75": best[2],
                     "wall_median_s": wall[1], "wall_q25_s": wall[0], "wall_q75_s": wall[2],
-                    "histories": sum(r["history"] is not None for r in rs)})
+                    "histories": sum(r["history"] is not None for r in rs),
+                    "exact_runs": sum(r.get("success_exact") is not None for r in rs),
+                    "exact_successes": sum(bool(r.get("success_exact")) for r in rs)})
     return out
 
 
@@ -123,13 +146,17 @@ def compare_markdown(rows: list[dict], task: str) -> str:
     names = labels("label")
     lines = [f"{task}: each algorithm's runs from its study (`evohum compare`). Success: every verdict of the "
              "task by the run's best, nominally.", "",
-             "| algorithm | study | runs | success | best fitness, median [IQR] | wall per run, median [IQR] |",
-             "|---|---|---|---|---|---|"]
+             "| algorithm | study | runs | success | success, exact capped solution | best fitness, median [IQR] "
+             "| wall per run, median [IQR] |", "|---|---|---|---|---|---|---|"]
     for t in compare_table(rows):
         s = {"k": t["successes"], "n": t["runs"], "wilson95": [t["success_low"], t["success_high"]]}
+        exact = (format_success(success_rate([True] * t["exact_successes"]
+                                             + [False] * (t["exact_runs"] - t["exact_successes"])))
+                 if t["exact_runs"] else "not replayed")
         lines.append(f"| {names.get(t['algorithm'], t['algorithm'])} | {t['study']} | {t['runs']} | "
-                     f"{format_success(s)} | {t['best_median']:.2f} [{t['best_q25']:.2f}, {t['best_q75']:.2f}] | "
-                     f"{t['wall_median_s'] / 60:.1f} [{t['wall_q25_s'] / 60:.1f}, {t['wall_q75_s'] / 60:.1f}] min |")
+                     f"{format_success(s)} | {exact} | {t['best_median']:.2f} [{t['best_q25']:.2f}, "
+                     f"{t['best_q75']:.2f}] | {t['wall_median_s'] / 60:.1f} [{t['wall_q25_s'] / 60:.1f}, "
+                     f"{t['wall_q75_s'] / 60:.1f}] min |")
     lines += ["", "Paired on common seeds: success by the exact sign test, best fitness by the Wilcoxon "
               "signed-rank test (median difference a - b).", "",
               "| a | b | pairs | a only | b only | sign test p | best fitness, a - b | Wilcoxon p |",

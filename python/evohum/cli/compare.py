@@ -32,10 +32,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--task", required=True, help="the task id to compare on, e.g. handstand-v3")
     p.add_argument("--variant", action="append", default=[], metavar="ALGORITHM=VARIANT",
                    help="the variant an algorithm's runs come from, where a study has several (repeatable)")
+    p.add_argument("--exact", action="store_true",
+                   help="v3 physics: also replay each best at hand in the exact capped solution (no welds) and count "
+                        "success there (a few seconds per best)")
     p.add_argument("--out", help="also write compare.csv, compare.md and evaluations-<task>.png into this folder")
     args = p.parse_args(argv)
     try:
-        rows = compare_rows(args.studies, args.task, _variants(args.variant))
+        rows = compare_rows(args.studies, args.task, _variants(args.variant), exact=args.exact)
     except (FileNotFoundError, ValueError, KeyError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
