@@ -47,7 +47,7 @@ def test_algorithms_are_counted_and_paired_on_their_common_seeds(studies, tmp_pa
     md = compare_markdown(rows, "handstand-v3")
     # seeds 1-3 are common: CMA-ES alone succeeds on 2 of them, the exact sign test p = 0.5
     assert "| genetic algorithm | CMA-ES | 3 | 0 | 2 | 0.500 |" in md
-    assert "Not in the figure (their runs' history.csv are not at hand): genetic algorithm, next-ascent" in md
+    assert "the figure shows only their final bests: genetic algorithm, next-ascent" in md
     out = tmp_path / "out"
     assert main([str(old), str(new), "--task", "handstand-v3", "--out", str(out)]) == 0
     assert (out / "evaluations-handstand-v3.png").stat().st_size > 0

@@ -166,14 +166,16 @@ def compare_markdown(rows: list[dict], task: str) -> str:
                      f"{p['only_b']} | {p['sign_p']:.3f} | {p['fitness_effect']:+.2f} | {p['fitness_p']:.3f} |")
     missing = [names.get(t["algorithm"], t["algorithm"]) for t in compare_table(rows) if t["histories"] < t["runs"]]
     if missing:
-        lines += ["", f"Not in the figure (their runs' history.csv are not at hand): {', '.join(missing)}."]
+        lines += ["", f"Their runs' history.csv are not at hand, so the figure shows only their final bests: "
+                  f"{', '.join(missing)}."]
     return "\n".join(lines) + "\n"
 
 
 def plot_compare(rows: list[dict], path: str | Path, title: str) -> Path | None:
     """Best-so-far (top) and fall rate (bottom) against evaluations: per algorithm the mean
-    over its seeds with a 95 % bootstrap band, each seed faintly. None when no run has a
-    history at hand."""
+    over its seeds with a 95 % bootstrap band, each seed faintly; an algorithm whose runs'
+    histories are not at hand is drawn as its final bests at the budget (median and
+    quartiles). None when there is nothing to draw."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -184,7 +186,12 @@ def plot_compare(rows: list[dict], path: str | Path, title: str) -> Path | None:
     drawn = False
     for alg, rs in _by_algorithm(rows).items():
         hs = [read_history(r["history"])[alg] for r in rs if r["history"] is not None]
-        if not hs:
+        if not hs:  # only the study.csv: the final bests at the budget, median and quartiles
+            q = np.percentile([r["best_fitness"] for r in rs], [25, 50, 75])
+            at = max(float(r["evaluations"]) for r in rs)
+            top.errorbar([at], [q[1]], yerr=[[q[1] - q[0]], [q[2] - q[1]]], fmt="s", color=colors.get(alg),
+                         capsize=4, label=f"{names.get(alg, alg)} (final best of {len(rs)} seeds: median, IQR)")
+            drawn = True
             continue
         length = min(len(h["evaluations"]) for h in hs)
         evals = hs[0]["evaluations"][:length]
