@@ -3,6 +3,7 @@ hand-made study.csv files whose counts are known."""
 
 import csv
 import io
+import json
 
 import pytest
 
@@ -47,7 +48,10 @@ def test_algorithms_are_counted_and_paired_on_their_common_seeds(studies, tmp_pa
     md = compare_markdown(rows, "handstand-v3")
     # seeds 1-3 are common: CMA-ES alone succeeds on 2 of them, the exact sign test p = 0.5
     assert "| genetic algorithm | CMA-ES | 3 | 0 | 2 | 0.500 |" in md
-    assert "the figure shows only their final bests: genetic algorithm, next-ascent" in md
+    assert "the figure shows their final bests only: genetic algorithm, next-ascent" in md
+    # the Wilcoxon test of the best fitness on the common seeds 1-3: GA - CMA-ES = -6.5, -4.5, 0.5
+    pair = next(line for line in md.splitlines() if line.startswith("| genetic algorithm | CMA-ES |"))
+    assert pair.endswith("| -4.50 | 0.500 |")
     out = tmp_path / "out"
     assert main([str(old), str(new), "--task", "handstand-v3", "--out", str(out)]) == 0
     assert (out / "evaluations-handstand-v3.png").stat().st_size > 0
@@ -59,13 +63,58 @@ def test_an_algorithm_in_two_studies_or_no_run_of_the_task_is_an_error(studies, 
     old, new = studies
     twice = _study(tmp_path / "twice", [("y", "cmaes", 1, 41.0, 0)])
     assert main([str(new), str(twice), "--task", "handstand-v3"]) == 2
-    assert "say which with --variant cmaes=VARIANT" in capsys.readouterr().err
+    assert "pass one of the studies, or pick a variant with --variant cmaes=VARIANT" in capsys.readouterr().err
     assert main([str(new), str(twice), "--task", "handstand-v3", "--variant", "cmaes=y"]) == 0
     assert main([str(old), "--task", "limbo-v3"]) == 2
     assert "no run of task 'limbo-v3'" in capsys.readouterr().err
     assert main([str(tmp_path / "nowhere"), "--task", "handstand-v3"]) == 2
     assert main([str(old), "--task", "handstand-v3", "--variant", "cmaes"]) == 2
+    assert main([str(old), "--task", "handstand-v3", "--variant", "ga=nosuch"]) == 2
+    assert "--variant ga=nosuch: no run of handstand-v3" in capsys.readouterr().err
+    # one study given twice (its directory and its study.csv) counts once
+    rows = compare_rows([old, old / "study.csv"], "handstand-v3")
+    assert len(rows) == 8
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "study.csv").write_text("variant,algorithm,seed\nv,ga,1\n")
+    assert main([str(tmp_path / "bad"), "--task", "handstand-v3"]) == 2
+    assert "lacks the column(s) task, best_fitness, wall_seconds, run_dir" in capsys.readouterr().err
 
+
+def test_a_study_of_several_tasks_counts_each_tasks_own_verdicts(tmp_path):
+    """A study of two tasks leaves the other task's verdict columns empty; success is the
+    task's own verdicts (handstand-v3's: handstand and torque_feasible), and a wall time
+    the study could not read is left out of the quartiles."""
+    directory = tmp_path / "two"
+    directory.mkdir()
+    (directory / "study.csv").write_text(
+        "variant,task,algorithm,seed,best_fitness,fell,handstand,torque_feasible,limbo_posture,clears_bar,"
+        "evaluations,fall_rate,wall_seconds,run_dir\n"
+        "v,handstand-v3,ga,0,80.0,0,1,1,,,100,0.5,60,runs/v/h0\n"
+        "v,handstand-v3,ga,1,82.0,0,1,0,,,100,0.5,,runs/v/h1\n"
+        "v,limbo-v3,ga,0,170.0,0,,1,1,1,100,0.5,60,runs/v/l0\n")
+    table = {t["algorithm"]: t for t in compare_table(compare_rows([directory], "handstand-v3"))}
+    assert table["ga"]["successes"] == 1 and table["ga"]["wall_median_s"] == 60.0
+    assert compare_table(compare_rows([directory], "limbo-v3"))[0]["successes"] == 1
+    (directory / "study.csv").write_text("variant,task,algorithm,seed,best_fitness,fell,handstand,evaluations,"
+                                         "fall_rate,wall_seconds,run_dir\nv,handstand-v3,ga,0,80,0,1,100,0.5,6,r\n")
+    with pytest.raises(ValueError, match="lacks the verdict column"):
+        compare_rows([directory], "handstand-v3")
+
+
+def test_runs_scored_under_different_task_options_are_flagged(studies, tmp_path):
+    old, new = studies
+    for directory, options in ((new, {"robust": 6, "robust_score": "min"}), (old, {})):
+        for run in (directory / "runs").glob("*/*"):
+            (run / "config.json").write_text(json.dumps({"task": "handstand-v3", "config": {"task": options}}))
+    md = compare_markdown(compare_rows([old, new], "handstand-v3"), "handstand-v3")
+    assert "not checked (no config.json at hand): genetic algorithm, next-ascent hill climbing" in md
+    assert "do not compare" not in md  # only CMA-ES's runs are at hand: one scoring
+    for seed in (1, 2):
+        run = old / "runs" / "v3" / f"handstand-v3-seed{seed}"
+        run.mkdir(parents=True)
+        (run / "config.json").write_text(json.dumps({"task": "handstand-v3", "config": {"task": {}}}))
+    md = compare_markdown(compare_rows([old, new], "handstand-v3"), "handstand-v3")
+    assert "**The runs were scored under different task options or physics" in md
 
 def test_exact_replays_the_bests_at_hand_in_the_exact_capped_solution(tmp_path):
     """With ``exact``, a run whose best.json is at hand (here the shipped limbo-v3 GA

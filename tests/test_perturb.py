@@ -165,6 +165,8 @@ def test_robust_score_min_is_the_worst_worlds_fitness_and_a_search_only_option(m
     assert min_task.judged().options.robust_score == "mean"
     with pytest.raises(ValueError, match="robust_score"):
         HandstandV2({"robust_score": "median"})
+    with pytest.raises(ValueError, match="without robust worlds or engines"):
+        HandstandV2({"robust_score": "min"})
 
 
 def test_a_robust_run_is_byte_identical_with_one_and_two_workers_and_after_resume(tmp_path, monkeypatch):

@@ -84,10 +84,29 @@ def test_a_second_pass_reuses_the_reports(study, monkeypatch):
     assert len(rows) == 2 and runs[0]["behaviours"] == 2 and runs[0]["report_episodes"] == 2 * (2 + 1 + 1)
 
 
-def test_archive_needs_a_study_with_an_archive(tmp_path, capsys):
+def test_a_cell_whose_elite_changed_is_judged_again(study, monkeypatch):
+    out, elites = study
+    repertoire.archive_robustness(out, worlds=2, workers=1, progress=False)
+    folder = out / "robustness" / "me" / "handstand-v1-seed3-archive"
+    cell = f"{elites[0]['cell_0']}-{elites[0]['cell_1']}"
+    stale = json.loads((folder / f"best-cell-{cell}.json").read_text())
+    stale["algorithms"]["mapelites"]["fitness"] = -1.0  # as if an earlier pass had judged another elite there
+    (folder / f"best-cell-{cell}.json").write_text(json.dumps(stale))
+    judged = []
+    real = repertoire.robustness
+    monkeypatch.setattr(repertoire, "robustness", lambda path, **kw: judged.append(path) or real(path, **kw))
+    repertoire.archive_robustness(out, worlds=2, workers=1, progress=False)
+    assert [p.name for p in judged] == [f"best-cell-{cell}.json"]
+
+
+def test_archive_needs_a_study_with_an_archive_and_the_other_engine(tmp_path, study, capsys):
     with pytest.raises(SystemExit):
         robustness_main(["examples/limbo.json", "--archive"])
     assert "--archive judges the archives of a study" in capsys.readouterr().err
+    for extra in (["--no-other-engine"], ["--algorithm", "mapelites"]):
+        with pytest.raises(SystemExit):
+            robustness_main(["--study", str(study[0]), "--archive", *extra])
+        assert "needs the other engine" in capsys.readouterr().err
     (tmp_path / "study.csv").write_text("variant,task,algorithm,seed,run_dir\nv,limbo,ga,0,runs/x\n")
     assert robustness_main(["--study", str(tmp_path), "--archive"]) == 2
     assert "no run of an algorithm that keeps an archive" in capsys.readouterr().err

@@ -136,6 +136,10 @@ def test_a_first_stage_may_run_another_algorithm_and_the_ga_continues_from_its_b
                 report_worlds=1)
     assert Plan.from_dict(json.loads(json.dumps(plan.to_dict()))) == plan
     assert "algorithm" not in TINY.to_dict()["stages"][0]  # plans written before it read back the same
+    # a GA stage's configuration (and so its hash, which a resume checks) is the one written before
+    assert TINY.stages[1].config(7, "a/best.json") == {
+        "run": {"algorithm": "ga", "seed": 7, "start_from": "a/best.json"}, "ga": {"population": 4, "generations": 1},
+        "hillclimb": {"population": 4, "generations": 1}, "physics": {}, "task": {"robust": 1, "robust_draw": "run"}}
     RobotReadyRun(plan, seed=2, out=tmp_path / "r", workers=1).run(progress=False, say=lambda line: None)
     first = json.loads((tmp_path / "r/stages/1-search/config.json").read_text())
     assert first["config"]["run"]["algorithm"] == "cmaes" and first["config"]["cmaes"]["sigma0"] == 0.25
@@ -162,7 +166,7 @@ def test_every_built_in_plan_ends_on_the_robots_motors_and_round_trips():
 
 def test_the_cli_refuses_what_the_robot_preset_does_not_take(tmp_path, capsys):
     assert run_main(["kick", "--preset", "robot", "--algorithm", "hillclimb", "--out", str(tmp_path / "x")]) == 2
-    assert "--preset robot runs the GA stages" in capsys.readouterr().err
+    assert "--preset robot runs the stages of its plan, each with its own algorithm" in capsys.readouterr().err
     assert run_main(["handstnd", "--preset", "robot", "--out", str(tmp_path / "y")]) == 2
     assert "did you mean 'handstand'" in capsys.readouterr().err
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 from pathlib import Path
 
 import numpy as np
@@ -52,37 +53,79 @@ def _study_csv(source: str | Path) -> Path:
     return table
 
 
+_REQUIRED = ("variant", "task", "algorithm", "seed", "best_fitness", "wall_seconds", "run_dir")
+
+
+def _verdict_columns(task: str, fieldnames: list[str], rows: list[dict], table: Path) -> list[str]:
+    """The study.csv columns of ``task``'s verdicts: a registered task's own (a column
+    named as a CSV field takes the ``verdict_`` prefix, as study.csv writes it), else
+    the columns its rows fill in."""
+    from evohum.analysis.study.report import verdict_column
+    from evohum.tasks import get_task
+
+    try:
+        names = [verdict_column(v) for v in get_task(task).verdicts]
+    except (KeyError, ValueError):  # a task from a file: the columns its rows fill in
+        return [c for c in fieldnames if c not in _NOT_VERDICTS and all(r.get(c) not in ("", None) for r in rows)]
+    missing = [n for n in names if n not in fieldnames]
+    if missing:
+        raise ValueError(f"{table} lacks the verdict column(s) {', '.join(missing)} of {task}: it was written by an "
+                         f"evohum whose {task} judged less; its successes do not compare with newer studies'")
+    return names
+
+
+def _number(text: str) -> float:
+    return float(text) if text not in ("", None) else float("nan")
+
+
 def compare_rows(sources: list[str | Path], task: str, variants: dict[str, str] | None = None, *,
                  exact: bool = False) -> list[dict]:
     """The rows of ``task`` from every source's study.csv, each with ``study`` (the source),
-    ``success`` (every verdict column 1), ``history`` (the run's history.csv path, or
-    None when the run directory is not at hand) and, with ``exact``, ``success_exact``
+    ``success`` (every verdict of the task 1), ``history`` (the run's history.csv path,
+    or None when the run directory is not at hand) and, with ``exact``, ``success_exact``
     (every verdict, not fallen, in the exact capped solution; None without the run's
     best.json). An algorithm must come from one source and one variant only
-    (``variants`` picks one by algorithm where a study has several)."""
+    (``variants`` picks one by algorithm where a study has several), once per seed."""
+    variants = dict(variants or {})
     rows: list[dict] = []
     seen: dict[str, str] = {}
-    for source in sources:
-        table = _study_csv(source)
+    tables = list(dict.fromkeys(_study_csv(source).resolve() for source in sources))  # each study once
+    for table in tables:
         with table.open(newline="") as f:
             reader = csv.DictReader(f)
-            verdicts = [c for c in (reader.fieldnames or []) if c not in _NOT_VERDICTS]
-            for r in reader:
-                if r["task"] != task or (variants and r["algorithm"] in variants
-                                         and r["variant"] != variants[r["algorithm"]]):
-                    continue
-                key = f"{table} / {r['variant']}"
-                if seen.setdefault(r["algorithm"], key) != key:
-                    raise ValueError(f"{r['algorithm']} on {task} is in both {seen[r['algorithm']]} and {key}: "
-                                     f"say which with --variant {r['algorithm']}=VARIANT")
-                history = table.parent / r["run_dir"] / HISTORY
-                rows.append({**r, "study": str(table.parent), "seed": int(r["seed"]),
-                             "best_fitness": float(r["best_fitness"]), "wall_seconds": float(r["wall_seconds"]),
-                             "success": bool(verdicts) and all(r[v] == "1" for v in verdicts),
-                             "history": history if history.exists() else None})
-                if exact:
-                    rows[-1]["success_exact"] = _exact_success(table.parent / r["run_dir"] / BEST, r["algorithm"],
-                                                               verdicts)
+            fieldnames = list(reader.fieldnames or [])
+            lacking = [c for c in _REQUIRED if c not in fieldnames]
+            if lacking:
+                raise ValueError(f"{table} is no study.csv of python -m evohum.study: it lacks the column(s) "
+                                 f"{', '.join(lacking)}")
+            these = [r for r in reader if r["task"] == task]
+        if not these:
+            continue
+        verdicts = _verdict_columns(task, fieldnames, these, table)
+        for r in these:
+            if r["algorithm"] in variants and r["variant"] != variants[r["algorithm"]]:
+                continue
+            key = f"{table.parent} (variant {r['variant']})"
+            if seen.setdefault(r["algorithm"], key) != key:
+                raise ValueError(f"{r['algorithm']} on {task} is in both {seen[r['algorithm']]} and {key}: pass one "
+                                 f"of the studies, or pick a variant with --variant {r['algorithm']}=VARIANT")
+            history = table.parent / r["run_dir"] / HISTORY
+            rows.append({**r, "study": str(table.parent), "seed": int(r["seed"]),
+                         "best_fitness": float(r["best_fitness"]), "wall_seconds": _number(r["wall_seconds"]),
+                         "success": bool(verdicts) and all(r[v] == "1" for v in verdicts),
+                         "history": history if history.exists() else None})
+            if exact:
+                rows[-1]["success_exact"] = _exact_success(table.parent / r["run_dir"] / BEST, r["algorithm"],
+                                                           verdicts)
+    unused = [f"{a}={v}" for a, v in variants.items() if a not in seen]
+    if unused:
+        raise ValueError(f"--variant {', '.join(unused)}: no run of {task} of that algorithm and variant in "
+                         f"{', '.join(map(str, sources))}")
+    pairs = [(r["algorithm"], r["seed"]) for r in rows]
+    twice = sorted({p for p in pairs if pairs.count(p) > 1})
+    if twice:
+        raise ValueError(f"{task}: {twice[0][0]} has seed {twice[0][1]} twice (two variants of one study?): pick one "
+                         f"with --variant {twice[0][0]}=VARIANT")
     if not rows:
         raise ValueError(f"no run of task {task!r} in {', '.join(map(str, sources))}")
     return rows
@@ -112,7 +155,8 @@ def compare_table(rows: list[dict]) -> list[dict]:
     for alg, rs in _by_algorithm(rows).items():
         s = success_rate([r["success"] for r in rs])
         best = np.percentile([r["best_fitness"] for r in rs], [25, 50, 75])
-        wall = np.percentile([r["wall_seconds"] for r in rs], [25, 50, 75])
+        walls = [r["wall_seconds"] for r in rs if np.isfinite(r["wall_seconds"])]
+        wall = np.percentile(walls, [25, 50, 75]) if walls else np.full(3, np.nan)
         out.append({"algorithm": alg, "study": rs[0]["study"], "runs": len(rs),
                     "seeds": ",".join(str(r["seed"]) for r in rs), "successes": s["k"],
                     "success_low": s["wilson95"][0], "success_high": s["wilson95"][1],
@@ -164,11 +208,43 @@ def compare_markdown(rows: list[dict], task: str) -> str:
     for p in _pairs(rows):
         lines.append(f"| {names.get(p['a'], p['a'])} | {names.get(p['b'], p['b'])} | {p['n']} | {p['only_a']} | "
                      f"{p['only_b']} | {p['sign_p']:.3f} | {p['fitness_effect']:+.2f} | {p['fitness_p']:.3f} |")
-    missing = [names.get(t["algorithm"], t["algorithm"]) for t in compare_table(rows) if t["histories"] < t["runs"]]
-    if missing:
-        lines += ["", f"Their runs' history.csv are not at hand, so the figure shows only their final bests: "
-                  f"{', '.join(missing)}."]
+    table = compare_table(rows)
+    none = [names.get(t["algorithm"], t["algorithm"]) for t in table if t["histories"] == 0]
+    some = [f"{names.get(t['algorithm'], t['algorithm'])} ({t['histories']} of {t['runs']})" for t in table
+            if 0 < t["histories"] < t["runs"]]
+    if none:
+        lines += ["", f"No history.csv at hand, so the figure shows their final bests only: {', '.join(none)}."]
+    if some:
+        lines += ["", f"The figure's bands are over the runs whose history.csv is at hand: {', '.join(some)}."]
+    lines += _scoring_note(rows)
     return "\n".join(lines) + "\n"
+
+
+def _scoring_note(rows: list[dict]) -> list[str]:
+    """A warning when the runs at hand were scored under different task options or
+    physics (their fitnesses then do not compare), and which algorithms were not checked."""
+    from evohum.rundir import read_config
+
+    names = labels("label")
+    scored: dict[str, set[str]] = {}
+    unchecked = set()
+    for r in rows:
+        run_dir = Path(r["study"]) / r["run_dir"]
+        try:
+            config = read_config(run_dir)["config"]
+        except (FileNotFoundError, ValueError):
+            unchecked.add(names.get(r["algorithm"], r["algorithm"]))
+            continue
+        scoring = {k: config.get(k, {}) for k in ("task", "physics")}
+        scored.setdefault(names.get(r["algorithm"], r["algorithm"]), set()).add(json.dumps(scoring, sort_keys=True))
+    out = []
+    if len(set().union(*scored.values())) > 1 if scored else False:
+        kinds = "; ".join(f"{a}: " + " | ".join(sorted(v)) for a, v in sorted(scored.items()))
+        out += ["", f"**The runs were scored under different task options or physics, so their best fitnesses do "
+                f"not compare** ({kinds})."]
+    if unchecked:
+        out += ["", f"Task options and physics not checked (no config.json at hand): {', '.join(sorted(unchecked))}."]
+    return out
 
 
 def plot_compare(rows: list[dict], path: str | Path, title: str) -> Path | None:

@@ -18,16 +18,24 @@ import csv
 import json
 from pathlib import Path
 
-from evohum.analysis.robustness import other_replayed, primary_verdict, robustness, study_report_name, study_row
+from evohum.analysis.robustness import (
+    HELD_OUT_COLUMNS,
+    other_replayed,
+    primary_verdict,
+    robustness,
+    study_report_name,
+    study_row,
+)
 from evohum.fileio import atomic_write_json, csv_text
 from evohum.run.results import archive_stem, best_of_cell, read_archive
 from evohum.rundir import BEST
 
 __all__ = ["ARCHIVE_COLUMNS", "archive_robustness", "archive_robustness_csv", "repertoire_markdown"]
 
-#: The columns of a study's archive-robustness.csv: one row per marked elite, the
-#: report's columns (:data:`evohum.analysis.robustness.STUDY_COLUMNS`) after its cell
-#: and its fitness in the archive.
+#: The columns of a study's archive-robustness.csv: one row per marked elite, its cell,
+#: descriptor values and fitness in the archive, then the report's verdict columns (those
+#: of :data:`evohum.analysis.robustness.STUDY_COLUMNS` that judge the behaviour); a search
+#: that saw the other engine adds :data:`~evohum.analysis.robustness.HELD_OUT_COLUMNS`.
 ARCHIVE_COLUMNS = ("variant", "task", "algorithm", "seed", "cell_0", "cell_1", "measure_0", "measure_1",
                    "archive_fitness", "nominal_fitness", "nominal_verdict", "survival_rate", "success_rate",
                    "other_engine", "other_verdict", "torque_feasible", "sendable")
@@ -41,7 +49,11 @@ def _archive_runs(study_dir: Path) -> list[dict]:
     if not table.exists():
         raise FileNotFoundError(f"{table} does not exist: is {study_dir} a study directory (python -m evohum.study)?")
     with table.open(newline="") as f:
-        rows = list(csv.DictReader(f))
+        reader = csv.DictReader(f)
+        lacking = [c for c in ("variant", "task", "algorithm", "seed", "run_dir") if c not in (reader.fieldnames or [])]
+        if lacking:
+            raise ValueError(f"{table} is no study.csv of python -m evohum.study: it lacks {', '.join(lacking)}")
+        rows = list(reader)
     runs = [{"variant": r["variant"], "task": r["task"], "seed": int(r["seed"]), "algorithm": r["algorithm"],
              "run_dir": r["run_dir"]} for r in rows if get_algorithm(r["algorithm"]).keeps_archive]
     if not runs:
@@ -57,15 +69,16 @@ def _archive_file(run_dir: Path, algorithm: str) -> Path:
     raise FileNotFoundError(f"{run_dir} has no archive of {algorithm} (archive.csv): is the run finished?")
 
 
-def archive_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, other: bool = True,
-                       workers: int | None = None, progress: bool = True) -> tuple[list[dict], list[dict]]:
+def archive_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0, workers: int | None = None,
+                       progress: bool = True) -> tuple[list[dict], list[dict]]:
     """Judge every marked elite of every archive-keeping run of the study in ``study_dir``.
 
     Returns ``(rows, runs)``: one row per marked elite (:data:`ARCHIVE_COLUMNS`), and one
     per run: ``variant``, ``task``, ``seed``, ``elites`` (filled cells), ``behaviours``
     (marked cells), ``sendable`` (sendable marked elites) and ``report_episodes`` (the
     episodes the reports simulated: the nominal world, ``worlds`` and the other engine
-    per elite, the hold not counted)."""
+    per elite, the hold not counted). Sendable needs the other engine, so it is always
+    replayed."""
     study_dir = Path(study_dir)
     todo = []
     for run in _archive_runs(study_dir):
@@ -79,42 +92,48 @@ def archive_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0
         bar = tqdm(total=sum(len(marked) for *_, marked in todo), desc="elites", unit="elite")
     rows, runs = [], []
     for run, run_dir, elites, marked in todo:
-        best = json.loads((run_dir / BEST).read_text())
+        if marked and not (run_dir / BEST).exists():
+            raise FileNotFoundError(f"{run_dir} has marked elites but no {BEST} to replay them from: is the run "
+                                    f"finished?")
+        best = json.loads((run_dir / BEST).read_text()) if marked else {}
         folder = study_dir / study_report_name(seed) / run["variant"] / f"{run['task']}-seed{run['seed']}-archive"
         names = [k for k in elites[0] if k not in ("cell", "cell_0", "cell_1", "fitness", "fell", "marked",
                                                    "found_at_evaluation", "genome")] if elites else []
         sendable = 0
         for e in marked:
-            report = _elite_report(folder, best, elites, e, run["algorithm"], worlds=worlds, seed=seed, other=other,
+            report = _elite_report(folder, best, elites, e, run["algorithm"], worlds=worlds, seed=seed,
                                    workers=workers)
             row = study_row(run, run["algorithm"], report["algorithms"][run["algorithm"]], primary_verdict(report))
             row.update(cell_0=e["cell"][0], cell_1=e["cell"][1], archive_fitness=e["fitness"],
                        **{f"measure_{i}": float(e[n]) for i, n in enumerate(names[:2])})
             rows.append(row)
-            sendable += bool(row["sendable"])
+            # a search that saw the other engine: sendable on its held-out worlds, as the study's report counts
+            sendable += bool(row.get("sendable_held_out", row["sendable"]))
             if bar is not None:
                 bar.update(1)
         runs.append({"variant": run["variant"], "task": run["task"], "seed": run["seed"], "elites": len(elites),
                      "behaviours": len(marked), "sendable": sendable,
-                     "report_episodes": len(marked) * (worlds + 1 + int(other))})
+                     "report_episodes": len(marked) * (worlds + 2)})
     if bar is not None:
         bar.close()
     return rows, runs
 
 
 def _elite_report(folder: Path, best: dict, elites: list[dict], elite: dict, algorithm: str, *, worlds: int,
-                  seed: int, other: bool, workers: int | None) -> dict:
+                  seed: int, workers: int | None) -> dict:
     """The robustness report of one elite, reused from ``folder`` when made alike."""
     i, j = elite["cell"]
-    target = folder / f"cell-{i}-{j}.json"
-    if target.exists():
+    target, genome_file = folder / f"cell-{i}-{j}.json", folder / f"best-cell-{i}-{j}.json"
+    chosen = best_of_cell(best, elites, (i, j), algorithm)
+    if target.exists() and genome_file.exists():
         old = json.loads(target.read_text())
         entry = old["algorithms"].get(algorithm)
-        if old.get("worlds") == worlds and old.get("seed") == seed and entry and other_replayed(entry) == other:
+        same_elite = json.loads(genome_file.read_text())["algorithms"].get(algorithm) == chosen["algorithms"][algorithm]
+        if (same_elite and old.get("worlds") == worlds and old.get("seed") == seed and entry
+                and other_replayed(entry)):
             return old
-    genome_file = folder / f"best-cell-{i}-{j}.json"
-    atomic_write_json(genome_file, best_of_cell(best, elites, (i, j), algorithm))
-    report = robustness(genome_file, worlds=worlds, seed=seed, other=other, algorithms=[algorithm], workers=workers)
+    atomic_write_json(genome_file, chosen)
+    report = robustness(genome_file, worlds=worlds, seed=seed, algorithms=[algorithm], workers=workers)
     for a in report["algorithms"].values():
         a.pop("worlds", None)  # the per-world list: kept in a single report, not in a study's
     atomic_write_json(target, report)
@@ -125,7 +144,8 @@ def archive_robustness_csv(rows: list[dict]) -> str:
     def cell(v):  # floats to 6 digits, flags as 0/1, a missing value empty
         return f"{v:.6g}" if isinstance(v, float) else "" if v is None else int(v) if isinstance(v, bool) else v
 
-    return csv_text(ARCHIVE_COLUMNS, ({k: cell(r.get(k)) for k in ARCHIVE_COLUMNS} for r in rows))
+    columns = ARCHIVE_COLUMNS + (HELD_OUT_COLUMNS if any("sendable_held_out" in r for r in rows) else ())
+    return csv_text(columns, ({k: cell(r.get(k)) for k in columns} for r in rows))
 
 
 def repertoire_markdown(runs: list[dict], *, worlds: int, seed: int) -> str:
@@ -135,7 +155,8 @@ def repertoire_markdown(runs: list[dict], *, worlds: int, seed: int) -> str:
 
     lines = [f"Every marked elite (all the task's verdicts nominally) of each MAP-Elites archive, judged by the "
              f"robustness report: {worlds} perturbed worlds (seed {seed}) and the other engine "
-             "(`python -m evohum.robustness --study DIR --archive`).", "",
+             "(`python -m evohum.robustness --study DIR --archive`); for a search that scored in the other engine, "
+             "sendable on its held-out worlds.", "",
              "| variant | task | seed | elites | behaviours (marked) | sendable | report episodes |", "|---|---|---|---|---|---|---|"]
     lines += [f"| {r['variant']} | {r['task']} | {r['seed']} | {r['elites']} | {r['behaviours']} | {r['sendable']} | "
               f"{r['report_episodes']} |" for r in runs]

@@ -1,9 +1,10 @@
 """The robot-ready run: a search in stages that ends with a behaviour judged for the robot
 (docs/guide/robot-ready.md).
 
-A robot-ready run is a short chain of GA runs in one directory, each stage a whole
+A robot-ready run is a short chain of runs in one directory, each stage a whole
 ordinary run (``OUT/stages/<k>-<name>/``: config.json, checkpoint, best.json, ...) that
-starts from the previous stage's best (the GA's warm start, ``run.start_from``), and
+starts from the previous stage's best (the GA's warm start, ``run.start_from``; the
+first stage may run another algorithm, such as CMA-ES), and
 then the robustness report of the last stage's best, in worlds the search never scored
 in. The stages change what the search is asked, never how a behaviour is judged:
 

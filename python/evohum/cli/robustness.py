@@ -56,6 +56,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error("give a FILE or --study DIR (one of them)")
     if args.archive and not args.study:
         p.error("--archive judges the archives of a study: give --study DIR")
+    if args.archive and (args.no_other_engine or args.algorithm):
+        p.error("--archive judges every MAP-Elites archive of the study, sendable included, which needs the other "
+                "engine: leave out --no-other-engine and --algorithm")
     kinds = None if args.perturb is None else [k.strip() for k in args.perturb.split(",") if k.strip()]
     if args.study:
         if kinds is not None or args.full_range or args.hold != 5.0:
@@ -96,9 +99,8 @@ def _archive_main(args) -> int:
     from evohum.analysis.repertoire import archive_robustness, archive_robustness_csv, repertoire_markdown
 
     try:
-        rows, runs = archive_robustness(args.study, worlds=args.worlds, seed=args.seed,
-                                        other=not args.no_other_engine, workers=args.workers)
-    except (ValueError, FileNotFoundError, EngineUnavailable) as e:
+        rows, runs = archive_robustness(args.study, worlds=args.worlds, seed=args.seed, workers=args.workers)
+    except (ValueError, FileNotFoundError, KeyError, EngineUnavailable) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     study, stem = Path(args.study), "archive-" + study_report_name(args.seed)

@@ -43,7 +43,7 @@ def _parser() -> argparse.ArgumentParser:
                                            f"or one of {', '.join(task_ids())}, or a .py file defining TASK")
     p.add_argument("--preset", choices=("paper", "robot"), default="paper",
                    help="paper (default): one run of the paper's search on the nominal world; robot: the robot-ready "
-                        "run of handstand, limbo or kick (GA stages: a strength curriculum, a robust refinement on "
+                        "run of handstand, limbo or kick (stages: a search, a strength curriculum, a robust refinement on "
                         "the HOAP-1's own motors, then the robustness report of the best and whether it is sendable; "
                         "docs/guide/robot-ready.md)")
     p.add_argument("--plan", metavar="FILE", help="with --preset robot: the stages from a TOML or JSON plan file "
@@ -90,7 +90,8 @@ def _robot_ready(args, out: Path, placement: dict) -> int:
         if not args.task:
             raise ValueError("a task is required (or --resume DIR)")
         if args.algorithm not in (None, GA) or args.config:
-            raise ValueError("--preset robot runs the GA stages of its plan: leave out --algorithm and --config "
+            raise ValueError("--preset robot runs the stages of its plan, each with its own algorithm: leave out "
+                             "--algorithm and --config "
                              "(docs/guide/robot-ready.md; --preset paper for the paper's runs)")
         plan = (load_plan(args.plan) if args.plan else plan_for(args.task)).scaled(args.population, args.generations)
         if args.plan and args.task not in (plan.task, parse_task_id(plan.task)[0]):

@@ -186,8 +186,10 @@ def open_best(path: str | Path, task_file: str | Path | None = None,
 def exact_scores(path: str | Path, algorithm: str, model: Model | None = None) -> dict:
     """``algorithm``'s genome of a best.json replayed in the exact capped solution: the
     file's own physics (scaled motors included) with ``effort_weld = "never"``, so every
-    motor is a capped high-gain motor and no held joint is welded. Returns ``fell``,
-    ``fitness`` and ``metrics`` there. The v3 servos' welds within effort flip a few
+    motor is a capped high-gain motor and no held joint is welded, in the nominal world
+    alone and by the task's own rule (:meth:`~evohum.tasks.Task.judged`: a robust run's
+    worlds and the search's margins left out). Returns ``fell``, ``fitness`` and
+    ``metrics`` there. The v3 servos' welds within effort flip a few
     verdicts of evolved genomes (BENCHMARKS.md); this is the check. A file whose motors
     are not capped has no exact capped solution: ValueError."""
     opened = open_best(path, algorithms=[algorithm])
@@ -196,8 +198,9 @@ def exact_scores(path: str | Path, algorithm: str, model: Model | None = None) -
                          "solution to replay in (this is for v3 physics)")
     physics = opened.physics.replace(effort_weld="never")
     model = model or load_model()
-    with Simulator(Scenario.of_task(model, opened.task, physics), workers=1) as sim:
-        scores = opened.score(model, sim, algorithm)
+    task = opened.task.judged()
+    with Simulator(Scenario.of_task(model, task, physics), workers=1) as sim:
+        scores = task.evaluate(sim.run_genomes(opened.genome(algorithm)[None]), model)
     return {"fell": bool(scores.fell[0]), "fitness": float(scores.fitness[0]), "metrics": scores.metrics[0]}
 
 

@@ -98,6 +98,8 @@ def check_hold_and_robust_options(options) -> None:
     engines = tuple(options.robust_engines)
     if any(e not in ENGINES for e in engines) or len(set(engines)) != len(engines):
         options._fail("robust_engines", f"distinct physics engines from {', '.join(ENGINES)}")
+    if options.robust_score != "mean" and options.robust == 0 and not engines:
+        options._fail("robust_score", "'mean' without robust worlds or engines to score over (set robust = K)")
 
 
 def check_v2_options(options, task: str) -> None:

@@ -111,7 +111,8 @@ def _verdict_columns(verdicts: dict[str, tuple[str, ...]]) -> list[str]:
     return cols
 
 
-def _column(name: str) -> str:
+def verdict_column(name: str) -> str:
+    """A verdict's study.csv column: its name, or ``verdict_<name>`` where that is a CSV field's."""
     return f"verdict_{name}" if name in (*CSV_FIELDS, *CSV_TAIL) else name
 
 
@@ -126,7 +127,7 @@ def study_csv(results: list[RunResult], planned: list[PlannedRun]) -> str:
     columns = _verdict_columns(verdicts)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow([*CSV_FIELDS, *(_column(c) for c in columns), *CSV_TAIL])
+    w.writerow([*CSV_FIELDS, *(verdict_column(c) for c in columns), *CSV_TAIL])
     for res in results:
         run = res.run
         for alg in run.algorithms:
