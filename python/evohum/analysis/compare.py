@@ -260,11 +260,13 @@ def plot_compare(rows: list[dict], path: str | Path, title: str) -> Path | None:
     names, colors = labels("label"), labels("color")
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True, height_ratios=(3, 2))
     drawn = False
+    markers = 0  # algorithms drawn as final bests only: side by side at the budget
     for alg, rs in _by_algorithm(rows).items():
         hs = [read_history(r["history"])[alg] for r in rs if r["history"] is not None]
         if not hs:  # only the study.csv: the final bests at the budget, median and quartiles
             q = np.percentile([r["best_fitness"] for r in rs], [25, 50, 75])
-            at = max(float(r["evaluations"]) for r in rs)
+            at = max(float(r["evaluations"]) for r in rs) * (1 + 0.015 * markers)
+            markers += 1
             top.errorbar([at], [q[1]], yerr=[[q[1] - q[0]], [q[2] - q[1]]], fmt="s", color=colors.get(alg),
                          capsize=4, label=f"{names.get(alg, alg)} (final best of {len(rs)} seeds: median, IQR)")
             drawn = True
