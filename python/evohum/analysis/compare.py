@@ -89,8 +89,10 @@ def compare_rows(sources: list[str | Path], task: str, variants: dict[str, str] 
     variants = dict(variants or {})
     rows: list[dict] = []
     seen: dict[str, str] = {}
-    tables = list(dict.fromkeys(_study_csv(source).resolve() for source in sources))  # each study once
-    for table in tables:
+    tables: dict[Path, Path] = {}  # each study once, named as given
+    for source in sources:
+        tables.setdefault(_study_csv(source).resolve(), _study_csv(source))
+    for table in tables.values():
         with table.open(newline="") as f:
             reader = csv.DictReader(f)
             fieldnames = list(reader.fieldnames or [])
