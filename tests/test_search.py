@@ -175,6 +175,18 @@ def test_map_elites_keeps_the_first_best_of_each_cell_and_marks_the_verdicts():
     assert archive.grid().shape == (5, 4)
 
 
+def test_a_map_elites_checkpoint_without_the_course_resumes_with_the_course_from_there():
+    me = _make("mapelites", 2)
+    _drive(me)
+    assert [c["generation"] for c in me.archive().course] == list(range(len(me.history)))
+    state = json.loads(json.dumps(me.state_dict()))
+    del state["course"]  # a checkpoint written before the course was kept
+    again = _make("mapelites", 2)
+    again.load_state_dict(state)
+    assert again.archive().course == ()
+    assert [e.to_json() for e in again.archive().elites] == [e.to_json() for e in me.archive().elites]
+
+
 def test_map_elites_needs_two_descriptors_and_the_metrics():
     with pytest.raises(ValueError, match="two behaviour descriptors"):
         MapElites(None, 1, 40, np.random.default_rng(0))
@@ -253,7 +265,7 @@ def _interrupted(monkeypatch, after):
 
 @pytest.mark.parametrize("algorithm, files", [
     ("cmaes", ("history.csv", "best.json")),
-    ("mapelites", ("history.csv", "best.json", "archive.csv")),
+    ("mapelites", ("history.csv", "best.json", "archive.csv", "archive-course.csv")),
 ])
 def test_a_run_is_the_same_bytes_for_two_workers_and_after_an_interruption(tmp_path, monkeypatch, algorithm, files):
     args = ["handstand", "--algorithm", algorithm, "--population", "5", "--generations", "3", "--seed", "4"]
@@ -284,6 +296,13 @@ def test_a_map_elites_run_writes_its_archive_and_its_best_is_the_archives(tmp_pa
     assert rows and list(rows[0])[:4] == ["cell_0", "cell_1", "waist_alt_cm", "ankle_alt_cm"]
     best = json.loads((out / "best.json").read_text())["algorithms"]["mapelites"]
     assert best["fitness"] == max(float(r["fitness"]) for r in rows)
+    # the course: a row per generation, its last the archive as written
+    course = list(csv.DictReader(io_text(out / "archive-course.csv")))
+    assert [int(c["evaluations"]) for c in course] == [6, 12, 18] and (out / "archive-course.png").exists()
+    assert int(course[-1]["elites"]) == len(rows) and float(course[-1]["coverage"]) == len(rows) / 100
+    assert int(course[-1]["behaviours"]) == sum(r["marked"] == "true" for r in rows)
+    assert float(course[-1]["qd_score"]) == pytest.approx(sum(float(r["fitness"]) for r in rows))
+    assert all(int(a["elites"]) <= int(b["elites"]) for a, b in zip(course, course[1:]))  # a cell stays filled
     assert sum(r["marked"] == "true" for r in rows) == 0 or best["metrics"]["handstand"]
     # any elite replays by its cell, to its archived fitness; an empty cell names filled ones near it
     from evohum.cli.replay import main as replay_main

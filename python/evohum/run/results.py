@@ -21,7 +21,7 @@ from typing import Mapping, NamedTuple, Sequence
 import numpy as np
 
 from evohum._version import __version__
-from evohum.fileio import atomic_write_text, format_float
+from evohum.fileio import atomic_write_text, csv_text, format_float
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.model import Model
 from evohum.physics.motion import Motion, write_motion_csv
@@ -44,7 +44,7 @@ from evohum.tasks import Task
 
 __all__ = ["BEST_FORMAT", "ALGORITHM_LABELS", "episode_json", "file_sha256", "task_file_json", "versions_json",
            "best_json", "write_best_json", "genome_from_best", "replay_best", "Replayed", "write_motion_files", "write_figures", "saturation_highlights",
-           "evolved_joints", "write_archive", "ARCHIVE_FIELDS", "archive_stem", "read_archive", "best_of_cell"]
+           "evolved_joints", "write_archive", "ARCHIVE_FIELDS", "COURSE_FIELDS", "archive_stem", "read_archive", "best_of_cell"]
 
 #: How the figures and the viewer name the algorithms of a run (the registry's track labels).
 ALGORITHM_LABELS = labels("track_label")
@@ -209,6 +209,8 @@ def labelled(motions: Mapping[str, Motion]) -> Sequence[tuple[str, Motion]]:
 
 
 ARCHIVE_FIELDS = ("cell_0", "cell_1", "fitness", "fell", "marked", "found_at_evaluation")
+#: The columns of an archive's course (``archive-course.csv``), one row per generation.
+COURSE_FIELDS = ("generation", "evaluations", "elites", "coverage", "behaviours", "qd_score")
 
 
 def archive_stem(algorithm: str, several: bool) -> str:
@@ -220,8 +222,9 @@ def archive_stem(algorithm: str, several: bool) -> str:
 def write_archive(out: Path, stem: str, archive: Archive, task_id: str, algorithm: str) -> list[str]:
     """``<stem>.csv`` (one row per elite, in cell order: its cell, its two descriptor
     values under their metrics' names, fitness, fall, whether it holds the task's
-    verdicts, the evaluation that found it and its genome as JSON) and ``<stem>.png``
-    (the map: fitness by cell, the verdict's cells marked)."""
+    verdicts, the evaluation that found it and its genome as JSON), ``<stem>.png``
+    (the map: fitness by cell, the verdict's cells marked) and, with the archive's
+    course, ``<stem>-course.csv`` (:data:`COURSE_FIELDS`) and ``<stem>-course.png``."""
     from evohum.viz import plots
 
     d0, d1 = (d.metric for d in archive.descriptors)
@@ -233,8 +236,17 @@ def write_archive(out: Path, stem: str, archive: Archive, task_id: str, algorith
                          format_float(e.fitness), str(e.fell).lower(), str(e.marked).lower(), e.found_at,
                          json.dumps(to_json(e.genome), separators=(",", ":"))])
     atomic_write_text(out / f"{stem}.csv", buf.getvalue())
-    plots.plot_archive(archive, out / f"{stem}.png", f"{task_id}: {labels().get(algorithm, algorithm)} archive")
-    return [f"{stem}.csv", f"{stem}.png"]
+    title = f"{task_id}: {labels().get(algorithm, algorithm)} archive"
+    plots.plot_archive(archive, out / f"{stem}.png", title)
+    written = [f"{stem}.csv", f"{stem}.png"]
+    if archive.course:
+        cells = archive.bins[0] * archive.bins[1]
+        rows = [{**c, "coverage": format_float(c["elites"] / cells), "qd_score": format_float(c["qd_score"])}
+                for c in archive.course]
+        atomic_write_text(out / f"{stem}-course.csv", csv_text(COURSE_FIELDS, rows))
+        plots.plot_archive_course(archive, out / f"{stem}-course.png", title)
+        written += [f"{stem}-course.csv", f"{stem}-course.png"]
+    return written
 
 
 def read_archive(path: str | Path) -> list[dict]:

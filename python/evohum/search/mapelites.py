@@ -7,8 +7,9 @@ it (the first one found, on a tie). Generation 0 is ``population`` random genome
 (the GA's generation 0); every later ask is ``population`` children, each the GA's
 mutation of an elite drawn uniformly from the archive with the algorithm's own
 generator. The run writes the archive (``archive.csv``) and its map (``archive.png``),
-marking the cells whose elite holds the task's verdicts; its ``best.json`` entry is the
-archive's best elite.
+marking the cells whose elite holds the task's verdicts, and its course
+(``archive-course.csv``, ``archive-course.png``: filled cells, marked cells and the
+QD-score after each generation); its ``best.json`` entry is the archive's best elite.
 
 The saved state holds the archive's elites themselves (cell, genome, fitness,
 descriptors, verdict, fall, when found), so a resumed run rebuilds the same archive.
@@ -70,6 +71,11 @@ class Archive:
     descriptors: tuple[Descriptor, ...]
     bins: tuple[int, int]
     elites: tuple[Elite, ...]
+    #: after each generation: ``generation``, ``evaluations``, ``elites`` (filled cells),
+    #: ``behaviours`` (marked cells) and ``qd_score`` (the elites' fitnesses summed, the
+    #: QD-score with offset 0); from the first generation, or from a resume of a
+    #: checkpoint that predates it
+    course: tuple[dict, ...] = ()
 
     def edges(self, axis: int) -> np.ndarray:
         """The cell boundaries along descriptor ``axis`` (``bins[axis] + 1`` values)."""
@@ -118,6 +124,7 @@ class MapElites(SearchRecord):
         self.generation = 0
         self.evaluations = 0
         self.history: list[Summary] = []
+        self.course: list[dict] = []
         self._best: tuple[np.ndarray, float] | None = None
         self._pending: list[np.ndarray] | None = None
         self._archive = self._new_archive()
@@ -178,7 +185,12 @@ class MapElites(SearchRecord):
             self._archive.add_single(g.reshape(-1).astype(np.float64), float(y), ms, marked=marked, fell=bool(fall),
                                      found_at=self.evaluations + k + 1)
         self._pending = None
-        return self._record(genomes, f, fl)
+        summary = self._record(genomes, f, fl)
+        elites = self._elites()
+        self.course.append({"generation": summary.generation, "evaluations": self.evaluations, "elites": len(elites),
+                            "behaviours": sum(e.marked for e in elites),
+                            "qd_score": float(sum(e.fitness for e in elites))})
+        return summary
 
     # -- the archive --------------------------------------------------------------------------
     def _elites(self) -> list[Elite]:
@@ -192,7 +204,8 @@ class MapElites(SearchRecord):
                 for c, i in zip(cells, order)]
 
     def archive(self) -> Archive:
-        return Archive(descriptors=self.descriptors, bins=tuple(self.options.bins), elites=tuple(self._elites()))
+        return Archive(descriptors=self.descriptors, bins=tuple(self.options.bins), elites=tuple(self._elites()),
+                       course=tuple(dict(c) for c in self.course))
 
     # -- checkpoints ----------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
@@ -205,6 +218,7 @@ class MapElites(SearchRecord):
             "pending": None if self._pending is None else [to_json(g) for g in self._pending],
             "best": None if self._best is None else {"genome": to_json(self._best[0]), "fitness": self._best[1]},
             "history": [s.to_dict() for s in self.history],
+            "course": [dict(c) for c in self.course],
             "rng": self.rng.bit_generator.state,
         }
 
@@ -230,5 +244,6 @@ class MapElites(SearchRecord):
         self.generation = int(state["generation"])
         self.evaluations = int(state["evaluations"])
         self.history = [Summary(**s) for s in state["history"]]
+        self.course = [dict(c) for c in state.get("course", [])]  # absent in checkpoints that predate it
         self._archive = archive
         self.rng.bit_generator.state = state["rng"]

@@ -54,6 +54,27 @@ def plot_archive(archive, path: str | Path, title: str) -> Path:
     return _save(fig, path)
 
 
+def plot_archive_course(archive, path: str | Path, title: str) -> Path:
+    """An archive's course against evaluations: filled and marked cells (left axis) and
+    the QD-score (right axis)."""
+    c = archive.course
+    evals = [r["evaluations"] for r in c]
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    ax.plot(evals, [r["elites"] for r in c], color="#8e44ad", label="filled cells")
+    ax.plot(evals, [r["behaviours"] for r in c], color="#27ae60", label="cells holding the verdict")
+    ax.set_xlabel("evaluations")
+    ax.set_ylabel(f"cells (of {archive.bins[0] * archive.bins[1]})")
+    ax.grid(alpha=0.3)
+    right = ax.twinx()
+    right.plot(evals, [r["qd_score"] for r in c], color="0.4", ls="--", label="QD-score (right)")
+    right.set_ylabel("QD-score (elites' fitness summed)")
+    lines = ax.get_legend_handles_labels()
+    more = right.get_legend_handles_labels()
+    ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=8, loc="upper left")
+    ax.set_title(f"{title}: its course", fontsize=9)
+    return _save(fig, path)
+
+
 def _save(fig, path: str | Path, *, dpi: int = 120, tight: bool = True) -> Path:
     """Write the figure atomically and close it. ``tight``: crop to the drawn content (a
     second draw; a figure with constrained layout needs none)."""
