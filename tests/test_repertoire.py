@@ -110,3 +110,20 @@ def test_archive_needs_a_study_with_an_archive_and_the_other_engine(tmp_path, st
     (tmp_path / "study.csv").write_text("variant,task,algorithm,seed,run_dir\nv,limbo,ga,0,runs/x\n")
     assert robustness_main(["--study", str(tmp_path), "--archive"]) == 2
     assert "no run of an algorithm that keeps an archive" in capsys.readouterr().err
+
+
+def test_the_records_keep_the_archive_and_the_repertoire_is_judged_from_them(study, tmp_path):
+    """A study's records keep a MAP-Elites run's archive and its course and the study's
+    table, so the repertoire's count and the comparison recompute from them alone."""
+    from evohum.analysis.compare import compare_rows
+    from evohum.analysis.study.records import copy_records
+
+    out, _ = study
+    copy_records(out, tmp_path / "records")
+    run = tmp_path / "records" / "me" / "handstand-v1-seed3"
+    assert {p.name for p in run.iterdir()} >= {"archive.csv", "archive-course.csv", "best.json", "history.csv"}
+    assert (tmp_path / "records" / "study.csv").exists()
+    rows, runs = repertoire.archive_robustness(tmp_path / "records", worlds=2, workers=1, progress=False)
+    again, _ = repertoire.archive_robustness(out, worlds=2, workers=1, progress=False)
+    assert [r["sendable"] for r in rows] == [r["sendable"] for r in again] and runs[0]["behaviours"] == 2
+    assert compare_rows([tmp_path / "records"], "handstand-v1")[0]["history"] == run / "history.csv"

@@ -407,8 +407,8 @@ def test_start_from_may_name_the_task_and_seed_of_each_cell(tmp_path, capsys):
 
 
 def test_a_study_continued_from_its_records_gives_the_same_results(study, tmp_path, capsys):
-    """--copy-records keeps study.json and each finished run's config, best and history
-    (no checkpoint, no run under way); a study directory restored from them keeps those
+    """--copy-records keeps study.json, study.csv and each finished run's config, best
+    and history (no checkpoint, no run under way); a study directory restored from them keeps those
     runs and runs the rest to the bytes of the uninterrupted study."""
     spec, a = study
     c = tmp_path / "c"
@@ -420,7 +420,7 @@ def test_a_study_continued_from_its_records_gives_the_same_results(study, tmp_pa
     assert main(["--copy-records", str(c), str(records)]) == 0
     assert "records of 2 finished runs" in capsys.readouterr().out  # seed 1 is not in c's spec yet
     kept = sorted(str(p.relative_to(records)) for p in records.rglob("*") if p.is_file())
-    assert kept == sorted(["study.json", *(f"{r.removeprefix('runs/')}/{f}" for r in (RUNS[0], RUNS[2])
+    assert kept == sorted(["study.json", "study.csv", *(f"{r.removeprefix('runs/')}/{f}" for r in (RUNS[0], RUNS[2])
                                            for f in ("config.json", "best.json", "history.csv"))])
     d = tmp_path / "d"
     assert main(["--restore-records", str(records), str(d)]) == 0

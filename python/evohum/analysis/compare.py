@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from evohum.analysis.stats import bootstrap_band, format_success, paired_comparison, sign_test, success_rate
+from evohum.analysis.study.records import run_path
 from evohum.fileio import atomic_path, csv_text
 from evohum.rundir import BEST, HISTORY, read_history
 from evohum.search.registry import labels
@@ -111,14 +112,14 @@ def compare_rows(sources: list[str | Path], task: str, variants: dict[str, str] 
             if seen.setdefault(r["algorithm"], key) != key:
                 raise ValueError(f"{r['algorithm']} on {task} is in both {seen[r['algorithm']]} and {key}: pass one "
                                  f"of the studies, or pick a variant with --variant {r['algorithm']}=VARIANT")
-            history = table.parent / r["run_dir"] / HISTORY
+            run = run_path(table.parent, r["run_dir"])
+            history = run / HISTORY
             rows.append({**r, "study": str(table.parent), "seed": int(r["seed"]),
                          "best_fitness": float(r["best_fitness"]), "wall_seconds": _number(r["wall_seconds"]),
                          "success": bool(verdicts) and all(r[v] == "1" for v in verdicts),
                          "history": history if history.exists() else None})
             if exact:
-                rows[-1]["success_exact"] = _exact_success(table.parent / r["run_dir"] / BEST, r["algorithm"],
-                                                           verdicts)
+                rows[-1]["success_exact"] = _exact_success(run / BEST, r["algorithm"], verdicts)
     unused = [f"{a}={v}" for a, v in variants.items() if a not in seen]
     if unused:
         raise ValueError(f"--variant {', '.join(unused)}: no run of {task} of that algorithm and variant in "
@@ -231,7 +232,7 @@ def _scoring_note(rows: list[dict]) -> list[str]:
     scored: dict[str, set[str]] = {}
     unchecked = set()
     for r in rows:
-        run_dir = Path(r["study"]) / r["run_dir"]
+        run_dir = run_path(r["study"], r["run_dir"])
         try:
             config = read_config(run_dir)["config"]
         except (FileNotFoundError, ValueError):

@@ -26,6 +26,7 @@ from evohum.analysis.robustness import (
     study_report_name,
     study_row,
 )
+from evohum.analysis.study.records import run_path
 from evohum.fileio import atomic_write_json, csv_text
 from evohum.run.results import archive_stem, best_of_cell, read_archive
 from evohum.rundir import BEST
@@ -82,7 +83,7 @@ def archive_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0
     study_dir = Path(study_dir)
     todo = []
     for run in _archive_runs(study_dir):
-        run_dir = study_dir / run["run_dir"]
+        run_dir = run_path(study_dir, run["run_dir"])
         elites = read_archive(_archive_file(run_dir, run["algorithm"]))
         todo.append((run, run_dir, elites, [e for e in elites if e["marked"]]))
     bar = None

@@ -53,9 +53,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", help="override the spec's seeds, e.g. 0-9 or 0,2,5-7")
     p.add_argument("--dry-run", action="store_true", help="check the spec and print the grid, run nothing")
     p.add_argument("--copy-records", nargs=2, metavar=("DIR", "RECORDS"),
-                   help="write the records of the study in DIR (running or not) into RECORDS: study.json and each "
-                        "finished run's config.json, best.json and history.csv (tens of kB a run), what "
-                        "claims and publish read; then exit")
+                   help="write the records of the study in DIR (running or not) into RECORDS: study.json, "
+                        "study.csv and each finished run's config.json, best.json and history.csv (and a "
+                        "MAP-Elites run's archive*.csv; tens of kB a run), what claims, publish and compare "
+                        "read; then exit")
     p.add_argument("--restore-records", nargs=2, metavar=("RECORDS", "DIR"),
                    help="make the study directory DIR from RECORDS (or add the runs it lacks), to continue "
                         "with --resume DIR; then exit")

@@ -10,6 +10,8 @@ run. The records are those files and the spec, in a folder of their own::
     <variant>/<task id>-seed<s>/config.json   the run's configuration
     <variant>/<task id>-seed<s>/best.json     its bests (genomes, fitness, verdicts)
     <variant>/<task id>-seed<s>/history.csv   per generation, per algorithm
+    <variant>/<task id>-seed<s>/archive*.csv  a MAP-Elites run's archive and its course
+    study.csv                                 the study's table (its wall times among it)
 
 :func:`copy_records` writes them from a study directory (finished runs only: a run under
 way is not a result yet), and :func:`restore_records` makes a study directory from them,
@@ -29,10 +31,33 @@ from evohum.analysis.study.runner import load_study
 from evohum.fileio import atomic_path
 from evohum.rundir import BEST, CHECKPOINT, CONFIG, RECORDS
 
-__all__ = ["RUN_RECORDS", "copy_records", "restore_records"]
+__all__ = ["RUN_RECORDS", "OPTIONAL_RUN_RECORDS", "copy_records", "restore_records", "run_path"]
 
 #: The files of a finished run that the records keep.
 RUN_RECORDS = RECORDS
+#: The files a finished run's records keep when it has them: a MAP-Elites run's archive
+#: and its course (tens of kB; what a repertoire's judgement reads).
+OPTIONAL_RUN_RECORDS = ("archive.csv", "archive-course.csv")
+
+
+def _optional(run_dir: Path) -> list[str]:
+    """The optional records ``run_dir`` holds (``archive-<algorithm>.csv`` too, where a
+    run keeps several archives)."""
+    return sorted({*(n for n in OPTIONAL_RUN_RECORDS if (run_dir / n).exists()),
+                   *(p.name for p in run_dir.glob("archive-*.csv"))})
+
+
+def run_path(study: str | Path, run_dir: str) -> Path:
+    """Where a run of ``study.csv`` (its ``run_dir``, ``runs/<variant>/<task>-seed<s>``)
+    is: in a study directory, or in a study's records, which keep it without ``runs/``."""
+    study = Path(study)
+    path = study / run_dir
+    parts = Path(run_dir).parts
+    if not path.exists() and parts[:1] == ("runs",) and (study / "study.json").exists():
+        kept = study.joinpath(*parts[1:])
+        if kept.exists():
+            return kept
+    return path
 
 
 def _copy(src: Path, dst: Path) -> int:
@@ -78,9 +103,11 @@ def copy_records(study: str | Path, dest: str | Path) -> dict:
             continue
         finished += 1
         rel = run.out.resolve().relative_to((study / "runs").resolve())  # study may be given relative
-        for name in RUN_RECORDS:
+        for name in (*RUN_RECORDS, *_optional(run.out)):
             written += _copy(run.out / name, dest / rel / name)
     written += _copy(study / "study.json", dest / "study.json")
+    if (study / "study.csv").exists():
+        written += _copy(study / "study.csv", dest / "study.csv")
     return {"finished": finished, "interrupted": interrupted, "bytes": written}
 
 
@@ -105,7 +132,7 @@ def restore_records(records: str | Path, out: str | Path) -> dict:
         missing = [n for n in RUN_RECORDS if not (best.parent / n).exists()]
         if missing:
             raise ValueError(f"{best.parent}: the records of a run lack {', '.join(missing)}")
-        for name in RUN_RECORDS:
+        for name in (*RUN_RECORDS, *_optional(best.parent)):
             _copy(best.parent / name, run / name)
         restored += 1
     _copy(records / "study.json", out / "study.json")
