@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from evohum.analysis.stats import bootstrap_band, format_success, paired_comparison, sign_test, success_rate
+from evohum.analysis.stats import format_success, paired_comparison, sign_test, success_rate
 from evohum.analysis.study.records import run_path
-from evohum.fileio import atomic_path, csv_text
+from evohum.fileio import csv_text
 from evohum.rundir import BEST, HISTORY, read_history
 from evohum.search.registry import labels
 
@@ -40,9 +40,6 @@ __all__ = ["COMPARE_COLUMNS", "compare_rows", "compare_table", "compare_markdown
 COMPARE_COLUMNS = ("algorithm", "study", "runs", "seeds", "successes", "success_low", "success_high",
                    "best_median", "best_q25", "best_q75", "wall_median_s", "wall_q25_s", "wall_q75_s", "histories",
                    "exact_runs", "exact_successes")
-
-_NOT_VERDICTS = ("variant", "task", "algorithm", "seed", "best_fitness", "fell", "evaluations", "fall_rate",
-                 "wall_seconds", "run_dir")
 
 
 def _study_csv(source: str | Path) -> Path:
@@ -61,13 +58,13 @@ def _verdict_columns(task: str, fieldnames: list[str], rows: list[dict], table: 
     """The study.csv columns of ``task``'s verdicts: a registered task's own (a column
     named as a CSV field takes the ``verdict_`` prefix, as study.csv writes it), else
     the columns its rows fill in."""
-    from evohum.analysis.study.report import verdict_column
+    from evohum.analysis.study.report import CSV_FIELDS, CSV_TAIL, verdict_column
     from evohum.tasks import get_task
 
     try:
         names = [verdict_column(v) for v in get_task(task).verdicts]
     except (KeyError, ValueError):  # a task from a file: the columns its rows fill in
-        return [c for c in fieldnames if c not in _NOT_VERDICTS and all(r.get(c) not in ("", None) for r in rows)]
+        return [c for c in fieldnames if c not in (*CSV_FIELDS, *CSV_TAIL) and all(r.get(c) not in ("", None) for r in rows)]
     missing = [n for n in names if n not in fieldnames]
     if missing:
         raise ValueError(f"{table} lacks the verdict column(s) {', '.join(missing)} of {task}: it was written by an "
@@ -195,7 +192,8 @@ def compare_markdown(rows: list[dict], task: str) -> str:
              "task by the run's best, nominally.", "",
              "| algorithm | study | runs | success | success, exact capped solution | best fitness, median [IQR] "
              "| wall per run, median [IQR] |", "|---|---|---|---|---|---|---|"]
-    for t in compare_table(rows):
+    table = compare_table(rows)
+    for t in table:
         s = {"k": t["successes"], "n": t["runs"], "wilson95": [t["success_low"], t["success_high"]]}
         exact = (format_success(success_rate([True] * t["exact_successes"]
                                              + [False] * (t["exact_runs"] - t["exact_successes"])))
@@ -211,7 +209,6 @@ def compare_markdown(rows: list[dict], task: str) -> str:
     for p in _pairs(rows):
         lines.append(f"| {names.get(p['a'], p['a'])} | {names.get(p['b'], p['b'])} | {p['n']} | {p['only_a']} | "
                      f"{p['only_b']} | {p['sign_p']:.3f} | {p['fitness_effect']:+.2f} | {p['fitness_p']:.3f} |")
-    table = compare_table(rows)
     none = [names.get(t["algorithm"], t["algorithm"]) for t in table if t["histories"] == 0]
     some = [f"{names.get(t['algorithm'], t['algorithm'])} ({t['histories']} of {t['runs']})" for t in table
             if 0 < t["histories"] < t["runs"]]
@@ -252,54 +249,33 @@ def _scoring_note(rows: list[dict]) -> list[str]:
 
 def plot_compare(rows: list[dict], path: str | Path, title: str) -> Path | None:
     """Best-so-far (top) and fall rate (bottom) against evaluations: per algorithm the mean
-    over its seeds with a 95 % bootstrap band, each seed faintly; an algorithm whose runs'
-    histories are not at hand is drawn as its final bests at the budget (median and
-    quartiles). None when there is nothing to draw."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+    over its seeds with a 95 % bootstrap band, each seed faintly
+    (:func:`evohum.analysis.study.report.draw_course_bands`, as a study's Fig. 5); an
+    algorithm whose runs' histories are not at hand is drawn as its final bests at the
+    budget (median and quartiles). None when there is nothing to draw."""
     import matplotlib.pyplot as plt
 
+    from evohum.analysis.study.report import course_axes, draw_course_bands, save_course_figure
+
     names, colors = labels("label"), labels("color")
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True, height_ratios=(3, 2))
+    fig, top, bottom = course_axes()
     drawn = False
     markers = 0  # algorithms drawn as final bests only: side by side at the budget
     for alg, rs in _by_algorithm(rows).items():
         hs = [read_history(r["history"])[alg] for r in rs if r["history"] is not None]
-        if not hs:  # only the study.csv: the final bests at the budget, median and quartiles
+        if hs:
+            draw_course_bands(top, bottom, "evaluations", alg, hs)
+        else:  # only the study.csv: the final bests at the budget, median and quartiles
             q = np.percentile([r["best_fitness"] for r in rs], [25, 50, 75])
             at = max(float(r["evaluations"]) for r in rs) * (1 + 0.015 * markers)
             markers += 1
             top.errorbar([at], [q[1]], yerr=[[q[1] - q[0]], [q[2] - q[1]]], fmt="s", color=colors.get(alg),
                          capsize=4, label=f"{names.get(alg, alg)} (final best of {len(rs)} seeds: median, IQR)")
-            drawn = True
-            continue
-        length = min(len(h["evaluations"]) for h in hs)
-        evals = hs[0]["evaluations"][:length]
-        for ax, key, scale in ((top, "best_so_far", 1.0), (bottom, "fall_rate", 100.0)):
-            m = np.stack([h[key][:length] for h in hs]) * scale
-            band = bootstrap_band(m)
-            for row in m:
-                ax.plot(evals, row, color=colors.get(alg), lw=0.6, alpha=0.25)
-            ax.fill_between(evals, band.low, band.high, color=colors.get(alg), alpha=0.22, lw=0)
-            ax.plot(evals, band.center, color=colors.get(alg), lw=2.0,
-                    label=f"{names.get(alg, alg)} (mean of {len(hs)} seeds, 95 % band)")
         drawn = True
     if not drawn:
         plt.close(fig)
         return None
-    top.set_ylabel("best fitness so far")
-    top.set_title(title, fontsize=10)
-    top.grid(alpha=0.3)
-    top.legend(fontsize=7, loc="best")
-    bottom.set_ylabel("fall rate (%)")
-    bottom.set_ylim(-2, 102)
-    bottom.set_xlabel("evaluations")
-    bottom.grid(alpha=0.3)
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight", metadata={"Software": None})
-    plt.close(fig)
-    return Path(path)
+    return save_course_figure(fig, top, bottom, Path(path), title, "evaluations")
 
 
 def compare_csv(rows: list[dict]) -> str:

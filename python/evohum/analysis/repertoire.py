@@ -19,16 +19,16 @@ import json
 from pathlib import Path
 
 from evohum.analysis.robustness import (
-    HELD_OUT_COLUMNS,
     other_replayed,
     primary_verdict,
+    report_rows_csv,
     robustness,
     study_report_name,
     study_row,
 )
 from evohum.analysis.study.records import run_path
-from evohum.fileio import atomic_write_json, csv_text
-from evohum.run.results import archive_stem, best_of_cell, read_archive
+from evohum.fileio import atomic_write_json
+from evohum.run.results import ARCHIVE_FIELDS, archive_stem, best_of_cell, read_archive
 from evohum.rundir import BEST
 
 __all__ = ["ARCHIVE_COLUMNS", "archive_robustness", "archive_robustness_csv", "repertoire_markdown"]
@@ -98,8 +98,8 @@ def archive_robustness(study_dir: str | Path, *, worlds: int = 20, seed: int = 0
                                     f"finished?")
         best = json.loads((run_dir / BEST).read_text()) if marked else {}
         folder = study_dir / study_report_name(seed) / run["variant"] / f"{run['task']}-seed{run['seed']}-archive"
-        names = [k for k in elites[0] if k not in ("cell", "cell_0", "cell_1", "fitness", "fell", "marked",
-                                                   "found_at_evaluation", "genome")] if elites else []
+        # the two descriptor columns: read_archive's keys besides its fixed ones
+        names = [k for k in elites[0] if k not in (*ARCHIVE_FIELDS, "cell", "genome")] if elites else []
         sendable = 0
         for e in marked:
             report = _elite_report(folder, best, elites, e, run["algorithm"], worlds=worlds, seed=seed,
@@ -142,11 +142,7 @@ def _elite_report(folder: Path, best: dict, elites: list[dict], elite: dict, alg
 
 
 def archive_robustness_csv(rows: list[dict]) -> str:
-    def cell(v):  # floats to 6 digits, flags as 0/1, a missing value empty
-        return f"{v:.6g}" if isinstance(v, float) else "" if v is None else int(v) if isinstance(v, bool) else v
-
-    columns = ARCHIVE_COLUMNS + (HELD_OUT_COLUMNS if any("sendable_held_out" in r for r in rows) else ())
-    return csv_text(columns, ({k: cell(r.get(k)) for k in columns} for r in rows))
+    return report_rows_csv(ARCHIVE_COLUMNS, rows)
 
 
 def repertoire_markdown(runs: list[dict], *, worlds: int, seed: int) -> str:

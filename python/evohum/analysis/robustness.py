@@ -44,7 +44,7 @@ from evohum.rundir import BEST
 from evohum.tasks.base import torque_feasible
 
 __all__ = ["ROBUST_SURVIVAL", "primary_verdict", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
-           "study_robustness", "study_robustness_markdown", "study_row", "other_replayed"]
+           "study_robustness", "study_robustness_markdown", "study_row", "other_replayed", "report_rows_csv"]
 
 FORMAT = "evohum-robustness-1"
 #: The survival rate a genome needs (with the nominal world) to be called robust: the
@@ -438,12 +438,18 @@ def primary_verdict(report: dict) -> str:
     return verdicts[0] if verdicts else "survived"
 
 
-def study_robustness_csv(rows: list[dict]) -> str:
-    def cell(v):  # floats to 6 digits, flags as 0/1, a missing value empty
+def report_rows_csv(columns: tuple[str, ...], rows: list[dict]) -> str:
+    """Rows of report verdicts as CSV under ``columns``, and :data:`HELD_OUT_COLUMNS` when a
+    row has them: floats to 6 digits, flags as 0/1, a missing value empty."""
+    def cell(v):
         return f"{v:.6g}" if isinstance(v, float) else "" if v is None else int(v) if isinstance(v, bool) else v
 
-    columns = STUDY_COLUMNS + (HELD_OUT_COLUMNS if any("sendable_held_out" in r for r in rows) else ())
+    columns = columns + (HELD_OUT_COLUMNS if any("sendable_held_out" in r for r in rows) else ())
     return csv_text(columns, ({k: cell(r.get(k)) for k in columns} for r in rows))
+
+
+def study_robustness_csv(rows: list[dict]) -> str:
+    return report_rows_csv(STUDY_COLUMNS, rows)
 
 
 def study_robustness_markdown(rows: list[dict], *, worlds: int, seed: int) -> str:

@@ -71,13 +71,8 @@ def main(argv: list[str] | None = None) -> int:
         except (ValueError, FileNotFoundError, EngineUnavailable) as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
-        study, stem = Path(args.study), study_report_name(args.seed)
-        atomic_write_text(study / f"{stem}.csv", study_robustness_csv(rows))
-        md = study_robustness_markdown(rows, worlds=args.worlds, seed=args.seed)
-        atomic_write_text(study / f"{stem}.md", md)
-        print(md)
-        print(f"wrote {study}/{stem}.csv, {stem}.md")
-        return 0
+        return _write_tables(Path(args.study), study_report_name(args.seed), study_robustness_csv(rows),
+                             study_robustness_markdown(rows, worlds=args.worlds, seed=args.seed))
     try:
         report = robustness(args.file, worlds=args.worlds, seed=args.seed, kinds=kinds, full_range=args.full_range,
                             hold_seconds=args.hold, other=not args.no_other_engine, algorithms=args.algorithm,
@@ -103,9 +98,13 @@ def _archive_main(args) -> int:
     except (ValueError, FileNotFoundError, KeyError, EngineUnavailable) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    study, stem = Path(args.study), "archive-" + study_report_name(args.seed)
-    atomic_write_text(study / f"{stem}.csv", archive_robustness_csv(rows))
-    md = repertoire_markdown(runs, worlds=args.worlds, seed=args.seed)
+    return _write_tables(Path(args.study), "archive-" + study_report_name(args.seed), archive_robustness_csv(rows),
+                         repertoire_markdown(runs, worlds=args.worlds, seed=args.seed))
+
+
+def _write_tables(study: Path, stem: str, table: str, md: str) -> int:
+    """A study's report: ``<stem>.csv`` and ``<stem>.md`` in the study, the markdown printed."""
+    atomic_write_text(study / f"{stem}.csv", table)
     atomic_write_text(study / f"{stem}.md", md)
     print(md)
     print(f"wrote {study}/{stem}.csv, {stem}.md")

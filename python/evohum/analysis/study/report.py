@@ -210,48 +210,70 @@ def _figure_name(variant: str, task: str) -> str:
     return f"fig5-{variant}-{task}.png"
 
 
-def plot_group(path: Path, title: str, histories: dict[str, list[dict]]) -> Path | None:
-    """The paper's Fig. 5 over seeds: best-so-far (top) and fall rate (bottom) per
-    generation, the mean over seeds with its 95 % bootstrap band and each seed faintly."""
+def course_axes():
+    """A Fig. 5 figure: ``(fig, top, bottom)``, best-so-far above the fall rate, one x axis."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.ticker import MaxNLocator
 
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True, height_ratios=(3, 2))
-    drawn = False
-    for alg, hs in histories.items():
-        if not hs:
-            continue
-        length = min(len(h["generation"]) for h in hs)
-        gen = hs[0]["generation"][:length]
-        c = COLORS.get(alg)
-        for ax, key, scale in ((top, "best_so_far", 1.0), (bottom, "fall_rate", 100.0)):
-            m = np.stack([h[key][:length] for h in hs]) * scale
-            band = bootstrap_band(m)
-            for row in m:
-                ax.plot(gen, row, color=c, lw=0.7, alpha=0.3)
-            ax.fill_between(gen, band.low, band.high, color=c, alpha=0.22, lw=0)
-            label = f"{LABELS.get(alg, alg)} (mean of {len(hs)} seeds, 95 % band)" if ax is top else LABELS.get(alg, alg)
-            ax.plot(gen, band.center, color=c, lw=2.0, label=label)
-        drawn = True
-    if not drawn:
-        plt.close(fig)
-        return None
+    return fig, top, bottom
+
+
+def draw_course_bands(top, bottom, x_key: str, alg: str, hs: list[dict]) -> None:
+    """One algorithm's histories ``hs`` (history.csv columns) against ``x_key``
+    (``generation`` or ``evaluations``): each seed faintly, the mean over seeds with its
+    95 % bootstrap band, best-so-far on ``top`` and fall rate (%) on ``bottom``."""
+    length = min(len(h[x_key]) for h in hs)
+    x = hs[0][x_key][:length]
+    c = COLORS.get(alg)
+    for ax, key, scale in ((top, "best_so_far", 1.0), (bottom, "fall_rate", 100.0)):
+        m = np.stack([h[key][:length] for h in hs]) * scale
+        band = bootstrap_band(m)
+        for row in m:
+            ax.plot(x, row, color=c, lw=0.7, alpha=0.3)
+        ax.fill_between(x, band.low, band.high, color=c, alpha=0.22, lw=0)
+        label = f"{LABELS.get(alg, alg)} (mean of {len(hs)} seeds, 95 % band)" if ax is top else LABELS.get(alg, alg)
+        ax.plot(x, band.center, color=c, lw=2.0, label=label)
+
+
+def save_course_figure(fig, top, bottom, path: Path, title: str, xlabel: str) -> Path:
+    """Label a :func:`course_axes` figure and write it atomically to ``path``."""
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
+
     top.set_ylabel("best fitness so far")
     top.set_title(title, fontsize=10)
     top.grid(alpha=0.3)
     top.legend(fontsize=7, loc="best")
     bottom.set_ylabel("fall rate (%)")
     bottom.set_ylim(-2, 102)
-    bottom.set_xlabel("generation (hill climbing: block of population-size evaluations)")
+    bottom.set_xlabel(xlabel)
     bottom.grid(alpha=0.3)
     bottom.xaxis.set_major_locator(MaxNLocator(integer=True))
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, dpi=110, bbox_inches="tight", metadata={"Software": None})
     plt.close(fig)
     return path
+
+
+def plot_group(path: Path, title: str, histories: dict[str, list[dict]]) -> Path | None:
+    """The paper's Fig. 5 over seeds: best-so-far (top) and fall rate (bottom) per
+    generation, the mean over seeds with its 95 % bootstrap band and each seed faintly."""
+    import matplotlib.pyplot as plt
+
+    fig, top, bottom = course_axes()
+    drawn = False
+    for alg, hs in histories.items():
+        if hs:
+            draw_course_bands(top, bottom, "generation", alg, hs)
+            drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    return save_course_figure(fig, top, bottom, path, title,
+                              "generation (hill climbing: block of population-size evaluations)")
 
 
 def _p(p: float | None) -> str:
