@@ -107,6 +107,8 @@ def best_json(task: Task, spec: EpisodeSpec, physics: PhysicsConfig, model: Mode
                           "seed": int(seed), "aggregate": robust.score}
         if robust.draw != "genome":
             best["robust"]["draw"] = robust.draw
+        if robust.race < 1:
+            best["robust"]["race"] = robust.race
     return best
 
 

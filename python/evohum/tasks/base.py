@@ -24,13 +24,16 @@ class RobustScoring:
     ``worlds`` perturbed ones perturbing ``kinds``, drawn per genome, per run or
     stratified (``draw``), and in the nominal world of each of ``engines`` (the other
     physics engines; docs/guide/robustness.md); the genome's fitness is the ``score``
-    over those worlds: their ``"mean"`` or their ``"min"`` (the worst world's)."""
+    over those worlds: their ``"mean"`` or their ``"min"`` (the worst world's). ``race``
+    (0, 1]: the share of a batch, best by the nominal world, that pays for the other
+    worlds (1: every genome; :func:`evohum.tasks.evaluation.race`)."""
 
     worlds: int = 0
     kinds: tuple[str, ...] = KINDS
     draw: str = "genome"
     engines: tuple[str, ...] = ()
     score: str = "mean"
+    race: float = 1.0
 
     @property
     def extra(self) -> int:

@@ -100,6 +100,10 @@ def check_hold_and_robust_options(options) -> None:
         options._fail("robust_engines", f"distinct physics engines from {', '.join(ENGINES)}")
     if options.robust_score != "mean" and options.robust == 0 and not engines:
         options._fail("robust_score", "'mean' without robust worlds or engines to score over (set robust = K)")
+    if not 0 < options.robust_race <= 1:
+        options._fail("robust_race", "in (0, 1] (the share of a batch scored in the robust worlds)")
+    if options.robust_race < 1 and options.robust == 0 and not engines:
+        options._fail("robust_race", "1 without robust worlds or engines to race in (set robust = K)")
 
 
 def check_v2_options(options, task: str) -> None:
@@ -134,11 +138,11 @@ class V2Task:
         return select_groups(self.options.groups, self.id)
 
     def robust_scoring(self) -> RobustScoring:
-        """The ``robust``, ``robust_perturb``, ``robust_draw``, ``robust_engines`` and
-        ``robust_score`` options."""
+        """The ``robust``, ``robust_perturb``, ``robust_draw``, ``robust_engines``,
+        ``robust_score`` and ``robust_race`` options."""
         o = self.options
         return RobustScoring(worlds=int(o.robust), kinds=tuple(o.robust_perturb), draw=o.robust_draw,
-                             engines=tuple(o.robust_engines), score=o.robust_score)
+                             engines=tuple(o.robust_engines), score=o.robust_score, race=float(o.robust_race))
 
 
 class V3Task(V2Task):

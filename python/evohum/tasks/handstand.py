@@ -134,6 +134,9 @@ class HandstandV2Options(HandstandOptions):
     ``robust_score`` (default ``"mean"``): a genome's fitness over its worlds, their
     mean or their ``"min"`` (the worst world's: a miss in one world is not averaged
     away, H-RR6, docs/research/robot-ready.md).
+    ``robust_race`` (default 1): the share of each batch, best by the nominal world, that
+    is scored in the other worlds too (racing, H-RR8: 0.1 sends a generation's best tenth;
+    the others rank below them), so robust scoring costs 1 + q (K + E) episodes a genome.
     ``jump``: what a flight over ``max_flight_seconds`` (a jump) does: ``"verdict"``
     (the default) denies the handstand verdict only; ``"failure"`` (H15) ends the
     episode there as a physics failure, scored 0 like one. ``trunk_clearance`` (m,
@@ -144,7 +147,7 @@ class HandstandV2Options(HandstandOptions):
     robustness report judges without it (:meth:`Task.judged`)."""
 
     omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines",
-                                                  "robust_score", "jump",
+                                                  "robust_score", "robust_race", "jump",
                                                   "trunk_clearance")
     task_id: ClassVar[str] = "handstand-v2"  # named in option errors
 
@@ -156,6 +159,7 @@ class HandstandV2Options(HandstandOptions):
     robust_draw: Literal["genome", "run", "stratified"] = "genome"
     robust_engines: tuple[str, ...] = ()
     robust_score: Literal["mean", "min"] = "mean"
+    robust_race: float = 1.0
     jump: Literal["verdict", "failure"] = "verdict"
     trunk_clearance: float = 0.0
 
@@ -171,7 +175,7 @@ class HandstandV2(V2Task, Handstand):
     pose (docs/guide/tasks.md lists every difference from v1 and from the paper)."""
 
     Options = HandstandV2Options
-    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score",
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score", "robust_race",
                            "trunk_clearance")
 
     def fall_clearance(self) -> float:

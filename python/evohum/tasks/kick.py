@@ -119,11 +119,11 @@ class KickOptions(TaskOptions):
     (:class:`BallOptions`). ``k2``, ``k3`` as the limbo's; ``miss_weight``: cm of
     forward travel a cm of sideways miss costs. ``success_distance`` (m) and
     ``success_angle_deg``: the kick verdict. ``robust``, ``robust_perturb``,
-    ``robust_draw``, ``robust_engines``, ``robust_score`` and ``jump`` as handstand-v3's (``robust_perturb`` also perturbs the
+    ``robust_draw``, ``robust_engines``, ``robust_score``, ``robust_race`` and ``jump`` as handstand-v3's (``robust_perturb`` also perturbs the
     ball by default: kind ``"prop"``)."""
 
     omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines",
-                                                  "robust_score")
+                                                  "robust_score", "robust_race")
     task_id: ClassVar[str] = "kick-v1"
 
     duration: float = 4.0
@@ -145,6 +145,7 @@ class KickOptions(TaskOptions):
     robust_draw: Literal["genome", "run", "stratified"] = "genome"
     robust_engines: tuple[str, ...] = ()
     robust_score: Literal["mean", "min"] = "mean"
+    robust_race: float = 1.0
     jump: Literal["verdict", "failure"] = "failure"
 
     def to_dict(self) -> dict:
@@ -189,7 +190,7 @@ class Kick(V3Task, Task):
     verdicts = ("kick", "torque_feasible")
     points = ("waist", "chest", "right_ankle", "left_ankle")
     stop_at_fall = True
-    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score")
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score", "robust_race")
     # The motion has 20 slots of 0.2 s: 8 transitions per chromosome (the paper's 30
     # genes need at least 30 slots), and quiet initial genomes as the v2 limbo's (a
     # random 10-joint genome falls at once).

@@ -131,6 +131,9 @@ class LimboV2Options(LimboOptions):
     ``robust_score`` (default ``"mean"``): a genome's fitness over its worlds, their
     mean or their ``"min"`` (the worst world's: a miss in one world is not averaged
     away, H-RR6, docs/research/robot-ready.md).
+    ``robust_race`` (default 1): the share of each batch, best by the nominal world, that
+    is scored in the other worlds too (racing, H-RR8: 0.1 sends a generation's best tenth;
+    the others rank below them), so robust scoring costs 1 + q (K + E) episodes a genome.
 
     ``reward``: what a stable robot earns besides ``k1 - distance``.
     ``"limbo"`` (the default, a deviation chosen by study R2, docs/research/reproduction.md):
@@ -154,7 +157,7 @@ class LimboV2Options(LimboOptions):
     # shipped, and a configuration without it is refused on resume rather than read
     # with the new default.
     omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines",
-                                                  "robust_score", "jump",
+                                                  "robust_score", "robust_race", "jump",
                                                   "progress", "bar_margin", "lean_margin_deg")
     task_id: ClassVar[str] = "limbo-v2"  # named in option errors
 
@@ -166,6 +169,7 @@ class LimboV2Options(LimboOptions):
     robust_draw: Literal["genome", "run", "stratified"] = "genome"
     robust_engines: tuple[str, ...] = ()
     robust_score: Literal["mean", "min"] = "mean"
+    robust_race: float = 1.0
     jump: Literal["verdict", "failure"] = "verdict"
     reward: Literal["paper", "limbo"] = "limbo"
     progress: Literal["mean", "min"] = "mean"
@@ -197,7 +201,7 @@ class LimboV2(V2Task, Limbo):
     joints almost every random genome falls within a second)."""
 
     Options = LimboV2Options
-    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score",
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score", "robust_race",
                            "bar_margin", "lean_margin_deg")
     verdicts = ("limbo_posture", "clears_bar")
     #: MAP-Elites' map: the trunk's lean back against the highest point (bar clearance)

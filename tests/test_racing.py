@@ -1,0 +1,116 @@
+"""Racing (``robust_race = q``, H-RR8): a batch is screened in the nominal world, only its
+best ``ceil(q n)`` are scored in the other worlds, with exactly the ensemble's fitness
+an unraced evaluation gives them, and every other genome ranks below every raced one;
+which genomes are raced depends on the batch alone, so runs are byte-identical for any
+worker count and after resume, and the best replays to its recorded fitness."""
+
+import json
+
+import numpy as np
+import pytest
+
+import evohum
+from evohum.physics.config import PhysicsConfig
+from evohum.physics.scenario import Scenario
+from evohum.physics.simulator import Simulator
+from evohum.run.experiment import Evaluator, Experiment
+from evohum.tasks import HandstandV3, Kick
+from evohum.tasks import evaluation
+
+OPTIONS = {"duration": 1.0, "hold_seconds": 0.2, "robust": 2, "robust_draw": "run"}
+
+
+def _genomes(spec, n):
+    return [evohum.genome.random_genome(np.random.default_rng(i), len(spec.groups), 4, spec.n_slots)
+            for i in range(n)]
+
+
+@pytest.fixture
+def kick_sim(model):
+    task = Kick({**OPTIONS, "robust_race": 0.4})
+    scenario = Scenario.of_task(model, task, PhysicsConfig(**task.physics_defaults))
+    with Simulator(scenario, workers=1) as sim:
+        yield task, scenario.spec, sim
+
+
+def test_the_raced_count_is_the_ceiling_of_the_share_and_at_least_one():
+    assert [evaluation.raced_count(0.1, n) for n in (1, 5, 10, 11, 100)] == [1, 1, 1, 2, 10]
+    assert evaluation.raced_count(1.0, 7) == 7 and evaluation.raced_count(0.4, 5) == 2
+
+
+def test_raced_genomes_get_the_ensembles_fitness_and_the_others_rank_below_them(model, kick_sim):
+    task, spec, sim = kick_sim
+    genomes = _genomes(spec, 5)
+    full = Kick(OPTIONS)  # the same ensemble, every genome in every world
+    everyone = evaluation.evaluate(full, model, sim, genomes, seed=3)
+    nominal = evaluation.evaluate_nominal(task, model, sim, genomes)
+    fitness, fell, metrics = Evaluator(task, model, sim, seed=3)(genomes)
+    chosen = evaluation.screened(task, nominal.fitness)
+    assert len(chosen) == 2 and set(chosen) == set(np.argsort(-nominal.fitness, kind="stable")[:2])
+    for i in range(5):
+        if i in chosen:  # the ensemble's score, reusing the screen's nominal episode
+            assert fitness[i] == everyone.fitness[i] and fell[i] == everyone.fell[i]
+            assert metrics[i]["robust"] == {**everyone.metrics[i]["robust"], "raced": True}
+        else:
+            assert fitness[i] < min(fitness[j] for j in chosen)
+            assert fitness[i] <= nominal.fitness[i] and fell[i] == nominal.fell[i]
+            assert metrics[i]["robust"] == {"worlds": 1, "raced": False, "fitness_nominal": nominal.fitness[i]}
+    assert np.argmax(fitness) in chosen
+
+
+def test_which_genomes_are_raced_depends_on_the_batch_not_on_the_cache(model, kick_sim):
+    """A genome raced in one batch and screened out in the next ranks below that batch's
+    raced ones, as a fresh evaluator (a resumed run, its cache empty) would rank it."""
+    task, spec, sim = kick_sim
+    genomes = _genomes(spec, 8)
+    warm = Evaluator(task, model, sim, seed=1)
+    warm(genomes[:3])
+    later = warm(genomes[1:8])
+    fresh = Evaluator(task, model, sim, seed=1)(genomes[1:8])
+    assert np.array_equal(later[0], fresh[0]) and np.array_equal(later[1], fresh[1]) and later[2] == fresh[2]
+    assert sum(m["robust"]["raced"] for m in later[2]) == evaluation.raced_count(0.4, 7) == 3
+
+
+def test_robust_race_is_checked_left_out_at_its_default_and_a_search_only_option():
+    assert "robust_race" not in HandstandV3({"robust": 2}).options.to_dict()
+    task = HandstandV3({"robust": 2, "robust_race": 0.1})
+    assert task.options.to_dict()["robust_race"] == 0.1 and task.robust_scoring().race == 0.1
+    assert task.judged().options.robust_race == 1.0
+    assert evaluation.worlds_per_genome(task) == pytest.approx(1.2)
+    for bad in (0, 1.5, -0.1):
+        with pytest.raises(ValueError, match="robust_race"):
+            HandstandV3({"robust": 2, "robust_race": bad})
+    with pytest.raises(ValueError, match="without robust worlds or engines to race in"):
+        Kick({"robust_race": 0.5})
+
+
+def test_a_raced_run_is_byte_identical_with_one_and_two_workers_and_after_resume_and_replays(tmp_path, monkeypatch):
+    from evohum.run.replay import replay
+
+    config = {"task": {**OPTIONS, "robust_race": 0.25}, "ga": {"chromosome_length": 4}}
+
+    def run(out, workers):
+        return Experiment("kick", config, out=out, workers=workers, population=8, generations=2, algorithm="ga")
+
+    run(tmp_path / "w1", 1).run(progress=False)
+    run(tmp_path / "w2", 2).run(progress=False)
+    saves, original = [], Experiment.save_checkpoint
+
+    def save_then_stop(self):
+        original(self)
+        saves.append(1)
+        if len(saves) == 3:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(Experiment, "save_checkpoint", save_then_stop)
+    with pytest.raises(KeyboardInterrupt):
+        run(tmp_path / "r", 1).run(progress=False)
+    monkeypatch.setattr(Experiment, "save_checkpoint", original)
+    run(tmp_path / "r", 1).run(resume=True, progress=False)
+    for name in ("history.csv", "best.json"):
+        whole = (tmp_path / "w1" / name).read_bytes()
+        assert whole == (tmp_path / "w2" / name).read_bytes() == (tmp_path / "r" / name).read_bytes(), name
+    best = json.loads((tmp_path / "w1" / "best.json").read_text())
+    assert best["robust"]["race"] == 0.25 and best["robust"]["worlds"] == 2
+    replayed = replay(tmp_path / "w1" / "best.json", tmp_path / "replay", progress=False)
+    assert replayed["ga"]["fitness"] == replayed["ga"]["stored"]
