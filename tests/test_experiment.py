@@ -149,11 +149,11 @@ def test_a_warm_run_resumes_without_its_start_file(tmp_path, monkeypatch):
     calls = {"n": 0}
     evaluate = experiment.Evaluator.__call__
 
-    def interrupted_after_two_generations(self, genomes):
+    def interrupted_after_two_generations(self, genomes, **kwargs):
         calls["n"] += 1
         if calls["n"] > 2:
             raise KeyboardInterrupt
-        return evaluate(self, genomes)
+        return evaluate(self, genomes, **kwargs)
 
     monkeypatch.setattr(experiment.Evaluator, "__call__", interrupted_after_two_generations)
     code, cut = run_cli(tmp_path, "cut", *args, config=warm_config)

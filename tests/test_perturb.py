@@ -13,7 +13,8 @@ import pytest
 import evohum
 from evohum.physics import perturb
 from evohum.tasks import evaluation
-from evohum.run.experiment import Experiment, Evaluator
+from evohum.run.evaluator import Evaluator
+from evohum.run.experiment import Experiment
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
 from evohum.physics.scenario import Scenario

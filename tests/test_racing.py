@@ -13,7 +13,8 @@ import evohum
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator
-from evohum.run.experiment import Evaluator, Experiment
+from evohum.run.evaluator import Evaluator
+from evohum.run.experiment import Experiment
 from evohum.tasks import HandstandV3, Kick
 from evohum.tasks import evaluation
 
@@ -56,6 +57,39 @@ def test_raced_genomes_get_the_ensembles_fitness_and_the_others_rank_below_them(
             assert fitness[i] <= nominal.fitness[i] and fell[i] == nominal.fell[i]
             assert metrics[i]["robust"] == {"worlds": 1, "raced": False, "fitness_nominal": nominal.fitness[i]}
     assert np.argmax(fitness) in chosen
+    # The screened-out keep the screen's order and spacing below the raced ones.
+    others = [i for i in range(5) if i not in chosen]
+    assert np.allclose(np.diff(fitness[others]), np.diff(nominal.fitness[others]))
+
+
+def test_duplicates_count_once_and_an_ensemble_fitness_above_the_screen_is_kept(model, kick_sim):
+    """A batch's raced count is over its distinct genomes; a copy gets the same scores."""
+    task, spec, sim = kick_sim
+    genomes = _genomes(spec, 4)
+    fitness, _, metrics = Evaluator(task, model, sim, seed=5)(genomes + genomes[:2])
+    assert sum(m["robust"]["raced"] for m in metrics[:4]) == evaluation.raced_count(0.4, 4) == 2
+    assert list(fitness[4:]) == list(fitness[:2]) and metrics[4:] == metrics[:2]
+    nominal = evaluation.evaluate_nominal(task, model, sim, genomes)
+    made_up = {0: (1e6, False, {"robust": {"worlds": 3}})}  # an ensemble above every screen score
+    raced = evaluation.race(task, nominal, made_up)
+    assert raced.fitness[0] == 1e6 and list(raced.fitness[1:]) == list(nominal.fitness[1:])
+    with pytest.raises(ValueError, match="at least one raced genome"):
+        evaluation.race(task, nominal, {})
+
+
+def test_only_algorithms_that_rank_within_a_batch_race_and_elites_must_be_raced(tmp_path, model, kick_sim):
+    from evohum.search import get_algorithm
+
+    assert get_algorithm("ga").races and get_algorithm("cmaes").races
+    assert not get_algorithm("hillclimb").races and not get_algorithm("mapelites").races
+    task, spec, sim = kick_sim
+    genomes = _genomes(spec, 5)
+    full = evaluation.evaluate(Kick(OPTIONS), model, sim, genomes, seed=2)
+    fitness, _, metrics = Evaluator(task, model, sim, seed=2)(genomes, race=False)
+    assert list(fitness) == list(full.fitness) and all("raced" not in m["robust"] for m in metrics)
+    config = {"task": {**OPTIONS, "robust_race": 0.1}, "ga": {"chromosome_length": 4, "elitism": 2}}
+    with pytest.raises(ValueError, match="fewer than the 2 it keeps"):
+        Experiment("kick", config, out=tmp_path / "x", population=10, generations=1, algorithm="ga")
 
 
 def test_which_genomes_are_raced_depends_on_the_batch_not_on_the_cache(model, kick_sim):

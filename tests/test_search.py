@@ -253,11 +253,11 @@ def _interrupted(monkeypatch, after):
     calls = {"n": 0}
     evaluate = experiment.Evaluator.__call__
 
-    def interrupted(self, genomes):
+    def interrupted(self, genomes, **kwargs):
         calls["n"] += 1
         if calls["n"] > after:
             raise KeyboardInterrupt
-        return evaluate(self, genomes)
+        return evaluate(self, genomes, **kwargs)
 
     monkeypatch.setattr(experiment.Evaluator, "__call__", interrupted)
     return lambda: monkeypatch.setattr(experiment.Evaluator, "__call__", evaluate)

@@ -39,6 +39,7 @@ from evohum.physics.engines import engine_versions
 from evohum.physics.model import Model, load_model
 from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator, ode_info
+from evohum.run.evaluator import Evaluator
 from evohum.run.options import config_dict, resolve_config
 from evohum.run.results import (
     archive_stem,
@@ -64,11 +65,11 @@ from evohum.rundir import (
     write_history,
 )
 from evohum.search.base import SearchProblem
-from evohum.search.genome import genome_key, to_json
+from evohum.search.genome import to_json
 from evohum.search.record import Summary
 from evohum.search.registry import algorithm_names, get_algorithm, stream
-from evohum.tasks import Scores, Task, get_task, load_task_file
-from evohum.tasks.evaluation import evaluate, evaluate_nominal, race, screened
+from evohum.tasks import Task, get_task, load_task_file
+from evohum.tasks.evaluation import raced_count
 
 __all__ = ["Experiment", "resolve_config", "saved_run", "saved_config", "best_so_far"]
 
@@ -104,63 +105,6 @@ def _git_commit() -> str | None:
         return (out.stdout.strip() or None) if out.returncode == 0 else None
     except (OSError, subprocess.SubprocessError):
         return None
-
-
-class Evaluator:
-    """Scores genomes, simulating each distinct genome once per run (the simulation is
-    deterministic, so a cached result is exact: elites and unchanged copies are free).
-    A task with ``robust = K`` scores each in K perturbed worlds too, drawn from the
-    run seed and the genome (:func:`evohum.tasks.evaluation.evaluate`); with
-    ``robust_race < 1`` only a batch's best by the nominal world are (racing:
-    :func:`evohum.tasks.evaluation.race`). Which genomes are raced depends on the batch
-    alone, never on the cache, so a resumed run races as the uninterrupted one did."""
-
-    def __init__(self, task: Task, model: Model, sim: Simulator, seed: int = 0):
-        self.task, self.model, self.sim, self.seed = task, model, sim, seed
-        self.cache: dict[bytes, tuple[float, bool, dict]] = {}  # the task's scores (the ensemble's, if robust)
-        self.nominal: dict[bytes, tuple[float, bool, dict]] = {}  # a raced run's screen
-        robust = task.robust_scoring()
-        self.raced = robust.extra > 0 and robust.race < 1
-        self.simulated = 0
-
-    def __call__(self, genomes: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, list[dict]]:
-        keys = [genome_key(g) for g in genomes]
-        if self.raced:
-            by_key = self._race(dict(zip(keys, genomes)))
-            hits = [by_key[k] for k in keys]
-        else:
-            self._score(self.cache, dict(zip(keys, genomes)),
-                        lambda todo: evaluate(self.task, self.model, self.sim, todo, seed=self.seed))
-            hits = [self.cache[k] for k in keys]
-        return (np.array([h[0] for h in hits]), np.array([h[1] for h in hits], dtype=bool), [h[2] for h in hits])
-
-    def _score(self, cache: dict, genomes: dict[bytes, np.ndarray], score) -> None:
-        """Fill ``cache`` for the ``genomes`` (by key) it lacks, scored by ``score(list)``."""
-        todo = {k: g for k, g in genomes.items() if k not in cache}
-        if todo:
-            scores = score(list(todo.values()))
-            for i, k in enumerate(todo):
-                cache[k] = (float(scores.fitness[i]), bool(scores.fell[i]), scores.metrics[i])
-            self.simulated += len(todo)
-
-    def _race(self, distinct: dict[bytes, np.ndarray]) -> dict[bytes, tuple[float, bool, dict]]:
-        """A raced batch of distinct genomes (by key, in ask order): the nominal screen for
-        all, the ensemble for the screen's best, the others ranked below them."""
-        self._score(self.nominal, distinct, lambda todo: evaluate_nominal(self.task, self.model, self.sim, todo))
-        keys = list(distinct)
-        screen = Scores(fitness=np.array([self.nominal[k][0] for k in keys]),
-                        fell=np.array([self.nominal[k][1] for k in keys], dtype=bool),
-                        metrics=[self.nominal[k][2] for k in keys])
-        chosen = screened(self.task, screen.fitness)
-        todo = {keys[i]: distinct[keys[i]] for i in chosen if keys[i] not in self.cache}
-        if todo:
-            at = [keys.index(k) for k in todo]
-            nominal = Scores(fitness=screen.fitness[at], fell=screen.fell[at], metrics=[screen.metrics[i] for i in at])
-            scores = evaluate(self.task, self.model, self.sim, list(todo.values()), seed=self.seed, nominal=nominal)
-            for i, k in enumerate(todo):
-                self.cache[k] = (float(scores.fitness[i]), bool(scores.fell[i]), scores.metrics[i])
-        raced = race(self.task, screen, {i: self.cache[keys[i]] for i in chosen})
-        return {k: (float(raced.fitness[i]), bool(raced.fell[i]), raced.metrics[i]) for i, k in enumerate(keys)}
 
 
 class _Track:
@@ -347,6 +291,20 @@ class Experiment:
             search = cls.create(self.config[name], problem, np.random.default_rng(seeds[stream(name)]),
                                 start=None if self.start is None else self.start[0])
             self.tracks[name] = _Track(name, search, self.config[name].population)
+            self._check_race(cls)
+
+    def _check_race(self, cls) -> None:
+        """A raced task (``robust_race < 1``) must race at least the genomes an algorithm
+        carries from one batch to the next (the GA's elitism), so that they are raced."""
+        q = self.task.robust_scoring().race
+        if q >= 1 or not self.task.robust_scoring().extra or not cls.races:
+            return
+        options = self.config[cls.name]
+        kept, raced = cls.kept_per_tell(options), raced_count(q, options.population)
+        if kept > raced:
+            raise ValueError(f"task option robust_race = {q} races {raced} of a {cls.name} batch of "
+                             f"{options.population}, fewer than the {kept} it keeps ({cls.name}.elitism): "
+                             f"raise robust_race to at least {kept / options.population:g}")
 
     def budget(self, algorithm: str) -> int:
         """Evaluations ``algorithm`` may spend: population x (generations + 1)."""
@@ -522,7 +480,7 @@ class Experiment:
                     while not track.done:
                         t0 = time.perf_counter()
                         genomes = track.search.ask()
-                        fitness, fell, metrics = evaluate(genomes)
+                        fitness, fell, metrics = evaluate(genomes, race=type(track.search).races)
                         summary = track.search.tell(fitness, fell, metrics)
                         rows = track.rows(summary, genomes, fitness, fell, metrics)
                         self.history.extend(r.as_row(name) for r in rows)

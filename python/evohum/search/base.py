@@ -19,6 +19,11 @@ know, is a class attribute here, never a test of the algorithm's name elsewhere:
                        writes (``archive.csv``) and replay reads by cell
 ``inherits``           keys its section takes from the GA's section when it does not set
                        them itself (the chromosome length, a task's initial genomes)
+``races``              under a raced task (``robust_race < 1``) its batches are raced (a
+                       GA generation, a CMA-ES population: ranked within the batch); False:
+                       every genome it asks is scored in every world (the hill climber
+                       compares a genome with one from an earlier batch, an archive keeps
+                       genomes of many batches)
 
 >>> from evohum.search import get_algorithm
 >>> ga = get_algorithm("ga")
@@ -86,6 +91,14 @@ class SearchAlgorithm:
     takes_start: ClassVar[bool] = False
     keeps_archive: ClassVar[bool] = False
     inherits: ClassVar[tuple[str, ...]] = ()
+    races: ClassVar[bool] = False
+
+    @classmethod
+    def kept_per_tell(cls, options: Options) -> int:
+        """Genomes of a told batch it carries unchanged into the next batch, ranked by
+        their fitness in the batch (the GA's elitism): in a raced run each must be a raced
+        genome, so at most the raced count. Default 0."""
+        return 0
 
     @classmethod
     def budget(cls, options: Options) -> int:

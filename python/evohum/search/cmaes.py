@@ -125,6 +125,7 @@ class CMAES(SearchRecord):
     """
 
     name = algorithm = "cmaes"
+    races = True  # a population is ranked within itself (its weights)
     Options = CMAESOptions
     label, short, color = "CMA-ES", "CMA-ES", "#2a9d55"
     inherits = ("chromosome_length", "initial_change_prob")

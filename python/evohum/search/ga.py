@@ -80,6 +80,11 @@ class GeneticAlgorithm(SearchRecord):
     label, short, color = "genetic algorithm", "GA", "#1f5fa8"
     always_configured = True  # the paper's: its section stays in every config.json
     takes_start = True
+    races = True  # a generation is ranked within itself
+
+    @classmethod
+    def kept_per_tell(cls, options: GAOptions) -> int:
+        return int(options.elitism)
 
     def __init__(self, options: GAOptions | Mapping[str, Any] | None, n_groups: int,
                  n_slots: int, rng: np.random.Generator, start: np.ndarray | None = None,

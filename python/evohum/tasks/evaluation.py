@@ -2,9 +2,10 @@
 scored in perturbed worlds (``robust = K``), in K more (docs/guide/robustness.md).
 
 With ``robust_race = q < 1`` a batch is **raced**: every genome is scored in the nominal
-world, and only the ``ceil(q * n)`` best of them by that screen pay for the other
-worlds (:func:`race`). A genome the screen leaves out ranks below every raced genome of
-its batch, so the best a search keeps, and its elites, carry the ensemble's fitness."""
+world, and only the ``ceil(q * n)`` best of its ``n`` distinct genomes by that screen pay
+for the other worlds (:func:`race`). A genome the screen leaves out ranks below every
+raced genome of its batch, so the best a search keeps, and its elites, carry the
+ensemble's fitness."""
 
 from __future__ import annotations
 
@@ -21,11 +22,14 @@ from evohum.tasks.base import Scores, Task
 __all__ = ["evaluate", "evaluate_nominal", "race", "raced_count", "screened", "worlds_per_genome"]
 
 
-def worlds_per_genome(task: Task) -> float:
+def worlds_per_genome(task: Task) -> int | float:
     """Episodes one new genome costs under the task's options: the nominal world, and
-    with ``robust = K`` the K perturbed ones, and one per ``robust_engines`` entry (1 + K + E);
-    raced (``robust_race = q``), 1 + q (K + E) on average."""
+    with ``robust = K`` the K perturbed ones, and one per ``robust_engines`` entry (1 + K + E,
+    an int); raced (``robust_race = q < 1``), about 1 + q (K + E) (a batch's raced count is
+    rounded up, :func:`raced_count`)."""
     robust = task.robust_scoring()
+    if robust.race >= 1:
+        return 1 + robust.extra
     return 1 + robust.race * robust.extra
 
 
@@ -91,14 +95,21 @@ def race(task: Task, nominal: Scores, ensemble: dict[int, tuple[float, bool, dic
     """A raced batch's scores: ``nominal`` is every genome's screen (nominal world),
     ``ensemble`` the ensemble's ``(fitness, fell, metrics)`` of the raced ones, by index
     into the batch (those :func:`screened` chose). A raced genome gets the ensemble's
-    score; any other gets its nominal fitness, capped just below the lowest raced
-    fitness of the batch, so it never ranks above a raced one (a search's elites and
-    best are raced genomes), its nominal fall, and a ``robust`` summary that says it was
-    screened out."""
+    score; the others keep their nominal falls, and their nominal fitnesses shifted down
+    by one amount, just enough that the best of them ranks below the lowest raced fitness
+    of the batch: a screened-out genome never ranks above a raced one (a search's elites
+    and best are raced genomes), and among themselves they keep the screen's order and
+    spacing (a roulette or a rank weight still tells them apart). Their ``robust`` summary
+    says they were screened out."""
     if not ensemble:
         raise ValueError("a raced batch needs at least one raced genome")
     floor = np.nextafter(min(f for f, _, _ in ensemble.values()), -np.inf)
-    fitness = np.minimum(nominal.fitness, floor).astype(np.float64)
+    out = np.asarray(nominal.fitness, dtype=np.float64)
+    others = [i for i in range(len(out)) if i not in ensemble]
+    fitness = out.copy()
+    if others:
+        shift = max(0.0, float(out[others].max()) - floor)
+        fitness[others] = np.minimum(out[others] - shift, floor)
     fell = nominal.fell.astype(bool).copy()
     metrics = []
     for i, m in enumerate(nominal.metrics):

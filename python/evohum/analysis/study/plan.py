@@ -3,6 +3,7 @@
 
 
 import dataclasses
+import math
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,7 +58,7 @@ class PlannedRun:
     verdicts: tuple[str, ...] | None  # the task class's own success metrics, if it names them
     episode_steps: int  # physics steps of one episode (the hold included)
     episode_seconds: float  # simulated seconds of one episode
-    worlds: int = 1  # episodes per evaluation: the nominal world, and a robust task's K perturbed ones
+    worlds: float = 1  # episodes per evaluation: the nominal world, a robust task's K perturbed ones (raced: on average)
     status: str = "new"  # "new", "interrupted" or "finished"
     done_evaluations: int = 0
     # algorithm -> {"evaluations", "best" (best so far, or None), "verdict" (the task's first
@@ -83,11 +84,11 @@ class PlannedRun:
     @property
     def episodes(self) -> int:
         """Episodes of the whole run, an upper bound (a genome seen before costs none)."""
-        return self.evaluations * self.worlds
+        return math.ceil(self.evaluations * self.worlds)
 
     @property
     def remaining_episodes(self) -> int:
-        return max(0, self.evaluations - self.done_evaluations) * self.worlds
+        return math.ceil(max(0, self.evaluations - self.done_evaluations) * self.worlds)
 
     @property
     def remaining_cost(self) -> float:
