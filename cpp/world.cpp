@@ -460,8 +460,10 @@ void World::step(const double* q_ref) {
     }
   } else {
     // The motor's target velocity carries the joint from q to q_ref in this step
-    // (ODE integrates positions with the new velocities: q' = q + dt v').
-    const double inv_dt = 1.0 / params_.dt;
+    // (ODE integrates positions with the new velocities: q' = q + dt v'), or, with a
+    // time constant longer than the step, a step's share of the way (a finite bandwidth).
+    const double inv_dt = params_.high_gain_time_constant > params_.dt ? 1.0 / params_.high_gain_time_constant
+                                                                       : 1.0 / params_.dt;
     for (int i = 0; i < model_.n_dof(); ++i) {
       dJointID j = joints_[static_cast<size_t>(i)];
       if (!j) continue;

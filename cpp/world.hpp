@@ -77,6 +77,10 @@ std::string effort_weld_name(EffortWeld mode);
   X(bool, high_gain_velocity_limit, false,                                                   \
     "high-gain: cap each motor's target speed at its joint's velocity limit (the URDF's "    \
     "<limit velocity>, rad/s; a joint without one is not capped)")                           \
+  X(double, high_gain_time_constant, 0.0,                                                    \
+    "s, high-gain: the motor's target speed closes the gap to the reference over this "      \
+    "time instead of within one step (a servo's finite bandwidth); 0 or at most dt: one "    \
+    "step, the exact high-gain servo")                                                       \
   X(EffortWeld, effort_weld, EffortWeld::Never,                                              \
     "with high_gain_effort_limit: 'never' (held joints are not welded: every joint a "       \
     "capped motor, the exact capped solution) or 'within_effort' (a held joint is welded "   \

@@ -286,7 +286,8 @@ def test_the_physics_settings_are_declared_once_in_the_core_table():
                "self_collision_min_hops": 2, "high_gain_max_torque": 50.0, "high_gain_effort_limit": True,
                "weld_held_joints": True, "contact_max_correcting_vel": 0.5, "high_gain_velocity_limit": True,
                "effort_weld": "within_effort", "effort_weld_rejoin_steps": 5, "effort_weld_rejoin_ratio": 0.8,
-               "effort_weld_rejoin_tolerance": 1e-5, "effort_scale": 2.0, "contacts_reversed": True}
+               "effort_weld_rejoin_tolerance": 1e-5, "effort_scale": 2.0, "contacts_reversed": True,
+               "high_gain_time_constant": 0.02}
     assert set(changed) == {name for name, *_ in core}
     p = PhysicsConfig(**changed).to_core(mu=0.6)
     assert {k: getattr(p, k) for k in changed} == changed and p.mu == 0.6

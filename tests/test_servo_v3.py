@@ -217,3 +217,31 @@ def test_reversing_each_pairs_contacts_keeps_the_physics(model):
     assert np.abs(back.final_points - forward.final_points).max() < 1e-3  # m
     assert not np.array_equal(back.final_links, forward.final_links)  # other rows: other rounding
     assert np.all(back.peak_torque <= np.asarray(model.effort) * (1 + 1e-9))
+
+
+def test_a_servo_time_constant_up_to_dt_is_the_one_step_servo_and_a_longer_one_smooths_the_torques(model):
+    """``high_gain_time_constant`` (a finite servo bandwidth): at 0 or at most dt the motor
+    closes the gap within one step, bit for bit the v3 servo; at 50 ms each step closes a
+    share of it, so the torques change less from one step to the next."""
+    task = LimboV2()
+    n_slots = task.episode_spec(0.001).n_slots
+    genomes = np.stack([random_genome(np.random.default_rng(s), len(task.groups()), 30, n_slots) for s in (2, 3)])
+    runs = {}
+    for tau in (0.0, 0.001, 0.05):
+        with Simulator(model, task.episode_spec(0.001), V3.replace(high_gain_time_constant=tau), workers=1,
+                       points=task.points) as sim:
+            runs[tau] = sim.run_genomes(genomes, record_every=1)
+    assert np.array_equal(runs[0.0].final_links, runs[0.001].final_links)
+    assert not np.array_equal(runs[0.0].final_links, runs[0.05].final_links)
+
+    def step_change(result):
+        return np.mean([np.abs(np.diff(r["torque"], axis=0)).mean() for r in result.recordings])
+
+    assert step_change(runs[0.05]) < 0.7 * step_change(runs[0.0])
+    assert np.all(runs[0.05].peak_torque <= np.asarray(model.effort) * (1 + 1e-9))
+    assert "high_gain_time_constant" not in V3.to_dict()
+    assert V3.replace(high_gain_time_constant=0.02).to_dict()["high_gain_time_constant"] == 0.02
+    with pytest.raises(ValueError, match="high_gain_time_constant"):
+        V3.replace(high_gain_time_constant=-0.01)
+    with pytest.raises(ValueError, match="high_gain_time_constant"):
+        PhysicsConfig(high_gain_time_constant=0.02)  # pd servos

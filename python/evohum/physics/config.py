@@ -61,7 +61,7 @@ PYTHON_SETTINGS: tuple[tuple[str | None, Setting], ...] = (
                    "'ode' (the C++ core: the default and the reference) or 'mujoco' (the same URDF, references, "
                    "servo mode, dt and fall criteria in MuJoCo; pip install 'evohum[mujoco]'; docs/guide/engines.md). "
                    "The ODE-only settings (stepper, iterations, ERP/CFM, contact_max_correcting_vel, contacts per "
-                   "pair, high_gain_max_torque, welding) do not apply to MuJoCo", core=False)),
+                   "pair, high_gain_max_torque, high_gain_time_constant, welding) do not apply to MuJoCo", core=False)),
     ("self_collision_min_hops", Setting("settle_time", 0.5, None,
                                         "s standing in standby before the state every episode starts from is taken",
                                         core=False)),
@@ -96,7 +96,8 @@ class _PhysicsChecks(Options):
     section: ClassVar[str] = "physics"
     # Added later: files written before them keep their physics table and hashes.
     omit_at_default: ClassVar[tuple[str, ...]] = ("engine", "drop_height", "high_gain_effort_limit",
-                                                  "high_gain_velocity_limit", "effort_weld", "effort_weld_rejoin_steps",
+                                                  "high_gain_velocity_limit", "high_gain_time_constant",
+                                                  "effort_weld", "effort_weld_rejoin_steps",
                                                   "effort_weld_rejoin_ratio", "effort_weld_rejoin_tolerance",
                                                   "effort_scale", "armature", "contacts_reversed")
 
@@ -114,6 +115,10 @@ class _PhysicsChecks(Options):
                              f"the joint efforts already), got servo {self.servo!r}")
         if self.high_gain_velocity_limit and self.servo != "high_gain":
             self._fail("high_gain_velocity_limit", "used with servo 'high_gain' only")
+        if not (self.high_gain_time_constant >= 0 and math.isfinite(self.high_gain_time_constant)):
+            self._fail("high_gain_time_constant", "finite and >= 0 s")
+        if self.high_gain_time_constant > 0 and self.servo != "high_gain":
+            self._fail("high_gain_time_constant", "used with servo 'high_gain' only")
         if self.effort_weld != "never" and not self.high_gain_effort_limit:
             self._fail("effort_weld", "'never' unless high_gain_effort_limit is true")
         if self.effort_weld_rejoin_steps < 1:
