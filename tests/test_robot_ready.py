@@ -200,6 +200,13 @@ def test_the_summary_names_the_motors_held_above_their_rated_torque(finished):
     assert not any("motor duty" in line for line in sendable_lines(lost))
 
 
+def test_a_stages_episodes_count_its_engines_and_only_the_raced_genomes_extra_worlds():
+    assert Stage("s", 30, 5, task={"robust": 6}).episodes == 6 * 30 * 7
+    assert Stage("s", 30, 5, task={"robust": 6, "robust_engines": ["mujoco"]}).episodes == 6 * 30 * 8
+    raced = Stage("s", 100, 50, task={"robust": 6, "robust_engines": ["mujoco"], "robust_race": 0.1})
+    assert raced.episodes == 51 * (100 + 10 * 7) == 8670
+
+
 def test_restarts_run_the_curriculum_again_and_the_last_stage_continues_the_better_chain(tmp_path):
     plan = Plan("kick-v1", (Stage("strong", 4, 1, effort_scale=1.5), Stage("mid", 4, 1, effort_scale=1.25),
                             Stage("last", 4, 0)), report_worlds=1, restarts=2)

@@ -70,6 +70,7 @@ from evohum.rundir import (
     write_history,
 )
 from evohum.tasks import Task, get_task
+from evohum.tasks.evaluation import raced_count
 from evohum.search.registry import get_algorithm
 
 __all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines",
@@ -116,8 +117,12 @@ class Stage:
 
     @property
     def episodes(self) -> int:
-        """The episodes the stage costs at most (every evaluation a new genome)."""
-        return self.population * (self.generations + 1) * (1 + self.robust_worlds)
+        """The episodes the stage costs at most (every evaluation a new genome): each
+        genome's nominal one, and the perturbed worlds' and engines' for every genome or,
+        raced (``robust_race``), for each batch's raced ones."""
+        extra = self.robust_worlds + len(self.task.get("robust_engines", ()))
+        raced = raced_count(float(self.task.get("robust_race", 1.0)), self.population)
+        return (self.generations + 1) * (self.population + raced * extra)
 
     def config(self, seed: int, start_from: str | None, start_algorithm: str = "ga") -> dict:
         """The stage's run configuration (from ``start_algorithm``'s best in ``start_from``)."""
