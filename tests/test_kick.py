@@ -145,6 +145,17 @@ def test_kick_scores_the_ball_forward_and_a_fall_below_any_stand(model):
     assert still["torque_feasible"] and kicked["torque_feasible"]
     # a fall scores its seconds survived: below any standing robot
     assert task.options.k2 > task.episode_seconds * task.options.k3
+    # ball_reward_cap (H-RR10), a search margin: the reward stops at the cap, the verdicts stay
+    capped_task = get_task("kick")({"hold_seconds": 1.0, "success_distance": 0.05, "ball_reward_cap": 0.06})
+    capped = capped_task.evaluate(result, model)
+    uncapped = get_task("kick")({"hold_seconds": 1.0, "success_distance": 0.05}).evaluate(result, model)
+    assert capped.fitness[0] == uncapped.fitness[0]  # the untouched ball: under the cap
+    assert not kicked["fell"]  # this swing stays up (so the cap is what is tested)
+    assert capped.fitness[1] == pytest.approx(task.options.k2 + 6.0) and capped.fitness[1] < uncapped.fitness[1]
+    assert [m["kick"] for m in capped.metrics] == [m["kick"] for m in uncapped.metrics]
+    assert capped_task.judged().options.ball_reward_cap == 0.0 and "ball_reward_cap" not in task.options.to_dict()
+    with pytest.raises(ValueError, match="ball_reward_cap"):
+        get_task("kick")({"ball_reward_cap": 0.5})  # below the 1 m verdict
 
 
 def test_perturbed_worlds_move_and_change_the_ball_and_only_then(model):

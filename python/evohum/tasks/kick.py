@@ -118,12 +118,15 @@ class KickOptions(TaskOptions):
     ``kick_speed`` and ``swing_joints`` are not used. ``ball``: the ball
     (:class:`BallOptions`). ``k2``, ``k3`` as the limbo's; ``miss_weight``: cm of
     forward travel a cm of sideways miss costs. ``success_distance`` (m) and
-    ``success_angle_deg``: the kick verdict. ``robust``, ``robust_perturb``,
+    ``success_angle_deg``: the kick verdict. ``ball_reward_cap`` (m, default 0: none; a
+    search margin, H-RR10): the ball's reward stops growing at this distance, so a kick
+    that reaches it in every world outscores a longer one that misses in some; the
+    verdict and the report (:meth:`Task.judged`) do not use it. ``robust``, ``robust_perturb``,
     ``robust_draw``, ``robust_engines``, ``robust_score``, ``robust_race`` and ``jump`` as handstand-v3's (``robust_perturb`` also perturbs the
     ball by default: kind ``"prop"``)."""
 
     omit_at_default: ClassVar[tuple[str, ...]] = ("robust", "robust_perturb", "robust_draw", "robust_engines",
-                                                  "robust_score", "robust_race")
+                                                  "robust_score", "robust_race", "ball_reward_cap")
     task_id: ClassVar[str] = "kick-v1"
 
     duration: float = 4.0
@@ -140,6 +143,7 @@ class KickOptions(TaskOptions):
     miss_weight: float = 1.0
     success_distance: float = 1.0
     success_angle_deg: float = 20.0
+    ball_reward_cap: float = 0.0
     robust: int = 0
     robust_perturb: tuple[str, ...] = ROBUST_KINDS + ("prop",)
     robust_draw: Literal["genome", "run", "stratified"] = "genome"
@@ -171,6 +175,9 @@ class KickOptions(TaskOptions):
             self._fail("success_distance", "> 0 m")
         if not 0 < self.success_angle_deg < 90:
             self._fail("success_angle_deg", "in (0, 90) degrees")
+        if self.ball_reward_cap and not self.ball_reward_cap >= self.success_distance:
+            self._fail("ball_reward_cap", f"0 (no cap) or >= success_distance = {self.success_distance} m "
+                                          "(a cap below the verdict's distance would not pay for a kick)")
         if not self.groups or len(set(self.groups)) != len(self.groups):
             self._fail("groups", "distinct joint names")
         if not self.speed_levels or not all(0 < v <= 5.0 for v in self.speed_levels):
@@ -190,7 +197,8 @@ class Kick(V3Task, Task):
     verdicts = ("kick", "torque_feasible")
     points = ("waist", "chest", "right_ankle", "left_ankle")
     stop_at_fall = True
-    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score", "robust_race")
+    search_only_options = ("robust", "robust_perturb", "robust_draw", "robust_engines", "robust_score", "robust_race",
+                           "ball_reward_cap")
     # The motion has 20 slots of 0.2 s: 8 transitions per chromosome (the paper's 30
     # genes need at least 30 slots), and quiet initial genomes as the v2 limbo's (a
     # random 10-joint genome falls at once).
@@ -225,7 +233,10 @@ class Kick(V3Task, Task):
         sideways = (ball[:, 1] - start[1]) * CM
         angle = np.degrees(np.arctan2(np.abs(sideways), forward))  # 0: straight ahead; > 90: backwards
         fell = result.fell.copy()
-        fitness = np.where(fell, result.elapsed * o.k3, o.k2 + np.maximum(0.0, forward - o.miss_weight * np.abs(sideways)))
+        reward = np.maximum(0.0, forward - o.miss_weight * np.abs(sideways))
+        if o.ball_reward_cap:  # a search margin: a kick past the cap earns no more (H-RR10)
+            reward = np.minimum(reward, o.ball_reward_cap * CM)
+        fitness = np.where(fell, result.elapsed * o.k3, o.k2 + reward)
         names = geom_names(model)
         dt = result.elapsed / np.maximum(result.steps, 1)
         metrics = []
