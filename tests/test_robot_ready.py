@@ -115,7 +115,7 @@ def test_a_resume_with_another_plan_or_seed_is_refused(finished, tmp_path):
 
 
 def test_bad_plans_are_refused_by_name():
-    with pytest.raises(ValueError, match="robot's own motors"):
+    with pytest.raises(ValueError, match="the motors the plan is for"):
         Plan("kick-v1", (Stage("a", 4, 1, effort_scale=1.5),))
     with pytest.raises(ValueError, match="distinct"):
         Plan("kick-v1", (Stage("a", 4, 1), Stage("a", 4, 1)))
@@ -205,6 +205,23 @@ def test_a_stages_episodes_count_its_engines_and_only_the_raced_genomes_extra_wo
     assert Stage("s", 30, 5, task={"robust": 6, "robust_engines": ["mujoco"]}).episodes == 6 * 30 * 8
     raced = Stage("s", 100, 50, task={"robust": 6, "robust_engines": ["mujoco"], "robust_race": 0.1})
     assert raced.episodes == 51 * (100 + 10 * 7) == 8670
+
+
+def test_a_plan_for_stronger_motors_ends_on_them_and_says_so(tmp_path):
+    """A plan's effort_scale (the issue's fallback: what a stronger robot could do): its
+    last stage runs on those motors, the report judges them, the last lines say so."""
+    with pytest.raises(ValueError, match="the motors the plan is for"):
+        Plan("kick-v1", (Stage("only", 4, 0, effort_scale=1.5),))
+    plan = Plan("kick-v1", (Stage("strong", 4, 0, effort_scale=1.5), Stage("last", 4, 0, effort_scale=1.5)),
+                report_worlds=1, effort_scale=1.5)
+    assert Plan.from_dict(plan.to_dict()) == plan and plan.to_dict()["effort_scale"] == 1.5
+    assert "effort_scale" not in PLANS["kick"].to_dict()
+    summary = RobotReadyRun(plan, seed=1, out=tmp_path / "run", workers=1).run(progress=False, say=lambda s: None)
+    best = json.loads((tmp_path / "run" / "best.json").read_text())
+    assert summary["effort_scale"] == 1.5 and best["physics"]["effort_scale"] == 1.5
+    lines = sendable_lines(summary)
+    assert sum("every effort x1.5 the HOAP-1's (shoulders 4.5 N·m)" in line for line in lines) == 1
+    assert not any("x1.5" in line for line in sendable_lines({**summary, "effort_scale": 1.0}))
 
 
 def test_restarts_run_the_curriculum_again_and_the_last_stage_continues_the_better_chain(tmp_path):

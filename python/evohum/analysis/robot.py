@@ -149,8 +149,10 @@ class Stage:
 
 @dataclass(frozen=True)
 class Plan:
-    """A robot-ready run's plan: the task id, its stages (the last on the robot's own
-    motors), the report's worlds, and ``restarts``: how many times the stages between
+    """A robot-ready run's plan: the task id, its stages (the last on the motors the
+    behaviour is for: ``effort_scale``, 1 for the HOAP-1's own; more only to say what a
+    stronger robot could do, which the run's last lines then say), the report's worlds,
+    and ``restarts``: how many times the stages between
     the first and the last (the curriculum) run, each chain from the first stage's best
     with random streams of its own; the last stage starts from the chain whose end holds
     the task's behaviour with the highest fitness (a second search for a seed that one
@@ -163,6 +165,8 @@ class Plan:
     restarts: int = 1
     #: what the run's last lines say when its best lacks the behaviour (measured advice)
     when_missing: str = ""
+    #: the motors the behaviour is for, as every effort x this (the last stage's); 1: the HOAP-1's
+    effort_scale: float = 1.0
 
     def __post_init__(self) -> None:
         get_task(self.task)  # a known task
@@ -171,9 +175,10 @@ class Plan:
         names = [s.name for s in self.stages]
         if len(set(names)) != len(names):
             raise ValueError(f"stage names should be distinct, got {names}")
-        if self.stages[-1].effort_scale != 1.0:
-            raise ValueError(f"the last stage ({self.stages[-1].name!r}) must run on the robot's own motors "
-                             f"(effort_scale 1), got {self.stages[-1].effort_scale}: its best is what is sent")
+        if self.stages[-1].effort_scale != self.effort_scale:
+            raise ValueError(f"the last stage ({self.stages[-1].name!r}) must run on the motors the plan is for "
+                             f"(the plan's effort_scale, {self.effort_scale:g}; 1: the robot's own), got "
+                             f"{self.stages[-1].effort_scale:g}: its best is what is sent")
         later = [s for s in self.stages[1:] if not get_algorithm(s.algorithm).takes_start]
         if later:
             raise ValueError(f"stage {later[0].name!r} ({later[0].algorithm}) starts from the previous stage's best, "
@@ -200,11 +205,13 @@ class Plan:
             out["restarts"] = self.restarts
         if self.when_missing:
             out["when_missing"] = self.when_missing
+        if self.effort_scale != 1.0:  # left out at 1, so plans written before it read back the same
+            out["effort_scale"] = self.effort_scale
         return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
-        keys = ("task", "stages", "report_worlds", "report_seed", "restarts", "when_missing")
+        keys = ("task", "stages", "report_worlds", "report_seed", "restarts", "when_missing", "effort_scale")
         for key in data:
             if key not in keys:
                 raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
@@ -218,14 +225,15 @@ class Plan:
             stages.append(Stage(**s))
         return cls(task=data["task"], stages=tuple(stages), report_worlds=int(data.get("report_worlds", 20)),
                    report_seed=int(data.get("report_seed", 0)), restarts=int(data.get("restarts", 1)),
-                   when_missing=str(data.get("when_missing", "")))
+                   when_missing=str(data.get("when_missing", "")), effort_scale=float(data.get("effort_scale", 1.0)))
 
     def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
         """This plan with every stage's population and/or generations replaced (a quick
         look or a test; the plan's own sizes are what was measured)."""
         stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
                              s.effort_scale, dict(s.task), dict(s.ga), s.algorithm) for s in self.stages)
-        return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts, self.when_missing)
+        return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts, self.when_missing,
+                    self.effort_scale)
 
 
 #: The built-in plans, by task name (docs/guide/robot-ready.md gives the measurements
@@ -494,6 +502,7 @@ class RobotReadyRun:
             # the search scored in the other engine: sendable is counted on its held-out worlds too
             "sendable": bool(entry.get("sendable_held_out", entry["sendable"])),
             "when_missing": self.plan.when_missing,
+            "effort_scale": self.plan.effort_scale,
             "motors_over_rated": self._motors_over_rated(),
             "wall_seconds": round(sum(r["stage_seconds"] for r in (every or rows)), 1),
         }
@@ -539,9 +548,13 @@ def sendable_lines(summary: dict) -> list[str]:
         lines.append(f"  motor duty: {joint.replace('_', ' ')} holds at {d['rms_hold_nm']:.2f} N·m RMS over the final "
                      f"hold, above its probable rated torque {d['rated_nm']:.2f} N·m: check the servo's continuous "
                      "rating before sending")
+    scale = float(summary.get("effort_scale", 1.0))
+    if scale != 1.0:
+        lines.append(f"  motors: every effort x{scale:g} the HOAP-1's (shoulders {3 * scale:g} N·m): the verdicts "
+                     "below are for a robot with motors that strong, not for the HOAP-1")
     if summary["sendable"]:
-        lines.append(f"  SENDABLE: {summary['out']}/trajectory.csv is the joint trajectory to send "
-                     "(docs/guide/robot.md)")
+        lines.append(f"  SENDABLE{'' if scale == 1.0 else f' on motors x{scale:g}'}: {summary['out']}/trajectory.csv "
+                     "is the joint trajectory to send (docs/guide/robot.md)")
     else:
         why = []
         if not summary["verdicts"].get(primary, True):
