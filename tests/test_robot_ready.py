@@ -222,6 +222,12 @@ def test_a_plan_for_stronger_motors_ends_on_them_and_says_so(tmp_path):
     lines = sendable_lines(summary)
     assert sum("every effort x1.5 the HOAP-1's (shoulders 4.5 N·m)" in line for line in lines) == 1
     assert not any("x1.5" in line for line in sendable_lines({**summary, "effort_scale": 1.0}))
+    from evohum.analysis.robot_table import robot_ready_markdown, robot_ready_rows
+
+    table = robot_ready_markdown(robot_ready_rows([tmp_path / "run"]))
+    assert "kick-v1 on motors x1.5 the HOAP-1's" in table
+    raced = Stage("s", 10, 0, task={"robust": 2, "robust_race": 0.1}, algorithm="mapelites")
+    assert raced.episodes == 10 * 3  # MAP-Elites is not raced: every genome in every world
 
 
 def test_restarts_run_the_curriculum_again_and_the_last_stage_continues_the_better_chain(tmp_path):

@@ -245,3 +245,6 @@ def test_a_servo_time_constant_up_to_dt_is_the_one_step_servo_and_a_longer_one_s
         V3.replace(high_gain_time_constant=-0.01)
     with pytest.raises(ValueError, match="high_gain_time_constant"):
         PhysicsConfig(high_gain_time_constant=0.02)  # pd servos
+    with pytest.raises(ValueError, match="weld_held_joints"):
+        V2.replace(high_gain_time_constant=0.02)  # uncapped welds would snap a lagging joint
+    assert V2.replace(high_gain_time_constant=0.02, weld_held_joints=False).high_gain_time_constant == 0.02

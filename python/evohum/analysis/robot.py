@@ -15,8 +15,9 @@ in. The stages change what the search is asked, never how a behaviour is judged:
   ``robust = K`` perturbed ones, with the task's search margins (a trunk clearance, a
   bar margin), v2's recipe that made study C's bests sendable (docs/research/robustness.md).
 
-The last stage always runs on the robot's own motors (``effort_scale`` 1), so its best
-is what the report judges and what ``trajectory.csv`` sends. The report uses its own
+The last stage runs on the robot's own motors (``effort_scale`` 1) in every built-in
+plan, so its best is what the report judges and what ``trajectory.csv`` sends; a plan
+for stronger motors (:attr:`Plan.effort_scale`) ends on those and says so. The report uses its own
 worlds (seed 0, ``[0, k]``), which the search's worlds (drawn from the stage seed and
 each genome's hash, :func:`evohum.physics.perturb.robust_worlds`) never equal.
 
@@ -121,7 +122,8 @@ class Stage:
         genome's nominal one, and the perturbed worlds' and engines' for every genome or,
         raced (``robust_race``), for each batch's raced ones."""
         extra = self.robust_worlds + len(self.task.get("robust_engines", ()))
-        raced = raced_count(float(self.task.get("robust_race", 1.0)), self.population)
+        race = float(self.task.get("robust_race", 1.0)) if get_algorithm(self.algorithm).races else 1.0
+        raced = raced_count(race, self.population)
         return (self.generations + 1) * (self.population + raced * extra)
 
     def config(self, seed: int, start_from: str | None, start_algorithm: str = "ga") -> dict:
@@ -304,13 +306,15 @@ def rated_torque(effort: float) -> float:
     return RATED_TORQUE.get(round(float(effort), 6), 0.5 * float(effort))
 
 
-def motor_duty(trace, hold_seconds: float) -> dict[str, dict]:
+def motor_duty(trace, hold_seconds: float, effort_scale: float = 1.0) -> dict[str, dict]:
     """What the held pose asks of each motor, as a thermal check: per joint the RMS
     torque (N·m) over the last ``hold_seconds`` of the episode and over the whole of
     it, and the probable rated torque (:func:`rated_torque`). A servo's heating goes
     with the RMS of its current, so a pose held above the rated torque for seconds may
     trip or overheat a real motor even when no step is above the effort.
-    ``trace``: a :class:`~evohum.physics.torques.TorqueTrace` of the best's episode."""
+    ``trace``: a :class:`~evohum.physics.torques.TorqueTrace` of the best's episode;
+    ``effort_scale``: the motors' strength against the HOAP-1's (its rated torques scale
+    alike)."""
     dt = float(np.median(np.diff(trace.time))) if len(trace.time) > 1 else 1.0
     hold = slice(max(0, len(trace.time) - int(round(hold_seconds / dt))), None)  # the last hold_seconds' steps
     out = {}
@@ -318,7 +322,7 @@ def motor_duty(trace, hold_seconds: float) -> dict[str, dict]:
         tau = trace.torque[:, j]
         out[name] = {"rms_hold_nm": round(float(np.sqrt(np.mean(tau[hold] ** 2))), 3),
                      "rms_nm": round(float(np.sqrt(np.mean(tau ** 2))), 3),
-                     "rated_nm": rated_torque(trace.effort[j])}
+                     "rated_nm": round(rated_torque(trace.effort[j]) * effort_scale, 6)}
     return out
 
 
@@ -472,7 +476,7 @@ class RobotReadyRun:
             return {}
         options = self.task_cls.Options.from_dict(self.plan.stages[-1].task)
         hold = float(getattr(options, "hold_seconds", 0.0)) or 1.0  # a task without a hold: its last second
-        duty = motor_duty(read_torques_csv(path, load_model().effort), hold)
+        duty = motor_duty(read_torques_csv(path, load_model().effort), hold, self.plan.effort_scale)
         return {j: d for j, d in duty.items() if d["rms_hold_nm"] > d["rated_nm"]}
 
     def _report(self, rows: list[dict], say, every: list[dict] | None = None) -> dict:

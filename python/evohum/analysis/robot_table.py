@@ -12,7 +12,7 @@ __all__ = ["ROBOT_COLUMNS", "robot_ready_rows", "robot_ready_markdown"]
 
 #: The columns of robot-ready.csv, one row per run.
 ROBOT_COLUMNS = ("run", "task", "seed", "best_fitness", "behaviour", "torque_feasible", "success_rate",
-                 "other_engine_behaviour", "sendable", "motors_over_rated", "wall_seconds")
+                 "other_engine_behaviour", "sendable", "motors_over_rated", "wall_seconds", "effort_scale")
 
 
 def robot_ready_rows(dirs) -> list[dict]:
@@ -27,7 +27,8 @@ def robot_ready_rows(dirs) -> list[dict]:
         primary, rate, in_other = held_behaviour(s)
         report = s["report"]
         over = s["motors_over_rated"] if "motors_over_rated" in s else RobotReadyRun.from_dir(d)._motors_over_rated()
-        rows.append({"run": str(d), "task": s["task"], "seed": s["seed"], "best_fitness": s["best_fitness"],
+        rows.append({"run": str(d), "task": s["task"], "effort_scale": float(s.get("effort_scale", 1.0)),
+                     "seed": s["seed"], "best_fitness": s["best_fitness"],
                      "behaviour": bool(s["verdicts"].get(primary, False)),
                      "torque_feasible": bool(report.get("torque_feasible")),
                      "success_rate": rate,
@@ -39,7 +40,8 @@ def robot_ready_rows(dirs) -> list[dict]:
 
 
 def robot_ready_markdown(rows: list[dict]) -> str:
-    """The rows as a table, and per task the counts with their 95 % Wilson intervals."""
+    """The rows as a table, and per task and motors (effort scale) the counts with their
+    95 % Wilson intervals: runs for stronger motors are never pooled with the HOAP-1's."""
     from evohum.analysis.stats import format_success, success_rate
 
     lines = ["| run | seed | F | behaviour | in the worlds | other engine | torques | sendable | motors above rated |",
@@ -50,8 +52,9 @@ def robot_ready_markdown(rows: list[dict]) -> str:
                      f"{100 * r['success_rate']:.0f} % | {other} | {'within' if r['torque_feasible'] else 'over'} | "
                      f"{'**yes**' if r['sendable'] else 'no'} | {r['motors_over_rated'] or '–'} |")
     lines.append("")
-    for task in sorted({r["task"] for r in rows}):
-        these = [r for r in rows if r["task"] == task]
-        lines.append(f"- {task}: behaviour {format_success(success_rate(r['behaviour'] for r in these))}, "
+    for task, scale in sorted({(r["task"], r.get("effort_scale", 1.0)) for r in rows}):
+        these = [r for r in rows if r["task"] == task and r.get("effort_scale", 1.0) == scale]
+        motors = "the HOAP-1's motors" if scale == 1.0 else f"motors x{scale:g} the HOAP-1's"
+        lines.append(f"- {task} on {motors}: behaviour {format_success(success_rate(r['behaviour'] for r in these))}, "
                      f"sendable {format_success(success_rate(r['sendable'] for r in these))}")
     return "\n".join(lines) + "\n"

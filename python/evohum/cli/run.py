@@ -44,7 +44,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=("paper", "robot"), default="paper",
                    help="paper (default): one run of the paper's search on the nominal world; robot: the robot-ready "
                         "run of handstand, limbo or kick (stages: a search, a strength curriculum, a robust refinement on "
-                        "the HOAP-1's own motors, then the robustness report of the best and whether it is sendable; "
+                        "the HOAP-1's own motors, or on the motors a --plan names, then the robustness report of the best "
+                        "and whether it is sendable; "
                         "docs/guide/robot-ready.md)")
     p.add_argument("--plan", metavar="FILE", help="with --preset robot: the stages from a TOML or JSON plan file "
                                                  "instead of the task's built-in plan (docs/guide/robot-ready.md)")
@@ -81,7 +82,8 @@ def print_summary(summary: dict) -> None:
 
 def _robot_ready(args, out: Path, placement: dict) -> int:
     """``--preset robot`` (or ``--resume`` of such a run): the robot-ready run. Returns the
-    exit code: 0 when its best is sendable, 3 when it finished with a best that is not."""
+    exit code: 0 when its best is sendable, 3 when it finished with a best that is not, 4
+    when it is sendable on motors stronger than the HOAP-1's (a plan's ``effort_scale``)."""
     if args.resume:
         if args.population or args.generations or args.seed is not None:
             raise ValueError(f"cannot resume {args.resume} with other sizes or seed: a resumed run keeps its plan")
@@ -102,7 +104,9 @@ def _robot_ready(args, out: Path, placement: dict) -> int:
     print()
     for line in sendable_lines(summary):
         print(line)
-    return 0 if summary["sendable"] else 3
+    if not summary["sendable"]:
+        return 3
+    return 0 if float(summary.get("effort_scale", 1.0)) == 1.0 else 4
 
 
 def main(argv: list[str] | None = None) -> int:

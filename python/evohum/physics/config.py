@@ -119,6 +119,10 @@ class _PhysicsChecks(Options):
             self._fail("high_gain_time_constant", "finite and >= 0 s")
         if self.high_gain_time_constant > 0 and self.servo != "high_gain":
             self._fail("high_gain_time_constant", "used with servo 'high_gain' only")
+        if self.high_gain_time_constant > self.dt and self.weld_held_joints and not self.high_gain_effort_limit:
+            # uncapped welds form at the reference angle and would snap a joint that still lags it
+            self._fail("high_gain_time_constant", "at most dt with weld_held_joints on the uncapped high-gain servo "
+                                                  "(set weld_held_joints = false, or cap the motors)")
         if self.effort_weld != "never" and not self.high_gain_effort_limit:
             self._fail("effort_weld", "'never' unless high_gain_effort_limit is true")
         if self.effort_weld_rejoin_steps < 1:
