@@ -291,3 +291,26 @@ def test_a_search_that_saw_the_other_engine_is_sendable_only_on_its_held_out_wor
     text = "\n".join(sendable_lines(lost))
     assert "scored in mujoco's nominal world: there, kick in 55 % of the same perturbed worlds" in text
     assert "NOT SENDABLE: it holds in 55 % of the worlds in mujoco (needs 90 %)" in text
+
+
+def test_the_records_of_robot_ready_runs_recompute_their_table(tmp_path):
+    from evohum.cli.robot import main as robot_main
+
+    plan = Plan("kick-v1", (Stage("a", 4, 0), Stage("b", 4, 0, task={"robust": 1, "robust_draw": "run"})),
+                report_worlds=1)
+    RobotReadyRun(plan, seed=2, out=tmp_path / "runs" / "kick-seed2", workers=1).run(progress=False, say=lambda s: None)
+    assert robot_main([str(tmp_path / "runs" / "kick-seed2"), "--copy-records", str(tmp_path / "rec")]) == 0
+    kept = tmp_path / "rec" / "kick-seed2"
+    assert sorted(p.name for p in (kept / "stages").iterdir()) == ["1-a", "2-b"]
+    assert not list(kept.rglob("checkpoint.json")) and (kept / "stages" / "2-b" / "config.json").exists()
+    from evohum.analysis.robot_table import robot_ready_markdown, robot_ready_rows
+
+    table = robot_ready_markdown(robot_ready_rows([kept]))
+    assert table.replace(str(kept), "X") == robot_ready_markdown(
+        robot_ready_rows([tmp_path / "runs" / "kick-seed2"])).replace(str(tmp_path / "runs" / "kick-seed2"), "X")
+    assert robot_main([str(tmp_path), "--copy-records", str(tmp_path / "rec2")]) == 2  # not a robot-ready run
+    # --exact: the best replayed without the welds, a column and a count (R2)
+    assert robot_main([str(kept), "--exact", "--out", str(tmp_path / "table")]) == 0
+    text = (tmp_path / "table" / "robot-ready.md").read_text()
+    assert "exact solution" in text and "the behaviour in the exact capped solution" in text
+    assert (tmp_path / "table" / "robot-ready.csv").read_text().splitlines()[0].endswith(",exact_behaviour")

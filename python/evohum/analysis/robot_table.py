@@ -1,23 +1,40 @@
 """Finished robot-ready runs over seeds (``evohum robot-ready DIR...``): one row per run
-and the counts per task with 95 % Wilson intervals (docs/guide/robot-ready.md)."""
+and the counts per task with 95 % Wilson intervals, and the runs' records
+(:func:`copy_records`: what the table and a replay need, no checkpoints;
+docs/guide/robot-ready.md)."""
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
-from evohum.analysis.robot import RobotReadyRun, held_behaviour
+from evohum.analysis.robot import PLAN_FILE, RobotReadyRun, held_behaviour, is_robot_ready_dir
 from evohum.fileio import read_json_file
+from evohum.rundir import BEST, CONFIG, HISTORY
 
-__all__ = ["ROBOT_COLUMNS", "robot_ready_rows", "robot_ready_markdown"]
+__all__ = ["ROBOT_COLUMNS", "EXACT_COLUMNS", "RECORD_FILES", "STAGE_RECORD_FILES", "copy_records", "robot_ready_rows",
+           "robot_ready_markdown"]
+
+#: A robot-ready run's files its records keep: the plan, the summary, the course, the
+#: best and its report; and each stage's (its configuration, best, history and row).
+RECORD_FILES = (PLAN_FILE, "summary.json", "stages.csv", HISTORY, BEST, "robustness.json")
+STAGE_RECORD_FILES = (CONFIG, BEST, HISTORY, "stage.json")
 
 #: The columns of robot-ready.csv, one row per run.
 ROBOT_COLUMNS = ("run", "task", "seed", "best_fitness", "behaviour", "torque_feasible", "success_rate",
                  "other_engine_behaviour", "sendable", "motors_over_rated", "wall_seconds", "effort_scale")
+#: With ``--exact``: the behaviour replayed in the exact capped solution.
+EXACT_COLUMNS = ROBOT_COLUMNS + ("exact_behaviour",)
 
 
-def robot_ready_rows(dirs) -> list[dict]:
+def robot_ready_rows(dirs, exact: bool = False) -> list[dict]:
     """One row per finished robot-ready run directory (its summary.json): what a
-    table over seeds shows. A directory without a summary is refused by name."""
+    table over seeds shows. A directory without a summary is refused by name.
+    ``exact``: also replay each best in the exact capped solution (no welds,
+    :func:`~evohum.run.replay.exact_scores`) and say whether the behaviour holds there
+    (``exact_behaviour``)."""
+    from evohum.run.replay import exact_scores
+
     rows = []
     for d in map(Path, dirs):
         path = d / "summary.json"
@@ -36,6 +53,9 @@ def robot_ready_rows(dirs) -> list[dict]:
                      "sendable": bool(s["sendable"]),
                      "motors_over_rated": ";".join(sorted(over)),
                      "wall_seconds": s["wall_seconds"]})
+        if exact:
+            algorithm = RobotReadyRun.from_dir(d).plan.stages[-1].algorithm
+            rows[-1]["exact_behaviour"] = bool(exact_scores(d / BEST, algorithm)["metrics"].get(primary, False))
     return rows
 
 
@@ -44,17 +64,49 @@ def robot_ready_markdown(rows: list[dict]) -> str:
     95 % Wilson intervals: runs for stronger motors are never pooled with the HOAP-1's."""
     from evohum.analysis.stats import format_success, success_rate
 
-    lines = ["| run | seed | F | behaviour | in the worlds | other engine | torques | sendable | motors above rated |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    exact = bool(rows) and all("exact_behaviour" in r for r in rows)
+    lines = ["| run | seed | F | behaviour | in the worlds | other engine | torques | sendable | motors above rated |"
+             + (" exact solution |" if exact else ""),
+             "|---|---|---|---|---|---|---|---|---|" + ("---|" if exact else "")]
     for r in rows:
         other = "–" if r["other_engine_behaviour"] is None else "yes" if r["other_engine_behaviour"] else "no"
         lines.append(f"| {r['run']} | {r['seed']} | {r['best_fitness']:.2f} | {'yes' if r['behaviour'] else 'no'} | "
                      f"{100 * r['success_rate']:.0f} % | {other} | {'within' if r['torque_feasible'] else 'over'} | "
-                     f"{'**yes**' if r['sendable'] else 'no'} | {r['motors_over_rated'] or '–'} |")
+                     f"{'**yes**' if r['sendable'] else 'no'} | {r['motors_over_rated'] or '–'} |"
+                     + (f" {'yes' if r['exact_behaviour'] else 'no'} |" if exact else ""))
     lines.append("")
     for task, scale in sorted({(r["task"], r.get("effort_scale", 1.0)) for r in rows}):
         these = [r for r in rows if r["task"] == task and r.get("effort_scale", 1.0) == scale]
         motors = "the HOAP-1's motors" if scale == 1.0 else f"motors x{scale:g} the HOAP-1's"
         lines.append(f"- {task} on {motors}: behaviour {format_success(success_rate(r['behaviour'] for r in these))}, "
-                     f"sendable {format_success(success_rate(r['sendable'] for r in these))}")
+                     f"sendable {format_success(success_rate(r['sendable'] for r in these))}"
+                     + (f"; the behaviour in the exact capped solution "
+                        f"{format_success(success_rate(r['exact_behaviour'] for r in these))}, sendable and held there "
+                        f"{format_success(success_rate(r['sendable'] and r['exact_behaviour'] for r in these))}"
+                        if exact else ""))
     return "\n".join(lines) + "\n"
+
+
+def copy_records(dirs, records: str | Path) -> list[Path]:
+    """Copy each robot-ready run directory's records into ``records/<its name>/``
+    (:data:`RECORD_FILES`, and :data:`STAGE_RECORD_FILES` of every stage; tens of kB a
+    run), so that the table (``evohum robot-ready RECORDS/*``) and a replay of each best
+    recompute from them. A directory that is not a robot-ready run is refused by name;
+    the files a run has not written yet (an unfinished run) are skipped. Returns the
+    folders written."""
+    written = []
+    for d in map(Path, dirs):
+        if not is_robot_ready_dir(d):
+            raise FileNotFoundError(f"{d}: not a robot-ready run directory (no {PLAN_FILE})")
+        target = Path(records) / d.name
+        for name in RECORD_FILES:
+            if (d / name).exists():
+                target.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(d / name, target / name)
+        for stage in sorted(p for p in (d / "stages").glob("*") if p.is_dir()):
+            for name in STAGE_RECORD_FILES:
+                if (stage / name).exists():
+                    (target / "stages" / stage.name).mkdir(parents=True, exist_ok=True)
+                    shutil.copyfile(stage / name, target / "stages" / stage.name / name)
+        written.append(target)
+    return written

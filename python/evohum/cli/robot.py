@@ -9,7 +9,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from evohum.analysis.robot_table import ROBOT_COLUMNS, robot_ready_markdown, robot_ready_rows
+from evohum.analysis.robot_table import (
+    EXACT_COLUMNS,
+    ROBOT_COLUMNS,
+    copy_records,
+    robot_ready_markdown,
+    robot_ready_rows,
+)
 from evohum.fileio import atomic_write_text, csv_text
 
 
@@ -19,9 +25,22 @@ def main(argv: list[str] | None = None) -> int:
                                 epilog="Example: evohum robot-ready runs/handstand-robot-seed1* --out docs/studies/x")
     p.add_argument("runs", nargs="+", help="robot-ready run directories (python -m evohum.experiment --preset robot)")
     p.add_argument("--out", help="also write robot-ready.csv and robot-ready.md into this folder")
+    p.add_argument("--exact", action="store_true",
+                   help="also replay each best in the exact capped solution (no welds) and count the behaviour there")
+    p.add_argument("--copy-records", metavar="RECORDS",
+                   help="copy each run's records (plan, summary, stages, history, best, report, and each stage's "
+                        "config, best, history; no checkpoints) into RECORDS/<run name>/, then exit")
     args = p.parse_args(argv)
+    if args.copy_records:
+        try:
+            written = copy_records(args.runs, args.copy_records)
+        except FileNotFoundError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(f"wrote the records of {len(written)} run(s) into {args.copy_records}")
+        return 0
     try:
-        rows = robot_ready_rows(args.runs)
+        rows = robot_ready_rows(args.runs, exact=args.exact)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -29,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     print(md)
     if args.out:
         out = Path(args.out)
-        atomic_write_text(out / "robot-ready.csv", csv_text(ROBOT_COLUMNS, rows))
+        atomic_write_text(out / "robot-ready.csv", csv_text(EXACT_COLUMNS if args.exact else ROBOT_COLUMNS, rows))
         atomic_write_text(out / "robot-ready.md", md)
         print(f"wrote {out}/robot-ready.csv, robot-ready.md")
     return 0
