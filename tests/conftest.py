@@ -61,6 +61,27 @@ def wait_for_history_rows(out, rows: int = 4, timeout: float = 120.0) -> None:
         time.sleep(0.05)
 
 
+def run_interrupted_then_resumed(experiment, monkeypatch, after_saves: int) -> None:
+    """Run ``experiment()`` (a fresh :class:`~evohum.run.experiment.Experiment` each call)
+    until its ``after_saves``-th checkpoint is written, stop it there as Ctrl-C would,
+    then resume a fresh one to the end: the run a resumed one must equal."""
+    from evohum.run.experiment import Experiment
+
+    saves, original = [], Experiment.save_checkpoint
+
+    def save_then_stop(self):
+        original(self)
+        saves.append(1)
+        if len(saves) == after_saves:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(Experiment, "save_checkpoint", save_then_stop)
+    with pytest.raises(KeyboardInterrupt):
+        experiment().run(progress=False)
+    monkeypatch.setattr(Experiment, "save_checkpoint", original)
+    experiment().run(resume=True, progress=False)
+
+
 def short_kick_batch(n: int, seed: int = 4):
     """kick-v1 in 2 s with a 0.5 s hold, its physics and spec, and ``n`` quiet genomes
     (6 genes): episodes in which the ball is often touched, for determinism tests."""

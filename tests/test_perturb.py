@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import evohum
+from conftest import run_interrupted_then_resumed
 from evohum.physics import perturb
 from evohum.tasks import evaluation
 from evohum.run.evaluator import Evaluator
@@ -179,21 +180,7 @@ def test_a_robust_run_is_byte_identical_with_one_and_two_workers_and_after_resum
     run(tmp_path / "w1", 1).run(progress=False)
     run(tmp_path / "w2", 2).run(progress=False)
     # Interrupted after its second checkpoint (generation 0 told), then resumed.
-    interrupted = run(tmp_path / "r", 1)
-    saves = []
-    original = Experiment.save_checkpoint
-
-    def save_then_stop(self):
-        original(self)
-        saves.append(1)
-        if len(saves) == 2:
-            raise KeyboardInterrupt
-
-    monkeypatch.setattr(Experiment, "save_checkpoint", save_then_stop)
-    with pytest.raises(KeyboardInterrupt):
-        interrupted.run(progress=False)
-    monkeypatch.setattr(Experiment, "save_checkpoint", original)
-    run(tmp_path / "r", 1).run(resume=True, progress=False)
+    run_interrupted_then_resumed(lambda: run(tmp_path / "r", 1), monkeypatch, after_saves=2)
     for name in ("history.csv", "best.json"):
         whole = (tmp_path / "w1" / name).read_bytes()
         assert whole == (tmp_path / "w2" / name).read_bytes() == (tmp_path / "r" / name).read_bytes(), name

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import evohum
+from conftest import run_interrupted_then_resumed
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.scenario import Scenario
 from evohum.physics.simulator import Simulator
@@ -128,19 +129,7 @@ def test_a_raced_run_is_byte_identical_with_one_and_two_workers_and_after_resume
 
     run(tmp_path / "w1", 1).run(progress=False)
     run(tmp_path / "w2", 2).run(progress=False)
-    saves, original = [], Experiment.save_checkpoint
-
-    def save_then_stop(self):
-        original(self)
-        saves.append(1)
-        if len(saves) == 3:
-            raise KeyboardInterrupt
-
-    monkeypatch.setattr(Experiment, "save_checkpoint", save_then_stop)
-    with pytest.raises(KeyboardInterrupt):
-        run(tmp_path / "r", 1).run(progress=False)
-    monkeypatch.setattr(Experiment, "save_checkpoint", original)
-    run(tmp_path / "r", 1).run(resume=True, progress=False)
+    run_interrupted_then_resumed(lambda: run(tmp_path / "r", 1), monkeypatch, after_saves=3)
     for name in ("history.csv", "best.json"):
         whole = (tmp_path / "w1" / name).read_bytes()
         assert whole == (tmp_path / "w2" / name).read_bytes() == (tmp_path / "r" / name).read_bytes(), name
