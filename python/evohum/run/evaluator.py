@@ -46,34 +46,40 @@ class Evaluator:
             hits = [by_key[k] for k in keys]
         else:
             self._score(self.cache, distinct,
-                        lambda todo: evaluate(self.task, self.model, self.sim, todo, seed=self.seed))
+                        lambda todo: evaluate(self.task, self.model, self.sim, list(todo.values()), seed=self.seed))
             hits = [self.cache[k] for k in keys]
         return (np.array([h[0] for h in hits]), np.array([h[1] for h in hits], dtype=bool), [h[2] for h in hits])
 
-    def _score(self, cache: dict, genomes: dict[bytes, np.ndarray], score) -> None:
-        """Fill ``cache`` for the ``genomes`` (by key) it lacks, scored by ``score(list)``."""
+    def _score(self, cache: dict, genomes: dict[bytes, np.ndarray], score, counted: bool = True) -> None:
+        """Fill ``cache`` for the ``genomes`` (by key) it lacks, scored by ``score(todo)``
+        (those genomes, by key, in order); ``counted``: they add to ``self.simulated``."""
         todo = {k: g for k, g in genomes.items() if k not in cache}
         if todo:
-            scores = score(list(todo.values()))
+            scores = score(todo)
             for i, k in enumerate(todo):
                 cache[k] = (float(scores.fitness[i]), bool(scores.fell[i]), scores.metrics[i])
-            self.simulated += len(todo)
+            if counted:
+                self.simulated += len(todo)
+
+    @staticmethod
+    def _cached(cache: dict, keys) -> Scores:
+        """The cached scores of ``keys``, in order, as one :class:`~evohum.tasks.Scores`."""
+        hits = [cache[k] for k in keys]
+        return Scores(fitness=np.array([h[0] for h in hits]), fell=np.array([h[1] for h in hits], dtype=bool),
+                      metrics=[h[2] for h in hits])
 
     def _race(self, distinct: dict[bytes, np.ndarray]) -> dict[bytes, tuple[float, bool, dict]]:
         """A raced batch of distinct genomes (by key, in ask order): the nominal screen for
         all, the ensemble for the screen's best, the others ranked below them."""
-        self._score(self.nominal, distinct, lambda todo: evaluate_nominal(self.task, self.model, self.sim, todo))
+        self._score(self.nominal, distinct,
+                    lambda todo: evaluate_nominal(self.task, self.model, self.sim, list(todo.values())))
         keys = list(distinct)
-        screen = Scores(fitness=np.array([self.nominal[k][0] for k in keys]),
-                        fell=np.array([self.nominal[k][1] for k in keys], dtype=bool),
-                        metrics=[self.nominal[k][2] for k in keys])
+        screen = self._cached(self.nominal, keys)
         chosen = screened(self.task, screen.fitness)
-        todo = {keys[i]: distinct[keys[i]] for i in chosen if keys[i] not in self.cache}
-        if todo:
-            at = [keys.index(k) for k in todo]
-            nominal = Scores(fitness=screen.fitness[at], fell=screen.fell[at], metrics=[screen.metrics[i] for i in at])
-            scores = evaluate(self.task, self.model, self.sim, list(todo.values()), seed=self.seed, nominal=nominal)
-            for i, k in enumerate(todo):
-                self.cache[k] = (float(scores.fitness[i]), bool(scores.fell[i]), scores.metrics[i])
+        # The ensemble of the chosen, their nominal episodes reused (and counted by the screen).
+        self._score(self.cache, {keys[i]: distinct[keys[i]] for i in chosen},
+                    lambda todo: evaluate(self.task, self.model, self.sim, list(todo.values()), seed=self.seed,
+                                          nominal=self._cached(self.nominal, todo)),
+                    counted=False)
         raced = race(self.task, screen, {i: self.cache[keys[i]] for i in chosen})
         return {k: (float(raced.fitness[i]), bool(raced.fell[i]), raced.metrics[i]) for i, k in enumerate(keys)}
