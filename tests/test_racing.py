@@ -72,10 +72,10 @@ def test_duplicates_count_once_and_an_ensemble_fitness_above_the_screen_is_kept(
     assert list(fitness[4:]) == list(fitness[:2]) and metrics[4:] == metrics[:2]
     nominal = evaluation.evaluate_nominal(task, model, sim, genomes)
     made_up = {0: (1e6, False, {"robust": {"worlds": 3}})}  # an ensemble above every screen score
-    raced = evaluation.race(task, nominal, made_up)
+    raced = evaluation.race(nominal, made_up)
     assert raced.fitness[0] == 1e6 and list(raced.fitness[1:]) == list(nominal.fitness[1:])
     with pytest.raises(ValueError, match="at least one raced genome"):
-        evaluation.race(task, nominal, {})
+        evaluation.race(nominal, {})
 
 
 def test_only_algorithms_that_rank_within_a_batch_race_and_elites_must_be_raced(tmp_path, model, kick_sim):

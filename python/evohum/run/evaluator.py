@@ -81,5 +81,5 @@ class Evaluator:
                     lambda todo: evaluate(self.task, self.model, self.sim, list(todo.values()), seed=self.seed,
                                           nominal=self._cached(self.nominal, todo)),
                     counted=False)
-        raced = race(self.task, screen, {i: self.cache[keys[i]] for i in chosen})
+        raced = race(screen, {i: self.cache[keys[i]] for i in chosen})
         return {k: (float(raced.fitness[i]), bool(raced.fell[i]), raced.metrics[i]) for i, k in enumerate(keys)}

@@ -91,7 +91,7 @@ def evaluate(task: Task, model: Model, sim: Simulator, genomes: Sequence[np.ndar
     return Scores(fitness=score, fell=fell.any(axis=1), metrics=metrics)
 
 
-def race(task: Task, nominal: Scores, ensemble: dict[int, tuple[float, bool, dict]]) -> Scores:
+def race(nominal: Scores, ensemble: dict[int, tuple[float, bool, dict]]) -> Scores:
     """A raced batch's scores: ``nominal`` is every genome's screen (nominal world),
     ``ensemble`` the ensemble's ``(fitness, fell, metrics)`` of the raced ones, by index
     into the batch (those :func:`screened` chose). A raced genome gets the ensemble's
