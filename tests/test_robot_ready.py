@@ -171,6 +171,41 @@ def test_the_cli_refuses_what_the_robot_preset_does_not_take(tmp_path, capsys):
     assert "did you mean 'handstand'" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv, preset", [
+    (["handstand"], "robot"),                                  # the default run of a task with a plan
+    (["kick", "--seed", "3", "--generations", "2"], "robot"),  # sizes scale the plan's stages
+    (["limbo", "--preset", "paper"], "paper"),
+    (["handstand-v3"], "paper"),                               # a version: the paper's search, as before
+    (["handstand-v1"], "paper"),
+    (["limbo", "--algorithm", "ga"], "paper"),                 # one algorithm: one search
+    (["limbo", "--config", "c.json"], "paper"),
+    (["examples/tasks/reach_up.py"], "paper"),
+    (["handstand-v3", "--plan", "p.toml"], "robot"),           # a plan is a robot-ready run
+    (["handstand-v1", "--preset", "robot"], "robot"),
+])
+def test_the_default_run_of_handstand_limbo_and_kick_is_the_robot_ready_run(argv, preset):
+    from evohum.cli.run import _parser, resolved_preset
+
+    assert resolved_preset(_parser().parse_args(argv)) == preset
+
+
+def test_the_default_kick_run_writes_a_robot_ready_run_directory(tmp_path, monkeypatch, capsys):
+    # `python -m evohum.experiment kick` with nothing else chosen runs the kick's plan (sizes
+    # shrunk here, which --population/--generations do to every stage).
+    import evohum.cli.run as cli
+
+    monkeypatch.setitem(cli.PLANS, "kick", TINY)
+    out = tmp_path / "kick"
+    code = run_main(["kick", "--population", "4", "--generations", "1", "--seed", "5", "--workers", "1",
+                     "--out", str(out), "--no-progress"])
+    assert code in (0, 3)  # sendable or not: a finished robot-ready run
+    printed = capsys.readouterr().out
+    assert printed.splitlines()[0].startswith("kick-v1 robot-ready run into")
+    assert "SENDABLE" in printed
+    assert json.loads((out / "robot-ready.json").read_text())["plan"]["task"] == "kick-v1"
+    assert (out / "summary.json").exists() and (out / "robustness.json").exists()
+
+
 def test_motor_duty_is_the_rms_torque_of_the_hold_against_the_probable_rated_torque():
     from evohum.analysis.robot import motor_duty, rated_torque
     from evohum.physics.torques import TorqueTrace

@@ -9,7 +9,7 @@ import signal
 import sys
 from pathlib import Path
 
-from evohum.analysis.robot import RobotReadyRun, is_robot_ready_dir, load_plan, plan_for, sendable_lines
+from evohum.analysis.robot import PLANS, RobotReadyRun, is_robot_ready_dir, load_plan, plan_for, sendable_lines
 from evohum.cli.common import add_executor_arguments, read_json_file, write_failure_line
 from evohum.fileio import DirectoryBusy
 from evohum.parallel import ExecutorUnavailable, WorkerError, limit_blas_threads
@@ -22,17 +22,20 @@ from evohum.tasks import get_task, load_task_file, parse_task_id, task_ids, task
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m evohum.experiment",
-        description="Evolve a HOAP-1 behaviour with the paper's GA and/or next-ascent hill climbing, or with "
-                    "CMA-ES or MAP-Elites at the same budget. "
-                    "Defaults are the paper's Table 3 (population 100, 50 generations, 30 genes, "
+        description="Evolve a HOAP-1 behaviour. handstand, limbo and kick by name run the robot-ready run "
+                    "(--preset robot): stages that end on the HOAP-1's own motors with a behaviour that survives "
+                    "perturbed worlds and the other engine, and say whether it is sendable. --preset paper, a task "
+                    "version, --algorithm or --config run one search: the paper's GA and/or next-ascent hill "
+                    "climbing, or CMA-ES or MAP-Elites at the same budget, whose "
+                    "defaults are the paper's Table 3 (population 100, 50 generations, 30 genes, "
                     "roulette wheel, p_mut 0.1, p_c 0.9, 0.27 rad/s).",
         epilog="Examples:\n"
-               "  python -m evohum.experiment handstand --out runs/handstand\n"
+               "  python -m evohum.experiment handstand                 # the robot-ready run, on the robot's own motors\n"
+               "  python -m evohum.experiment handstand --preset paper --out runs/handstand   # the paper's GA and HC\n"
                "  python -m evohum.experiment limbo --algorithm ga --generations 10 --seed 3\n"
                "  python -m evohum.experiment handstand --algorithm cmaes --seed 100\n"
                "  python -m evohum.experiment --resume runs/handstand\n"
                "  python -m evohum.experiment handstand-v1 --seed 0      # the paper's literal reading\n"
-               "  python -m evohum.experiment handstand --preset robot   # robust, on the robot's own motors\n"
                "  python -m evohum.experiment examples/tasks/reach_up.py --population 20\n"
                "  python -m evohum.experiment handstand --executor ray --ray-address auto   # on a Ray cluster\n"
                "Config files are JSON with the sections task, ga, hillclimb, cmaes, mapelites, physics and run; "
@@ -41,12 +44,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("task", nargs="?", help=f"task to evolve: {', '.join(task_names())} (the newest version), "
                                            f"or one of {', '.join(task_ids())}, or a .py file defining TASK")
-    p.add_argument("--preset", choices=("paper", "robot"), default="paper",
-                   help="paper (default): one run of the paper's search on the nominal world; robot: the robot-ready "
-                        "run of handstand, limbo or kick (stages: a search, a strength curriculum, a robust refinement on "
-                        "the HOAP-1's own motors, or on the motors a --plan names, then the robustness report of the best "
-                        "and whether it is sendable; "
-                        "docs/guide/robot-ready.md)")
+    p.add_argument("--preset", choices=("paper", "robot"), default=None,
+                   help="robot: the robot-ready run of handstand, limbo or kick (stages: a search, a strength "
+                        "curriculum, a robust refinement on the HOAP-1's own motors, or on the motors a --plan names, "
+                        "then the robustness report of the best and whether it is sendable; docs/guide/robot-ready.md); "
+                        "paper: one run of the paper's search on the nominal world. Default: robot for handstand, "
+                        "limbo and kick by name; paper for a task version (handstand-v1), a task file, or a run "
+                        "given --algorithm or --config")
     p.add_argument("--plan", metavar="FILE", help="with --preset robot: the stages from a TOML or JSON plan file "
                                                  "instead of the task's built-in plan (docs/guide/robot-ready.md)")
     p.add_argument("--algorithm", choices=algorithm_choices(),
@@ -100,6 +104,8 @@ def _robot_ready(args, out: Path, placement: dict) -> int:
             raise ValueError(f"the plan {args.plan} is for {plan.task}, not {args.task!r}")
         seed = 0 if args.seed is None else args.seed
         run = RobotReadyRun(plan, seed=seed, out=out, **placement)
+        print(f"{plan.task} robot-ready run into {out}: {len(plan.stages)} stages, at most {plan.episodes:,} episodes "
+              f"(--preset paper for the paper's search; docs/guide/robot-ready.md)")
     summary = run.run(resume=bool(args.resume), progress=not args.no_progress)
     print()
     for line in sendable_lines(summary):
@@ -109,8 +115,24 @@ def _robot_ready(args, out: Path, placement: dict) -> int:
     return 0 if float(summary.get("effort_scale", 1.0)) == 1.0 else 4
 
 
+def resolved_preset(args) -> str:
+    """The preset a command line asks for: ``--preset`` when given; otherwise the robot-ready
+    run for a task that has a built-in plan, named as such (``handstand``, not
+    ``handstand-v3``), with neither ``--algorithm`` nor ``--config``, or any run given a
+    ``--plan``; else the paper's run."""
+    if args.preset:
+        return args.preset
+    if args.plan:
+        return "robot"
+    if args.task in PLANS and args.algorithm is None and not args.config:
+        return "robot"
+    return "paper"
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if not args.resume:
+        args.preset = resolved_preset(args)
     limit_blas_threads()
     placement = {"workers": args.workers, "executor": args.executor, "ray_address": args.ray_address}
     overrides = {"population": args.population, "generations": args.generations, "seed": args.seed,
