@@ -5,7 +5,7 @@
 #
 #   bash studies/confirm-robot.sh handstand      # or limbo, kick; resumable: run it again
 #
-# Runs the robot-ready command at each seed into runs/confirm-robot/TASK-seedS (resuming
+# Runs the default command (the robot-ready run) at each seed into runs/confirm-robot/TASK-seedS (resuming
 # an interrupted run), seed 110 timed by /usr/bin/time -v beside the nominal run at the
 # same seed (R3); then the table with the exact capped solution (R1, R2) into
 # docs/studies/confirm-robot-TASK/ and the records into studies/records/confirm-robot-TASK/.
@@ -22,16 +22,16 @@ for s in $seeds; do
   if [ -f "$d/robot-ready.json" ]; then
     "${timed[@]}" python -m evohum.experiment --resume "$d" --no-progress > "$d.log" 2>&1
   else
-    "${timed[@]}" python -m evohum.experiment "$task" --preset robot --seed "$s" --out "$d" --no-progress > "$d.log" 2>&1
+    "${timed[@]}" python -m evohum.experiment "$task" --seed "$s" --out "$d" --no-progress > "$d.log" 2>&1
   fi
   echo "$task seed $s: exit $? (0 sendable, 3 not, 4 on stronger motors only)"
 done
-# R3: the nominal run at seed 110, timed the same way (run it in the same session as the
+# R3: the nominal run at seed 110 (the paper's GA and hill climbing), timed the same way (run it in the same session as the
 # robot-ready run at seed 110: delete both .time files to time them again together).
 n=$out/$task-nominal-seed110
 if [ ! -f "$n.time" ]; then
   rm -rf "$n"
-  /usr/bin/time -v -o "$n.time" python -m evohum.experiment "$task" --seed 110 --out "$n" --no-progress > "$n.log" 2>&1
+  /usr/bin/time -v -o "$n.time" python -m evohum.experiment "$task" --preset paper --seed 110 --out "$n" --no-progress > "$n.log" 2>&1
 fi
 grep -H "Elapsed (wall clock)" "$out/$task-seed110.time" "$n.time"
 evohum robot-ready "$out/$task"-seed1?? --exact --out "docs/studies/confirm-robot-$task"
