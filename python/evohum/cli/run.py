@@ -38,6 +38,10 @@ def _parser() -> argparse.ArgumentParser:
                "  python -m evohum.experiment handstand-v1 --seed 0      # the paper's literal reading\n"
                "  python -m evohum.experiment examples/tasks/reach_up.py --population 20\n"
                "  python -m evohum.experiment handstand --executor ray --ray-address auto   # on a Ray cluster\n"
+               "What a robot-ready run costs (a fallen episode ends early; a genome seen before costs nothing):\n"
+               + "".join(f"  {name}: at most {plan.episodes:,} episodes ({len(plan.stages)} stages)\n"
+                         for name, plan in PLANS.items())
+               + "  --preset paper: 10,200 episodes at most (GA and hill climbing, 100 x 51 each)\n"
                "Config files are JSON with the sections task, ga, hillclimb, cmaes, mapelites, physics and run; "
                "see docs/guide/configuration.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -63,7 +67,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="simulation processes (default: all cores; with --executor ray: Ray workers, default the "
                         "cluster's CPUs); results do not depend on it")
     add_executor_arguments(p, "episodes")
-    p.add_argument("--out", help="run directory (default: runs/<task>-<algorithm>-seed<seed>)")
+    p.add_argument("--out", help="run directory (default: runs/<task>-robot-seed<seed> for the robot-ready run, "
+                                  "runs/<task>-<algorithm>-seed<seed> otherwise)")
     p.add_argument("--config", metavar="FILE", help="JSON configuration file")
     p.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
