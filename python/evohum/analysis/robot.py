@@ -250,7 +250,8 @@ PLANS: dict[str, Plan] = {
         Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run", "trunk_clearance": 0.01}),
     ), when_missing="the HOAP-1's own motors are too weak for this search's handstand: on seeds 0-9 this chain kept "
                     "one at x1 in 2 of 10; refined on stronger motors it was sendable in 4 of 10 at x1.25, 6 of 10 "
-                    "at x1.5 and 5 of 10 at x2, and no scale is measured at 9 of 10 yet (docs/research/robot-ready.md). For motors x1.5: "
+                    "at x1.5 and 5 of 10 at x2, and no scale is measured at 9 of 10 yet "
+                    "(docs/research/robot-ready.md). For motors x1.5: "
                     "--plan studies/plans/handstand-x1.5.toml; on these motors another --seed may find one"),
     # The paper's search, then H19's refinement of v2's limbo: 12 common worlds and
     # margins under the bar and past the lean, so that the posture is not millimetres away.

@@ -15,8 +15,14 @@ from evohum.fileio import DirectoryBusy
 from evohum.parallel import ExecutorUnavailable, WorkerError, limit_blas_threads
 from evohum.physics.engines import EngineUnavailable
 from evohum.run.experiment import Experiment, saved_run
-from evohum.search.registry import DEFAULT_RUN, GA, PAIR_NAME, PAPER_PAIR, algorithm_choices, run_algorithms
+from evohum.search.registry import (DEFAULT_RUN, GA, PAIR_NAME, PAPER_PAIR, algorithm_choices, get_algorithm,
+                                    run_algorithms)
 from evohum.tasks import get_task, load_task_file, parse_task_id, task_ids, task_names
+
+
+def _paper_budget() -> int:
+    """Evaluations of the paper's run at its default sizes: each algorithm of the pair's budget."""
+    return sum(get_algorithm(name).budget(get_algorithm(name).Options()) for name in PAPER_PAIR)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -30,7 +36,7 @@ def _parser() -> argparse.ArgumentParser:
                     "defaults are the paper's Table 3 (population 100, 50 generations, 30 genes, "
                     "roulette wheel, p_mut 0.1, p_c 0.9, 0.27 rad/s).",
         epilog="Examples:\n"
-               "  python -m evohum.experiment handstand                 # the robot-ready run, on the robot's own motors\n"
+               "  python -m evohum.experiment handstand                 # the robot-ready run, HOAP-1's motors\n"
                "  python -m evohum.experiment handstand --preset paper --out runs/handstand   # the paper's GA and HC\n"
                "  python -m evohum.experiment limbo --algorithm ga --generations 10 --seed 3\n"
                "  python -m evohum.experiment handstand --algorithm cmaes --seed 100\n"
@@ -41,7 +47,8 @@ def _parser() -> argparse.ArgumentParser:
                "What a robot-ready run costs (a fallen episode ends early; a genome seen before costs nothing):\n"
                + "".join(f"  {name}: at most {plan.episodes:,} episodes ({len(plan.stages)} stages)\n"
                          for name, plan in PLANS.items())
-               + "  --preset paper: 10,200 episodes at most (GA and hill climbing, 100 x 51 each)\n"
+               + f"  --preset paper: at most {_paper_budget():,} episodes "
+                 f"({' and '.join(PAPER_PAIR)} at Table 3's sizes)\n"
                "Config files are JSON with the sections task, ga, hillclimb, cmaes, mapelites, physics and run; "
                "see docs/guide/configuration.md.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -51,11 +58,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=("paper", "robot"), default=None,
                    help="robot: the robot-ready run of handstand, limbo or kick (stages: a search, a strength "
                         "curriculum, a robust refinement on the HOAP-1's own motors, or on the motors a --plan names, "
-                        "then the robustness report of the best and whether it is sendable; docs/guide/robot-ready.md); "
+                        "then the robustness report of the best and whether it is sendable; "
+                        "docs/guide/robot-ready.md); "
                         "paper: one run of the paper's search on the nominal world. Default: robot for handstand, "
                         "limbo and kick by name; paper for a task version (handstand-v1), a task file, or a run "
                         "given --algorithm or --config")
-    p.add_argument("--plan", metavar="FILE", help="with --preset robot: the stages from a TOML or JSON plan file "
+    p.add_argument("--plan", metavar="FILE", help="a robot-ready run with the stages of a TOML or JSON plan file "
                                                  "instead of the task's built-in plan (docs/guide/robot-ready.md)")
     p.add_argument("--algorithm", choices=algorithm_choices(),
                    help=f"search algorithm ({PAIR_NAME}: {' and '.join(PAPER_PAIR)}, the paper's pair; "
