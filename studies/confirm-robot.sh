@@ -4,7 +4,10 @@
 # from the repository's root with evohum installed (source .venv/bin/activate):
 #
 #   bash studies/confirm-robot.sh handstand      # or limbo, kick; resumable: run it again
+#   PLAN=studies/plans/handstand-x1.5.toml bash studies/confirm-robot.sh handstand   # a plan file's run
 #
+# With PLAN, every run (and its name, TASK-<plan>) is the plan file's (--plan; the
+# fallback's motors); the nominal run it is timed against stays the task's --preset paper run.
 # Runs the default command (the robot-ready run) at each seed into runs/confirm-robot/TASK-seedS (resuming
 # an interrupted run), seed 110 timed by /usr/bin/time -v beside the nominal run at the
 # same seed (R3); then the table with the exact capped solution (R1, R2) into
@@ -13,26 +16,35 @@ set -uo pipefail
 task=${1:?usage: bash studies/confirm-robot.sh handstand|limbo|kick [seeds]}
 seeds=${2:-"110 111 112 113 114 115 116 117 118 119"}
 out=runs/confirm-robot
+plan=()
+name=$task
+if [ -n "${PLAN:-}" ]; then plan=(--plan "$PLAN"); name=$task-$(basename "$PLAN" .toml); name=${name/#$task-$task/$task}; fi
 mkdir -p "$out"
+n=$out/$task-nominal-seed110
+nominal() {  # R3: the nominal run at seed 110 (the paper's GA and hill climbing), timed the same way
+  if [ ! -f "$n.time" ]; then
+    rm -rf "$n"
+    /usr/bin/time -v -o "$n.time" python -m evohum.experiment "$task" --preset paper --seed 110 --out "$n" \
+      --no-progress > "$n.log" 2>&1
+  fi
+}
 for s in $seeds; do
-  d=$out/$task-seed$s
+  d=$out/$name-seed$s
   if [ -f "$d/summary.json" ]; then continue; fi
   timed=()
   [ "$s" = 110 ] && timed=(/usr/bin/time -v -o "$d.time")
   if [ -f "$d/robot-ready.json" ]; then
     "${timed[@]}" python -m evohum.experiment --resume "$d" --no-progress > "$d.log" 2>&1
   else
-    "${timed[@]}" python -m evohum.experiment "$task" --seed "$s" --out "$d" --no-progress > "$d.log" 2>&1
+    "${timed[@]}" python -m evohum.experiment "$task" "${plan[@]}" --seed "$s" --out "$d" --no-progress > "$d.log" 2>&1
   fi
   echo "$task seed $s: exit $? (0 sendable, 3 not, 4 on stronger motors only)"
+  # right after seed 110, back to back (delete both .time files to time them again together)
+  [ "$s" = 110 ] && nominal
 done
-# R3: the nominal run at seed 110 (the paper's GA and hill climbing), timed the same way (run it in the same session as the
-# robot-ready run at seed 110: delete both .time files to time them again together).
-n=$out/$task-nominal-seed110
-if [ ! -f "$n.time" ]; then
-  rm -rf "$n"
-  /usr/bin/time -v -o "$n.time" python -m evohum.experiment "$task" --preset paper --seed 110 --out "$n" --no-progress > "$n.log" 2>&1
-fi
-grep -H "Elapsed (wall clock)" "$out/$task-seed110.time" "$n.time"
-evohum robot-ready "$out/$task"-seed1?? --exact --out "docs/studies/confirm-robot-$task"
-evohum robot-ready "$out/$task"-seed1?? --copy-records "studies/records/confirm-robot-$task"
+nominal
+grep -H "Elapsed (wall clock)" "$out/$name-seed110.time" "$n.time"
+# with a plan file (the fallback's, whose best is chosen in validation worlds of both engines), the
+# report's worlds are also run in MuJoCo and sendable counted there too, beside R1's count
+evohum robot-ready "$out/$name"-seed1?? --exact ${PLAN:+--other-worlds} --out "docs/studies/confirm-robot-$name"
+evohum robot-ready "$out/$name"-seed1?? --copy-records "studies/records/confirm-robot-$name"

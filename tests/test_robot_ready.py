@@ -349,3 +349,76 @@ def test_the_records_of_robot_ready_runs_recompute_their_table(tmp_path):
     text = (tmp_path / "table" / "robot-ready.md").read_text()
     assert "exact solution" in text and "the behaviour in the exact capped solution" in text
     assert (tmp_path / "table" / "robot-ready.csv").read_text().splitlines()[0].endswith(",exact_behaviour")
+
+
+def test_validation_worlds_are_neither_the_searchs_nor_the_reports_and_are_reproducible():
+    from evohum.analysis.validation import validation_worlds
+    from evohum.physics.config import PhysicsConfig
+    from evohum.physics.scenario import Scenario
+
+    model, task = load_model(), get_task("kick-v1")()
+    scenario = Scenario.of_task(model, task, PhysicsConfig())
+    spec, physics = scenario.spec, scenario.physics
+    held = validation_worlds(7, 3, model, spec, physics)
+    assert held == validation_worlds(7, 3, model, spec, physics)  # a pure function of the seed
+    assert held != validation_worlds(8, 3, model, spec, physics)
+    search = robust_worlds(7, np.zeros(4), 3, model, spec, physics, common=True)
+    report = [draw([s, k], model, spec, physics) for s in (0, 7) for k in range(3)]
+    assert not {w.seed for w in held} & {w.seed for w in search + report}
+    with pytest.raises(ValueError, match="validation worlds"):
+        validation_worlds(7, 0, model, spec, physics)
+
+
+def test_the_choice_ranks_eligible_candidates_by_their_weaker_engine_then_the_later_one():
+    from evohum.analysis.validation import choose
+
+    def entry(nominal=True, feasible=True, **shares):
+        return {"nominal": nominal, "torque_feasible": feasible, "shares": shares}
+
+    assert choose([entry(ode=1.0, mujoco=0.2), entry(ode=0.9, mujoco=0.8)]) == 1  # the weaker engine decides
+    assert choose([entry(ode=0.9, mujoco=0.7), entry(ode=1.0, mujoco=1.0, feasible=False)]) == 0  # over effort
+    assert choose([entry(ode=0.8, mujoco=0.8), entry(nominal=False, ode=1.0, mujoco=1.0)]) == 0  # lost nominally
+    assert choose([entry(ode=1.0, mujoco=0.7), entry(ode=0.7, mujoco=0.7)]) == 0  # then the mean
+    assert choose([entry(ode=1.0, mujoco=1.0), entry(ode=1.0, mujoco=1.0)]) == 1  # then the later stage
+    with pytest.raises(ValueError, match="at least one"):
+        choose([])
+
+
+def test_a_plan_with_validation_worlds_sends_the_refinement_they_choose(tmp_path):
+    """select_worlds (H-RR13): the best is chosen among the refinements' bests in
+    validation worlds; the run directory's best, trajectory and report are that stage's."""
+    from evohum.analysis.validation import choose
+
+    plan = Plan("kick-v1", (Stage("search", 4, 1), Stage("robust", 4, 1, task={"robust": 1, "robust_draw": "run"}),
+                            Stage("robust2", 4, 1, task={"robust": 2, "robust_draw": "run"})),
+                report_worlds=1, select_worlds=2)
+    assert plan.candidates == (1, 2) and plan.episodes == 8 + 16 + 24 + 2 * (1 + 2 * 2)
+    assert Plan.from_dict(plan.to_dict()) == plan and "select_worlds" not in TINY.to_dict()
+    with pytest.raises(ValueError, match="two or more refinement"):
+        Plan("kick-v1", TINY.stages, select_worlds=2)
+    out = tmp_path / "run"
+    lines: list[str] = []
+    summary = RobotReadyRun(plan, seed=2, out=out, workers=1).run(progress=False, say=lines.append)
+    selection = json.loads((out / "selection.json").read_text())
+    assert [c["stage"] for c in selection["candidates"]] == ["robust", "robust2"] and selection["worlds"] == 2
+    chosen = ["robust", "robust2"][choose(selection["candidates"])]
+    assert selection["chosen"] == chosen == summary["selection"]["chosen"]
+    stage = out / "stages" / ("2-robust" if chosen == "robust" else "3-robust2")
+    assert (out / "best.json").read_bytes() == (stage / "best.json").read_bytes()
+    assert (out / "trajectory.csv").read_bytes() == (stage / "trajectory.csv").read_bytes()
+    assert summary["best_fitness"] == json.loads((stage / "stage.json").read_text())["best_fitness"]
+    assert any("choosing the best of robust, robust2 in 2 validation worlds" in line for line in lines)
+    assert sum(f"the best is stage {chosen}'s" in line for line in sendable_lines(summary)) == 1
+    again = RobotReadyRun(plan, seed=2, out=out, workers=1).run(resume=True, progress=False, say=lambda s: None)
+    assert again["selection"] == summary["selection"] and again["sendable"] == summary["sendable"]
+    from evohum.analysis.robot_table import copy_records, robot_ready_markdown, robot_ready_rows
+
+    row = robot_ready_rows([out], other_worlds=True)[0]
+    report = json.loads((out / "robustness-other-worlds.json").read_text())
+    entry = report["algorithms"]["ga"]
+    assert row["sendable_held_out"] == entry["sendable_held_out"] and "other_engine_seen_by_search" not in report
+    assert row["sendable"] == summary["sendable"]  # R1's count is the plain one; the stricter is beside it
+    records = copy_records([out], tmp_path / "records")[0]
+    assert (records / "selection.json").exists() and robot_ready_rows([records], other_worlds=True)[0] == {
+        **row, "run": str(records)}  # recomputed from the records, without a simulation
+    assert "sendable there too" in robot_ready_markdown([row])

@@ -10,7 +10,7 @@ import numpy as np
 from evohum.search.genome import to_json
 from evohum.run.results import best_json
 from evohum.cli.robustness import main as report_main
-from evohum.analysis.robustness import robustness
+from evohum.analysis.robustness import format_report, robustness
 from evohum.physics.config import PhysicsConfig
 from evohum.physics.simulator import Simulator
 from evohum.tasks import Limbo
@@ -191,3 +191,8 @@ def test_a_search_that_saw_the_other_engine_gets_that_engines_perturbed_worlds_h
     assert seen["other_engine_worlds"]["survival_rate"] == 1.0  # standing holds in MuJoCo's perturbed worlds
     assert seen["sendable_held_out"] is False and seen["sendable"] is False  # standing is no handstand
     assert seen["other_engine"] == plain["other_engine"]  # the nominal replay is the same either way
+    # --other-worlds: the same worlds in MuJoCo for a search that did not see it, not flagged as seen
+    asked = robustness(tmp_path / "standing-0.json", worlds=2, hold_seconds=0.2, workers=1, other_worlds=True)
+    assert "other_engine_seen_by_search" not in asked
+    assert asked["algorithms"]["reference"]["other_engine_worlds"] == seen["other_engine_worlds"]
+    assert "in the 2 perturbed worlds run in mujoco too:" in format_report(asked)

@@ -173,7 +173,7 @@ def test_the_shipped_v2_handstand_is_not_torque_feasible_and_so_not_sendable(mod
     ({}, True),  # v3's capped motors
 ])
 def test_the_task_and_the_robustness_report_judge_torque_feasibility_by_one_rule(model, physics, feasible):
-    from evohum.analysis.robustness import _assess
+    from evohum.analysis.robustness import assess_worlds
 
     # A raised arm on a shoulder weaker than it needs: a demand above its effort at most steps.
     arm_model = with_joint_effort(model, "right_shoulder_pitch", 0.12)
@@ -187,7 +187,7 @@ def test_the_task_and_the_robustness_report_judge_torque_feasibility_by_one_rule
         result = sim.run_references(refs[None])
         m = task.evaluate(result, arm_model).metrics[0]
         on_genome = task.evaluate(sim.run_genomes(genome[None]), arm_model).metrics[0]["torque_feasible"]
-        assessed = _assess(sim, None, task, arm_model, genome, [None], 0)[0]["torque_feasible"]
+        assessed = assess_worlds(sim, None, task, arm_model, genome, [None], 0)[0]["torque_feasible"]
     assert result.servo == sim.physics.servo
     assert m["torque_feasible"] is feasible
     if physics.get("servo") == "pd":

@@ -26,13 +26,14 @@ Layout of ``OUT``::
     robot-ready.json       the plan (stages, report settings), the seed, versions
     stages/1-strong/ ...   one run directory per stage
     best.json, trajectory.csv, motion.csv, torques.csv, filmstrip.png, torques.png,
-    replay.html            the last stage's, copied
+    replay.html            the last stage's (or the stage the validation chose), copied
     history.csv            every stage's rows (its algorithm's), generations and evaluations continued
     stages.csv             each stage: name, effort scale, robust worlds, generations,
                            evaluations, episodes, best fitness, seconds
     fitness.png, fall_rate.png   the whole course
     robustness.json, robustness.png   the report of the best
     summary.json           what the last lines say: the verdicts and whether it is sendable
+    selection.json         with ``select_worlds``: the candidates' validation shares, the one chosen
 
 Every stage checkpoints, so ``resume`` continues where a run stopped, to the same bytes.
 """
@@ -45,10 +46,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-import numpy as np
-
 from evohum._version import __version__
+from evohum.analysis.duty import RATED_TORQUE, motor_duty, rated_torque
 from evohum.analysis.robustness import format_report, plot_report, primary_verdict, robustness
+from evohum.analysis.validation import SELECTION, select_best
 from evohum.fileio import (
     atomic_write_json,
     atomic_write_text,
@@ -158,7 +159,9 @@ class Plan:
     the first and the last (the curriculum) run, each chain from the first stage's best
     with random streams of its own; the last stage starts from the chain whose end holds
     the task's behaviour with the highest fitness (a second search for a seed that one
-    search misses, as H22 found for v2's limbo)."""
+    search misses, as H22 found for v2's limbo). ``select_worlds`` > 0: the run's best is
+    chosen among the refinements' bests (:attr:`Plan.candidates`) in that many validation
+    worlds per engine (:mod:`evohum.analysis.validation`, H-RR13), not the last stage's alone."""
 
     task: str
     stages: tuple[Stage, ...]
@@ -169,6 +172,8 @@ class Plan:
     when_missing: str = ""
     #: the motors the behaviour is for, as every effort x this (the last stage's); 1: the HOAP-1's
     effort_scale: float = 1.0
+    #: validation worlds per engine that choose the best among the candidates (0: the last stage's)
+    select_worlds: int = 0
 
     def __post_init__(self) -> None:
         get_task(self.task)  # a known task
@@ -190,6 +195,18 @@ class Plan:
         if self.restarts < 1 or (self.restarts > 1 and len(self.stages) < 3):
             raise ValueError(f"restarts should be >= 1, and more than 1 only with stages between the first and the "
                              f"last to restart; got {self.restarts} with {len(self.stages)} stage(s)")
+        if self.select_worlds < 0 or (self.select_worlds and len(self.candidates) < 2):
+            raise ValueError(f"select_worlds should be >= 0, and more than 0 only with two or more refinement "
+                             f"stages (robust worlds, on the plan's motors) to choose between; got "
+                             f"{self.select_worlds} with {len(self.candidates)}")
+
+    @property
+    def candidates(self) -> tuple[int, ...]:
+        """The indices of the stages whose bests the validation chooses between: those on
+        the plan's motors that score in robust worlds (the refinements), the last always."""
+        last = len(self.stages) - 1
+        return tuple(k for k, s in enumerate(self.stages)
+                     if k == last or (s.effort_scale == self.effort_scale and s.robust_worlds > 0))
 
     @property
     def curriculum(self) -> range:
@@ -198,7 +215,11 @@ class Plan:
 
     @property
     def episodes(self) -> int:
-        return sum(s.episodes * (self.restarts if k in self.curriculum else 1) for k, s in enumerate(self.stages))
+        """Episodes at most: every stage's, and the validation's (each candidate nominally
+        and in ``select_worlds`` worlds in each engine)."""
+        validation = (1 + 2 * self.select_worlds) * len(self.candidates) if self.select_worlds else 0
+        return validation + sum(s.episodes * (self.restarts if k in self.curriculum else 1)
+                                for k, s in enumerate(self.stages))
 
     def to_dict(self) -> dict:
         out = {"task": self.task, "stages": [s.to_dict() for s in self.stages],
@@ -209,11 +230,14 @@ class Plan:
             out["when_missing"] = self.when_missing
         if self.effort_scale != 1.0:  # left out at 1, so plans written before it read back the same
             out["effort_scale"] = self.effort_scale
+        if self.select_worlds:  # likewise left out at 0
+            out["select_worlds"] = self.select_worlds
         return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
-        keys = ("task", "stages", "report_worlds", "report_seed", "restarts", "when_missing", "effort_scale")
+        keys = ("task", "stages", "report_worlds", "report_seed", "restarts", "when_missing", "effort_scale",
+                "select_worlds")
         for key in data:
             if key not in keys:
                 raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
@@ -227,7 +251,8 @@ class Plan:
             stages.append(Stage(**s))
         return cls(task=data["task"], stages=tuple(stages), report_worlds=int(data.get("report_worlds", 20)),
                    report_seed=int(data.get("report_seed", 0)), restarts=int(data.get("restarts", 1)),
-                   when_missing=str(data.get("when_missing", "")), effort_scale=float(data.get("effort_scale", 1.0)))
+                   when_missing=str(data.get("when_missing", "")), effort_scale=float(data.get("effort_scale", 1.0)),
+                   select_worlds=int(data.get("select_worlds", 0)))
 
     def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
         """This plan with every stage's population and/or generations replaced (a quick
@@ -235,7 +260,7 @@ class Plan:
         stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
                              s.effort_scale, dict(s.task), dict(s.ga), s.algorithm) for s in self.stages)
         return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts, self.when_missing,
-                    self.effort_scale)
+                    self.effort_scale, self.select_worlds)
 
 
 #: The built-in plans, by task name (docs/guide/robot-ready.md gives the measurements
@@ -249,9 +274,9 @@ PLANS: dict[str, Plan] = {
         Stage("x1", 50, 10),
         Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run", "trunk_clearance": 0.01}),
     ), when_missing="the HOAP-1's own motors are too weak for this search's handstand: on seeds 0-9 this chain kept "
-                    "one at x1 in 2 of 10; refined on stronger motors it was sendable in 4 of 10 at x1.25, 6 of 10 "
-                    "at x1.5 and 5 of 10 at x2, and no scale is measured at 9 of 10 yet "
-                    "(docs/research/robot-ready.md). For motors x1.5: "
+                    "one at x1 in 2 of 10; refined on stronger motors it was sendable in 4 of 10 at x1.25, 8 of 10 "
+                    "at x1.5 (the better of two refinements, chosen in validation worlds) and 5 of 10 at x2, and no "
+                    "scale is confirmed at 9 of 10 yet (docs/research/robot-ready.md). For motors x1.5: "
                     "--plan studies/plans/handstand-x1.5.toml; on these motors another --seed may find one"),
     # The paper's search, then H19's refinement of v2's limbo: 12 common worlds and
     # margins under the bar and past the lean, so that the posture is not millimetres away.
@@ -294,38 +319,6 @@ def load_plan(path: str | Path) -> Plan:
 def is_robot_ready_dir(path: str | Path) -> bool:
     """Whether ``path`` holds a robot-ready run (its plan file)."""
     return (Path(path) / PLAN_FILE).exists()
-
-
-#: The probable rated (continuous) torque of a joint by its effort (the model's limit,
-#: HOAP-3's maximum torque, models/README.md): HOAP-3's table gives two values per joint,
-#: "probably rated / max", 1.5 / 3 N·m and 2 / 4.5 N·m (tagged [H3], a stand-in for the
-#: HOAP-1's data). Another effort: half of it.
-RATED_TORQUE = {3.0: 1.5, 4.5: 2.0}
-
-
-def rated_torque(effort: float) -> float:
-    """The probable rated torque (N·m) of a joint of ``effort`` N·m (:data:`RATED_TORQUE`)."""
-    return RATED_TORQUE.get(round(float(effort), 6), 0.5 * float(effort))
-
-
-def motor_duty(trace, hold_seconds: float, effort_scale: float = 1.0) -> dict[str, dict]:
-    """What the held pose asks of each motor, as a thermal check: per joint the RMS
-    torque (N·m) over the last ``hold_seconds`` of the episode and over the whole of
-    it, and the probable rated torque (:func:`rated_torque`). A servo's heating goes
-    with the RMS of its current, so a pose held above the rated torque for seconds may
-    trip or overheat a real motor even when no step is above the effort.
-    ``trace``: a :class:`~evohum.physics.torques.TorqueTrace` of the best's episode;
-    ``effort_scale``: the motors' strength against the HOAP-1's (its rated torques scale
-    alike)."""
-    dt = float(np.median(np.diff(trace.time))) if len(trace.time) > 1 else 1.0
-    hold = slice(max(0, len(trace.time) - int(round(hold_seconds / dt))), None)  # the last hold_seconds' steps
-    out = {}
-    for j, name in enumerate(trace.joint_names):
-        tau = trace.torque[:, j]
-        out[name] = {"rms_hold_nm": round(float(np.sqrt(np.mean(tau[hold] ** 2))), 3),
-                     "rms_nm": round(float(np.sqrt(np.mean(tau ** 2))), 3),
-                     "rated_nm": round(rated_torque(trace.effort[j]) * effort_scale, 6)}
-    return out
 
 
 # The files of the last stage's run directory that the robot-ready run's directory holds too.
@@ -398,8 +391,19 @@ class RobotReadyRun:
             every = rows + [r for c in chains for r in c[0]] + path_rows[len(rows) + len(chains[chosen][0]):]
             for r in every:
                 r["chosen"] = any(r is p for p in path_rows)
-            self._write_course(path_rows, every)
-            return self._report(path_rows, say, every)
+            best = self._select(path_rows, say) if self.plan.select_worlds else path_rows[-1]
+            self._write_course(path_rows, every, best)
+            return self._report(path_rows, say, every, best)
+
+    def _select(self, rows: list[dict], say) -> dict:
+        """The row of the candidate stage whose best the validation worlds choose
+        (:func:`~evohum.analysis.validation.select_best`, recorded in selection.json)."""
+        rows = [r for r in rows if r["stage"] - 1 in self.plan.candidates]
+        selection = select_best({r["name"]: (self.stage_dir(r["stage"] - 1, r.get("restart", 0)) / BEST,
+                                             self.plan.stages[r["stage"] - 1].algorithm) for r in rows},
+                                worlds=self.plan.select_worlds, seed=self.seed, record=self.out / SELECTION,
+                                workers=self.placement["workers"], say=say)
+        return next(r for r in rows if r["name"] == selection["chosen"])
 
     def _choose(self, chains: list[list[dict]]) -> int:
         """The restart the last stage continues: the one whose curriculum ends with the
@@ -423,9 +427,10 @@ class RobotReadyRun:
             + (f", each in {1 + stage.robust_worlds} worlds" if stage.robust_worlds else "")
             + ("" if start is None else ", from the previous stage's best"))
         seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain
-        last = k == len(self.plan.stages) - 1  # only its figures are the run directory's
+        # only the last stage's figures (or a candidate's, when the validation chooses) can be the run directory's
+        figures = k == len(self.plan.stages) - 1 or (self.plan.select_worlds > 0 and k in self.plan.candidates)
         config = stage.config(seed, start, self.plan.stages[k - 1].algorithm if k else "ga")
-        exp = Experiment(self.task_cls, config, out=where, figures=last, **self.placement)
+        exp = Experiment(self.task_cls, config, out=where, figures=figures, **self.placement)
         t0 = time.perf_counter()
         summary = exp.run(resume=exp.checkpoint_path.exists(), progress=progress)
         ga = summary["algorithms"][stage.algorithm]
@@ -437,10 +442,10 @@ class RobotReadyRun:
         atomic_write_json(done, row)
         return row
 
-    def _write_course(self, rows: list[dict], every: list[dict]) -> None:
+    def _write_course(self, rows: list[dict], every: list[dict], best: dict) -> None:
         """history.csv (the stages that led to the best, continued), stages.csv (every
         stage, restarts too, marked whether it led to the best), fitness.png,
-        fall_rate.png and the last stage's files copied into the run directory."""
+        fall_rate.png and the files of the best's stage (``best``: its row) copied into the run directory."""
         from evohum.viz import plots
 
         history, generation, evaluations = [], 0, 0
@@ -458,7 +463,7 @@ class RobotReadyRun:
         columns = ["stage", "name", "effort_scale", "robust_worlds", "population", "generations", "evaluations",
                    "best_fitness", "wall_seconds"] + (["restart", "chosen"] if self.plan.restarts > 1 else [])
         atomic_write_text(self.out / "stages.csv", csv_text(columns, every, ignore_extra=True))
-        last = self.stage_dir(len(self.plan.stages) - 1)
+        last = self.stage_dir(best["stage"] - 1, best.get("restart", 0))
         for name in _COPIED:
             if (last / name).exists():
                 shutil.copyfile(last / name, self.out / name)
@@ -481,9 +486,11 @@ class RobotReadyRun:
         duty = motor_duty(read_torques_csv(path, load_model().effort), hold, self.plan.effort_scale)
         return {j: d for j, d in duty.items() if d["rms_hold_nm"] > d["rated_nm"]}
 
-    def _report(self, rows: list[dict], say, every: list[dict] | None = None) -> dict:
+    def _report(self, rows: list[dict], say, every: list[dict] | None = None, best: dict | None = None) -> dict:
         """The robustness report of the best (robustness.json, robustness.png) and the
         summary the run ends with."""
+        best = best or rows[-1]
+        algorithm = self.plan.stages[best["stage"] - 1].algorithm
         report_path = self.out / "robustness.json"
         settings = {"worlds": self.plan.report_worlds, "seed": self.plan.report_seed}
         report = read_json_file(report_path, "robustness report") if report_path.exists() else None
@@ -491,14 +498,14 @@ class RobotReadyRun:
             say(f"robustness report: the best in {self.plan.report_worlds} perturbed worlds "
                 f"(seed {self.plan.report_seed}, never scored by the search) and in the other engine")
             report = robustness(self.out / BEST, worlds=self.plan.report_worlds, seed=self.plan.report_seed,
-                                algorithms=[self.plan.stages[-1].algorithm],
+                                algorithms=[algorithm],
                                 workers=self.placement["workers"])
             atomic_write_json(report_path, report)
         plot_report(report, self.out / "robustness.png")
-        entry = report["algorithms"][self.plan.stages[-1].algorithm]
+        entry = report["algorithms"][algorithm]
         summary = {
             "task": self.plan.task, "out": str(self.out), "seed": self.seed, "evohum": __version__,
-            "stages": every or rows, "best_fitness": rows[-1]["best_fitness"], "verdicts": rows[-1]["verdicts"],
+            "stages": every or rows, "best_fitness": best["best_fitness"], "verdicts": best["verdicts"],
             "report": {"worlds": report["worlds"], "seed": report["seed"],
                        "success_rates": entry["success_rates"], "survival_rate": entry["survival_rate"],
                        "other_engine": _other_summary(entry.get("other_engine")),
@@ -506,12 +513,15 @@ class RobotReadyRun:
                        **({"other_engine_worlds": entry["other_engine_worlds"]} if "other_engine_worlds" in entry
                           else {})},
             # the search scored in the other engine: sendable is counted on its held-out worlds too
-            "sendable": bool(entry.get("sendable_held_out", entry["sendable"])),
+            "sendable": bool(entry["sendable_held_out"] if report.get("other_engine_seen_by_search")
+                             else entry["sendable"]),
             "when_missing": self.plan.when_missing,
             "effort_scale": self.plan.effort_scale,
             "motors_over_rated": self._motors_over_rated(),
             "wall_seconds": round(sum(r["stage_seconds"] for r in (every or rows)), 1),
         }
+        if self.plan.select_worlds:
+            summary["selection"] = read_json_file(self.out / SELECTION, "selection")
         atomic_write_json(self.out / "summary.json", summary)
         say(format_report(report))
         return summary
@@ -549,6 +559,12 @@ def sendable_lines(summary: dict) -> list[str]:
     if held_out is not None:  # the search saw the other engine's nominal world
         lines.append(f"  the search scored in {other.get('engine')}'s nominal world: there, {primary} in "
                      f"{100 * held_out['success_rate']:.0f} % of the same perturbed worlds")
+    selection = summary.get("selection")
+    if selection:
+        shares = next(c["shares"] for c in selection["candidates"] if c["stage"] == selection["chosen"])
+        lines.append(f"  the best is stage {selection['chosen']}'s, chosen among "
+                     f"{', '.join(c['stage'] for c in selection['candidates'])} in {selection['worlds']} validation "
+                     "worlds: " + ", ".join(f"{e} {100 * v:.0f} %" for e, v in shares.items()))
     held = bool(summary["verdicts"].get(primary, True))
     for joint, d in (summary.get("motors_over_rated") or {}).items() if held else ():  # a pose worth holding
         lines.append(f"  motor duty: {joint.replace('_', ' ')} holds at {d['rms_hold_nm']:.2f} N·m RMS over the final "

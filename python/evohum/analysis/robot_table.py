@@ -12,12 +12,13 @@ from evohum.analysis.robot import PLAN_FILE, RobotReadyRun, held_behaviour, is_r
 from evohum.fileio import read_json_file
 from evohum.rundir import BEST, CONFIG, HISTORY
 
-__all__ = ["ROBOT_COLUMNS", "EXACT_COLUMNS", "RECORD_FILES", "STAGE_RECORD_FILES", "copy_records", "robot_ready_rows",
+__all__ = ["ROBOT_COLUMNS", "EXACT_COLUMNS", "OTHER_WORLDS_COLUMNS", "other_worlds_report", "RECORD_FILES", "STAGE_RECORD_FILES", "copy_records", "robot_ready_rows",
            "robot_ready_markdown"]
 
 #: A robot-ready run's files its records keep: the plan, the summary, the course, the
 #: best and its report; and each stage's (its configuration, best, history and row).
-RECORD_FILES = (PLAN_FILE, "summary.json", "stages.csv", HISTORY, BEST, "robustness.json")
+RECORD_FILES = (PLAN_FILE, "summary.json", "stages.csv", HISTORY, BEST, "robustness.json", "selection.json",
+                "robustness-other-worlds.json")
 STAGE_RECORD_FILES = (CONFIG, BEST, HISTORY, "stage.json")
 
 #: The columns of robot-ready.csv, one row per run.
@@ -25,14 +26,36 @@ ROBOT_COLUMNS = ("run", "task", "seed", "best_fitness", "behaviour", "torque_fea
                  "other_engine_behaviour", "sendable", "motors_over_rated", "wall_seconds", "effort_scale")
 #: With ``--exact``: the behaviour replayed in the exact capped solution.
 EXACT_COLUMNS = ROBOT_COLUMNS + ("exact_behaviour",)
+#: With ``--other-worlds``: the behaviour's share of the report's worlds run in the other
+#: engine, and sendable counted on them too (``sendable_held_out``).
+OTHER_WORLDS_COLUMNS = ("other_worlds_success_rate", "sendable_held_out")
 
 
-def robot_ready_rows(dirs, exact: bool = False) -> list[dict]:
+def other_worlds_report(d: Path) -> dict:
+    """The report of a robot-ready run's best with the report's worlds also run in the
+    other engine (:func:`~evohum.analysis.robustness.robustness`'s ``other_worlds``), kept
+    in ``robustness-other-worlds.json`` beside the run's own report and read from there
+    when it is (its records recompute the table without a simulation)."""
+    from evohum.analysis.robustness import robustness
+    from evohum.fileio import atomic_write_json
+
+    path = d / "robustness-other-worlds.json"
+    if path.exists():
+        return read_json_file(path, "robustness report")
+    run = RobotReadyRun.from_dir(d)
+    report = robustness(d / BEST, worlds=run.plan.report_worlds, seed=run.plan.report_seed,
+                        algorithms=[run.plan.stages[-1].algorithm], other_worlds=True)
+    atomic_write_json(path, report)
+    return report
+
+
+def robot_ready_rows(dirs, exact: bool = False, other_worlds: bool = False) -> list[dict]:
     """One row per finished robot-ready run directory (its summary.json): what a
     table over seeds shows. A directory without a summary is refused by name.
     ``exact``: also replay each best in the exact capped solution (no welds,
     :func:`~evohum.run.replay.exact_scores`) and say whether the behaviour holds there
-    (``exact_behaviour``)."""
+    (``exact_behaviour``). ``other_worlds``: also the report's worlds in the other engine
+    (:func:`other_worlds_report`: :data:`OTHER_WORLDS_COLUMNS`)."""
     from evohum.run.replay import exact_scores
 
     rows = []
@@ -56,6 +79,10 @@ def robot_ready_rows(dirs, exact: bool = False) -> list[dict]:
         if exact:
             algorithm = RobotReadyRun.from_dir(d).plan.stages[-1].algorithm
             rows[-1]["exact_behaviour"] = bool(exact_scores(d / BEST, algorithm)["metrics"].get(primary, False))
+        if other_worlds:
+            entry = next(iter(other_worlds_report(d)["algorithms"].values()))
+            rows[-1].update(other_worlds_success_rate=entry["other_engine_worlds"]["success_rate"],
+                            sendable_held_out=bool(entry["sendable_held_out"]))
     return rows
 
 
@@ -65,15 +92,19 @@ def robot_ready_markdown(rows: list[dict]) -> str:
     from evohum.analysis.stats import format_success, success_rate
 
     exact = bool(rows) and all("exact_behaviour" in r for r in rows)
+    held = bool(rows) and all("sendable_held_out" in r for r in rows)
     lines = ["| run | seed | F | behaviour | in the worlds | other engine | torques | sendable | motors above rated |"
-             + (" exact solution |" if exact else ""),
-             "|---|---|---|---|---|---|---|---|---|" + ("---|" if exact else "")]
+             + (" exact solution |" if exact else "") + (" the worlds in the other engine | sendable there too |"
+                                                          if held else ""),
+             "|---|---|---|---|---|---|---|---|---|" + ("---|" if exact else "") + ("---|---|" if held else "")]
     for r in rows:
         other = "–" if r["other_engine_behaviour"] is None else "yes" if r["other_engine_behaviour"] else "no"
         lines.append(f"| {r['run']} | {r['seed']} | {r['best_fitness']:.2f} | {'yes' if r['behaviour'] else 'no'} | "
                      f"{100 * r['success_rate']:.0f} % | {other} | {'within' if r['torque_feasible'] else 'over'} | "
                      f"{'**yes**' if r['sendable'] else 'no'} | {r['motors_over_rated'] or '–'} |"
-                     + (f" {'yes' if r['exact_behaviour'] else 'no'} |" if exact else ""))
+                     + (f" {'yes' if r['exact_behaviour'] else 'no'} |" if exact else "")
+                     + (f" {100 * r['other_worlds_success_rate']:.0f} % | {'yes' if r['sendable_held_out'] else 'no'} |"
+                        if held else ""))
     lines.append("")
     for task, scale in sorted({(r["task"], r.get("effort_scale", 1.0)) for r in rows}):
         these = [r for r in rows if r["task"] == task and r.get("effort_scale", 1.0) == scale]
@@ -83,7 +114,9 @@ def robot_ready_markdown(rows: list[dict]) -> str:
                      + (f"; the behaviour in the exact capped solution "
                         f"{format_success(success_rate(r['exact_behaviour'] for r in these))}, sendable and held there "
                         f"{format_success(success_rate(r['sendable'] and r['exact_behaviour'] for r in these))}"
-                        if exact else ""))
+                        if exact else "")
+                     + (f"; sendable also in the report's worlds run in the other engine "
+                        f"{format_success(success_rate(r['sendable_held_out'] for r in these))}" if held else ""))
     return "\n".join(lines) + "\n"
 
 

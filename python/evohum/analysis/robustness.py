@@ -43,7 +43,7 @@ from evohum.run.results import versions_json
 from evohum.rundir import BEST
 from evohum.tasks.base import torque_feasible
 
-__all__ = ["ROBUST_SURVIVAL", "primary_verdict", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
+__all__ = ["ROBUST_SURVIVAL", "assess_worlds", "replay_worlds", "hold_steps", "primary_verdict", "FORMAT", "robustness", "sendable", "format_report", "plot_report", "study_report_name",
            "study_robustness", "study_robustness_markdown", "study_row", "other_replayed", "report_rows_csv"]
 
 FORMAT = "evohum-robustness-1"
@@ -52,7 +52,7 @@ FORMAT = "evohum-robustness-1"
 ROBUST_SURVIVAL = 0.9
 
 
-def _assess(sim: Simulator, hold_sim: Simulator | None, task, model: Model, genome: np.ndarray,
+def assess_worlds(sim: Simulator, hold_sim: Simulator | None, task, model: Model, genome: np.ndarray,
             worlds: list[World | None], extra_steps: int) -> list[dict]:
     """Per world: fitness, fell (in the episode), survived (stable through the episode
     and the hold) and the task's verdicts (each true only when it also survived)."""
@@ -76,6 +76,24 @@ def _assess(sim: Simulator, hold_sim: Simulator | None, task, model: Model, geno
     return out
 
 
+def hold_steps(task, physics, hold_seconds: float) -> int:
+    """Steps to hold the final pose after the motion, beyond the task's own hold, so that
+    it is held ``hold_seconds`` in all (0 when the task's hold is as long)."""
+    return max(0, int(round((hold_seconds - task.hold_seconds()) / physics.dt)))
+
+
+def replay_worlds(scenario: Scenario, task, model: Model, genomes: dict[str, np.ndarray],
+                  worlds: list[World | None], extra_steps: int, workers: int | None = None) -> dict[str, list[dict]]:
+    """Each genome of ``genomes`` (by name) in every world of ``worlds`` of ``scenario``'s
+    engine (None: its nominal world), the final pose then held ``extra_steps`` more:
+    :func:`assess_worlds`' entries per genome."""
+    holding = scenario.replace(spec=replace(scenario.spec, stop_at_fall=True))
+    with Simulator(scenario, workers=workers) as sim, \
+            Simulator(holding, workers=1 if extra_steps == 0 else workers) as hold_sim:
+        return {name: assess_worlds(sim, hold_sim, task, model, genome, worlds, extra_steps)
+                for name, genome in genomes.items()}
+
+
 def _stored_nominal(best: dict, name: str) -> float | None:
     """The fitness the file holds for the nominal world (a robust run stores the mean
     over its worlds as the fitness, and the nominal one in its metrics)."""
@@ -94,7 +112,7 @@ def _stats(values: np.ndarray) -> dict:
 def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=None, full_range: bool = False,
                hold_seconds: float = 5.0, other: bool = True, algorithms: list[str] | None = None,
                workers: int | None = None, model: Model | str | Path | None = None,
-               task_file: str | Path | None = None) -> dict:
+               task_file: str | Path | None = None, other_worlds: bool = False) -> dict:
     """The robustness report of the genomes of a best.json (the content of
     robustness.json). ``worlds``: perturbed worlds per genome, world k drawn from
     ``[seed, k]`` (the same worlds for every genome of the file). ``kinds``: what is
@@ -105,7 +123,8 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=None,
     when the search scored in that engine's nominal world (task option ``robust_engines``),
     that replay is no longer held out, so the perturbed worlds are run in it too and
     each genome gets ``other_engine_worlds`` and ``sendable_held_out`` (sendable, and the
-    behaviour in at least 90 % of those worlds)."""
+    behaviour in at least 90 % of those worlds). ``other_worlds``: run them there in any
+    case (a stricter check, for a best chosen in that engine's validation worlds)."""
     if worlds < 1:
         raise ValueError(f"worlds should be >= 1, got {worlds}")
     if hold_seconds < 0:
@@ -116,7 +135,7 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=None,
     model = model if isinstance(model, Model) else load_model(model)
     scenario = Scenario.of_task(model, task, physics)
     spec = scenario.spec
-    extra = max(0, int(round((hold_seconds - task.hold_seconds()) / physics.dt)))
+    extra = hold_steps(task, physics, hold_seconds)
     names = algorithms or opened.algorithms
     kinds = default_kinds(spec) if kinds is None else kinds
     drawn = [draw([seed, k], model, spec, physics, kinds, full_range=full_range) for k in range(worlds)]
@@ -130,26 +149,23 @@ def robustness(path: str | Path, *, worlds: int = 20, seed: int = 0, kinds=None,
     }
     genomes = {name: opened.genome(name) for name in names}
     runs: dict[str, dict] = {}
-    holding = scenario.replace(spec=replace(spec, stop_at_fall=True))
-    with Simulator(scenario, workers=workers) as sim, \
-            Simulator(holding, workers=1 if extra == 0 else workers) as hold_sim:
-        for name, genome in genomes.items():
-            runs[name] = {"worlds": _assess(sim, hold_sim, task, model, genome, [None, *drawn], extra)}
+    for name, assessed in replay_worlds(scenario, task, model, genomes, [None, *drawn], extra, workers).items():
+        runs[name] = {"worlds": assessed}
     if other:
         other_physics = replace(physics, engine=other_engine(physics.engine))
         seen = other_physics.engine in opened.task.robust_scoring().engines
         if seen:
             report["other_engine_seen_by_search"] = True
+        seen = seen or other_worlds
         try:
-            with Simulator(scenario.replace(physics=other_physics), workers=1) as sim, \
-                    Simulator(holding.replace(physics=other_physics), workers=1) as hold_sim:
-                for name, genome in genomes.items():
-                    # a search that scored in the other engine has seen its nominal world:
-                    # the report's perturbed worlds are then run there too, held out
-                    assessed = _assess(sim, hold_sim, task, model, genome, [None, *drawn] if seen else [None], extra)
-                    runs[name]["other"] = {"engine": other_physics.engine, **assessed[0]}
-                    if seen:
-                        runs[name]["other_worlds"] = assessed[1:]
+            # a search that scored in the other engine has seen its nominal world:
+            # the report's perturbed worlds are then run there too, held out
+            replayed = replay_worlds(scenario.replace(physics=other_physics), task, model, genomes,
+                                     [None, *drawn] if seen else [None], extra, workers=1)
+            for name, assessed in replayed.items():
+                runs[name]["other"] = {"engine": other_physics.engine, **assessed[0]}
+                if seen:
+                    runs[name]["other_worlds"] = assessed[1:]
             report["versions"].update(versions_json(other_physics))
         except EngineUnavailable as e:
             for name in genomes:
@@ -258,6 +274,9 @@ def format_report(report: dict) -> str:
     if report.get("other_engine_seen_by_search"):
         lines.append(f"the search scored in {other['engine']}'s nominal world, so its replay there is not held out; "
                      f"in the {report['worlds']} perturbed worlds run in {other['engine']} too:")
+    elif any("other_engine_worlds" in a for a in report["algorithms"].values()):
+        lines.append(f"in the {report['worlds']} perturbed worlds run in {other['engine']} too:")
+    if any("other_engine_worlds" in a for a in report["algorithms"].values()):
         for name, a in report["algorithms"].items():
             held = a.get("other_engine_worlds")
             if held is not None:

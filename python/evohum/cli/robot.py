@@ -11,6 +11,7 @@ from pathlib import Path
 
 from evohum.analysis.robot_table import (
     EXACT_COLUMNS,
+    OTHER_WORLDS_COLUMNS,
     ROBOT_COLUMNS,
     copy_records,
     robot_ready_markdown,
@@ -27,6 +28,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="also write robot-ready.csv and robot-ready.md into this folder")
     p.add_argument("--exact", action="store_true",
                    help="also replay each best in the exact capped solution (no welds) and count the behaviour there")
+    p.add_argument("--other-worlds", action="store_true",
+                   help="also run each best's report worlds in the other engine and count sendable on them "
+                        "(kept in the run's robustness-other-worlds.json; a stricter check for a best chosen in "
+                        "validation worlds)")
     p.add_argument("--copy-records", metavar="RECORDS",
                    help="copy each run's records (plan, summary, stages, history, best, report, and each stage's "
                         "config, best, history; no checkpoints) into RECORDS/<run name>/, then exit")
@@ -40,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote the records of {len(written)} run(s) into {args.copy_records}")
         return 0
     try:
-        rows = robot_ready_rows(args.runs, exact=args.exact)
+        rows = robot_ready_rows(args.runs, exact=args.exact, other_worlds=args.other_worlds)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -48,7 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     print(md)
     if args.out:
         out = Path(args.out)
-        atomic_write_text(out / "robot-ready.csv", csv_text(EXACT_COLUMNS if args.exact else ROBOT_COLUMNS, rows))
+        columns = (EXACT_COLUMNS if args.exact else ROBOT_COLUMNS) + (OTHER_WORLDS_COLUMNS if args.other_worlds else ())
+        atomic_write_text(out / "robot-ready.csv", csv_text(columns, rows))
         atomic_write_text(out / "robot-ready.md", md)
         print(f"wrote {out}/robot-ready.csv, robot-ready.md")
     return 0

@@ -45,6 +45,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--hold", type=float, default=5.0,
                    help="seconds the final pose must hold after the motion, the task's own hold included (default 5)")
     p.add_argument("--no-other-engine", action="store_true", help="skip the replay in the other engine")
+    p.add_argument("--other-worlds", action="store_true",
+                   help="also run the perturbed worlds in the other engine and count sendable on them "
+                        "(sendable_held_out; done anyway when the search scored in that engine)")
     p.add_argument("--algorithm", choices=algorithm_names(), action="append",
                    help="which genome to assess (repeatable; default: all in the file)")
     p.add_argument("--out", help="folder for robustness.json and robustness.png (default: robustness-<file stem>)")
@@ -54,6 +57,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if (args.file is None) == (args.study is None):
         p.error("give a FILE or --study DIR (one of them)")
+    if args.other_worlds and (args.study or args.no_other_engine):
+        p.error("--other-worlds is for one FILE, with the other engine")
     if args.archive and not args.study:
         p.error("--archive judges the archives of a study: give --study DIR")
     if args.archive and (args.no_other_engine or args.algorithm):
@@ -76,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         report = robustness(args.file, worlds=args.worlds, seed=args.seed, kinds=kinds, full_range=args.full_range,
                             hold_seconds=args.hold, other=not args.no_other_engine, algorithms=args.algorithm,
-                            workers=args.workers, model=args.model, task_file=args.task_file)
+                            workers=args.workers, model=args.model, task_file=args.task_file,
+                            other_worlds=args.other_worlds)
     except (ValueError, FileNotFoundError, EngineUnavailable) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

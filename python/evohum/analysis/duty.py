@@ -1,0 +1,40 @@
+"""What a held pose asks of each motor, as a thermal check (the robot-ready run's "motor
+duty" lines, docs/guide/robot-ready.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["RATED_TORQUE", "rated_torque", "motor_duty"]
+
+
+#: The probable rated (continuous) torque of a joint by its effort (the model's limit,
+#: HOAP-3's maximum torque, models/README.md): HOAP-3's table gives two values per joint,
+#: "probably rated / max", 1.5 / 3 N·m and 2 / 4.5 N·m (tagged [H3], a stand-in for the
+#: HOAP-1's data). Another effort: half of it.
+RATED_TORQUE = {3.0: 1.5, 4.5: 2.0}
+
+
+def rated_torque(effort: float) -> float:
+    """The probable rated torque (N·m) of a joint of ``effort`` N·m (:data:`RATED_TORQUE`)."""
+    return RATED_TORQUE.get(round(float(effort), 6), 0.5 * float(effort))
+
+
+def motor_duty(trace, hold_seconds: float, effort_scale: float = 1.0) -> dict[str, dict]:
+    """What the held pose asks of each motor, as a thermal check: per joint the RMS
+    torque (N·m) over the last ``hold_seconds`` of the episode and over the whole of
+    it, and the probable rated torque (:func:`rated_torque`). A servo's heating goes
+    with the RMS of its current, so a pose held above the rated torque for seconds may
+    trip or overheat a real motor even when no step is above the effort.
+    ``trace``: a :class:`~evohum.physics.torques.TorqueTrace` of the best's episode;
+    ``effort_scale``: the motors' strength against the HOAP-1's (its rated torques scale
+    alike)."""
+    dt = float(np.median(np.diff(trace.time))) if len(trace.time) > 1 else 1.0
+    hold = slice(max(0, len(trace.time) - int(round(hold_seconds / dt))), None)  # the last hold_seconds' steps
+    out = {}
+    for j, name in enumerate(trace.joint_names):
+        tau = trace.torque[:, j]
+        out[name] = {"rms_hold_nm": round(float(np.sqrt(np.mean(tau[hold] ** 2))), 3),
+                     "rms_nm": round(float(np.sqrt(np.mean(tau ** 2))), 3),
+                     "rated_nm": round(rated_torque(trace.effort[j]) * effort_scale, 6)}
+    return out

@@ -1,0 +1,124 @@
+"""Choosing a robot-ready run's best in validation worlds (docs/research/robot-ready.md, H-RR13).
+
+A search scores its genomes in worlds of its own (the nominal one, its common or
+per-genome perturbed worlds); a refinement moves a behaviour's margin in those worlds, and
+which of two candidate bests transfers is what they cannot tell. **Validation worlds** are
+held out from the search and from the robustness report alike: world k is drawn from
+``[seed, VALIDATION_TAG, k]`` (the search's common worlds are ``[seed, RUN_WORLDS_TAG, k]``,
+its per-genome ones are seeded by the genome's hash, the report's are ``[report_seed, k]``),
+and each is played in both engines, so a candidate that holds only in ODE's contact model,
+or only in MuJoCo's, scores low.
+
+:func:`validate` replays one genome nominally and in the validation worlds in each engine;
+:func:`choose` ranks candidates by what the report asks (the behaviour nominally, within
+the efforts, and in the worlds of both engines): eligible first, then the larger of the
+engines' smaller success share, then the larger mean share, then the later candidate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from evohum.analysis.robustness import hold_steps, replay_worlds
+from evohum.fileio import atomic_write_json, read_json_file
+from evohum.physics.engines import EngineUnavailable, other_engine
+from evohum.physics.model import Model, load_model
+from evohum.physics.perturb import default_kinds, draw
+from evohum.physics.scenario import Scenario
+from evohum.run.replay import open_best
+
+__all__ = ["VALIDATION_TAG", "SELECTION", "validation_worlds", "validate", "choose", "selection_key", "select_best"]
+
+#: The second word of a validation world's seed ("VAL"), so that validation worlds are never
+#: a search's common worlds (:data:`evohum.physics.perturb.RUN_WORLDS_TAG`) nor the report's.
+VALIDATION_TAG = 0x56414C
+#: A robot-ready run's record of its selection (in its directory).
+SELECTION = "selection.json"
+
+
+def validation_worlds(seed: int, count: int, model: Model, spec, physics, kinds: Sequence[str] | None = None) -> list:
+    """The ``count`` validation worlds of run seed ``seed``: world k from
+    ``[seed, VALIDATION_TAG, k]``, perturbing ``kinds`` (None: the report's default kinds)."""
+    if count < 1:
+        raise ValueError(f"validation worlds should be >= 1, got {count}")
+    kinds = default_kinds(spec) if kinds is None else kinds
+    base = [int(seed) & 0xFFFFFFFF, VALIDATION_TAG]
+    return [draw(base + [k], model, spec, physics, kinds) for k in range(count)]
+
+
+def validate(path: str | Path, algorithm: str, *, worlds: int = 10, seed: int = 0, hold_seconds: float = 5.0,
+             model: Model | None = None, workers: int | None = None) -> dict:
+    """``algorithm``'s genome of a best.json judged in validation worlds, by the task's
+    own rule (:meth:`~evohum.tasks.Task.judged`: no search margins): nominally in its own
+    engine, and in ``worlds`` validation worlds (:func:`validation_worlds` of ``seed``) in
+    that engine and in the other one (never the other engine's nominal world, which the
+    robustness report's plain ``sendable`` judges).
+
+    Returns ``verdict`` (the task's first verdict, or ``"survived"``), ``nominal`` (it holds
+    in the nominal world), ``torque_feasible`` (the nominal motion within the efforts),
+    ``fitness`` (nominal) and ``shares`` (engine -> the share of the validation worlds in
+    which the behaviour holds through the episode and a ``hold_seconds`` hold). An other
+    engine that is not installed is left out, and named in ``skipped``."""
+    opened = open_best(path, algorithms=[algorithm])
+    task, physics = opened.task.judged(), opened.physics
+    model = model if isinstance(model, Model) else load_model(model)
+    scenario = Scenario.of_task(model, task, physics)
+    drawn = validation_worlds(seed, worlds, model, scenario.spec, physics)
+    verdict = task.verdicts[0] if task.verdicts else "survived"
+    extra = hold_steps(task, physics, hold_seconds)
+    genome = {algorithm: opened.genome(algorithm)}
+    out: dict = {"file": str(path), "algorithm": algorithm, "verdict": verdict, "worlds": worlds, "seed": seed,
+                 "shares": {}, "skipped": {}}
+    assessed = replay_worlds(scenario, task, model, genome, [None, *drawn], extra, workers)[algorithm]
+    out.update(nominal=bool(assessed[0][verdict]), torque_feasible=bool(assessed[0]["torque_feasible"]),
+               fitness=float(assessed[0]["fitness"]))
+    out["shares"][physics.engine] = float(np.mean([w[verdict] for w in assessed[1:]]))
+    other = other_engine(physics.engine)
+    try:  # its perturbed worlds only: the other engine's nominal world stays the report's, unseen
+        assessed = replay_worlds(scenario.replace(physics=replace(physics, engine=other)), task, model, genome,
+                                 drawn, extra, workers=1)[algorithm]
+        out["shares"][other] = float(np.mean([w[verdict] for w in assessed]))
+    except EngineUnavailable as e:
+        out["skipped"][other] = str(e)
+    return out
+
+
+def selection_key(entry: dict) -> tuple[bool, float, float]:
+    """How :func:`choose` ranks a :func:`validate` entry (larger is better): eligible (the
+    behaviour nominally and within the efforts), the smaller of its engines' shares, their mean."""
+    shares = list(entry["shares"].values())
+    return (bool(entry["nominal"] and entry["torque_feasible"]), float(min(shares)), float(np.mean(shares)))
+
+
+def choose(entries: Sequence[dict]) -> int:
+    """The index of the best of :func:`validate` entries by :func:`selection_key`; on a
+    tie, the later one (a later stage has refined further)."""
+    if not entries:
+        raise ValueError("choose needs at least one candidate")
+    keys = [selection_key(e) for e in entries]
+    return max(range(len(entries)), key=lambda i: (keys[i], i))
+
+
+def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, seed: int, record: Path,
+                workers: int | None = None, say: Callable[[str], None] = print) -> dict:
+    """Validate each candidate (name -> its best.json and the algorithm whose genome it is,
+    in stage order) and choose one (:func:`choose`). Returns the selection (the
+    worlds, the seed, the ``chosen`` name and each candidate's entry), written atomically
+    to ``record``, which a resumed run reads instead of replaying."""
+    if record.exists():
+        return read_json_file(record, "selection")
+    say(f"choosing the best of {', '.join(candidates)} in {worlds} validation worlds per engine "
+        "(never the search's nor the report's)")
+    model = load_model()
+    entries = [validate(path, algorithm, worlds=worlds, seed=seed, model=model, workers=workers)
+               for path, algorithm in candidates.values()]
+    selection = {"worlds": worlds, "seed": seed, "chosen": list(candidates)[choose(entries)],
+                 "candidates": [{"stage": name, **{k: e.get(k) for k in
+                                                   ("nominal", "torque_feasible", "fitness", "shares")}}
+                                for name, e in zip(candidates, entries)]}
+    atomic_write_json(record, selection)
+    return selection
