@@ -422,3 +422,33 @@ def test_a_plan_with_validation_worlds_sends_the_refinement_they_choose(tmp_path
     assert (records / "selection.json").exists() and robot_ready_rows([records], other_worlds=True)[0] == {
         **row, "run": str(records)}  # recomputed from the records, without a simulation
     assert "sendable there too" in robot_ready_markdown([row])
+
+
+def test_retries_run_the_stages_again_while_the_validation_choice_fails_and_choose_among_every_attempt(tmp_path):
+    """retries (H-RR15): a choice that fails the validation's bar (a tiny search's best
+    kicks in no world) sends every stage round again with new streams, at most retries
+    times; the best is chosen among every attempt's candidates."""
+    from evohum.analysis.validation import passes
+
+    plan = Plan("kick-v1", (Stage("search", 4, 0), Stage("robust", 4, 0, task={"robust": 1, "robust_draw": "run"}),
+                            Stage("robust2", 4, 0, task={"robust": 1, "robust_draw": "run"})),
+                report_worlds=1, select_worlds=1, retries=1)
+    assert plan.episodes == 2 * (4 + 8 + 8 + 2 * 3) and Plan.from_dict(plan.to_dict()) == plan
+    with pytest.raises(ValueError, match="only with select_worlds"):
+        Plan("kick-v1", plan.stages, retries=1)
+    out = tmp_path / "run"
+    summary = RobotReadyRun(plan, seed=4, out=out, workers=1).run(progress=False, say=lambda s: None)
+    selection = json.loads((out / "selection.json").read_text())
+    assert not passes(selection["candidates"][0]) and not passes(selection["candidates"][1])  # attempt 0 failed
+    assert [c["stage"] for c in selection["candidates"]] == ["robust", "robust2", "robust-a1", "robust2-a1"]
+    assert summary["attempts"] == 2
+    again = json.loads((out / "stages/1-search-a1/config.json").read_text())
+    assert again["config"]["run"]["seed"] == 4 + 10_000_000
+    assert json.loads((out / "stages/2-robust-a1/config.json").read_text())["start"]["path"] == str(
+        out / "stages/1-search-a1/best.json")
+    chosen = selection["chosen"]
+    stage = {"robust": "2-robust", "robust2": "3-robust2", "robust-a1": "2-robust-a1", "robust2-a1": "3-robust2-a1"}
+    assert (out / "best.json").read_bytes() == (out / "stages" / stage[chosen] / "best.json").read_bytes()
+    assert "attempt,chosen" in (out / "stages.csv").read_text().splitlines()[0]
+    resumed = RobotReadyRun(plan, seed=4, out=out, workers=1).run(resume=True, progress=False, say=lambda s: None)
+    assert resumed == summary

@@ -42,23 +42,24 @@ from __future__ import annotations
 
 import shutil
 import time
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 from evohum._version import __version__
 from evohum.analysis.duty import RATED_TORQUE, motor_duty, rated_torque
-from evohum.analysis.robustness import format_report, plot_report, primary_verdict, robustness
-from evohum.analysis.validation import SELECTION, select_best
-from evohum.fileio import (
-    atomic_write_json,
-    atomic_write_text,
-    csv_text,
-    directory_lock,
-    read_json_file,
-    read_table_file,
+from evohum.analysis.robot_plan import (
+    PLANS,
+    RESTART_SEED_STRIDE,
+    RETRY_SEED_STRIDE,
+    STAGE_SEED_STRIDE,
+    Plan,
+    Stage,
+    load_plan,
+    plan_for,
 )
-from evohum.options import suggest
+from evohum.analysis.robustness import format_report, plot_report, primary_verdict, robustness
+from evohum.analysis.validation import SELECTION, passes, select_best
+from evohum.fileio import atomic_write_json, atomic_write_text, csv_text, directory_lock, read_json_file
 from evohum.run.experiment import Experiment
 from evohum.run.results import versions_json
 from evohum.rundir import (
@@ -72,248 +73,12 @@ from evohum.rundir import (
     write_history,
 )
 from evohum.tasks import Task, get_task
-from evohum.tasks.evaluation import raced_count
-from evohum.search.registry import get_algorithm
 
 __all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines",
            "load_plan", "motor_duty", "rated_torque", "held_behaviour", "RATED_TORQUE"]
 
 FORMAT = "evohum-robot-ready-1"
 PLAN_FILE = "robot-ready.json"
-#: A stage's run seed is the run's seed plus this times its index (plus
-#: :data:`RESTART_SEED_STRIDE` times its restart), so that no two stages draw the same
-#: random stream.
-STAGE_SEED_STRIDE = 1000
-RESTART_SEED_STRIDE = 100_000
-
-
-@dataclass(frozen=True)
-class Stage:
-    """One stage: a run of ``algorithm`` (the GA by default; any registered algorithm
-    for the first stage, the GA's warm start for the others) of ``population`` x
-    (``generations`` + 1) evaluations with every effort x ``effort_scale`` and the task
-    options ``task`` (e.g. ``robust``, ``trunk_clearance``); ``ga``: further options of
-    the stage's algorithm. Each stage but the first starts from the previous stage's best."""
-
-    name: str
-    population: int
-    generations: int
-    effort_scale: float = 1.0
-    task: dict = field(default_factory=dict)
-    ga: dict = field(default_factory=dict)
-    algorithm: str = "ga"
-
-    def __post_init__(self) -> None:
-        if not self.name or "/" in self.name:
-            raise ValueError(f"a stage's name should be a short word, got {self.name!r}")
-        get_algorithm(self.algorithm)  # a registered one (the error suggests the close names)
-        if self.population < 2 or self.generations < 0:
-            raise ValueError(f"stage {self.name!r}: population should be >= 2 and generations >= 0, "
-                             f"got {self.population} and {self.generations}")
-        if not self.effort_scale > 0:
-            raise ValueError(f"stage {self.name!r}: effort_scale should be > 0, got {self.effort_scale}")
-
-    @property
-    def robust_worlds(self) -> int:
-        return int(self.task.get("robust", 0))
-
-    @property
-    def episodes(self) -> int:
-        """The episodes the stage costs at most (every evaluation a new genome): each
-        genome's nominal one, and the perturbed worlds' and engines' for every genome or,
-        raced (``robust_race``), for each batch's raced ones."""
-        extra = self.robust_worlds + len(self.task.get("robust_engines", ()))
-        race = float(self.task.get("robust_race", 1.0)) if get_algorithm(self.algorithm).races else 1.0
-        raced = raced_count(race, self.population)
-        return (self.generations + 1) * (self.population + raced * extra)
-
-    def config(self, seed: int, start_from: str | None, start_algorithm: str = "ga") -> dict:
-        """The stage's run configuration (from ``start_algorithm``'s best in ``start_from``)."""
-        run: dict[str, Any] = {"algorithm": self.algorithm, "seed": seed}
-        if start_from is not None:
-            run["start_from"] = start_from
-            if start_algorithm != "ga":  # the default left out: the hashes of GA-only plans stay
-                run["start_algorithm"] = start_algorithm
-        sizes = {"population": self.population, "generations": self.generations}
-        # The sizes go to both search sections, as a study's do, so a stage's configuration
-        # (and its hash) is the study run's of the same settings.
-        config = {"run": run, "ga": dict(sizes), "hillclimb": dict(sizes),
-                  "physics": {} if self.effort_scale == 1.0 else {"effort_scale": self.effort_scale},
-                  "task": dict(self.task)}
-        config[self.algorithm] = {**self.ga, **sizes}
-        return config
-
-    def to_dict(self) -> dict:
-        out = asdict(self)
-        if self.algorithm == "ga":  # left out for the GA, so plans written before it read back the same
-            del out["algorithm"]
-        return out
-
-
-@dataclass(frozen=True)
-class Plan:
-    """A robot-ready run's plan: the task id, its stages (the last on the motors the
-    behaviour is for: ``effort_scale``, 1 for the HOAP-1's own; more only to say what a
-    stronger robot could do, which the run's last lines then say), the report's worlds,
-    and ``restarts``: how many times the stages between
-    the first and the last (the curriculum) run, each chain from the first stage's best
-    with random streams of its own; the last stage starts from the chain whose end holds
-    the task's behaviour with the highest fitness (a second search for a seed that one
-    search misses, as H22 found for v2's limbo). ``select_worlds`` > 0: the run's best is
-    chosen among the refinements' bests (:attr:`Plan.candidates`) in that many validation
-    worlds per engine (:mod:`evohum.analysis.validation`, H-RR13), not the last stage's alone."""
-
-    task: str
-    stages: tuple[Stage, ...]
-    report_worlds: int = 20
-    report_seed: int = 0
-    restarts: int = 1
-    #: what the run's last lines say when its best lacks the behaviour (measured advice)
-    when_missing: str = ""
-    #: the motors the behaviour is for, as every effort x this (the last stage's); 1: the HOAP-1's
-    effort_scale: float = 1.0
-    #: validation worlds per engine that choose the best among the candidates (0: the last stage's)
-    select_worlds: int = 0
-
-    def __post_init__(self) -> None:
-        get_task(self.task)  # a known task
-        if not self.stages:
-            raise ValueError("a robot-ready plan needs at least one stage")
-        names = [s.name for s in self.stages]
-        if len(set(names)) != len(names):
-            raise ValueError(f"stage names should be distinct, got {names}")
-        if self.stages[-1].effort_scale != self.effort_scale:
-            raise ValueError(f"the last stage ({self.stages[-1].name!r}) must run on the motors the plan is for "
-                             f"(the plan's effort_scale, {self.effort_scale:g}; 1: the robot's own), got "
-                             f"{self.stages[-1].effort_scale:g}: its best is what is sent")
-        later = [s for s in self.stages[1:] if not get_algorithm(s.algorithm).takes_start]
-        if later:
-            raise ValueError(f"stage {later[0].name!r} ({later[0].algorithm}) starts from the previous stage's best, "
-                             f"which {later[0].algorithm} cannot take: only the first stage may run it")
-        if self.report_worlds < 1:
-            raise ValueError(f"report_worlds should be >= 1, got {self.report_worlds}")
-        if self.restarts < 1 or (self.restarts > 1 and len(self.stages) < 3):
-            raise ValueError(f"restarts should be >= 1, and more than 1 only with stages between the first and the "
-                             f"last to restart; got {self.restarts} with {len(self.stages)} stage(s)")
-        if self.select_worlds < 0 or (self.select_worlds and len(self.candidates) < 2):
-            raise ValueError(f"select_worlds should be >= 0, and more than 0 only with two or more refinement "
-                             f"stages (robust worlds, on the plan's motors) to choose between; got "
-                             f"{self.select_worlds} with {len(self.candidates)}")
-
-    @property
-    def candidates(self) -> tuple[int, ...]:
-        """The indices of the stages whose bests the validation chooses between: those on
-        the plan's motors that score in robust worlds (the refinements), the last always."""
-        last = len(self.stages) - 1
-        return tuple(k for k, s in enumerate(self.stages)
-                     if k == last or (s.effort_scale == self.effort_scale and s.robust_worlds > 0))
-
-    @property
-    def curriculum(self) -> range:
-        """The indices of the stages that restart: those between the first and the last."""
-        return range(1, len(self.stages) - 1)
-
-    @property
-    def episodes(self) -> int:
-        """Episodes at most: every stage's, and the validation's (each candidate nominally
-        and in ``select_worlds`` worlds in each engine)."""
-        validation = (1 + 2 * self.select_worlds) * len(self.candidates) if self.select_worlds else 0
-        return validation + sum(s.episodes * (self.restarts if k in self.curriculum else 1)
-                                for k, s in enumerate(self.stages))
-
-    def to_dict(self) -> dict:
-        out = {"task": self.task, "stages": [s.to_dict() for s in self.stages],
-               "report_worlds": self.report_worlds, "report_seed": self.report_seed}
-        if self.restarts != 1:  # left out at 1, so plans written before it read back the same
-            out["restarts"] = self.restarts
-        if self.when_missing:
-            out["when_missing"] = self.when_missing
-        if self.effort_scale != 1.0:  # left out at 1, so plans written before it read back the same
-            out["effort_scale"] = self.effort_scale
-        if self.select_worlds:  # likewise left out at 0
-            out["select_worlds"] = self.select_worlds
-        return out
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "Plan":
-        keys = ("task", "stages", "report_worlds", "report_seed", "restarts", "when_missing", "effort_scale",
-                "select_worlds")
-        for key in data:
-            if key not in keys:
-                raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
-        stage_keys = ("name", "population", "generations", "effort_scale", "task", "ga", "algorithm")
-        stages = []
-        for i, s in enumerate(data.get("stages", [])):
-            for key in s:
-                if key not in stage_keys:
-                    raise ValueError(f"unknown key {key!r} in stage {i + 1} of a robot-ready plan"
-                                     f"{suggest(key, stage_keys)}")
-            stages.append(Stage(**s))
-        return cls(task=data["task"], stages=tuple(stages), report_worlds=int(data.get("report_worlds", 20)),
-                   report_seed=int(data.get("report_seed", 0)), restarts=int(data.get("restarts", 1)),
-                   when_missing=str(data.get("when_missing", "")), effort_scale=float(data.get("effort_scale", 1.0)),
-                   select_worlds=int(data.get("select_worlds", 0)))
-
-    def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
-        """This plan with every stage's population and/or generations replaced (a quick
-        look or a test; the plan's own sizes are what was measured)."""
-        stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
-                             s.effort_scale, dict(s.task), dict(s.ga), s.algorithm) for s in self.stages)
-        return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts, self.when_missing,
-                    self.effort_scale, self.select_worlds)
-
-
-#: The built-in plans, by task name (docs/guide/robot-ready.md gives the measurements
-#: behind them, docs/research/robot-ready.md the hypotheses).
-PLANS: dict[str, Plan] = {
-    # The handstand is found on x1.5 motors (V3-E: 10 of 10 at the paper's budget, 0 of 10
-    # at x1), carried down to x1, then refined as H18 refined v2's (10 of 10 sendable).
-    "handstand": Plan("handstand-v3", (
-        Stage("strong", 50, 15, effort_scale=1.5),
-        Stage("x1.25", 50, 10, effort_scale=1.25),
-        Stage("x1", 50, 10),
-        Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run", "trunk_clearance": 0.01}),
-    ), when_missing="the HOAP-1's own motors are too weak for this search's handstand: on seeds 0-9 this chain kept "
-                    "one at x1 in 2 of 10; refined on stronger motors it was sendable in 4 of 10 at x1.25, 8 of 10 "
-                    "at x1.5 (the better of two refinements, chosen in validation worlds) and 5 of 10 at x2, and no "
-                    "scale is confirmed at 9 of 10 yet (docs/research/robot-ready.md). For motors x1.5: "
-                    "--plan studies/plans/handstand-x1.5.toml; on these motors another --seed may find one"),
-    # The paper's search, then H19's refinement of v2's limbo: 12 common worlds and
-    # margins under the bar and past the lean, so that the posture is not millimetres away.
-    "limbo": Plan("limbo-v3", (
-        Stage("search", 100, 50),
-        Stage("robust", 30, 5, task={"robust": 12, "robust_draw": "run", "bar_margin": 0.02,
-                                     "lean_margin_deg": 5.0}),
-    )),
-    # The paper's search, then 6 common worlds that move the ball and the reference timing.
-    "kick": Plan("kick-v1", (
-        Stage("search", 100, 50),
-        Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run"}),
-    )),
-}
-
-
-def plan_for(task: str) -> Plan:
-    """The built-in plan of a task name (``handstand``, ``limbo``, ``kick``) or of the
-    task id a plan runs (``handstand-v3``)."""
-    for name, plan in PLANS.items():
-        if task in (name, plan.task):
-            return plan
-    known = list(PLANS) + [p.task for p in PLANS.values()]
-    raise ValueError(f"no robot-ready plan for task {task!r}{suggest(task, known, valid='listed')}")
-
-
-def load_plan(path: str | Path) -> Plan:
-    """A plan from a TOML or JSON file (the keys of :meth:`Plan.to_dict`; a stage's
-    ``effort_scale``, ``task`` and ``ga`` may be left out)."""
-    path = Path(path)
-    data = read_table_file(path, "robot-ready plan")
-    if not isinstance(data, dict) or "task" not in data:
-        raise ValueError(f"{path}: a robot-ready plan needs a task and stages")
-    try:
-        return Plan.from_dict(data)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"{path}: {e}") from None
 
 
 def is_robot_ready_dir(path: str | Path) -> bool:
@@ -350,9 +115,10 @@ class RobotReadyRun:
             raise ValueError(f"{Path(out) / PLAN_FILE}: format {data.get('format')!r}, this evohum reads {FORMAT}")
         return cls(Plan.from_dict(data["plan"]), seed=data["seed"], out=out, **placement)
 
-    def stage_dir(self, k: int, chain: int = 0) -> Path:
-        """Stage ``k``'s run directory (``chain``: its restart, 0 for the first)."""
-        return self.out / "stages" / (f"{k + 1}-{self.plan.stages[k].name}" + (f"-r{chain}" if chain else ""))
+    def stage_dir(self, k: int, chain: int = 0, attempt: int = 0) -> Path:
+        """Stage ``k``'s run directory (``chain``: its restart, ``attempt``: its retry; 0 for the first)."""
+        return self.out / "stages" / (f"{k + 1}-{self.plan.stages[k].name}" + (f"-r{chain}" if chain else "")
+                                      + (f"-a{attempt}" if attempt else ""))
 
     def _plan_json(self) -> dict:
         return {"format": FORMAT, "plan": self.plan.to_dict(), "seed": self.seed,
@@ -375,35 +141,54 @@ class RobotReadyRun:
         with directory_lock(self.out, "robot-ready run"):
             if not resume:
                 atomic_write_json(plan_path, self._plan_json())
-            stages, last = self.plan.stages, len(self.plan.stages) - 1
-            rows = [self._stage(0, stages[0], None, progress, say)]
-            chains = []  # per restart: (its rows, the best.json its last stage ends with)
-            for chain in range(self.plan.restarts if self.plan.curriculum else 1):
-                start, chain_rows = str(self.stage_dir(0) / BEST), []
-                for k in self.plan.curriculum:
-                    chain_rows.append(self._stage(k, stages[k], start, progress, say, chain))
-                    start = str(self.stage_dir(k, chain) / BEST)
-                chains.append((chain_rows, start))
-            chosen = self._choose([c[0] for c in chains])
-            path_rows = rows + chains[chosen][0]
-            if last > 0:
-                path_rows.append(self._stage(last, stages[last], chains[chosen][1], progress, say))
-            every = rows + [r for c in chains for r in c[0]] + path_rows[len(rows) + len(chains[chosen][0]):]
+            paths, every, best = [], [], None
+            for attempt in range(1 + self.plan.retries):
+                path_rows, rows = self._attempt(attempt, progress, say)
+                paths.append(path_rows)
+                every += rows
+                if not self.plan.select_worlds:
+                    best = path_rows[-1]
+                    break
+                best, passed = self._select([r for p in paths for r in p], say)
+                if passed:
+                    break
+            chosen_path = paths[best.get("attempt", 0)]
             for r in every:
-                r["chosen"] = any(r is p for p in path_rows)
-            best = self._select(path_rows, say) if self.plan.select_worlds else path_rows[-1]
-            self._write_course(path_rows, every, best)
-            return self._report(path_rows, say, every, best)
+                r["chosen"] = any(r is p for p in chosen_path)
+            self._write_course(chosen_path, every, best)
+            return self._report(chosen_path, say, every, best)
 
-    def _select(self, rows: list[dict], say) -> dict:
+    def _attempt(self, attempt: int, progress: bool, say) -> tuple[list[dict], list[dict]]:
+        """Every stage once (attempt 0) or again with new streams (a retry): the rows of
+        the stages that lead to its last stage's best, and of every stage it ran."""
+        stages, last = self.plan.stages, len(self.plan.stages) - 1
+        rows = [self._stage(0, stages[0], None, progress, say, attempt=attempt)]
+        chains = []  # per restart: (its rows, the best.json its last stage ends with)
+        for chain in range(self.plan.restarts if self.plan.curriculum else 1):
+            start, chain_rows = str(self.stage_dir(0, attempt=attempt) / BEST), []
+            for k in self.plan.curriculum:
+                chain_rows.append(self._stage(k, stages[k], start, progress, say, chain, attempt))
+                start = str(self.stage_dir(k, chain, attempt) / BEST)
+            chains.append((chain_rows, start))
+        chosen = self._choose([c[0] for c in chains])
+        path_rows = rows + chains[chosen][0]
+        if last > 0:
+            path_rows.append(self._stage(last, stages[last], chains[chosen][1], progress, say, attempt=attempt))
+        return path_rows, rows + [r for c in chains for r in c[0]] + path_rows[len(rows) + len(chains[chosen][0]):]
+
+    def _select(self, rows: list[dict], say) -> tuple[dict, bool]:
         """The row of the candidate stage whose best the validation worlds choose
-        (:func:`~evohum.analysis.validation.select_best`, recorded in selection.json)."""
+        (:func:`~evohum.analysis.validation.select_best`, recorded in selection.json),
+        and whether it passes the validation's bar (:func:`~evohum.analysis.validation.passes`)."""
         rows = [r for r in rows if r["stage"] - 1 in self.plan.candidates]
-        selection = select_best({r["name"]: (self.stage_dir(r["stage"] - 1, r.get("restart", 0)) / BEST,
-                                             self.plan.stages[r["stage"] - 1].algorithm) for r in rows},
+        names = [r["name"] + (f"-r{r['restart']}" if r.get("restart") else "")
+                 + (f"-a{r['attempt']}" if r.get("attempt") else "") for r in rows]
+        selection = select_best({n: (self.stage_dir(r["stage"] - 1, r.get("restart", 0), r.get("attempt", 0)) / BEST,
+                                     self.plan.stages[r["stage"] - 1].algorithm) for n, r in zip(names, rows)},
                                 worlds=self.plan.select_worlds, seed=self.seed, record=self.out / SELECTION,
                                 workers=self.placement["workers"], say=say)
-        return next(r for r in rows if r["name"] == selection["chosen"])
+        i = names.index(selection["chosen"])
+        return rows[i], passes(selection["candidates"][i])
 
     def _choose(self, chains: list[list[dict]]) -> int:
         """The restart the last stage continues: the one whose curriculum ends with the
@@ -414,19 +199,21 @@ class RobotReadyRun:
         keys = [(bool(c[-1]["verdicts"].get(primary, False)), c[-1]["best_fitness"], -i) for i, c in enumerate(chains)]
         return max(range(len(chains)), key=lambda i: keys[i])
 
-    def _stage(self, k: int, stage: Stage, start: str | None, progress: bool, say, chain: int = 0) -> dict:
-        """Run stage ``k`` of restart ``chain`` (or take its finished result); its row of
-        stages.csv."""
-        where = self.stage_dir(k, chain)
+    def _stage(self, k: int, stage: Stage, start: str | None, progress: bool, say, chain: int = 0,
+               attempt: int = 0) -> dict:
+        """Run stage ``k`` of restart ``chain`` of retry ``attempt`` (or take its finished
+        result); its row of stages.csv."""
+        where = self.stage_dir(k, chain, attempt)
         done = where / "stage.json"
         if done.exists():
             return read_json_file(done, "stage summary")
         say(f"stage {k + 1}/{len(self.plan.stages)} {stage.name}" + (f" (restart {chain + 1})" if chain else "")
+            + (f" (retry {attempt})" if attempt else "")
             + f": efforts x{stage.effort_scale:g}, "
             f"{stage.population} x {stage.generations + 1} genomes"
             + (f", each in {1 + stage.robust_worlds} worlds" if stage.robust_worlds else "")
             + ("" if start is None else ", from the previous stage's best"))
-        seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain
+        seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain + RETRY_SEED_STRIDE * attempt
         # only the last stage's figures (or a candidate's, when the validation chooses) can be the run directory's
         figures = k == len(self.plan.stages) - 1 or (self.plan.select_worlds > 0 and k in self.plan.candidates)
         config = stage.config(seed, start, self.plan.stages[k - 1].algorithm if k else "ga")
@@ -439,6 +226,8 @@ class RobotReadyRun:
                "generations": stage.generations, "evaluations": ga["evaluations"],
                "best_fitness": ga["best_fitness"], "verdicts": ga["verdicts"],
                "wall_seconds": round(ga["wall_seconds"], 1), "stage_seconds": round(time.perf_counter() - t0, 1)}
+        if attempt:  # left out of the first attempt's rows, so runs without retries read as before
+            row["attempt"] = attempt
         atomic_write_json(done, row)
         return row
 
@@ -450,7 +239,7 @@ class RobotReadyRun:
 
         history, generation, evaluations = [], 0, 0
         for row in rows:
-            stage = RunDir(self.stage_dir(row["stage"] - 1, row.get("restart", 0)))
+            stage = RunDir(self.stage_dir(row["stage"] - 1, row.get("restart", 0), row.get("attempt", 0)))
             algorithm = self.plan.stages[row["stage"] - 1].algorithm
             stage_rows = [r for r in read_history_rows(stage.history) if r["algorithm"] == algorithm]
             for r in stage_rows:
@@ -462,8 +251,11 @@ class RobotReadyRun:
         write_history(self.out / HISTORY, HISTORY_FIELDS, history)
         columns = ["stage", "name", "effort_scale", "robust_worlds", "population", "generations", "evaluations",
                    "best_fitness", "wall_seconds"] + (["restart", "chosen"] if self.plan.restarts > 1 else [])
+        if self.plan.retries:
+            columns += [c for c in ("attempt", "chosen") if c not in columns]
+            every = [{"attempt": 0, **r} for r in every]
         atomic_write_text(self.out / "stages.csv", csv_text(columns, every, ignore_extra=True))
-        last = self.stage_dir(best["stage"] - 1, best.get("restart", 0))
+        last = self.stage_dir(best["stage"] - 1, best.get("restart", 0), best.get("attempt", 0))
         for name in _COPIED:
             if (last / name).exists():
                 shutil.copyfile(last / name, self.out / name)
@@ -522,6 +314,8 @@ class RobotReadyRun:
         }
         if self.plan.select_worlds:
             summary["selection"] = read_json_file(self.out / SELECTION, "selection")
+        if self.plan.retries:
+            summary["attempts"] = 1 + max(r.get("attempt", 0) for r in (every or rows))
         atomic_write_json(self.out / "summary.json", summary)
         say(format_report(report))
         return summary
@@ -564,7 +358,9 @@ def sendable_lines(summary: dict) -> list[str]:
         shares = next(c["shares"] for c in selection["candidates"] if c["stage"] == selection["chosen"])
         lines.append(f"  the best is stage {selection['chosen']}'s, chosen among "
                      f"{', '.join(c['stage'] for c in selection['candidates'])} in {selection['worlds']} validation "
-                     "worlds: " + ", ".join(f"{e} {100 * v:.0f} %" for e, v in shares.items()))
+                     "worlds: " + ", ".join(f"{e} {100 * v:.0f} %" for e, v in shares.items())
+                     + (f" (after {summary['attempts']} attempts: the stages ran again while the choice held in "
+                        "under 90 % of them)" if summary.get("attempts", 1) > 1 else ""))
     held = bool(summary["verdicts"].get(primary, True))
     for joint, d in (summary.get("motors_over_rated") or {}).items() if held else ():  # a pose worth holding
         lines.append(f"  motor duty: {joint.replace('_', ' ')} holds at {d['rms_hold_nm']:.2f} N·m RMS over the final "

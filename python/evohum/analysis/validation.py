@@ -23,7 +23,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from evohum.analysis.robustness import hold_steps, replay_worlds
+from evohum.analysis.robustness import ROBUST_SURVIVAL, hold_steps, replay_worlds
 from evohum.fileio import atomic_write_json, read_json_file
 from evohum.physics.engines import EngineUnavailable, other_engine
 from evohum.physics.model import Model, load_model
@@ -31,7 +31,7 @@ from evohum.physics.perturb import default_kinds, draw
 from evohum.physics.scenario import Scenario
 from evohum.run.replay import open_best
 
-__all__ = ["VALIDATION_TAG", "SELECTION", "validation_worlds", "validate", "choose", "selection_key", "select_best"]
+__all__ = ["VALIDATION_TAG", "SELECTION", "validation_worlds", "validate", "choose", "selection_key", "passes", "select_best"]
 
 #: The second word of a validation world's seed ("VAL"), so that validation worlds are never
 #: a search's common worlds (:data:`evohum.physics.perturb.RUN_WORLDS_TAG`) nor the report's.
@@ -103,22 +103,35 @@ def choose(entries: Sequence[dict]) -> int:
     return max(range(len(entries)), key=lambda i: (keys[i], i))
 
 
+def passes(entry: dict) -> bool:
+    """Whether a :func:`validate` entry meets the bar a sendable best meets in the report:
+    its behaviour nominally and within the efforts, and in at least
+    :data:`~evohum.analysis.robustness.ROBUST_SURVIVAL` of the validation worlds of each engine."""
+    eligible, weakest, _ = selection_key(entry)
+    return eligible and weakest >= ROBUST_SURVIVAL
+
+
 def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, seed: int, record: Path,
                 workers: int | None = None, say: Callable[[str], None] = print) -> dict:
     """Validate each candidate (name -> its best.json and the algorithm whose genome it is,
-    in stage order) and choose one (:func:`choose`). Returns the selection (the
-    worlds, the seed, the ``chosen`` name and each candidate's entry), written atomically
-    to ``record``, which a resumed run reads instead of replaying."""
-    if record.exists():
-        return read_json_file(record, "selection")
-    say(f"choosing the best of {', '.join(candidates)} in {worlds} validation worlds per engine "
-        "(never the search's nor the report's)")
-    model = load_model()
-    entries = [validate(path, algorithm, worlds=worlds, seed=seed, model=model, workers=workers)
-               for path, algorithm in candidates.values()]
-    selection = {"worlds": worlds, "seed": seed, "chosen": list(candidates)[choose(entries)],
-                 "candidates": [{"stage": name, **{k: e.get(k) for k in
-                                                   ("nominal", "torque_feasible", "fitness", "shares")}}
-                                for name, e in zip(candidates, entries)]}
+    in stage order) and choose one (:func:`choose`). Returns the selection (the worlds,
+    the seed, the ``chosen`` name and each candidate's entry), written atomically to
+    ``record``; a candidate already in ``record`` (same worlds and seed) is not replayed
+    again, so a resumed run, or a retry that adds candidates, validates only the new ones."""
+    old = read_json_file(record, "selection") if record.exists() else {}
+    known = ({c["stage"]: c for c in old.get("candidates", [])}
+             if (old.get("worlds"), old.get("seed")) == (worlds, seed) else {})
+    new = [name for name in candidates if name not in known]
+    if new:
+        say(f"choosing the best of {', '.join(candidates)} in {worlds} validation worlds per engine "
+            "(never the search's nor the report's)")
+    model = load_model() if new else None
+    entries = []
+    for name, (path, algorithm) in candidates.items():
+        if name not in known:
+            e = validate(path, algorithm, worlds=worlds, seed=seed, model=model, workers=workers)
+            known[name] = {"stage": name, **{k: e.get(k) for k in ("nominal", "torque_feasible", "fitness", "shares")}}
+        entries.append(known[name])
+    selection = {"worlds": worlds, "seed": seed, "chosen": list(candidates)[choose(entries)], "candidates": entries}
     atomic_write_json(record, selection)
     return selection
