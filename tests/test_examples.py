@@ -51,7 +51,7 @@ def test_example_is_self_contained_as_a_run_s_best_json(path, model):
 
     defaults = dict(get_task(data["task"]).physics_defaults)
     if "effort_scale" in data["physics"]:
-        assert path.stem == "handstand-v3-x1.5-ga" and data["physics"]["effort_scale"] == 1.5
+        assert path.stem.startswith("handstand-v3-x1.5-") and data["physics"]["effort_scale"] == 1.5
         defaults["effort_scale"] = data["physics"]["effort_scale"]
     assert data["physics"] == evohum.PhysicsConfig.from_dict(defaults).to_dict()
     assert data["model"]["sha256"] == model.sha256
