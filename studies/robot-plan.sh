@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# A robot-ready plan's runs on the development seeds 0-9 (docs/research/robot-ready.md:
+# H-RR14, H-RR15), from the repository's root with evohum installed:
+#
+#   bash studies/robot-plan.sh studies/plans/handstand-x1.5-retry.toml handstand   # resumable
+#   bash studies/robot-plan.sh studies/plans/limbo-select.toml limbo "0 1 2"       # some seeds
+#
+# Each seed's run goes to runs/robot-plan/<plan>-seedS (an interrupted one is resumed).
+# After every finished seed the table so far (the report with the exact capped solution,
+# R2, and the report's worlds in MuJoCo too) is written to docs/studies/rr-<plan>/ and the
+# records to studies/records/rr-<plan>/, so a study cut short keeps what it measured.
+set -uo pipefail
+plan=${1:?usage: bash studies/robot-plan.sh PLAN.toml handstand|limbo|kick [seeds]}
+task=${2:?usage: bash studies/robot-plan.sh PLAN.toml handstand|limbo|kick [seeds]}
+seeds=${3:-"0 1 2 3 4 5 6 7 8 9"}
+name=$(basename "$plan" .toml)
+out=runs/robot-plan
+mkdir -p "$out"
+for s in $seeds; do
+  d=$out/$name-seed$s
+  if [ ! -f "$d/summary.json" ]; then
+    if [ -f "$d/robot-ready.json" ]; then
+      /usr/bin/time -v -o "$d.time" python -m evohum.experiment --resume "$d" --no-progress > "$d.log" 2>&1
+    else
+      /usr/bin/time -v -o "$d.time" python -m evohum.experiment "$task" --plan "$plan" --seed "$s" --out "$d" \
+        --no-progress > "$d.log" 2>&1
+    fi
+    echo "$name seed $s: exit $? (0 sendable, 3 not, 4 on stronger motors only)"
+  fi
+  done_dirs=()
+  for f in "$out/$name"-seed*/summary.json; do [ -f "$f" ] && done_dirs+=("$(dirname "$f")"); done
+  evohum robot-ready "${done_dirs[@]}" --exact --other-worlds --out "docs/studies/rr-$name" > /dev/null
+  evohum robot-ready "${done_dirs[@]}" --copy-records "studies/records/rr-$name" > /dev/null
+done
+grep -H "Elapsed (wall clock)" "$out/$name"-seed*.time
