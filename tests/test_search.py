@@ -66,9 +66,8 @@ def _name_literals(tree, names):
     return [(n.lineno, n.value) for n in ast.walk(tree) if isinstance(n, ast.Constant) and n.value in names]
 
 
-#: Modules still allowed to say a name: the robot-ready preset's plan, whose stages are GA
-#: runs by design and whose module is being worked on elsewhere (to move onto the registry).
-ALLOWED = {Path("analysis", "robot.py")}
+#: Modules allowed to say a name (none: the robot-ready plans read the GA's as registry.GA).
+ALLOWED: set[Path] = set()
 
 
 def test_only_the_search_layer_knows_the_algorithms_names():

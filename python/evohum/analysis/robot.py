@@ -72,6 +72,7 @@ from evohum.rundir import (
     read_history_rows,
     write_history,
 )
+from evohum.search.registry import GA
 from evohum.tasks import Task, get_task
 
 __all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines",
@@ -216,7 +217,7 @@ class RobotReadyRun:
         seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain + RETRY_SEED_STRIDE * attempt
         # only the last stage's figures (or a candidate's, when the validation chooses) can be the run directory's
         figures = k == len(self.plan.stages) - 1 or (self.plan.select_worlds > 0 and k in self.plan.candidates)
-        config = stage.config(seed, start, self.plan.stages[k - 1].algorithm if k else "ga")
+        config = stage.config(seed, start, self.plan.stages[k - 1].algorithm if k else GA)
         exp = Experiment(self.task_cls, config, out=where, figures=figures, **self.placement)
         t0 = time.perf_counter()
         summary = exp.run(resume=exp.checkpoint_path.exists(), progress=progress)

@@ -8,13 +8,13 @@ file; :class:`evohum.analysis.robot.RobotReadyRun` runs one.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from evohum.fileio import read_table_file
 from evohum.options import suggest
-from evohum.search.registry import get_algorithm
+from evohum.search.registry import GA, get_algorithm, paper_defaults
 from evohum.tasks import get_task
 from evohum.tasks.evaluation import raced_count
 
@@ -44,7 +44,7 @@ class Stage:
     effort_scale: float = 1.0
     task: dict = field(default_factory=dict)
     ga: dict = field(default_factory=dict)
-    algorithm: str = "ga"
+    algorithm: str = GA
 
     def __post_init__(self) -> None:
         if not self.name or "/" in self.name:
@@ -70,17 +70,17 @@ class Stage:
         raced = raced_count(race, self.population)
         return (self.generations + 1) * (self.population + raced * extra)
 
-    def config(self, seed: int, start_from: str | None, start_algorithm: str = "ga") -> dict:
+    def config(self, seed: int, start_from: str | None, start_algorithm: str = GA) -> dict:
         """The stage's run configuration (from ``start_algorithm``'s best in ``start_from``)."""
         run: dict[str, Any] = {"algorithm": self.algorithm, "seed": seed}
         if start_from is not None:
             run["start_from"] = start_from
-            if start_algorithm != "ga":  # the default left out: the hashes of GA-only plans stay
+            if start_algorithm != GA:  # the default left out: the hashes of GA-only plans stay
                 run["start_algorithm"] = start_algorithm
         sizes = {"population": self.population, "generations": self.generations}
         # The sizes go to both search sections, as a study's do, so a stage's configuration
         # (and its hash) is the study run's of the same settings.
-        config = {"run": run, "ga": dict(sizes), "hillclimb": dict(sizes),
+        config = {"run": run, **paper_defaults(sizes),
                   "physics": {} if self.effort_scale == 1.0 else {"effort_scale": self.effort_scale},
                   "task": dict(self.task)}
         config[self.algorithm] = {**self.ga, **sizes}
@@ -88,7 +88,7 @@ class Stage:
 
     def to_dict(self) -> dict:
         out = asdict(self)
-        if self.algorithm == "ga":  # left out for the GA, so plans written before it read back the same
+        if self.algorithm == GA:  # left out for the GA, so plans written before it read back the same
             del out["algorithm"]
         return out
 
@@ -195,7 +195,7 @@ class Plan:
         for key in data:
             if key not in keys:
                 raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
-        stage_keys = ("name", "population", "generations", "effort_scale", "task", "ga", "algorithm")
+        stage_keys = tuple(f.name for f in fields(Stage))
         stages = []
         for i, s in enumerate(data.get("stages", [])):
             for key in s:
