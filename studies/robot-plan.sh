@@ -8,7 +8,9 @@
 # Each seed's run goes to runs/robot-plan/<plan>-seedS (an interrupted one is resumed).
 # After every finished seed the table so far (the report with the exact capped solution,
 # R2, and the report's worlds in MuJoCo too) is written to docs/studies/rr-<plan>/ and the
-# records to studies/records/rr-<plan>/, so a study cut short keeps what it measured.
+# records to studies/records/rr-<plan>/, so a study cut short keeps what it measured; a
+# seed whose records are there and whose run directory is not (a fresh clone) is restored
+# from them, not run again, and counted in the table.
 set -uo pipefail
 plan=${1:?usage: bash studies/robot-plan.sh PLAN.toml handstand|limbo|kick [seeds]}
 task=${2:?usage: bash studies/robot-plan.sh PLAN.toml handstand|limbo|kick [seeds]}
@@ -16,8 +18,13 @@ seeds=${3:-"0 1 2 3 4 5 6 7 8 9"}
 name=$(basename "$plan" .toml)
 out=runs/robot-plan
 mkdir -p "$out"
+records=studies/records/rr-$name
 for s in $seeds; do
   d=$out/$name-seed$s
+  if [ ! -e "$d" ] && [ -f "$records/$name-seed$s/summary.json" ]; then
+    mkdir -p "$d" && cp -r "$records/$name-seed$s/." "$d/"
+    echo "$name seed $s: restored from $records/$name-seed$s (finished earlier)"
+  fi
   if [ ! -f "$d/summary.json" ]; then
     if [ -f "$d/robot-ready.json" ]; then
       /usr/bin/time -v -o "$d.time" python -m evohum.experiment --resume "$d" --no-progress > "$d.log" 2>&1
@@ -30,6 +37,10 @@ for s in $seeds; do
   done_dirs=()
   for f in "$out/$name"-seed*/summary.json; do [ -f "$f" ] && done_dirs+=("$(dirname "$f")"); done
   evohum robot-ready "${done_dirs[@]}" --exact --other-worlds --out "docs/studies/rr-$name" > /dev/null
-  evohum robot-ready "${done_dirs[@]}" --copy-records "studies/records/rr-$name" > /dev/null
+  evohum robot-ready "${done_dirs[@]}" --copy-records "$records" > /dev/null
+  # The seed's wall clock (/usr/bin/time -v) kept with its records: the cost varies by seed.
+  if [ -f "$d.time" ] && [ -d "$records/$name-seed$s" ]; then
+    grep "Elapsed (wall clock)" "$d.time" > "$records/$name-seed$s/wall-clock.txt"
+  fi
 done
-grep -H "Elapsed (wall clock)" "$out/$name"-seed*.time
+grep -H "Elapsed (wall clock)" "$records/$name"-seed*/wall-clock.txt
