@@ -9,21 +9,22 @@ the start, their largest during the rise and at the end (deg), and whether they 
 stretch; then the counts.
 """
 
-import json
 import sys
 from pathlib import Path
 
 from evohum.analysis.claims import knee_course
+from evohum.fileio import read_json_file
+from evohum.search.registry import GA
 
 
 def main(dirs: list[str]) -> int:
     bends = stretches = n = 0
     for d in map(Path, dirs):
-        summary = json.loads((d / "summary.json").read_text())
+        summary = read_json_file(d / "summary.json", "robot-ready summary")
         if not summary["verdicts"].get("handstand"):
             print(f"{d.name}: no handstand")
             continue
-        c = knee_course(d / "best.json", "ga")
+        c = knee_course(d / "best.json", GA)
         if c is None:
             print(f"{d.name}: the legs do not rise")
             continue
