@@ -220,6 +220,12 @@ def test_motor_duty_is_the_rms_torque_of_the_hold_against_the_probable_rated_tor
     assert duty["shoulder"]["rms_nm"] == pytest.approx(3.0 / np.sqrt(3), rel=1e-3)
     assert duty["shoulder"]["rated_nm"] == 1.5
     assert duty["knee"]["rms_hold_nm"] == pytest.approx(1.0) and duty["knee"]["rated_nm"] == 2.0
+    # The chatter is told apart from a steady load: the held shoulder keeps its sign and its
+    # 20 ms means; the chattering knee flips every step and averages out to nothing.
+    assert duty["shoulder"]["sign_flips_hold"] == 0.0
+    assert duty["shoulder"]["rms_hold_smoothed_nm"] == pytest.approx(3.0)
+    assert duty["knee"]["sign_flips_hold"] == pytest.approx(1.0)
+    assert duty["knee"]["rms_hold_smoothed_nm"] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_the_summary_names_the_motors_held_above_their_rated_torque(finished):
@@ -231,6 +237,11 @@ def test_the_summary_names_the_motors_held_above_their_rated_torque(finished):
     held = {**summary, "verdicts": {"kick": True}, "motors_over_rated": {"right_knee": {"rms_hold_nm": 3.0,
                                                                                      "rated_nm": 2.0}}}
     assert sum("motor duty: right knee" in line for line in sendable_lines(held)) == 1
+    assert not any("chatter" in line for line in sendable_lines(held))  # a steady load: no chatter line
+    chattering = {**held, "motors_over_rated": {"right_knee": {"rms_hold_nm": 3.8, "rated_nm": 3.0,
+                                                               "sign_flips_hold": 0.81, "rms_hold_smoothed_nm": 1.9}}}
+    chatter = [line for line in sendable_lines(chattering) if "chatter" in line]
+    assert len(chatter) == 1 and "81 %" in chatter[0] and "1.90 N·m" in chatter[0]
     lost = {**held, "verdicts": {"kick": False}}  # no pose worth holding: no duty lines
     assert not any("motor duty" in line for line in sendable_lines(lost))
 
