@@ -463,3 +463,40 @@ def test_retries_run_the_stages_again_while_the_validation_choice_fails_and_choo
     assert "attempt,chosen" in (out / "stages.csv").read_text().splitlines()[0]
     resumed = RobotReadyRun(plan, seed=4, out=out, workers=1).run(resume=True, progress=False, say=lambda s: None)
     assert resumed == summary
+
+
+def test_the_validation_bar_is_the_plans_and_a_share_of_each_engines_worlds():
+    """select_bar (H-RR16): the bar a chosen best must pass before no retry runs; the
+    report's 90 % by default and left out of the plan's dict there, so older plans read
+    back the same; a bar without validation worlds, or outside (0, 1], is refused."""
+    from evohum.analysis.validation import passes
+
+    edge = {"nominal": True, "torque_feasible": True, "shares": {"ode": 9 / 10, "mujoco": 19 / 20}}
+    assert passes(edge) and not passes(edge, 0.95)  # 9 of 10 ODE worlds: the report's bar, not a stricter one
+    assert passes({**edge, "shares": {"ode": 19 / 20, "mujoco": 1.0}}, 0.95)
+    assert not passes({**edge, "nominal": False, "shares": {"ode": 1.0, "mujoco": 1.0}}, 0.5)
+    stages = (Stage("search", 4, 0), Stage("robust", 4, 0, task={"robust": 1, "robust_draw": "run"}),
+              Stage("robust2", 4, 0, task={"robust": 1, "robust_draw": "run"}))
+    default = Plan("kick-v1", stages, select_worlds=20, retries=2)
+    assert default.select_bar == 0.9 and "select_bar" not in default.to_dict()
+    strict = Plan.from_dict({**default.to_dict(), "select_bar": 0.95})
+    assert strict.select_bar == 0.95 and Plan.from_dict(strict.to_dict()) == strict
+    assert strict.scaled(population=4).select_bar == 0.95
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match="select_bar"):
+            Plan("kick-v1", stages, select_worlds=20, select_bar=bad)
+    with pytest.raises(ValueError, match="only with select_worlds"):
+        Plan("kick-v1", stages, select_bar=0.95)
+    with pytest.raises(ValueError, match="select_ba"):
+        Plan.from_dict({**default.to_dict(), "select_barr": 0.95})  # a misspelt key names the close match
+
+
+@pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).parents[1] / "studies" / "plans")
+                                        .glob("*.toml")), ids=lambda p: p.name)
+def test_every_shipped_study_plan_loads_and_ends_on_the_motors_it_names(path):
+    """A study's plan (studies/plans/) is read as a user's --plan is: a misspelt key or a
+    bad value fails here, not an hour into the study."""
+    from evohum.analysis.robot import load_plan
+
+    plan = load_plan(path)
+    assert plan.stages[-1].effort_scale == plan.effort_scale and Plan.from_dict(plan.to_dict()) == plan

@@ -57,7 +57,7 @@ from evohum.analysis.robot_plan import (
     load_plan,
     plan_for,
 )
-from evohum.analysis.robustness import format_report, plot_report, primary_verdict, robustness
+from evohum.analysis.robustness import ROBUST_SURVIVAL, format_report, plot_report, primary_verdict, robustness
 from evohum.analysis.validation import SELECTION, passes, select_best
 from evohum.fileio import atomic_write_json, atomic_write_text, csv_text, directory_lock, read_json_file
 from evohum.run.experiment import Experiment
@@ -189,7 +189,7 @@ class RobotReadyRun:
                                 worlds=self.plan.select_worlds, seed=self.seed, record=self.out / SELECTION,
                                 workers=self.placement["workers"], say=say)
         i = names.index(selection["chosen"])
-        return rows[i], passes(selection["candidates"][i])
+        return rows[i], passes(selection["candidates"][i], self.plan.select_bar)
 
     def _choose(self, chains: list[list[dict]]) -> int:
         """The restart the last stage continues: the one whose curriculum ends with the
@@ -317,6 +317,7 @@ class RobotReadyRun:
             summary["selection"] = read_json_file(self.out / SELECTION, "selection")
         if self.plan.retries:
             summary["attempts"] = 1 + max(r.get("attempt", 0) for r in (every or rows))
+            summary["select_bar"] = self.plan.select_bar
         atomic_write_json(self.out / "summary.json", summary)
         say(format_report(report))
         return summary
@@ -361,7 +362,8 @@ def sendable_lines(summary: dict) -> list[str]:
                      f"{', '.join(c['stage'] for c in selection['candidates'])} in {selection['worlds']} validation "
                      "worlds: " + ", ".join(f"{e} {100 * v:.0f} %" for e, v in shares.items())
                      + (f" (after {summary['attempts']} attempts: the stages ran again while the choice held in "
-                        "under 90 % of them)" if summary.get("attempts", 1) > 1 else ""))
+                        f"under {100 * summary.get('select_bar', ROBUST_SURVIVAL):.0f} % of them)"
+                        if summary.get("attempts", 1) > 1 else ""))
     held = bool(summary["verdicts"].get(primary, True))
     for joint, d in (summary.get("motors_over_rated") or {}).items() if held else ():  # a pose worth holding
         lines.append(f"  motor duty: {joint.replace('_', ' ')} holds at {d['rms_hold_nm']:.2f} N·m RMS over the final "

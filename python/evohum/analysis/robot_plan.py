@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from evohum.analysis.robustness import ROBUST_SURVIVAL
 from evohum.fileio import read_table_file
 from evohum.options import suggest
 from evohum.search.registry import GA, get_algorithm, paper_defaults
@@ -108,7 +109,8 @@ class Plan:
     ``retries`` (with ``select_worlds``): while the chosen best fails the validation's bar
     (:func:`~evohum.analysis.validation.passes`), every stage runs again with streams and
     worlds of its own, at most that many times, and the best is chosen among every
-    attempt's candidates (H-RR15)."""
+    attempt's candidates (H-RR15); ``select_bar``: that bar's share of each engine's
+    validation worlds (the report's 90 % by default; H-RR16 asks for more)."""
 
     task: str
     stages: tuple[Stage, ...]
@@ -123,6 +125,9 @@ class Plan:
     select_worlds: int = 0
     #: how many times the stages may run again while the chosen best fails the validation
     retries: int = 0
+    #: the share of each engine's validation worlds the chosen best must hold its behaviour
+    #: in to pass the validation's bar (the report's own 90 % by default)
+    select_bar: float = ROBUST_SURVIVAL
 
     def __post_init__(self) -> None:
         get_task(self.task)  # a known task
@@ -151,6 +156,9 @@ class Plan:
         if self.retries < 0 or (self.retries and not self.select_worlds):
             raise ValueError(f"retries should be >= 0, and more than 0 only with select_worlds (the validation "
                              f"decides whether to run again); got {self.retries}")
+        if not 0.0 < self.select_bar <= 1.0 or (self.select_bar != ROBUST_SURVIVAL and not self.select_worlds):
+            raise ValueError(f"select_bar should be a share in (0, 1], set only with select_worlds (the validation "
+                             f"it is the bar of); got {self.select_bar}")
 
     @property
     def candidates(self) -> tuple[int, ...]:
@@ -186,12 +194,14 @@ class Plan:
             out["select_worlds"] = self.select_worlds
         if self.retries:
             out["retries"] = self.retries
+        if self.select_bar != ROBUST_SURVIVAL:  # likewise left out at the report's 90 %
+            out["select_bar"] = self.select_bar
         return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
         keys = ("task", "stages", "report_worlds", "report_seed", "restarts", "when_missing", "effort_scale",
-                "select_worlds", "retries")
+                "select_worlds", "retries", "select_bar")
         for key in data:
             if key not in keys:
                 raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
@@ -206,7 +216,8 @@ class Plan:
         return cls(task=data["task"], stages=tuple(stages), report_worlds=int(data.get("report_worlds", 20)),
                    report_seed=int(data.get("report_seed", 0)), restarts=int(data.get("restarts", 1)),
                    when_missing=str(data.get("when_missing", "")), effort_scale=float(data.get("effort_scale", 1.0)),
-                   select_worlds=int(data.get("select_worlds", 0)), retries=int(data.get("retries", 0)))
+                   select_worlds=int(data.get("select_worlds", 0)), retries=int(data.get("retries", 0)),
+                   select_bar=float(data.get("select_bar", ROBUST_SURVIVAL)))
 
     def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
         """This plan with every stage's population and/or generations replaced (a quick
@@ -214,7 +225,7 @@ class Plan:
         stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
                              s.effort_scale, dict(s.task), dict(s.ga), s.algorithm) for s in self.stages)
         return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts, self.when_missing,
-                    self.effort_scale, self.select_worlds, self.retries)
+                    self.effort_scale, self.select_worlds, self.retries, self.select_bar)
 
 
 #: The built-in plans, by task name (docs/guide/robot-ready.md gives the measurements

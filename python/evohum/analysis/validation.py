@@ -103,12 +103,13 @@ def choose(entries: Sequence[dict]) -> int:
     return max(range(len(entries)), key=lambda i: (keys[i], i))
 
 
-def passes(entry: dict) -> bool:
-    """Whether a :func:`validate` entry meets the bar a sendable best meets in the report:
-    its behaviour nominally and within the efforts, and in at least
-    :data:`~evohum.analysis.robustness.ROBUST_SURVIVAL` of the validation worlds of each engine."""
+def passes(entry: dict, bar: float = ROBUST_SURVIVAL) -> bool:
+    """Whether a :func:`validate` entry meets the validation's bar: its behaviour
+    nominally and within the efforts, and in at least ``bar`` of the validation worlds of
+    each engine (by default :data:`~evohum.analysis.robustness.ROBUST_SURVIVAL`, the
+    share a sendable best holds in the report's worlds)."""
     eligible, weakest, _ = selection_key(entry)
-    return eligible and weakest >= ROBUST_SURVIVAL
+    return eligible and weakest >= bar
 
 
 def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, seed: int, record: Path,
