@@ -4,7 +4,14 @@
 #
 #   bash studies/robot-plan.sh studies/plans/handstand-x1.5-retry.toml handstand   # resumable
 #   bash studies/robot-plan.sh studies/plans/limbo-select.toml limbo "0 1 2"       # some seeds
+#   REUSE=handstand-x1.5-retry bash studies/robot-plan.sh studies/plans/handstand-x1.5-strict.toml handstand
 #
+# REUSE=NAME: a new seed's run starts from the finished stages of plan NAME's run of that
+# seed (runs/robot-plan/NAME-seedS/stages, or its records): plans whose stages are the
+# same configurations share them, since a stage's result is a function of its
+# configuration and start (a run and its resumption give the same bytes), so only the
+# validation and the stages NAME never ran are new compute. The stages' own clocks stay in
+# stages.csv; wall-clock.txt is this script's process only.
 # Each seed's run goes to runs/robot-plan/<plan>-seedS (an interrupted one is resumed).
 # After every finished seed the table so far (the report with the exact capped solution,
 # R2, and the report's worlds in MuJoCo too) is written to docs/studies/rr-<plan>/ and the
@@ -24,6 +31,14 @@ for s in $seeds; do
   if [ ! -e "$d" ] && [ -f "$records/$name-seed$s/summary.json" ]; then
     mkdir -p "$d" && cp -r "$records/$name-seed$s/." "$d/"
     echo "$name seed $s: restored from $records/$name-seed$s (finished earlier)"
+  fi
+  if [ ! -e "$d" ] && [ -n "${REUSE:-}" ]; then
+    from=$out/$REUSE-seed$s
+    [ -f "$from/summary.json" ] || from=studies/records/rr-$REUSE/$REUSE-seed$s
+    if [ -f "$from/summary.json" ] && [ -d "$from/stages" ]; then
+      mkdir -p "$d" && cp -r "$from/stages" "$d/stages"
+      echo "$name seed $s: starts from $from's finished stages"
+    fi
   fi
   if [ ! -f "$d/summary.json" ]; then
     if [ -f "$d/robot-ready.json" ]; then
