@@ -46,7 +46,7 @@ from pathlib import Path
 from typing import Callable
 
 from evohum._version import __version__
-from evohum.analysis.duty import CHATTER_SHARE, RATED_TORQUE, motor_duty, rated_torque
+from evohum.analysis.duty import CHATTER_SHARE, RATED_TORQUE, SMOOTHING_SECONDS, motor_duty, rated_torque
 from evohum.analysis.robot_plan import (
     PLANS,
     RESTART_SEED_STRIDE,
@@ -372,7 +372,8 @@ def sendable_lines(summary: dict) -> list[str]:
         if d.get("sign_flips_hold", 0.0) > CHATTER_SHARE:  # the RMS is mostly the one-step servo's chatter
             lines.append(f"    its torque changes sign in {100 * d['sign_flips_hold']:.0f} % of the hold's steps (the "
                          f"one-step servo's chatter): its steady load is nearer {d['rms_hold_smoothed_nm']:.2f} N·m RMS "
-                         "(20 ms means), and a pose that needs the switching may not hold on a geared servo")
+                         f"({1000 * SMOOTHING_SECONDS:g} ms means), and a pose that needs the switching may not hold on a "
+                         "geared servo")
     scale = float(summary.get("effort_scale", 1.0))
     if scale != 1.0:
         lines.append(f"  motors: every effort x{scale:g} the HOAP-1's (shoulders {3 * scale:g} N·m): the verdicts "
