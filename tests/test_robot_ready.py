@@ -435,6 +435,39 @@ def test_a_plan_with_validation_worlds_sends_the_refinement_they_choose(tmp_path
     assert "sendable there too" in robot_ready_markdown([row])
 
 
+def test_a_branch_starts_from_the_named_stages_best_and_the_course_is_the_chosen_ones_lineage(tmp_path):
+    """Stage.start (H-RR20): two refinements of one search's best, chosen between in
+    validation worlds; history.csv holds the stages that led to the best, not every stage."""
+    robust = {"robust": 1, "robust_draw": "run"}
+    plan = Plan("kick-v1", (Stage("search", 4, 1), Stage("robust", 4, 1, task=robust),
+                            Stage("robust2", 4, 0, task=robust), Stage("other", 4, 2, task=robust, start="search")),
+                report_worlds=1, select_worlds=1)
+    assert plan.branches and [plan.start_of(k) for k in range(4)] == [None, 0, 1, 0]
+    assert plan.lineage(3) == [0, 3] and plan.lineage(2) == [0, 1, 2] and plan.candidates == (1, 2, 3)
+    assert Plan.from_dict(plan.to_dict()) == plan and plan.to_dict()["stages"][3]["start"] == "search"
+    assert "start" not in plan.to_dict()["stages"][1] and not TINY.branches
+    assert plan.scaled(population=3).stages[3].start == "search"
+    out = tmp_path / "run"
+    lines: list[str] = []
+    summary = RobotReadyRun(plan, seed=4, out=out, workers=1).run(progress=False, say=lines.append)
+    configs = [json.loads((out / f"stages/{d}/config.json").read_text())
+               for d in ("2-robust", "3-robust2", "4-other")]
+    assert [c["start"]["path"] for c in configs] == [str(out / "stages" / d / "best.json")
+                                                     for d in ("1-search", "2-robust", "1-search")]
+    assert any("stage 4/4 other" in line and "from stage search's best" in line for line in lines)
+    chosen = summary["selection"]["chosen"]
+    generations = {"robust": 2 + 2, "robust2": 2 + 2 + 1, "other": 2 + 3}[chosen]
+    assert len((out / "history.csv").read_text().splitlines()) == 1 + generations
+    assert [r["chosen"] for r in summary["stages"]] == [
+        k in plan.lineage(["search", "robust", "robust2", "other"].index(chosen)) for k in range(4)]
+    with pytest.raises(ValueError, match="not an earlier stage"):
+        Plan("kick-v1", (Stage("search", 4, 1), Stage("robust", 4, 1, task=robust, start="later"),
+                         Stage("later", 4, 1, task=robust)))
+    with pytest.raises(ValueError, match="do not mix"):
+        Plan("kick-v1", (Stage("search", 4, 1), Stage("mid", 4, 1), Stage("last", 4, 1, start="search")),
+             restarts=2)
+
+
 def test_retries_run_the_stages_again_while_the_validation_choice_fails_and_choose_among_every_attempt(tmp_path):
     """retries (H-RR15): a choice that fails the validation's bar (a tiny search's best
     kicks in no world) sends every stage round again with new streams, at most retries

@@ -3,8 +3,9 @@
 
 A robot-ready run is a short chain of runs in one directory, each stage a whole
 ordinary run (``OUT/stages/<k>-<name>/``: config.json, checkpoint, best.json, ...) that
-starts from the previous stage's best (the GA's warm start, ``run.start_from``; the
-first stage may run another algorithm, such as CMA-ES), and
+starts from the previous stage's best, or a named earlier one's (``Stage.start``, a
+branch), by the GA's warm start (``run.start_from``; the first stage may run another
+algorithm, such as CMA-ES), and
 then the robustness report of the last stage's best, in worlds the search never scored
 in. The stages change what the search is asked, never how a behaviour is judged:
 
@@ -154,6 +155,9 @@ class RobotReadyRun:
                 if passed:
                     break
             chosen_path = paths[best.get("attempt", 0)]
+            if self.plan.branches:  # the stages that led to the best: its lineage, not its attempt's every stage
+                lineage = set(self.plan.lineage(best["stage"] - 1))
+                chosen_path = [r for r in chosen_path if r["stage"] - 1 in lineage]
             for r in every:
                 r["chosen"] = any(r is p for p in chosen_path)
             self._write_course(chosen_path, every, best)
@@ -164,6 +168,11 @@ class RobotReadyRun:
         the stages that lead to its last stage's best, and of every stage it ran."""
         stages, last = self.plan.stages, len(self.plan.stages) - 1
         rows = [self._stage(0, stages[0], None, progress, say, attempt=attempt)]
+        if self.plan.branches:  # restarts is 1: every stage from its own start's best, in order
+            for k in range(1, last + 1):
+                start = str(self.stage_dir(self.plan.start_of(k), attempt=attempt) / BEST)
+                rows.append(self._stage(k, stages[k], start, progress, say, attempt=attempt))
+            return rows, rows
         chains = []  # per restart: (its rows, the best.json its last stage ends with)
         for chain in range(self.plan.restarts if self.plan.curriculum else 1):
             start, chain_rows = str(self.stage_dir(0, attempt=attempt) / BEST), []
@@ -213,7 +222,8 @@ class RobotReadyRun:
             + f": efforts x{stage.effort_scale:g}, "
             f"{stage.population} x {stage.generations + 1} genomes"
             + (f", each in {1 + stage.robust_worlds} worlds" if stage.robust_worlds else "")
-            + ("" if start is None else ", from the previous stage's best"))
+            + ("" if start is None else ", from the previous stage's best" if not stage.start
+               else f", from stage {stage.start}'s best"))
         seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain + RETRY_SEED_STRIDE * attempt
         # only the last stage's figures (or a candidate's, when the validation chooses) can be the run directory's
         figures = k == len(self.plan.stages) - 1 or (self.plan.select_worlds > 0 and k in self.plan.candidates)

@@ -37,7 +37,9 @@ class Stage:
     for the first stage, the GA's warm start for the others) of ``population`` x
     (``generations`` + 1) evaluations with every effort x ``effort_scale`` and the task
     options ``task`` (e.g. ``robust``, ``trunk_clearance``); ``ga``: further options of
-    the stage's algorithm. Each stage but the first starts from the previous stage's best."""
+    the stage's algorithm. Each stage but the first starts from the previous stage's best,
+    or, with ``start``, from the best of the earlier stage of that name (a branch: two
+    refinements of one search's best, as H22 and H-RR20 choose between)."""
 
     name: str
     population: int
@@ -46,6 +48,8 @@ class Stage:
     task: dict = field(default_factory=dict)
     ga: dict = field(default_factory=dict)
     algorithm: str = GA
+    #: the earlier stage whose best this one starts from ("": the previous stage)
+    start: str = ""
 
     def __post_init__(self) -> None:
         if not self.name or "/" in self.name:
@@ -91,6 +95,8 @@ class Stage:
         out = asdict(self)
         if self.algorithm == GA:  # left out for the GA, so plans written before it read back the same
             del out["algorithm"]
+        if not self.start:  # likewise left out for the previous stage
+            del out["start"]
         return out
 
 
@@ -144,6 +150,13 @@ class Plan:
         if later:
             raise ValueError(f"stage {later[0].name!r} ({later[0].algorithm}) starts from the previous stage's best, "
                              f"which {later[0].algorithm} cannot take: only the first stage may run it")
+        for k, s in enumerate(self.stages):
+            if s.start and s.start not in names[:k]:
+                raise ValueError(f"stage {s.name!r} starts from stage {s.start!r}, which is not an earlier stage "
+                                 f"of the plan (earlier: {', '.join(names[:k]) or 'none'})")
+        if self.branches and self.restarts > 1:
+            raise ValueError("a stage's start (a branch) and restarts > 1 (chains of the curriculum) do not mix: "
+                             "which chain would the branch start from?")
         if self.report_worlds < 1:
             raise ValueError(f"report_worlds should be >= 1, got {self.report_worlds}")
         if self.restarts < 1 or (self.restarts > 1 and len(self.stages) < 3):
@@ -167,6 +180,25 @@ class Plan:
         last = len(self.stages) - 1
         return tuple(k for k, s in enumerate(self.stages)
                      if k == last or (s.effort_scale == self.effort_scale and s.robust_worlds > 0))
+
+    @property
+    def branches(self) -> bool:
+        """Whether a stage starts from a stage other than the previous one (``Stage.start``)."""
+        return any(s.start for s in self.stages)
+
+    def start_of(self, k: int) -> int | None:
+        """The index of the stage whose best stage ``k`` starts from (None for the first)."""
+        if k == 0:
+            return None
+        start = self.stages[k].start
+        return [s.name for s in self.stages].index(start) if start else k - 1
+
+    def lineage(self, k: int) -> list[int]:
+        """The indices of the stages that lead to stage ``k``'s best, first to ``k``."""
+        chain = [k]
+        while (j := self.start_of(chain[-1])) is not None:
+            chain.append(j)
+        return chain[::-1]
 
     @property
     def curriculum(self) -> range:
@@ -223,7 +255,7 @@ class Plan:
         """This plan with every stage's population and/or generations replaced (a quick
         look or a test; the plan's own sizes are what was measured)."""
         stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
-                             s.effort_scale, dict(s.task), dict(s.ga), s.algorithm) for s in self.stages)
+                             s.effort_scale, dict(s.task), dict(s.ga), s.algorithm, s.start) for s in self.stages)
         return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts, self.when_missing,
                     self.effort_scale, self.select_worlds, self.retries, self.select_bar)
 
