@@ -168,13 +168,14 @@ class RobotReadyRun:
         the stages that lead to its last stage's best, and of every stage it ran."""
         stages, last = self.plan.stages, len(self.plan.stages) - 1
         rows = [self._stage(0, stages[0], None, progress, say, attempt=attempt)]
-        if self.plan.branches:  # restarts is 1: every stage from its own start's best, in order
+        if self.plan.restarts == 1:  # one chain: every stage from its start's best (the previous one's, or a branch's)
             for k in range(1, last + 1):
                 start = str(self.stage_dir(self.plan.start_of(k), attempt=attempt) / BEST)
                 rows.append(self._stage(k, stages[k], start, progress, say, attempt=attempt))
             return rows, rows
+        # restarts > 1 (the plan has a curriculum, and no branch): the curriculum's chains
         chains = []  # per restart: (its rows, the best.json its last stage ends with)
-        for chain in range(self.plan.restarts if self.plan.curriculum else 1):
+        for chain in range(self.plan.restarts):
             start, chain_rows = str(self.stage_dir(0, attempt=attempt) / BEST), []
             for k in self.plan.curriculum:
                 chain_rows.append(self._stage(k, stages[k], start, progress, say, chain, attempt))
@@ -182,8 +183,7 @@ class RobotReadyRun:
             chains.append((chain_rows, start))
         chosen = self._choose([c[0] for c in chains])
         path_rows = rows + chains[chosen][0]
-        if last > 0:
-            path_rows.append(self._stage(last, stages[last], chains[chosen][1], progress, say, attempt=attempt))
+        path_rows.append(self._stage(last, stages[last], chains[chosen][1], progress, say, attempt=attempt))
         return path_rows, rows + [r for c in chains for r in c[0]] + path_rows[len(rows) + len(chains[chosen][0]):]
 
     def _select(self, rows: list[dict], say) -> tuple[dict, bool]:
@@ -203,8 +203,6 @@ class RobotReadyRun:
     def _choose(self, chains: list[list[dict]]) -> int:
         """The restart the last stage continues: the one whose curriculum ends with the
         task's first verdict held, then with the highest fitness (ties: the first)."""
-        if len(chains) == 1 or not chains[0]:
-            return 0
         primary = primary_verdict({"task": self.plan.task})
         keys = [(bool(c[-1]["verdicts"].get(primary, False)), c[-1]["best_fitness"], -i) for i, c in enumerate(chains)]
         return max(range(len(chains)), key=lambda i: keys[i])

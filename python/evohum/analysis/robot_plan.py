@@ -8,7 +8,7 @@ file; :class:`evohum.analysis.robot.RobotReadyRun` runs one.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -254,10 +254,10 @@ class Plan:
     def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
         """This plan with every stage's population and/or generations replaced (a quick
         look or a test; the plan's own sizes are what was measured)."""
-        stages = tuple(Stage(s.name, population or s.population, s.generations if generations is None else generations,
-                             s.effort_scale, dict(s.task), dict(s.ga), s.algorithm, s.start) for s in self.stages)
-        return Plan(self.task, stages, self.report_worlds, self.report_seed, self.restarts, self.when_missing,
-                    self.effort_scale, self.select_worlds, self.retries, self.select_bar)
+        stages = tuple(replace(s, population=population or s.population,
+                               generations=s.generations if generations is None else generations,
+                               task=dict(s.task), ga=dict(s.ga)) for s in self.stages)
+        return replace(self, stages=stages)
 
 
 #: The built-in plans, by task name (docs/guide/robot-ready.md gives the measurements
