@@ -10,7 +10,8 @@
 # seed (runs/robot-plan/NAME-seedS/stages, or its records): plans whose stages are the
 # same configurations share them, since a stage's result is a function of its
 # configuration and start (a run and its resumption give the same bytes), so only the
-# validation and the stages NAME never ran are new compute. The stages' own clocks stay in
+# validation and the stages NAME never ran are new compute (the candidates NAME validated
+# are not replayed again: its selection.json comes along). The stages' own clocks stay in
 # stages.csv; wall-clock.txt is this script's process only.
 # Each seed's run goes to runs/robot-plan/<plan>-seedS (an interrupted one is resumed).
 # After every finished seed the table so far (the report with the exact capped solution,
@@ -37,6 +38,9 @@ for s in $seeds; do
     [ -f "$from/summary.json" ] || from=studies/records/rr-$REUSE/$REUSE-seed$s
     if [ -f "$from/summary.json" ] && [ -d "$from/stages" ]; then
       mkdir -p "$d" && cp -r "$from/stages" "$d/stages"
+      # its candidates' validation too: an entry is a function of the stage's best and the
+      # validation's worlds and seed, which the selection checks before it keeps one
+      [ -f "$from/selection.json" ] && cp "$from/selection.json" "$d/selection.json"
       echo "$name seed $s: starts from $from's finished stages"
     fi
   fi

@@ -524,6 +524,66 @@ def test_the_validation_bar_is_the_plans_and_a_share_of_each_engines_worlds():
         Plan.from_dict({**default.to_dict(), "select_barr": 0.95})  # a misspelt key names the close match
 
 
+def test_the_duty_a_candidate_is_judged_by_is_the_one_its_runs_torques_record(finished):
+    """over_rated (H-RR22) replays the best's nominal episode with every step's torque:
+    the same duty that the summary's motors_over_rated reads from the run's torques.csv.
+    Motors rated at 1 % of the HOAP-1's put every loaded joint over, so all are compared."""
+    from evohum.analysis.duty import motor_duty
+    from evohum.analysis.validation import over_rated
+    from evohum.physics.torques import read_torques_csv
+
+    out, _, _ = finished
+    model = load_model()
+    recorded = motor_duty(read_torques_csv(out / "torques.csv", model.effort), 1.0, 0.01)
+    replayed = over_rated(out / "best.json", "ga", hold_seconds=1.0, effort_scale=0.01, model=model)
+    assert replayed == {j: d for j, d in recorded.items() if d["rms_hold_nm"] > d["rated_nm"]} and len(replayed) > 3
+    run = RobotReadyRun.from_dir(out)
+    assert over_rated(out / "best.json", "ga", hold_seconds=run._duty_hold(), model=model) == run._motors_over_rated()
+
+
+def test_a_plan_with_the_duty_in_its_bar_ranks_a_motor_above_its_rating_below_every_other(tmp_path):
+    """select_duty (H-RR22): a candidate whose hold asks a joint for more than its rated
+    torque is not eligible, so it is chosen only when every one is over, and fails the bar;
+    each entry of the selection names its joints, and a selection recorded without them
+    (a run reused from a plan without the duty) gets them on resume, no worlds replayed."""
+    from evohum.analysis.validation import choose, over_rated, passes
+
+    def entry(over=(), **shares):
+        return {"nominal": True, "torque_feasible": True, "shares": shares, "over_rated": list(over)}
+
+    assert choose([entry(ode=0.9, mujoco=0.9), entry(["left_knee"], ode=1.0, mujoco=1.0)]) == 0
+    assert choose([entry(["left_knee"], ode=0.5, mujoco=0.5), entry(["left_knee"], ode=1.0, mujoco=1.0)]) == 1
+    assert passes(entry(ode=1.0, mujoco=1.0)) and not passes(entry(["right_hip_pitch"], ode=1.0, mujoco=1.0))
+    robust = {"robust": 1, "robust_draw": "run"}
+    plan = Plan("kick-v1", (Stage("search", 4, 0), Stage("robust", 4, 0, task=robust),
+                            Stage("robust2", 4, 0, task=robust)), report_worlds=1, select_worlds=1, select_duty=True)
+    assert Plan.from_dict(plan.to_dict()) == plan and "select_duty" not in replace_duty(plan, False).to_dict()
+    with pytest.raises(ValueError, match="select_duty"):
+        Plan("kick-v1", plan.stages, select_duty=True)  # no validation to join
+    with pytest.raises(ValueError, match="true or false"):
+        Plan.from_dict({**plan.to_dict(), "select_duty": "yes"})
+    out = tmp_path / "run"
+    summary = RobotReadyRun(plan, seed=3, out=out, workers=1).run(progress=False, say=lambda s: None)
+    selection = json.loads((out / "selection.json").read_text())
+    model = load_model()
+    for c, d in zip(selection["candidates"], ("2-robust", "3-robust2")):
+        hold = RobotReadyRun.from_dir(out)._duty_hold()
+        assert c["over_rated"] == sorted(over_rated(out / "stages" / d / "best.json", "ga", hold_seconds=hold,
+                                                    model=model))
+    assert summary["select_duty"] and selection["chosen"] == ["robust", "robust2"][choose(selection["candidates"])]
+    for c in selection["candidates"]:
+        del c["over_rated"]
+    (out / "selection.json").write_text(json.dumps(selection))
+    resumed = RobotReadyRun(plan, seed=3, out=out, workers=1).run(resume=True, progress=False, say=lambda s: None)
+    assert resumed == summary
+
+
+def replace_duty(plan: Plan, duty: bool) -> Plan:
+    from dataclasses import replace
+
+    return replace(plan, select_duty=duty)
+
+
 @pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).parents[1] / "studies" / "plans")
                                         .glob("*.toml")), ids=lambda p: p.name)
 def test_every_shipped_study_plan_loads_and_ends_on_the_motors_it_names(path):

@@ -196,7 +196,9 @@ class RobotReadyRun:
         selection = select_best({n: (self.stage_dir(r["stage"] - 1, r.get("restart", 0), r.get("attempt", 0)) / BEST,
                                      self.plan.stages[r["stage"] - 1].algorithm) for n, r in zip(names, rows)},
                                 worlds=self.plan.select_worlds, seed=self.seed, record=self.out / SELECTION,
-                                workers=self.placement["workers"], say=say)
+                                workers=self.placement["workers"], say=say,
+                                duty=({"hold_seconds": self._duty_hold(), "effort_scale": self.plan.effort_scale}
+                                      if self.plan.select_duty else None))
         i = names.index(selection["chosen"])
         return rows[i], passes(selection["candidates"][i], self.plan.select_bar)
 
@@ -282,10 +284,14 @@ class RobotReadyRun:
         path = self.out / "torques.csv"
         if not path.exists():
             return {}
-        options = self.task_cls.Options.from_dict(self.plan.stages[-1].task)
-        hold = float(getattr(options, "hold_seconds", 0.0)) or 1.0  # a task without a hold: its last second
-        duty = motor_duty(read_torques_csv(path, load_model().effort), hold, self.plan.effort_scale)
+        duty = motor_duty(read_torques_csv(path, load_model().effort), self._duty_hold(), self.plan.effort_scale)
         return {j: d for j, d in duty.items() if d["rms_hold_nm"] > d["rated_nm"]}
+
+    def _duty_hold(self) -> float:
+        """The seconds at an episode's end the motors' duty is measured over: the task's
+        final hold (a task without a hold: its last second)."""
+        options = self.task_cls.Options.from_dict(self.plan.stages[-1].task)
+        return float(getattr(options, "hold_seconds", 0.0)) or 1.0
 
     def _report(self, rows: list[dict], say, every: list[dict] | None = None, best: dict | None = None) -> dict:
         """The robustness report of the best (robustness.json, robustness.png) and the
@@ -323,6 +329,8 @@ class RobotReadyRun:
         }
         if self.plan.select_worlds:
             summary["selection"] = read_json_file(self.out / SELECTION, "selection")
+            if self.plan.select_duty:
+                summary["select_duty"] = True
         if self.plan.retries:
             summary["attempts"] = 1 + max(r.get("attempt", 0) for r in (every or rows))
             summary["select_bar"] = self.plan.select_bar
@@ -370,7 +378,8 @@ def sendable_lines(summary: dict) -> list[str]:
                      f"{', '.join(c['stage'] for c in selection['candidates'])} in {selection['worlds']} validation "
                      "worlds: " + ", ".join(f"{e} {100 * v:.0f} %" for e, v in shares.items())
                      + (f" (after {summary['attempts']} attempts: the stages ran again while the choice held in "
-                        f"under {100 * summary.get('select_bar', ROBUST_SURVIVAL):.0f} % of them)"
+                        f"under {100 * summary.get('select_bar', ROBUST_SURVIVAL):.0f} % of them"
+                        + (" or held a motor above its rated torque" if summary.get("select_duty") else "") + ")"
                         if summary.get("attempts", 1) > 1 else ""))
     held = bool(summary["verdicts"].get(primary, True))
     for joint, d in (summary.get("motors_over_rated") or {}).items() if held else ():  # a pose worth holding

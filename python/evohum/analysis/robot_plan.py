@@ -116,7 +116,9 @@ class Plan:
     (:func:`~evohum.analysis.validation.passes`), every stage runs again with streams and
     worlds of its own, at most that many times, and the best is chosen among every
     attempt's candidates (H-RR15); ``select_bar``: that bar's share of each engine's
-    validation worlds (the report's 90 % by default; H-RR16 asks for more)."""
+    validation worlds (the report's 90 % by default; H-RR16 asks for more); ``select_duty``:
+    the bar and the choice also ask that a candidate's nominal episode holds no joint above
+    its probable rated torque over the final hold (H-RR22, :func:`~evohum.analysis.validation.over_rated`)."""
 
     task: str
     stages: tuple[Stage, ...]
@@ -134,6 +136,8 @@ class Plan:
     #: the share of each engine's validation worlds the chosen best must hold its behaviour
     #: in to pass the validation's bar (the report's own 90 % by default)
     select_bar: float = ROBUST_SURVIVAL
+    #: whether the validation's bar and choice ask for no joint above its rated torque over the hold
+    select_duty: bool = False
 
     def __post_init__(self) -> None:
         get_task(self.task)  # a known task
@@ -172,6 +176,9 @@ class Plan:
         if not 0.0 < self.select_bar <= 1.0 or (self.select_bar != ROBUST_SURVIVAL and not self.select_worlds):
             raise ValueError(f"select_bar should be a share in (0, 1], set only with select_worlds (the validation "
                              f"it is the bar of); got {self.select_bar}")
+        if not isinstance(self.select_duty, bool) or (self.select_duty and not self.select_worlds):
+            raise ValueError(f"select_duty should be true or false, and true only with select_worlds (the validation "
+                             f"whose bar it joins); got {self.select_duty!r}")
 
     @property
     def candidates(self) -> tuple[int, ...]:
@@ -228,12 +235,14 @@ class Plan:
             out["retries"] = self.retries
         if self.select_bar != ROBUST_SURVIVAL:  # likewise left out at the report's 90 %
             out["select_bar"] = self.select_bar
+        if self.select_duty:  # likewise left out when false
+            out["select_duty"] = True
         return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
         keys = ("task", "stages", "report_worlds", "report_seed", "restarts", "when_missing", "effort_scale",
-                "select_worlds", "retries", "select_bar")
+                "select_worlds", "retries", "select_bar", "select_duty")
         for key in data:
             if key not in keys:
                 raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
@@ -249,7 +258,8 @@ class Plan:
                    report_seed=int(data.get("report_seed", 0)), restarts=int(data.get("restarts", 1)),
                    when_missing=str(data.get("when_missing", "")), effort_scale=float(data.get("effort_scale", 1.0)),
                    select_worlds=int(data.get("select_worlds", 0)), retries=int(data.get("retries", 0)),
-                   select_bar=float(data.get("select_bar", ROBUST_SURVIVAL)))
+                   select_bar=float(data.get("select_bar", ROBUST_SURVIVAL)),
+                   select_duty=data.get("select_duty", False))
 
     def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
         """This plan with every stage's population and/or generations replaced (a quick

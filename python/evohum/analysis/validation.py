@@ -23,15 +23,19 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from evohum.analysis.duty import motor_duty
 from evohum.analysis.robustness import ROBUST_SURVIVAL, hold_steps, replay_worlds
 from evohum.fileio import atomic_write_json, read_json_file
 from evohum.physics.engines import EngineUnavailable, other_engine
 from evohum.physics.model import Model, load_model
 from evohum.physics.perturb import default_kinds, draw
 from evohum.physics.scenario import Scenario
+from evohum.physics.simulator import Simulator
+from evohum.physics.torques import TorqueTrace
 from evohum.run.replay import open_best
 
-__all__ = ["VALIDATION_TAG", "SELECTION", "validation_worlds", "validate", "choose", "selection_key", "passes", "select_best"]
+__all__ = ["VALIDATION_TAG", "SELECTION", "validation_worlds", "validate", "over_rated", "choose", "selection_key",
+           "passes", "select_best"]
 
 #: The second word of a validation world's seed ("VAL"), so that validation worlds are never
 #: a search's common worlds (:data:`evohum.physics.perturb.RUN_WORLDS_TAG`) nor the report's.
@@ -87,11 +91,32 @@ def validate(path: str | Path, algorithm: str, *, worlds: int = 10, seed: int = 
     return out
 
 
+def over_rated(path: str | Path, algorithm: str, *, hold_seconds: float, effort_scale: float = 1.0,
+               model: Model | None = None) -> dict[str, dict]:
+    """The joints whose RMS torque over the last ``hold_seconds`` (s) of ``algorithm``'s
+    nominal episode in a best.json is above their probable rated torque on motors
+    ``effort_scale`` x the HOAP-1's (:func:`~evohum.analysis.duty.motor_duty`: joint ->
+    its duty). The episode is the one the file's own run recorded (its torques.csv), replayed
+    with every step's torque."""
+    opened = open_best(path, algorithms=[algorithm])
+    model = model if isinstance(model, Model) else load_model(model)
+    with Simulator(Scenario.of_task(model, opened.task, opened.physics), workers=1) as sim:
+        rec = sim.run_genomes(opened.genome(algorithm)[None], record_every=1).recordings[0]
+    # step 0 is the start (no torque before it), as in the run's torques.csv
+    trace = TorqueTrace(time=rec["time"][1:], joint_names=list(model.joint_names), torque=rec["torque"][1:],
+                        effort=model.effort)
+    duty = motor_duty(trace, hold_seconds, effort_scale)
+    return {j: d for j, d in duty.items() if d["rms_hold_nm"] > d["rated_nm"]}
+
+
 def selection_key(entry: dict) -> tuple[bool, float, float]:
     """How :func:`choose` ranks a :func:`validate` entry (larger is better): eligible (the
-    behaviour nominally and within the efforts), the smaller of its engines' shares, their mean."""
+    behaviour nominally and within the efforts, and, where the entry holds ``over_rated``
+    (the joints :func:`over_rated` names), no joint above its rated torque), the smaller of
+    its engines' shares, their mean."""
     shares = list(entry["shares"].values())
-    return (bool(entry["nominal"] and entry["torque_feasible"]), float(min(shares)), float(np.mean(shares)))
+    eligible = entry["nominal"] and entry["torque_feasible"] and not entry.get("over_rated")
+    return (bool(eligible), float(min(shares)), float(np.mean(shares)))
 
 
 def choose(entries: Sequence[dict]) -> int:
@@ -113,12 +138,16 @@ def passes(entry: dict, bar: float = ROBUST_SURVIVAL) -> bool:
 
 
 def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, seed: int, record: Path,
-                workers: int | None = None, say: Callable[[str], None] = print) -> dict:
+                workers: int | None = None, say: Callable[[str], None] = print,
+                duty: dict | None = None) -> dict:
     """Validate each candidate (name -> its best.json and the algorithm whose genome it is,
     in stage order) and choose one (:func:`choose`). Returns the selection (the worlds,
     the seed, the ``chosen`` name and each candidate's entry), written atomically to
     ``record``; a candidate already in ``record`` (same worlds and seed) is not replayed
-    again, so a resumed run, or a retry that adds candidates, validates only the new ones."""
+    again, so a resumed run, or a retry that adds candidates, validates only the new ones.
+    ``duty`` (the keywords of :func:`over_rated` but the path: ``hold_seconds``,
+    ``effort_scale``): each entry also holds ``over_rated``, its joints above their rated
+    torque, and the choice and the bar ask for none (H-RR22)."""
     old = read_json_file(record, "selection") if record.exists() else {}
     known = ({c["stage"]: c for c in old.get("candidates", [])}
              if (old.get("worlds"), old.get("seed")) == (worlds, seed) else {})
@@ -132,6 +161,9 @@ def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, s
         if name not in known:
             e = validate(path, algorithm, worlds=worlds, seed=seed, model=model, workers=workers)
             known[name] = {"stage": name, **{k: e.get(k) for k in ("nominal", "torque_feasible", "fitness", "shares")}}
+        if duty is not None and "over_rated" not in known[name]:  # one nominal episode, so a record without it is kept
+            model = load_model() if model is None else model
+            known[name]["over_rated"] = sorted(over_rated(path, algorithm, model=model, **duty))
         entries.append(known[name])
     selection = {"worlds": worlds, "seed": seed, "chosen": list(candidates)[choose(entries)], "candidates": entries}
     atomic_write_json(record, selection)
