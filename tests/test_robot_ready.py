@@ -494,8 +494,10 @@ def test_retries_run_the_stages_again_while_the_validation_choice_fails_and_choo
     stage = {"robust": "2-robust", "robust2": "3-robust2", "robust-a1": "2-robust-a1", "robust2-a1": "3-robust2-a1"}
     assert (out / "best.json").read_bytes() == (out / "stages" / stage[chosen] / "best.json").read_bytes()
     assert "attempt,chosen" in (out / "stages.csv").read_text().splitlines()[0]
-    resumed = RobotReadyRun(plan, seed=4, out=out, workers=1).run(resume=True, progress=False, say=lambda s: None)
+    said: list[str] = []
+    resumed = RobotReadyRun(plan, seed=4, out=out, workers=1).run(resume=True, progress=False, say=said.append)
     assert resumed == summary
+    assert not any("choosing the best" in line for line in said)  # no candidate validated again on resume
 
 
 def test_the_validation_bar_is_the_plans_and_a_share_of_each_engines_worlds():

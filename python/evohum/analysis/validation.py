@@ -144,12 +144,13 @@ def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, s
     in stage order) and choose one (:func:`choose`). Returns the selection (the worlds,
     the seed, the ``chosen`` name and each candidate's entry), written atomically to
     ``record``; a candidate already in ``record`` (same worlds and seed) is not replayed
-    again, so a resumed run, or a retry that adds candidates, validates only the new ones.
-    ``duty`` (the keywords of :func:`over_rated` but the path: ``hold_seconds``,
+    again, so a resumed run, or a retry that adds candidates, validates only the new ones
+    (the record keeps the entries this choice does not take, ``validated_earlier``, for
+    a resumed run's later attempts). ``duty`` (the keywords of :func:`over_rated` but the path: ``hold_seconds``,
     ``effort_scale``): each entry also holds ``over_rated``, its joints above their rated
     torque, and the choice and the bar ask for none (H-RR22)."""
     old = read_json_file(record, "selection") if record.exists() else {}
-    known = ({c["stage"]: c for c in old.get("candidates", [])}
+    known = ({c["stage"]: c for c in old.get("candidates", []) + old.get("validated_earlier", [])}
              if (old.get("worlds"), old.get("seed")) == (worlds, seed) else {})
     new = [name for name in candidates if name not in known]
     if new:
@@ -166,5 +167,8 @@ def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, s
             known[name]["over_rated"] = sorted(over_rated(path, algorithm, model=model, **duty))
         entries.append(known[name])
     selection = {"worlds": worlds, "seed": seed, "chosen": list(candidates)[choose(entries)], "candidates": entries}
+    earlier = [e for name, e in known.items() if name not in candidates]
+    if earlier:  # validated for a later choice (a resumed run's later attempts): kept, so not replayed again
+        selection["validated_earlier"] = earlier
     atomic_write_json(record, selection)
     return selection
