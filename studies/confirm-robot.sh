@@ -5,26 +5,28 @@
 #
 #   bash studies/confirm-robot.sh handstand      # or limbo, kick; resumable: run it again
 #   PLAN=studies/plans/handstand-x1.5.toml bash studies/confirm-robot.sh handstand   # a plan file's run
+#   PLAN=... bash studies/confirm-robot.sh handstand "120 121 122 123 124 125 126 127 128 129"   # other seeds
 #
 # With PLAN, every run (and its name, TASK-<plan>) is the plan file's (--plan; the
 # fallback's motors); the nominal run it is timed against stays the task's --preset paper run.
 # Runs the default command (the robot-ready run) at each seed into runs/confirm-robot/TASK-seedS (resuming
-# an interrupted run), seed 110 timed by /usr/bin/time -v beside the nominal run at the
-# same seed (R3); then the table with the exact capped solution (R1, R2) into
+# an interrupted run), the first seed (110 by default) timed by /usr/bin/time -v beside the
+# nominal run at the same seed (R3); then the table with the exact capped solution (R1, R2) into
 # docs/studies/confirm-robot-TASK/ and the records into studies/records/confirm-robot-TASK/.
 set -uo pipefail
 task=${1:?usage: bash studies/confirm-robot.sh handstand|limbo|kick [seeds]}
 seeds=${2:-"110 111 112 113 114 115 116 117 118 119"}
+first=${seeds%% *}
 out=runs/confirm-robot
 plan=()
 name=$task
 if [ -n "${PLAN:-}" ]; then plan=(--plan "$PLAN"); name=$task-$(basename "$PLAN" .toml); name=${name/#$task-$task/$task}; fi
 mkdir -p "$out"
-n=$out/$task-nominal-seed110
-nominal() {  # R3: the nominal run at seed 110 (the paper's GA and hill climbing), timed the same way
+n=$out/$task-nominal-seed$first
+nominal() {  # R3: the nominal run at the first seed (the paper's GA and hill climbing), timed the same way
   if [ ! -f "$n.time" ]; then
     rm -rf "$n"
-    /usr/bin/time -v -o "$n.time" python -m evohum.experiment "$task" --preset paper --seed 110 --out "$n" \
+    /usr/bin/time -v -o "$n.time" python -m evohum.experiment "$task" --preset paper --seed "$first" --out "$n" \
       --no-progress > "$n.log" 2>&1
   fi
 }
@@ -32,18 +34,18 @@ for s in $seeds; do
   d=$out/$name-seed$s
   if [ -f "$d/summary.json" ]; then continue; fi
   timed=()
-  [ "$s" = 110 ] && timed=(/usr/bin/time -v -o "$d.time")
+  [ "$s" = "$first" ] && timed=(/usr/bin/time -v -o "$d.time")
   if [ -f "$d/robot-ready.json" ]; then
     "${timed[@]}" python -m evohum.experiment --resume "$d" --no-progress > "$d.log" 2>&1
   else
     "${timed[@]}" python -m evohum.experiment "$task" "${plan[@]}" --seed "$s" --out "$d" --no-progress > "$d.log" 2>&1
   fi
   echo "$task seed $s: exit $? (0 sendable, 3 not, 4 on stronger motors only)"
-  # right after seed 110, back to back (delete both .time files to time them again together)
-  [ "$s" = 110 ] && nominal
+  # right after the first seed, back to back (delete both .time files to time them again together)
+  [ "$s" = "$first" ] && nominal
 done
 nominal
-grep -H "Elapsed (wall clock)" "$out/$name-seed110.time" "$n.time"
+grep -H "Elapsed (wall clock)" "$out/$name-seed$first.time" "$n.time"
 # with a plan file (the fallback's, whose best is chosen in validation worlds of both engines), the
 # report's worlds are also run in MuJoCo and sendable counted there too, beside R1's count
 evohum robot-ready "$out/$name"-seed1?? --exact ${PLAN:+--other-worlds} --out "docs/studies/confirm-robot-$name"
