@@ -145,10 +145,12 @@ def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, s
     the seed, the ``chosen`` name and each candidate's entry), written atomically to
     ``record``; a candidate already in ``record`` (same worlds and seed) is not replayed
     again, so a resumed run, or a retry that adds candidates, validates only the new ones
-    (the record keeps the entries this choice does not take, ``validated_earlier``, for
-    a resumed run's later attempts). ``duty`` (the keywords of :func:`over_rated` but the path: ``hold_seconds``,
-    ``effort_scale``): each entry also holds ``over_rated``, its joints above their rated
-    torque, and the choice and the bar ask for none (H-RR22)."""
+    (the record keeps the entries this choice does not take, ``validated_earlier``, for a
+    resumed run's later attempts).
+
+    ``duty``: the keywords of :func:`over_rated` but the path (``hold_seconds``,
+    ``effort_scale``); with it each entry also holds ``over_rated``, its joints above their
+    rated torque, and the choice and the bar ask for none (H-RR22)."""
     old = read_json_file(record, "selection") if record.exists() else {}
     known = ({c["stage"]: c for c in old.get("candidates", []) + old.get("validated_earlier", [])}
              if (old.get("worlds"), old.get("seed")) == (worlds, seed) else {})
