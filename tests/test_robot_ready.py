@@ -5,6 +5,7 @@ and a resume that gives the uninterrupted run's bytes."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -540,7 +541,7 @@ def test_the_duty_a_candidate_is_judged_by_is_the_one_its_runs_torques_record(fi
     replayed = over_rated(out / "best.json", "ga", hold_seconds=1.0, effort_scale=0.01, model=model)
     assert replayed == {j: d for j, d in recorded.items() if d["rms_hold_nm"] > d["rated_nm"]} and len(replayed) > 3
     run = RobotReadyRun.from_dir(out)
-    assert over_rated(out / "best.json", "ga", hold_seconds=run._duty_hold(), model=model) == run._motors_over_rated()
+    assert over_rated(out / "best.json", "ga", hold_seconds=run.duty_hold_seconds, model=model) == run.motors_over_rated()
 
 
 def test_a_plan_with_the_duty_in_its_bar_ranks_a_motor_above_its_rating_below_every_other(tmp_path):
@@ -559,7 +560,7 @@ def test_a_plan_with_the_duty_in_its_bar_ranks_a_motor_above_its_rating_below_ev
     robust = {"robust": 1, "robust_draw": "run"}
     plan = Plan("kick-v1", (Stage("search", 4, 0), Stage("robust", 4, 0, task=robust),
                             Stage("robust2", 4, 0, task=robust)), report_worlds=1, select_worlds=1, select_duty=True)
-    assert Plan.from_dict(plan.to_dict()) == plan and "select_duty" not in replace_duty(plan, False).to_dict()
+    assert Plan.from_dict(plan.to_dict()) == plan and "select_duty" not in replace(plan, select_duty=False).to_dict()
     with pytest.raises(ValueError, match="select_duty"):
         Plan("kick-v1", plan.stages, select_duty=True)  # no validation to join
     with pytest.raises(ValueError, match="true or false"):
@@ -567,9 +568,8 @@ def test_a_plan_with_the_duty_in_its_bar_ranks_a_motor_above_its_rating_below_ev
     out = tmp_path / "run"
     summary = RobotReadyRun(plan, seed=3, out=out, workers=1).run(progress=False, say=lambda s: None)
     selection = json.loads((out / "selection.json").read_text())
-    model = load_model()
+    model, hold = load_model(), RobotReadyRun.from_dir(out).duty_hold_seconds
     for c, d in zip(selection["candidates"], ("2-robust", "3-robust2")):
-        hold = RobotReadyRun.from_dir(out)._duty_hold()
         assert c["over_rated"] == sorted(over_rated(out / "stages" / d / "best.json", "ga", hold_seconds=hold,
                                                     model=model))
     assert summary["select_duty"] and selection["chosen"] == ["robust", "robust2"][choose(selection["candidates"])]
@@ -578,12 +578,6 @@ def test_a_plan_with_the_duty_in_its_bar_ranks_a_motor_above_its_rating_below_ev
     (out / "selection.json").write_text(json.dumps(selection))
     resumed = RobotReadyRun(plan, seed=3, out=out, workers=1).run(resume=True, progress=False, say=lambda s: None)
     assert resumed == summary
-
-
-def replace_duty(plan: Plan, duty: bool) -> Plan:
-    from dataclasses import replace
-
-    return replace(plan, select_duty=duty)
 
 
 @pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).parents[1] / "studies" / "plans")

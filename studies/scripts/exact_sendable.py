@@ -40,19 +40,20 @@ def best_of(study: str, task: str, seed: int) -> Path:
     return Path(found[0])
 
 
+def ga_report(study: str) -> dict[int, dict]:
+    """A study's robustness.csv rows of the GA's bests, by seed."""
+    return {int(r["seed"]): r for r in read_csv(ROOT / "docs" / "studies" / study / "robustness.csv")
+            if r["algorithm"] == "ga"}
+
+
 def candidates(name: str, selection: bool) -> list[tuple[int, str, str, bool]]:
     """(seed, study, task, report's sendable) of each best to replay."""
     if not selection:
-        return [(int(r["seed"]), name, r["task"], r["sendable"] == "1")
-                for r in read_csv(ROOT / "docs" / "studies" / name / "robustness.csv") if r["algorithm"] == "ga"]
-    out = []
-    for r in read_csv(ROOT / "docs" / "studies" / name / "selection.csv"):
-        if r["chosen"] == "1":
-            report = {int(x["seed"]): x for x in read_csv(ROOT / "docs" / "studies" / r["study"] / "robustness.csv")
-                      if x["algorithm"] == "ga"}
-            seed = int(r["seed"])
-            out.append((seed, r["study"], report[seed]["task"], r["report_sendable"] == "1"))
-    return out
+        return [(seed, name, r["task"], r["sendable"] == "1") for seed, r in ga_report(name).items()]
+    chosen = [r for r in read_csv(ROOT / "docs" / "studies" / name / "selection.csv") if r["chosen"] == "1"]
+    reports = {study: ga_report(study) for study in {r["study"] for r in chosen}}
+    return [(int(r["seed"]), r["study"], reports[r["study"]][int(r["seed"])]["task"], r["report_sendable"] == "1")
+            for r in chosen]
 
 
 def main(argv=None) -> int:
@@ -65,7 +66,10 @@ def main(argv=None) -> int:
     model = load_model()
     for name, selection in [(s, False) for s in args.studies] + [(s, True) for s in args.selection]:
         rows = []
-        for seed, study, task, sendable in sorted(candidates(name, selection)):
+        found = sorted(candidates(name, selection))
+        if not found:
+            raise SystemExit(f"{name}: no GA best to replay")
+        for seed, study, task, sendable in found:
             verdict = BEHAVIOUR_VERDICTS[task.split("-")[0]]
             got = exact_replay(best_of(study, task, seed), "ga", verdict, model)
             rows.append({"seed": seed, "study": study, "task": task, "report_sendable": int(sendable),

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["RATED_TORQUE", "SMOOTHING_SECONDS", "CHATTER_SHARE", "rated_torque", "motor_duty"]
+__all__ = ["RATED_TORQUE", "SMOOTHING_SECONDS", "CHATTER_SHARE", "rated_torque", "motor_duty", "above_rated"]
 
 
 #: The probable rated (continuous) torque of a joint by its effort (the model's limit,
@@ -61,3 +61,9 @@ def motor_duty(trace, hold_seconds: float, effort_scale: float = 1.0) -> dict[st
                      "rms_hold_smoothed_nm": round(float(np.sqrt(np.mean(smoothed ** 2))), 3),
                      "sign_flips_hold": round(flips, 3)}
     return out
+
+
+def above_rated(duty: dict[str, dict]) -> dict[str, dict]:
+    """The joints of a :func:`motor_duty` result whose RMS torque over the hold is above
+    their probable rated torque (joint -> its duty)."""
+    return {j: d for j, d in duty.items() if d["rms_hold_nm"] > d["rated_nm"]}

@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Callable
 
 from evohum._version import __version__
-from evohum.analysis.duty import CHATTER_SHARE, RATED_TORQUE, SMOOTHING_SECONDS, motor_duty, rated_torque
+from evohum.analysis.duty import CHATTER_SHARE, RATED_TORQUE, SMOOTHING_SECONDS, above_rated, motor_duty, rated_torque
 from evohum.analysis.robot_plan import (
     PLANS,
     RESTART_SEED_STRIDE,
@@ -197,7 +197,7 @@ class RobotReadyRun:
                                      self.plan.stages[r["stage"] - 1].algorithm) for n, r in zip(names, rows)},
                                 worlds=self.plan.select_worlds, seed=self.seed, record=self.out / SELECTION,
                                 workers=self.placement["workers"], say=say,
-                                duty=({"hold_seconds": self._duty_hold(), "effort_scale": self.plan.effort_scale}
+                                duty=({"hold_seconds": self.duty_hold_seconds, "effort_scale": self.plan.effort_scale}
                                       if self.plan.select_duty else None))
         i = names.index(selection["chosen"])
         return rows[i], passes(selection["candidates"][i], self.plan.select_bar)
@@ -275,7 +275,7 @@ class RobotReadyRun:
         plots.plot_fitness(course, self.out / "fitness.png", title)
         plots.plot_fall_rate(course, self.out / "fall_rate.png", title)
 
-    def _motors_over_rated(self) -> dict[str, dict]:
+    def motors_over_rated(self) -> dict[str, dict]:
         """The joints whose RMS torque over the final hold is above their probable rated
         torque (:func:`motor_duty`), from the best's torques.csv (empty without one)."""
         from evohum.physics.model import load_model
@@ -284,10 +284,11 @@ class RobotReadyRun:
         path = self.out / "torques.csv"
         if not path.exists():
             return {}
-        duty = motor_duty(read_torques_csv(path, load_model().effort), self._duty_hold(), self.plan.effort_scale)
-        return {j: d for j, d in duty.items() if d["rms_hold_nm"] > d["rated_nm"]}
+        return above_rated(motor_duty(read_torques_csv(path, load_model().effort), self.duty_hold_seconds,
+                                      self.plan.effort_scale))
 
-    def _duty_hold(self) -> float:
+    @property
+    def duty_hold_seconds(self) -> float:
         """The seconds at an episode's end the motors' duty is measured over: the task's
         final hold (a task without a hold: its last second)."""
         options = self.task_cls.Options.from_dict(self.plan.stages[-1].task)
@@ -324,7 +325,7 @@ class RobotReadyRun:
                              else entry["sendable"]),
             "when_missing": self.plan.when_missing,
             "effort_scale": self.plan.effort_scale,
-            "motors_over_rated": self._motors_over_rated(),
+            "motors_over_rated": self.motors_over_rated(),
             "wall_seconds": round(sum(r["stage_seconds"] for r in (every or rows)), 1),
         }
         if self.plan.select_worlds:

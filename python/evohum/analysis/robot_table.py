@@ -66,7 +66,7 @@ def robot_ready_rows(dirs, exact: bool = False, other_worlds: bool = False) -> l
         s = read_json_file(path, "robot-ready summary")
         primary, rate, in_other = held_behaviour(s)
         report = s["report"]
-        over = s["motors_over_rated"] if "motors_over_rated" in s else RobotReadyRun.from_dir(d)._motors_over_rated()
+        over = s["motors_over_rated"] if "motors_over_rated" in s else RobotReadyRun.from_dir(d).motors_over_rated()
         rows.append({"run": str(d), "task": s["task"], "effort_scale": float(s.get("effort_scale", 1.0)),
                      "seed": s["seed"], "best_fitness": s["best_fitness"],
                      "behaviour": bool(s["verdicts"].get(primary, False)),

@@ -23,7 +23,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from evohum.analysis.duty import motor_duty
+from evohum.analysis.duty import above_rated, motor_duty
 from evohum.analysis.robustness import ROBUST_SURVIVAL, hold_steps, replay_worlds
 from evohum.fileio import atomic_write_json, read_json_file
 from evohum.physics.engines import EngineUnavailable, other_engine
@@ -105,8 +105,7 @@ def over_rated(path: str | Path, algorithm: str, *, hold_seconds: float, effort_
     # step 0 is the start (no torque before it), as in the run's torques.csv
     trace = TorqueTrace(time=rec["time"][1:], joint_names=list(model.joint_names), torque=rec["torque"][1:],
                         effort=model.effort)
-    duty = motor_duty(trace, hold_seconds, effort_scale)
-    return {j: d for j, d in duty.items() if d["rms_hold_nm"] > d["rated_nm"]}
+    return above_rated(motor_duty(trace, hold_seconds, effort_scale))
 
 
 def selection_key(entry: dict) -> tuple[bool, float, float]:
