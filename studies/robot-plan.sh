@@ -5,7 +5,12 @@
 #   bash studies/robot-plan.sh studies/plans/handstand-x1.5-retry.toml handstand   # resumable
 #   bash studies/robot-plan.sh studies/plans/limbo-select.toml limbo "0 1 2"       # some seeds
 #   REUSE=handstand-x1.5-retry bash studies/robot-plan.sh studies/plans/handstand-x1.5-strict.toml handstand
+#   SEARCH_FROM=studies/records/rr-limbo-search/search bash studies/robot-plan.sh studies/plans/limbo-duty-retry4.toml limbo
 #
+# SEARCH_FROM=DIR: a new seed's first stage is the study run DIR/TASK-seedS, when its
+# configuration is the plan's first stage's at that seed (studies/scripts/stage_from_study.py
+# checks, and refuses otherwise), so a search a study already ran is not run again; its
+# stage clock is the study's.
 # REUSE=NAME: a new seed's run starts from the finished stages of plan NAME's run of that
 # seed (runs/robot-plan/NAME-seedS/stages, or its records): plans whose stages are the
 # same configurations share them, since a stage's result is a function of its
@@ -43,6 +48,11 @@ for s in $seeds; do
       [ -f "$from/selection.json" ] && cp "$from/selection.json" "$d/selection.json"
       echo "$name seed $s: starts from $from's finished stages"
     fi
+  fi
+  if [ ! -e "$d" ] && [ -n "${SEARCH_FROM:-}" ]; then
+    for from in "$SEARCH_FROM"/*-seed"$s"; do
+      [ -d "$from" ] && python studies/scripts/stage_from_study.py "$plan" "$s" "$d" "$from"
+    done
   fi
   if [ ! -f "$d/summary.json" ]; then
     if [ -f "$d/robot-ready.json" ]; then

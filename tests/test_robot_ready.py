@@ -589,3 +589,34 @@ def test_every_shipped_study_plan_loads_and_ends_on_the_motors_it_names(path):
 
     plan = load_plan(path)
     assert plan.stages[-1].effort_scale == plan.effort_scale and Plan.from_dict(plan.to_dict()) == plan
+
+
+def test_a_first_stage_taken_from_a_studys_run_of_its_configuration_gives_the_runs_own_bytes(finished, tmp_path):
+    """studies/scripts/stage_from_study.py: a study's run of the first stage's configuration
+    at the seed stands for the stage (its result is a function of it), and another seed's
+    study run is refused by the key that differs."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    whole, _, _ = finished
+    root = Path(__file__).resolve().parents[1]
+    plan_file = tmp_path / "tiny.json"
+    plan_file.write_text(json.dumps(TINY.to_dict()))
+    spec = tmp_path / "tiny-study.toml"  # the first stage's settings as a study writes them
+    spec.write_text('name = "tiny"\ntasks = ["kick-v1"]\nalgorithms = ["ga"]\nseeds = "4-5"\npopulation = 4\n'
+                    'generations = 1\n[base.physics]\neffort_scale = 1.5\n[variants.strong]\n')
+    study = tmp_path / "study"
+    subprocess.run([sys.executable, "-m", "evohum.study", str(spec), "--out", str(study), "--jobs", "1",
+                    "--no-progress"], check=True, capture_output=True)
+    script = [sys.executable, str(root / "studies" / "scripts" / "stage_from_study.py"), str(plan_file)]
+    wrong = subprocess.run(script + ["5", str(tmp_path / "no"), str(study / "runs/strong/kick-v1-seed4")],
+                           capture_output=True, text=True)
+    assert wrong.returncode == 1 and "run.seed: study 4, plan 5" in wrong.stderr
+    assert not (tmp_path / "no").exists()
+    out = tmp_path / "run"
+    subprocess.run(script + ["5", str(out), str(study / "runs/strong/kick-v1-seed5")], check=True, capture_output=True)
+    assert json.loads((out / "stages/1-strong/stage.json").read_text())["from_study"].endswith("kick-v1-seed5")
+    RobotReadyRun(TINY, seed=5, out=out, workers=1).run(progress=False, say=lambda s: None)
+    for name in ("best.json", "history.csv", "trajectory.csv", "stages/2-robust/history.csv"):
+        assert (out / name).read_bytes() == (whole / name).read_bytes(), name
