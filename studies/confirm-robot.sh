@@ -11,7 +11,9 @@
 # fallback's motors); the nominal run it is timed against stays the task's --preset paper run.
 # Runs the default command (the robot-ready run) at each seed into runs/confirm-robot/TASK-seedS (resuming
 # an interrupted run), the first seed (110 by default) timed by /usr/bin/time -v beside the
-# nominal run at the same seed (R3); then the table with the exact capped solution (R1, R2) into
+# nominal run at the same seed (R3; delete both .time files to time them again, on idle
+# cores: the first seed's finished run then runs again, and its bytes are checked against
+# the earlier run's); then the table with the exact capped solution (R1, R2) into
 # docs/studies/confirm-robot-TASK/ and the records into studies/records/confirm-robot-TASK/.
 set -uo pipefail
 task=${1:?usage: bash studies/confirm-robot.sh handstand|limbo|kick [seeds]}
@@ -32,6 +34,11 @@ nominal() {  # R3: the nominal run at the first seed (the paper's GA and hill cl
 }
 for s in $seeds; do
   d=$out/$name-seed$s
+  if [ "$s" = "$first" ] && [ -f "$d/summary.json" ] && [ ! -f "$d.time" ]; then
+    # R3 asked again (its .time deleted): the finished run moves aside and runs again, timed;
+    # the same seed must give the same bytes, which is checked before the copy aside goes
+    rm -rf "$d.untimed" && mv "$d" "$d.untimed"
+  fi
   if [ -f "$d/summary.json" ]; then continue; fi
   timed=()
   [ "$s" = "$first" ] && timed=(/usr/bin/time -v -o "$d.time")
@@ -41,6 +48,13 @@ for s in $seeds; do
     "${timed[@]}" python -m evohum.experiment "$task" "${plan[@]}" --seed "$s" --out "$d" --no-progress > "$d.log" 2>&1
   fi
   echo "$task seed $s: exit $? (0 sendable, 3 not, 4 on stronger motors only)"
+  if [ -d "$d.untimed" ]; then
+    if cmp -s "$d/best.json" "$d.untimed/best.json" && cmp -s "$d/trajectory.csv" "$d.untimed/trajectory.csv"; then
+      echo "$task seed $s: timed again, the same best.json and trajectory.csv as before" && rm -rf "$d.untimed"
+    else
+      echo "$task seed $s: timed again, and its best DIFFERS from the earlier run's (kept in $d.untimed)"
+    fi
+  fi
   # right after the first seed, back to back (delete both .time files to time them again together)
   [ "$s" = "$first" ] && nominal
 done
