@@ -616,7 +616,10 @@ def test_a_first_stage_taken_from_a_studys_run_of_its_configuration_gives_the_ru
     assert not (tmp_path / "no").exists()
     out = tmp_path / "run"
     subprocess.run(script + ["5", str(out), str(study / "runs/strong/kick-v1-seed5")], check=True, capture_output=True)
-    assert json.loads((out / "stages/1-strong/stage.json").read_text())["from_study"].endswith("kick-v1-seed5")
+    taken, ran = (json.loads((d / "stages/1-strong/stage.json").read_text()) for d in (out, whole))
+    assert taken["from_study"].endswith("kick-v1-seed5")
+    assert {k: taken[k] for k in ("evaluations", "best_fitness", "verdicts")} == \
+        {k: ran[k] for k in ("evaluations", "best_fitness", "verdicts")}
     RobotReadyRun(TINY, seed=5, out=out, workers=1).run(progress=False, say=lambda s: None)
     for name in ("best.json", "history.csv", "trajectory.csv", "stages/2-robust/history.csv"):
         assert (out / name).read_bytes() == (whole / name).read_bytes(), name

@@ -70,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     recorded = read_json_file(args.study_run / "config.json", "study run's config")
     task_cls = get_task(plan.task)
     with tempfile.TemporaryDirectory() as tmp:
-        wanted = Experiment(task_cls, stage.config(args.seed, None), out=Path(tmp) / "stage").config_json()
+        exp = Experiment(task_cls, stage.config(args.seed, None), out=Path(tmp) / "stage")
+        wanted = exp.config_json()
     for key in ("config", "episode"):
         if wanted[key] != recorded.get(key):
             diff = "; ".join(f"{k}: study {a!r}, plan {b!r}" for k, a, b in differences(recorded.get(key), wanted[key]))
@@ -84,10 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"{args.run} already holds a run or its stage 1; nothing copied")
     row = study_row(args.study_run, args.seed)
     best = read_json_file(args.study_run / "best.json", "study run's best")["algorithms"][stage.algorithm]
-    metrics = best.get("metrics", {})  # the verdicts as Experiment gives them, from the best's metrics
-    verdicts = {v: bool(metrics[v]) for v in task_cls.verdicts if v in metrics}
-    if metrics.get("jumped"):
-        verdicts["jumped"] = float(metrics["longest_flight_s"])
+    verdicts = exp.verdicts_of(best)  # as the stage's own run gives them, from the best's metrics
     where.mkdir(parents=True)
     for name in COPIED:
         shutil.copyfile(args.study_run / name, where / name)

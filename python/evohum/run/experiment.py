@@ -504,7 +504,7 @@ class Experiment:
                          {name: t.best for name, t in self.tracks.items() if t.best is not None},
                          task_file=self.task_file, seed=self.config["run"].seed)
 
-    def _verdicts(self, best: dict | None) -> dict:
+    def verdicts_of(self, best: dict | None) -> dict:
         """The task's success verdicts of a best (and ``jumped``, s of flight, when it jumped)."""
         metrics = (best or {}).get("metrics", {})
         out = {v: bool(metrics[v]) for v in self.task.verdicts if v in metrics}
@@ -528,7 +528,7 @@ class Experiment:
             "task": self.task.id, "out": str(self.out),
             "algorithms": {name: {"best_fitness": t.best_so_far, "fell": t.best["fell"] if t.best else None,
                                   "evaluations": t.evaluations, "wall_seconds": round(t.seconds, 1),
-                                  "verdicts": self._verdicts(t.best)}
+                                  "verdicts": self.verdicts_of(t.best)}
                            for name, t in self.tracks.items()},
             "files": [CONFIG, HISTORY, BEST, *written],
         }
