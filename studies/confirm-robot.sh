@@ -13,8 +13,9 @@
 # an interrupted run), the first seed (110 by default) timed by /usr/bin/time -v beside the
 # nominal run at the same seed (R3; delete both .time files to time them again, on idle
 # cores: the first seed's finished run then runs again, and its bytes are checked against
-# the earlier run's); then the table with the exact capped solution (R1, R2) into
-# docs/studies/confirm-robot-TASK/ and the records into studies/records/confirm-robot-TASK/.
+# the earlier run's); after each seed, the table of the seeds finished so far, with the exact
+# capped solution (R1, R2), into docs/studies/confirm-robot-TASK/ and the records (R3's clocks
+# in the first seed's wall-clock.txt) into studies/records/confirm-robot-TASK/.
 set -uo pipefail
 task=${1:?usage: bash studies/confirm-robot.sh handstand|limbo|kick [seeds]}
 seeds=${2:-"110 111 112 113 114 115 116 117 118 119"}
@@ -30,6 +31,21 @@ nominal() {  # R3: the nominal run at the first seed (the paper's GA and hill cl
     rm -rf "$n"
     /usr/bin/time -v -o "$n.time" python -m evohum.experiment "$task" --preset paper --seed "$first" --out "$n" \
       --no-progress > "$n.log" 2>&1
+  fi
+}
+table() {  # the table and records of the seeds finished so far (a session cut short keeps them)
+  local done_dirs=() t
+  for t in $seeds; do [ -f "$out/$name-seed$t/summary.json" ] && done_dirs+=("$out/$name-seed$t"); done
+  [ ${#done_dirs[@]} -gt 0 ] || return 0
+  # with a plan file (the fallback's, whose best is chosen in validation worlds of both engines), the
+  # report's worlds are also run in MuJoCo and sendable counted there too, beside R1's count
+  evohum robot-ready "${done_dirs[@]}" --exact ${PLAN:+--other-worlds} --out "docs/studies/confirm-robot-$name" > /dev/null
+  evohum robot-ready "${done_dirs[@]}" --copy-records "studies/records/confirm-robot-$name" > /dev/null
+  # R3's clocks kept with the records: the first seed's run and the nominal run, each by /usr/bin/time -v
+  local kept=studies/records/confirm-robot-$name/$name-seed$first
+  if [ -f "$out/$name-seed$first.time" ] && [ -d "$kept" ]; then
+    { grep -H "Elapsed (wall clock)" "$out/$name-seed$first.time"; [ -f "$n.time" ] && grep -H "Elapsed (wall clock)" "$n.time"; } \
+      | sed "s|^$out/||" > "$kept/wall-clock.txt"
   fi
 }
 for s in $seeds; do
@@ -57,10 +73,9 @@ for s in $seeds; do
   fi
   # right after the first seed, back to back (delete both .time files to time them again together)
   [ "$s" = "$first" ] && nominal
+  table
 done
 nominal
+table
 grep -H "Elapsed (wall clock)" "$out/$name-seed$first.time" "$n.time"
-# with a plan file (the fallback's, whose best is chosen in validation worlds of both engines), the
-# report's worlds are also run in MuJoCo and sendable counted there too, beside R1's count
-evohum robot-ready "$out/$name"-seed1?? --exact ${PLAN:+--other-worlds} --out "docs/studies/confirm-robot-$name"
-evohum robot-ready "$out/$name"-seed1?? --copy-records "studies/records/confirm-robot-$name"
+cat "docs/studies/confirm-robot-$name/robot-ready.md"
