@@ -6,7 +6,12 @@
 #   bash studies/robot-plan.sh studies/plans/limbo-select.toml limbo "0 1 2"       # some seeds
 #   REUSE=handstand-x1.5-retry bash studies/robot-plan.sh studies/plans/handstand-x1.5-strict.toml handstand
 #   SEARCH_FROM=studies/records/rr-limbo-search/search bash studies/robot-plan.sh studies/plans/limbo-duty-retry4.toml limbo
+#   REUSE=handstand-x1.5-duty-retry4 REUSE_STAGES="1-strong 1-strong-a*" bash studies/robot-plan.sh \
+#     studies/plans/handstand-x1.25-duty-retry4.toml handstand
 #
+# REUSE_STAGES="1-strong 1-strong-a*": with REUSE, only the stage directories these patterns
+# name (each attempt's, -aK) come along, for a plan that shares its first stages and not the
+# rest (its later stages on other motors, say), and no selection.json.
 # SEARCH_FROM=DIR: a new seed's first stage is the study run DIR/TASK-seedS, when its
 # configuration is the plan's first stage's at that seed (studies/scripts/stage_from_study.py
 # checks, and refuses otherwise), so a search a study already ran is not run again; its
@@ -41,7 +46,11 @@ for s in $seeds; do
   if [ ! -e "$d" ] && [ -n "${REUSE:-}" ]; then
     from=$out/$REUSE-seed$s
     [ -f "$from/summary.json" ] || from=studies/records/rr-$REUSE/$REUSE-seed$s
-    if [ -f "$from/summary.json" ] && [ -d "$from/stages" ]; then
+    if [ -f "$from/summary.json" ] && [ -d "$from/stages" ] && [ -n "${REUSE_STAGES:-}" ]; then
+      mkdir -p "$d/stages"
+      for g in $REUSE_STAGES; do for x in "$from/stages/"$g; do [ -d "$x" ] && cp -r "$x" "$d/stages/"; done; done
+      echo "$name seed $s: starts from $from's stages $(ls "$d/stages" | tr '\n' ' ')"
+    elif [ -f "$from/summary.json" ] && [ -d "$from/stages" ]; then
       mkdir -p "$d" && cp -r "$from/stages" "$d/stages"
       # its candidates' validation too: an entry is a function of the stage's best and the
       # validation's worlds and seed, which the selection checks before it keeps one
