@@ -12,6 +12,8 @@
 # REUSE_STAGES="1-strong 1-strong-a*": with REUSE, only the stage directories these patterns
 # name (each attempt's, -aK) come along, for a plan that shares its first stages and not the
 # rest (its later stages on other motors, say), and no selection.json.
+# STOP_AT_MISSES=N: stop once N finished seeds are not sendable (a hypothesis' stopping rule,
+# written before its runs: "supported" is then out of reach).
 # SEARCH_FROM=DIR: a new seed's first stage is the study run DIR/TASK-seedS, when its
 # configuration is the plan's first stage's at that seed (studies/scripts/stage_from_study.py
 # checks, and refuses otherwise), so a search a study already ran is not run again; its
@@ -79,6 +81,13 @@ for s in $seeds; do
   # The seed's wall clock (/usr/bin/time -v) kept with its records: the cost varies by seed.
   if [ -f "$d.time" ] && [ -d "$records/$name-seed$s" ]; then
     grep "Elapsed (wall clock)" "$d.time" > "$records/$name-seed$s/wall-clock.txt"
+  fi
+  if [ -n "${STOP_AT_MISSES:-}" ]; then  # the hypothesis' stopping rule: "supported" out of reach
+    misses=$(for f in "${done_dirs[@]}"; do python -c "import json,sys; print(json.load(open(sys.argv[1]))['sendable'])" \
+      "$f/summary.json"; done | grep -c False)
+    if [ "$misses" -ge "$STOP_AT_MISSES" ]; then
+      echo "$name: $misses seeds not sendable (STOP_AT_MISSES=$STOP_AT_MISSES): stopped, the rest not run"; break
+    fi
   fi
 done
 grep -H "Elapsed (wall clock)" "$records/$name"-seed*/wall-clock.txt
