@@ -25,6 +25,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from evohum.analysis.robot import stage_row
 from evohum.analysis.robot_plan import load_plan
 from evohum.fileio import atomic_write_json, read_json_file
 from evohum.run.experiment import Experiment
@@ -89,13 +90,11 @@ def main(argv: list[str] | None = None) -> int:
     where.mkdir(parents=True)
     for name in COPIED:
         shutil.copyfile(args.study_run / name, where / name)
-    seconds = round(float(row["wall_seconds"]), 1)
-    atomic_write_json(where / "stage.json", {
-        "stage": 1, "name": stage.name, "restart": 0, "effort_scale": stage.effort_scale,
-        "robust_worlds": stage.robust_worlds, "population": stage.population, "generations": stage.generations,
-        "evaluations": int(row["evaluations"]), "best_fitness": best["fitness"], "verdicts": verdicts,
-        "wall_seconds": seconds, "stage_seconds": seconds, "from_study": str(args.study_run)})
-    print(f"{where}: stage 1 ({stage.name}) from {args.study_run} (F = {best['fitness']:.3f}, {seconds:g} s there)")
+    seconds = float(row["wall_seconds"])
+    ga = {"evaluations": int(row["evaluations"]), "best_fitness": best["fitness"], "verdicts": verdicts,
+          "wall_seconds": seconds}
+    atomic_write_json(where / "stage.json", {**stage_row(0, stage, ga, seconds), "from_study": str(args.study_run)})
+    print(f"{where}: stage 1 ({stage.name}) from {args.study_run} (F = {best['fitness']:.3f}, {seconds:.1f} s there)")
     return 0
 
 

@@ -76,7 +76,7 @@ from evohum.rundir import (
 from evohum.search.registry import GA
 from evohum.tasks import Task, get_task
 
-__all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "FORMAT", "is_robot_ready_dir", "sendable_lines",
+__all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "stage_row", "FORMAT", "is_robot_ready_dir", "sendable_lines",
            "load_plan", "motor_duty", "rated_torque", "held_behaviour", "RATED_TORQUE"]
 
 FORMAT = "evohum-robot-ready-1"
@@ -90,6 +90,17 @@ def is_robot_ready_dir(path: str | Path) -> bool:
 
 # The files of the last stage's run directory that the robot-ready run's directory holds too.
 _COPIED = (BEST, TRAJECTORY, "motion.csv", "torques.csv", "filmstrip.png", "torques.png", "replay.html")
+
+
+def stage_row(k: int, stage: Stage, ga: dict, stage_seconds: float, chain: int = 0) -> dict:
+    """Stage ``k``'s row of stages.csv, as its stage.json holds it (the mark of a finished
+    stage): ``ga`` is the stage's algorithm's summary (evaluations, best_fitness, verdicts,
+    wall_seconds), ``stage_seconds`` its wall clock (s), ``chain`` its restart."""
+    return {"stage": k + 1, "name": stage.name, "restart": chain, "effort_scale": stage.effort_scale,
+            "robust_worlds": stage.robust_worlds, "population": stage.population,
+            "generations": stage.generations, "evaluations": ga["evaluations"],
+            "best_fitness": ga["best_fitness"], "verdicts": ga["verdicts"],
+            "wall_seconds": round(ga["wall_seconds"], 1), "stage_seconds": round(stage_seconds, 1)}
 
 
 class RobotReadyRun:
@@ -231,12 +242,7 @@ class RobotReadyRun:
         exp = Experiment(self.task_cls, config, out=where, figures=figures, **self.placement)
         t0 = time.perf_counter()
         summary = exp.run(resume=exp.checkpoint_path.exists(), progress=progress)
-        ga = summary["algorithms"][stage.algorithm]
-        row = {"stage": k + 1, "name": stage.name, "restart": chain, "effort_scale": stage.effort_scale,
-               "robust_worlds": stage.robust_worlds, "population": stage.population,
-               "generations": stage.generations, "evaluations": ga["evaluations"],
-               "best_fitness": ga["best_fitness"], "verdicts": ga["verdicts"],
-               "wall_seconds": round(ga["wall_seconds"], 1), "stage_seconds": round(time.perf_counter() - t0, 1)}
+        row = stage_row(k, stage, summary["algorithms"][stage.algorithm], time.perf_counter() - t0, chain)
         if attempt:  # left out of the first attempt's rows, so runs without retries read as before
             row["attempt"] = attempt
         atomic_write_json(done, row)
