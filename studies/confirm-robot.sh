@@ -17,6 +17,7 @@
 # capped solution (R1, R2), into docs/studies/confirm-robot-TASK/ and the records (R3's clocks
 # in the first seed's wall-clock.txt) into studies/records/confirm-robot-TASK/.
 set -uo pipefail
+source "$(dirname "$0")/lib.sh"
 task=${1:?usage: bash studies/confirm-robot.sh handstand|limbo|kick [seeds]}
 seeds=${2:-"110 111 112 113 114 115 116 117 118 119"}
 first=${seeds%% *}
@@ -36,16 +37,13 @@ nominal() {  # R3: the nominal run at the first seed (the paper's GA and hill cl
 table() {  # the table and records of the seeds finished so far (a session cut short keeps them)
   local done_dirs=() t
   for t in $seeds; do [ -f "$out/$name-seed$t/summary.json" ] && done_dirs+=("$out/$name-seed$t"); done
-  [ ${#done_dirs[@]} -gt 0 ] || return 0
   # with a plan file (the fallback's, whose best is chosen in validation worlds of both engines), the
   # report's worlds are also run in MuJoCo and sendable counted there too, beside R1's count
-  evohum robot-ready "${done_dirs[@]}" --exact ${PLAN:+--other-worlds} --out "docs/studies/confirm-robot-$name" > /dev/null
-  evohum robot-ready "${done_dirs[@]}" --copy-records "studies/records/confirm-robot-$name" > /dev/null
+  write_table "docs/studies/confirm-robot-$name" "studies/records/confirm-robot-$name" ${PLAN:+--other-worlds} \
+    "${done_dirs[@]}"
   # R3's clocks kept with the records: the first seed's run and the nominal run, each by /usr/bin/time -v
-  local kept=studies/records/confirm-robot-$name/$name-seed$first
-  if [ -f "$out/$name-seed$first.time" ] && [ -d "$kept" ]; then
-    { grep -H "Elapsed (wall clock)" "$out/$name-seed$first.time"; [ -f "$n.time" ] && grep -H "Elapsed (wall clock)" "$n.time"; } \
-      | sed "s|^$out/||" > "$kept/wall-clock.txt"
+  if [ -f "$out/$name-seed$first.time" ]; then
+    keep_clock "studies/records/confirm-robot-$name/$name-seed$first" "$out/$name-seed$first.time" "$n.time"
   fi
 }
 for s in $seeds; do

@@ -32,6 +32,7 @@
 # seed whose records are there and whose run directory is not (a fresh clone) is restored
 # from them, not run again, and counted in the table.
 set -uo pipefail
+source "$(dirname "$0")/lib.sh"
 plan=${1:?usage: bash studies/robot-plan.sh PLAN.toml handstand|limbo|kick [seeds]}
 task=${2:?usage: bash studies/robot-plan.sh PLAN.toml handstand|limbo|kick [seeds]}
 seeds=${3:-"0 1 2 3 4 5 6 7 8 9"}
@@ -76,12 +77,9 @@ for s in $seeds; do
   fi
   done_dirs=()
   for f in "$out/$name"-seed*/summary.json; do [ -f "$f" ] && done_dirs+=("$(dirname "$f")"); done
-  evohum robot-ready "${done_dirs[@]}" --exact --other-worlds --out "docs/studies/rr-$name" > /dev/null
-  evohum robot-ready "${done_dirs[@]}" --copy-records "$records" > /dev/null
+  write_table "docs/studies/rr-$name" "$records" --other-worlds "${done_dirs[@]}"
   # The seed's wall clock (/usr/bin/time -v) kept with its records: the cost varies by seed.
-  if [ -f "$d.time" ] && [ -d "$records/$name-seed$s" ]; then
-    grep "Elapsed (wall clock)" "$d.time" > "$records/$name-seed$s/wall-clock.txt"
-  fi
+  if [ -f "$d.time" ]; then keep_clock "$records/$name-seed$s" "$d.time"; fi
   if [ -n "${STOP_AT_MISSES:-}" ]; then  # the hypothesis' stopping rule: "supported" out of reach
     misses=$(for f in "${done_dirs[@]}"; do python -c "import json,sys; print(json.load(open(sys.argv[1]))['sendable'])" \
       "$f/summary.json"; done | grep -c False)
