@@ -280,12 +280,11 @@ PLANS: dict[str, Plan] = {
         Stage("x1.25", 50, 10, effort_scale=1.25),
         Stage("x1", 50, 10),
         Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run", "trunk_clearance": 0.01}),
-    ), when_missing="the HOAP-1's own motors are too weak for this search's handstand: on seeds 0-9 this chain kept "
-                    "one at x1 in 2 of 10; refined on stronger motors it was sendable in 4 of 10 at x1.25, 5 of 10 "
-                    "at x2, and at x1.5 (the better of two refinements, chosen in validation worlds) 8 of 10, then 5 "
-                    "of 10 on fresh seeds; at x1.5 with the motors' duty in the choice and up to four retries 9 of 10, "
-                    "its fresh seeds under way (docs/research/robot-ready.md). For motors x1.5: --plan "
-                    "studies/plans/handstand-x1.5-duty-retry4.toml; on these motors another --seed may find one"),
+    ), when_missing="the HOAP-1's own motors are too weak for this search's handstand; motors 1.5 times as strong "
+                    "would do: there the robot-ready run (--plan studies/plans/handstand-x1.5-duty-retry4.toml) "
+                    "was sendable in 9 of 10 seeds 0-9 and in 10 of 10 fresh seeds 120-129. This chain kept a "
+                    "handstand at x1 in 2 of 10 seeds 0-9; refined on x1.25 motors it was sendable in 4 of 10 "
+                    "(docs/research/robot-ready.md); on these motors another --seed may find one"),
     # The paper's search, then H19's refinement of v2's limbo: 12 common worlds and
     # margins under the bar and past the lean, so that the posture is not millimetres away.
     "limbo": Plan("limbo-v3", (
