@@ -5,6 +5,7 @@ and a resume that gives the uninterrupted run's bytes."""
 from __future__ import annotations
 
 import json
+import shutil
 from dataclasses import replace
 
 import numpy as np
@@ -578,6 +579,19 @@ def test_a_plan_with_the_duty_in_its_bar_ranks_a_motor_above_its_rating_below_ev
     (out / "selection.json").write_text(json.dumps(selection))
     resumed = RobotReadyRun(plan, seed=3, out=out, workers=1).run(resume=True, progress=False, say=lambda s: None)
     assert resumed == summary
+    # the other way (H-RR24b reusing H-RR24's first attempt): a plan without the duty that
+    # takes this run's stages and selection chooses, and passes, as one that ran them itself
+    without = replace(plan, select_duty=False)
+    fresh = RobotReadyRun(without, seed=3, out=tmp_path / "fresh", workers=1).run(progress=False, say=lambda s: None)
+    reused = tmp_path / "reused"
+    reused.mkdir()
+    shutil.copytree(out / "stages", reused / "stages")
+    shutil.copy(out / "selection.json", reused / "selection.json")
+    taken = RobotReadyRun(without, seed=3, out=reused, workers=1).run(progress=False, say=lambda s: None)
+    assert json.loads((reused / "selection.json").read_text()) == json.loads((tmp_path / "fresh" / "selection.json").read_text())
+    same = ("best_fitness", "sendable", "verdicts")
+    assert {k: taken[k] for k in same} == {k: fresh[k] for k in same}
+    assert (reused / "best.json").read_bytes() == (tmp_path / "fresh" / "best.json").read_bytes()
 
 
 @pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).parents[1] / "studies" / "plans")

@@ -149,7 +149,8 @@ def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, s
 
     ``duty``: the keywords of :func:`over_rated` but the path (``hold_seconds``,
     ``effort_scale``); with it each entry also holds ``over_rated``, its joints above their
-    rated torque, and the choice and the bar ask for none (H-RR22)."""
+    rated torque, and the choice and the bar ask for none (H-RR22). Without it no entry
+    holds ``over_rated``, also one a plan with the duty recorded (its shares are the same)."""
     old = read_json_file(record, "selection") if record.exists() else {}
     known = ({c["stage"]: c for c in old.get("candidates", []) + old.get("validated_earlier", [])}
              if (old.get("worlds"), old.get("seed")) == (worlds, seed) else {})
@@ -166,6 +167,8 @@ def select_best(candidates: dict[str, tuple[str | Path, str]], *, worlds: int, s
         if duty is not None and "over_rated" not in known[name]:  # one nominal episode, so a record without it is kept
             model = load_model() if model is None else model
             known[name]["over_rated"] = sorted(over_rated(path, algorithm, model=model, **duty))
+        if duty is None:  # a record made with the duty (reused by a plan without it): the duty is not this bar's
+            known[name].pop("over_rated", None)
         entries.append(known[name])
     selection = {"worlds": worlds, "seed": seed, "chosen": list(candidates)[choose(entries)], "candidates": entries}
     earlier = [e for name, e in known.items() if name not in candidates]
