@@ -9,9 +9,10 @@
 #   REUSE=handstand-x1.5-duty-retry4 REUSE_STAGES="1-strong 1-strong-a*" bash studies/robot-plan.sh \
 #     studies/plans/handstand-x1.25-duty-retry4.toml handstand
 #
-# REUSE_STAGES="1-strong 1-strong-a*": with REUSE, only the stage directories these patterns
-# name (each attempt's, -aK) come along, for a plan that shares its first stages and not the
-# rest (its later stages on other motors, say), and no selection.json.
+# REUSE_STAGES="1-strong 1-strong-a*": with REUSE, only the finished stage directories these
+# patterns name (each attempt's, -aK) come along, for a plan that shares its first stages and
+# not the rest (its later stages on other motors, say), and no selection.json; NAME's run
+# need not be finished (a stage is once its stage.json is written).
 # STOP_AT_MISSES=N: stop once N finished seeds are not sendable (a hypothesis' stopping rule,
 # written before its runs: "supported" is then out of reach).
 # SEARCH_FROM=DIR: a new seed's first stage is the study run DIR/TASK-seedS, when its
@@ -48,10 +49,14 @@ for s in $seeds; do
   fi
   if [ ! -e "$d" ] && [ -n "${REUSE:-}" ]; then
     from=$out/$REUSE-seed$s
-    [ -f "$from/summary.json" ] || from=studies/records/rr-$REUSE/$REUSE-seed$s
-    if [ -f "$from/summary.json" ] && [ -d "$from/stages" ] && [ -n "${REUSE_STAGES:-}" ]; then
+    [ -f "$from/summary.json" ] || [[ -n ${REUSE_STAGES:-} && -d $from/stages ]] \
+      || from=studies/records/rr-$REUSE/$REUSE-seed$s
+    if [ -d "$from/stages" ] && [ -n "${REUSE_STAGES:-}" ]; then
+      # a stage is finished once its stage.json is written, so a run still under way
+      # lends the stages it has finished
       mkdir -p "$d/stages"
-      for g in $REUSE_STAGES; do for x in "$from/stages/"$g; do [ -d "$x" ] && cp -r "$x" "$d/stages/"; done; done
+      for g in $REUSE_STAGES; do for x in "$from/stages/"$g; do
+        [ -f "$x/stage.json" ] && cp -r "$x" "$d/stages/"; done; done
       echo "$name seed $s: starts from $from's stages $(ls "$d/stages" | tr '\n' ' ')"
     elif [ -f "$from/summary.json" ] && [ -d "$from/stages" ]; then
       mkdir -p "$d" && cp -r "$from/stages" "$d/stages"
