@@ -109,6 +109,36 @@ def test_a_run_interrupted_between_stages_resumes_to_the_same_bytes(finished, tm
         assert (out / name).read_bytes() == (whole / name).read_bytes(), name
 
 
+def test_a_stage_resumed_mid_search_counts_its_seconds_before_the_interruption(finished, tmp_path, monkeypatch):
+    """A stage's clock (stage.json's stage_seconds) and the run's summary wall_seconds
+    add the seconds the stage's search ran before it was interrupted: the cost of a run cut
+    by a session's end is the whole run's, not the resuming process's."""
+    import evohum.run.experiment as experiment
+
+    evaluate, calls = experiment.Evaluator.__call__, {"n": 0}
+
+    def interrupted_after_one_generation(self, genomes, **kwargs):
+        calls["n"] += 1
+        if calls["n"] > 1:
+            raise KeyboardInterrupt
+        return evaluate(self, genomes, **kwargs)
+
+    out = tmp_path / "run"
+    monkeypatch.setattr(experiment.Evaluator, "__call__", interrupted_after_one_generation)
+    with pytest.raises(KeyboardInterrupt):
+        RobotReadyRun(TINY, seed=5, out=out, workers=1).run(progress=False, say=lambda s: None)
+    monkeypatch.setattr(experiment.Evaluator, "__call__", evaluate)
+    checkpoint = out / "stages/1-strong/checkpoint.json"
+    state = json.loads(checkpoint.read_text())
+    state["tracks"]["ga"]["seconds"] = 1000.0  # as if the first process had run 1,000 s
+    checkpoint.write_text(json.dumps(state))
+    summary = RobotReadyRun.from_dir(out, workers=1).run(resume=True, progress=False, say=lambda s: None)
+    row = json.loads((out / "stages/1-strong/stage.json").read_text())
+    assert row["wall_seconds"] >= 1000 and row["stage_seconds"] >= row["wall_seconds"]
+    assert summary["wall_seconds"] >= 1000
+    assert (out / "best.json").read_bytes() == (finished[0] / "best.json").read_bytes()
+
+
 def test_a_resume_with_another_plan_or_seed_is_refused(finished, tmp_path):
     whole, _, _ = finished
     other = RobotReadyRun(TINY.scaled(population=6), seed=5, out=whole, workers=1)

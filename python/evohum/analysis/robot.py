@@ -103,6 +103,14 @@ def stage_row(k: int, stage: Stage, ga: dict, stage_seconds: float, chain: int =
             "wall_seconds": round(ga["wall_seconds"], 1), "stage_seconds": round(stage_seconds, 1)}
 
 
+def run_seconds(rows: list[dict]) -> float:
+    """A robot-ready run's wall clock (s): the sum of its stages' clocks. A stage row
+    written before stage clocks counted a resume's earlier seconds (evohum 0.4.0 and the
+    records of 2026-12-25 and before) may hold less than its search's own clock, which
+    checkpoints carry across resumes; the larger of the two is taken."""
+    return round(sum(max(r["stage_seconds"], r["wall_seconds"]) for r in rows), 1)
+
+
 class RobotReadyRun:
     """A robot-ready run of ``plan`` with ``seed`` into ``out``.
 
@@ -242,7 +250,9 @@ class RobotReadyRun:
         exp = Experiment(self.task_cls, config, out=where, figures=figures, **self.placement)
         t0 = time.perf_counter()
         summary = exp.run(resume=exp.checkpoint_path.exists(), progress=progress)
-        row = stage_row(k, stage, summary["algorithms"][stage.algorithm], time.perf_counter() - t0, chain)
+        # a resumed stage's clock counts the seconds it ran before the interruption too
+        row = stage_row(k, stage, summary["algorithms"][stage.algorithm],
+                        time.perf_counter() - t0 + exp.resumed_seconds, chain)
         if attempt:  # left out of the first attempt's rows, so runs without retries read as before
             row["attempt"] = attempt
         atomic_write_json(done, row)
@@ -332,7 +342,7 @@ class RobotReadyRun:
             "when_missing": self.plan.when_missing,
             "effort_scale": self.plan.effort_scale,
             "motors_over_rated": self.motors_over_rated(),
-            "wall_seconds": round(sum(r["stage_seconds"] for r in (every or rows)), 1),
+            "wall_seconds": run_seconds(every or rows),
         }
         if self.plan.select_worlds:
             summary["selection"] = read_json_file(self.out / SELECTION, "selection")

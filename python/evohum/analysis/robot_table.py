@@ -8,7 +8,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from evohum.analysis.robot import PLAN_FILE, RobotReadyRun, held_behaviour, is_robot_ready_dir
+from evohum.analysis.robot import PLAN_FILE, RobotReadyRun, held_behaviour, is_robot_ready_dir, run_seconds
 from evohum.fileio import read_json_file
 from evohum.rundir import BEST, CONFIG, HISTORY
 
@@ -75,7 +75,7 @@ def robot_ready_rows(dirs, exact: bool = False, other_worlds: bool = False) -> l
                      "other_engine_behaviour": in_other,
                      "sendable": bool(s["sendable"]),
                      "motors_over_rated": ";".join(sorted(over)),
-                     "wall_seconds": s["wall_seconds"]})
+                     "wall_seconds": run_seconds(s["stages"])})
         if exact:
             algorithm = RobotReadyRun.from_dir(d).plan.stages[-1].algorithm
             rows[-1]["exact_behaviour"] = bool(exact_scores(d / BEST, algorithm)["metrics"].get(primary, False))

@@ -292,6 +292,9 @@ class Experiment:
                                 start=None if self.start is None else self.start[0])
             self.tracks[name] = _Track(name, search, self.config[name].population)
             self._check_race(cls)
+        #: s the searches had run before this process resumed them (0 for a fresh run): what
+        #: a caller adds to its own clock for the run's whole wall time
+        self.resumed_seconds = 0.0
 
     def _check_race(self, cls) -> None:
         """A raced task (``robust_race < 1``) must race at least the genomes an algorithm
@@ -436,6 +439,7 @@ class Experiment:
             raise ValueError(f"{self.checkpoint_path}: a damaged checkpoint, it cannot be resumed ({what}); "
                              f"start the run again or restore the file") from None
         self.history = history
+        self.resumed_seconds = sum(t.seconds for t in self.tracks.values())
 
     # -- the run -------------------------------------------------------------------------
     def run(self, *, resume: bool = False, progress: bool = True, lock_wait_seconds: float = 0.5) -> dict:
