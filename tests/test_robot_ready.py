@@ -526,6 +526,11 @@ def test_retries_run_the_stages_again_while_the_validation_choice_fails_and_choo
     stage = {"robust": "2-robust", "robust2": "3-robust2", "robust-a1": "2-robust-a1", "robust2-a1": "3-robust2-a1"}
     assert (out / "best.json").read_bytes() == (out / "stages" / stage[chosen] / "best.json").read_bytes()
     assert "attempt,chosen" in (out / "stages.csv").read_text().splitlines()[0]
+    from evohum.analysis.robot_table import robot_ready_markdown, robot_ready_rows
+
+    row = robot_ready_rows([out])[0]
+    assert (row["attempts"], row["chosen"]) == (2, chosen)
+    assert f"| {chosen} (2) |" in robot_ready_markdown([row]).splitlines()[2]
     said: list[str] = []
     resumed = RobotReadyRun(plan, seed=4, out=out, workers=1).run(resume=True, progress=False, say=said.append)
     assert resumed == summary

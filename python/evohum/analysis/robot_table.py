@@ -23,7 +23,8 @@ STAGE_RECORD_FILES = (CONFIG, BEST, HISTORY, "stage.json")
 
 #: The columns of robot-ready.csv, one row per run.
 ROBOT_COLUMNS = ("run", "task", "seed", "best_fitness", "behaviour", "torque_feasible", "success_rate",
-                 "other_engine_behaviour", "sendable", "motors_over_rated", "wall_seconds", "effort_scale")
+                 "other_engine_behaviour", "sendable", "motors_over_rated", "wall_seconds", "attempts", "chosen",
+                 "effort_scale")
 #: With ``--exact``: the behaviour replayed in the exact capped solution.
 EXACT_COLUMNS = ROBOT_COLUMNS + ("exact_behaviour",)
 #: With ``--other-worlds``: the behaviour's share of the report's worlds run in the other
@@ -75,7 +76,11 @@ def robot_ready_rows(dirs, exact: bool = False, other_worlds: bool = False) -> l
                      "other_engine_behaviour": in_other,
                      "sendable": bool(s["sendable"]),
                      "motors_over_rated": ";".join(sorted(over)),
-                     "wall_seconds": run_seconds(s["stages"])})
+                     "wall_seconds": run_seconds(s["stages"]),
+                     # how many rounds of stages the run took, and which candidate its
+                     # validation sent (empty without one: the last stage's best)
+                     "attempts": int(s.get("attempts", 1)),
+                     "chosen": s["selection"]["chosen"] if "selection" in s else ""})
         if exact:
             algorithm = RobotReadyRun.from_dir(d).plan.stages[-1].algorithm
             rows[-1]["exact_behaviour"] = bool(exact_scores(d / BEST, algorithm)["metrics"].get(primary, False))
@@ -93,10 +98,12 @@ def robot_ready_markdown(rows: list[dict]) -> str:
 
     exact = bool(rows) and all("exact_behaviour" in r for r in rows)
     held = bool(rows) and all("sendable_held_out" in r for r in rows)
+    chosen = any(r.get("chosen") for r in rows)
     lines = ["| run | seed | F | behaviour | in the worlds | other engine | torques | sendable | motors above rated |"
              + (" exact solution |" if exact else "") + (" the worlds in the other engine | sendable there too |"
-                                                          if held else ""),
-             "|---|---|---|---|---|---|---|---|---|" + ("---|" if exact else "") + ("---|---|" if held else "")]
+                                                          if held else "") + (" sent (attempt) |" if chosen else ""),
+             "|---|---|---|---|---|---|---|---|---|" + ("---|" if exact else "") + ("---|---|" if held else "")
+             + ("---|" if chosen else "")]
     for r in rows:
         other = "–" if r["other_engine_behaviour"] is None else "yes" if r["other_engine_behaviour"] else "no"
         lines.append(f"| {r['run']} | {r['seed']} | {r['best_fitness']:.2f} | {'yes' if r['behaviour'] else 'no'} | "
@@ -104,7 +111,8 @@ def robot_ready_markdown(rows: list[dict]) -> str:
                      f"{'**yes**' if r['sendable'] else 'no'} | {r['motors_over_rated'] or '–'} |"
                      + (f" {'yes' if r['exact_behaviour'] else 'no'} |" if exact else "")
                      + (f" {100 * r['other_worlds_success_rate']:.0f} % | {'yes' if r['sendable_held_out'] else 'no'} |"
-                        if held else ""))
+                        if held else "")
+                     + (f" {r.get('chosen') or '–'} ({r.get('attempts', 1)}) |" if chosen else ""))
     lines.append("")
     for task, scale in sorted({(r["task"], r.get("effort_scale", 1.0)) for r in rows}):
         these = [r for r in rows if r["task"] == task and r.get("effort_scale", 1.0) == scale]
