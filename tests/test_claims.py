@@ -135,6 +135,7 @@ def test_publish_copies_a_study_s_summaries_and_exports_its_median_seed_s_best_u
     shipped = json.loads((root / out["example"]).read_text())
     assert shipped["algorithms"]["ga"]["fitness"] == fitness[1]  # the median of three
     assert "study tiny-publish (a test)" in json.dumps(shipped)
+    assert "the median GA best of seeds 0, 1, 2" in json.dumps(shipped)  # odd: a middle run
     assert (root / "docs" / "media" / "limbo-tiny-filmstrip.png").stat().st_size > 0
     assert (root / "docs" / "media" / "limbo-tiny.gif").stat().st_size > 0
     assert _budget({"ga": (4, 2)}) == "population 4, 2 generations (12 evaluations)"

@@ -141,10 +141,12 @@ def report(study: Path, robustness: bool, root: Path | None = None, example: str
     media = example_name.removesuffix("-ga")
     target = root / "examples" / f"{example_name}.json"
     seeds = ", ".join(str(s) for s, _, _ in runs)
+    # an even count has no middle run: the one taken is the lower of the two middle ones
+    which = "the median GA best" if len(runs) % 2 else "the lower of the two middle GA bests"
     budget = _budget(next(r for r in planned if r.out.resolve() == run_dir.resolve()).budgets)
     _run(root, "-m", "evohum", "export", str(run_dir / BEST), str(target), "--algorithm", GA,
          "--how", f"evolved by the GA, not by hand: study {spec.name} ({how or 'docs/research/results.md'}), "
-                  f"{task}, seed {median_seed}, the median GA best of seeds {seeds} (F = {median_fitness:.2f})",
+                  f"{task}, seed {median_seed}, {which} of seeds {seeds} (F = {median_fitness:.2f})",
          "--command", f"python -m evohum.study studies/{spec.name}.toml --out runs/{spec.name}",
          "--budget", budget)
     replay_dir = study / f"replay-median-seed{median_seed}"
