@@ -55,10 +55,12 @@ for s in $seeds; do
   fi
   if [ -f "$d/summary.json" ]; then continue; fi
   timed=()
-  [ "$s" = "$first" ] && timed=(/usr/bin/time -v -o "$d.time")
   if [ -f "$d/robot-ready.json" ]; then
-    "${timed[@]}" python -m evohum.experiment --resume "$d" --no-progress > "$d.log" 2>&1
+    # a resume appends its clock and its log to the first process's: R3's time is their sum
+    [ "$s" = "$first" ] && timed=(/usr/bin/time -v -a -o "$d.time")
+    "${timed[@]}" python -m evohum.experiment --resume "$d" --no-progress >> "$d.log" 2>&1
   else
+    [ "$s" = "$first" ] && timed=(/usr/bin/time -v -o "$d.time")
     "${timed[@]}" python -m evohum.experiment "$task" "${plan[@]}" --seed "$s" --out "$d" --no-progress > "$d.log" 2>&1
   fi
   echo "$task seed $s: exit $? (0 sendable, 3 not, 4 on stronger motors only)"

@@ -18,7 +18,9 @@ write_table() {
 # keep_clock KEPT_DIR TIME_FILE...
 # The wall clocks of /usr/bin/time -v (each line named by its .time file) kept as
 # KEPT_DIR/wall-clock.txt, beside a run's records: a run's cost varies by seed and is
-# part of what a study measured. Nothing happens when KEPT_DIR is not there.
+# part of what a study measured. A resumed run's .time holds one clock per process (the
+# scripts append), so its wall time is the sum of its lines. Nothing happens when KEPT_DIR
+# is not there.
 keep_clock() {
   local kept=$1 f
   shift

@@ -72,8 +72,8 @@ for s in $seeds; do
     done
   fi
   if [ ! -f "$d/summary.json" ]; then
-    if [ -f "$d/robot-ready.json" ]; then
-      /usr/bin/time -v -o "$d.time" python -m evohum.experiment --resume "$d" --no-progress > "$d.log" 2>&1
+    if [ -f "$d/robot-ready.json" ]; then  # a resume appends its clock and log to the first process's
+      /usr/bin/time -v -a -o "$d.time" python -m evohum.experiment --resume "$d" --no-progress >> "$d.log" 2>&1
     else
       /usr/bin/time -v -o "$d.time" python -m evohum.experiment "$task" --plan "$plan" --seed "$s" --out "$d" \
         --no-progress > "$d.log" 2>&1

@@ -139,6 +139,24 @@ def test_a_stage_resumed_mid_search_counts_its_seconds_before_the_interruption(f
     assert (out / "best.json").read_bytes() == (finished[0] / "best.json").read_bytes()
 
 
+def test_a_run_from_stages_kept_as_records_replays_the_sent_best_for_its_motion_files(finished, tmp_path):
+    """Stages taken from a study's records (REUSE in a fresh clone) hold each best but not
+    its trajectory or torques; the run replays the sent best for them, so the run
+    directory's trajectory.csv and the motors' duty are those of a run that ran the stages."""
+    from evohum.analysis.robot_table import copy_records
+
+    whole = finished[0]
+    records = copy_records([whole], tmp_path / "records")[0]
+    out = tmp_path / "run"
+    out.mkdir()
+    shutil.copytree(records / "stages", out / "stages")
+    assert not (out / "stages/2-robust/trajectory.csv").exists()
+    summary = RobotReadyRun(TINY, seed=5, out=out, workers=1).run(progress=False, say=lambda s: None)
+    for name in ("best.json", "trajectory.csv", "torques.csv", "motion.csv"):
+        assert (out / name).read_bytes() == (whole / name).read_bytes(), name
+    assert summary["motors_over_rated"] == finished[1]["motors_over_rated"]
+
+
 def test_a_resume_with_another_plan_or_seed_is_refused(finished, tmp_path):
     whole, _, _ = finished
     other = RobotReadyRun(TINY.scaled(population=6), seed=5, out=whole, workers=1)
@@ -450,6 +468,9 @@ def test_a_plan_with_validation_worlds_sends_the_refinement_they_choose(tmp_path
     assert (out / "best.json").read_bytes() == (stage / "best.json").read_bytes()
     assert (out / "trajectory.csv").read_bytes() == (stage / "trajectory.csv").read_bytes()
     assert summary["best_fitness"] == json.loads((stage / "stage.json").read_text())["best_fitness"]
+    # the course is the sent best's lineage: a refinement after it is not on it
+    assert [r["chosen"] for r in summary["stages"]] == [True, True, chosen == "robust2"]
+    assert len((out / "history.csv").read_text().splitlines()) == 1 + {"robust": 4, "robust2": 6}[chosen]
     assert any("choosing the best of robust, robust2 in 2 validation worlds" in line for line in lines)
     assert sum(f"the best is stage {chosen}'s" in line for line in sendable_lines(summary)) == 1
     again = RobotReadyRun(plan, seed=2, out=out, workers=1).run(resume=True, progress=False, say=lambda s: None)
@@ -465,6 +486,37 @@ def test_a_plan_with_validation_worlds_sends_the_refinement_they_choose(tmp_path
     assert (records / "selection.json").exists() and robot_ready_rows([records], other_worlds=True)[0] == {
         **row, "run": str(records)}  # recomputed from the records, without a simulation
     assert "sendable there too" in robot_ready_markdown([row])
+
+
+def test_a_branch_starts_from_its_start_stages_algorithm(tmp_path):
+    """A branch from a CMA-ES search, placed after a GA refinement, warm-starts from the
+    search's CMA-ES best (the only one its best.json holds), not from a GA best."""
+    robust = {"robust": 1, "robust_draw": "run"}
+    plan = Plan("kick-v1", (Stage("search", 4, 1, algorithm="cmaes"), Stage("robust", 4, 0, task=robust),
+                            Stage("other", 4, 0, task=robust, start="search")), report_worlds=1, select_worlds=1)
+    out = tmp_path / "run"
+    RobotReadyRun(plan, seed=3, out=out, workers=1).run(progress=False, say=lambda s: None)
+    for stage in ("2-robust", "3-other"):
+        start = json.loads((out / "stages" / stage / "config.json").read_text())["start"]
+        assert start["path"] == str(out / "stages/1-search/best.json") and start["algorithm"] == "cmaes", stage
+
+
+def test_a_refinement_sent_before_the_last_ends_the_course_of_a_linear_plan(tmp_path, monkeypatch):
+    """A validation that sends a refinement other than the last (here forced to the first)
+    ends the run's course there: history.csv and the stages marked chosen are the sent
+    best's lineage, not the later refinement's too."""
+    import evohum.analysis.validation as validation
+
+    monkeypatch.setattr(validation, "choose", lambda entries: 0)
+    robust = {"robust": 1, "robust_draw": "run"}
+    plan = Plan("kick-v1", (Stage("search", 4, 1), Stage("robust", 4, 1, task=robust),
+                            Stage("robust2", 4, 1, task=robust)), report_worlds=1, select_worlds=1)
+    out = tmp_path / "run"
+    summary = RobotReadyRun(plan, seed=2, out=out, workers=1).run(progress=False, say=lambda s: None)
+    assert summary["selection"]["chosen"] == "robust"
+    assert [r["chosen"] for r in summary["stages"]] == [True, True, False]
+    assert len((out / "history.csv").read_text().splitlines()) == 1 + 2 + 2  # search's and robust's generations
+    assert (out / "best.json").read_bytes() == (out / "stages/2-robust/best.json").read_bytes()
 
 
 def test_a_branch_starts_from_the_named_stages_best_and_the_course_is_the_chosen_ones_lineage(tmp_path):
@@ -529,8 +581,9 @@ def test_retries_run_the_stages_again_while_the_validation_choice_fails_and_choo
     from evohum.analysis.robot_table import robot_ready_markdown, robot_ready_rows
 
     row = robot_ready_rows([out])[0]
-    assert (row["attempts"], row["chosen"]) == (2, chosen)
-    assert f"| {chosen} (2) |" in robot_ready_markdown([row]).splitlines()[2]
+    sent_in = 1 + int(chosen.endswith("-a1"))  # the attempt the sent best comes from
+    assert (row["attempts"], row["chosen"], row["chosen_attempt"]) == (2, chosen, sent_in)
+    assert f"| {chosen} ({sent_in} of 2) |" in robot_ready_markdown([row]).splitlines()[2]
     said: list[str] = []
     resumed = RobotReadyRun(plan, seed=4, out=out, workers=1).run(resume=True, progress=False, say=said.append)
     assert resumed == summary
@@ -597,6 +650,8 @@ def test_a_plan_with_the_duty_in_its_bar_ranks_a_motor_above_its_rating_below_ev
     plan = Plan("kick-v1", (Stage("search", 4, 0), Stage("robust", 4, 0, task=robust),
                             Stage("robust2", 4, 0, task=robust)), report_worlds=1, select_worlds=1, select_duty=True)
     assert Plan.from_dict(plan.to_dict()) == plan and "select_duty" not in replace(plan, select_duty=False).to_dict()
+    # the duty costs each candidate one nominal episode more than the validation's worlds
+    assert plan.episodes == replace(plan, select_duty=False).episodes + len(plan.candidates) == 4 + 8 + 8 + 2 * 4
     with pytest.raises(ValueError, match="select_duty"):
         Plan("kick-v1", plan.stages, select_duty=True)  # no validation to join
     with pytest.raises(ValueError, match="true or false"):

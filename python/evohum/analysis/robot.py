@@ -65,6 +65,7 @@ from evohum.run.experiment import Experiment
 from evohum.run.results import versions_json
 from evohum.rundir import (
     BEST,
+    CONFIG,
     HISTORY,
     HISTORY_FIELDS,
     TRAJECTORY,
@@ -173,10 +174,10 @@ class RobotReadyRun:
                 best, passed = self._select([r for p in paths for r in p], say)
                 if passed:
                     break
-            chosen_path = paths[best.get("attempt", 0)]
-            if self.plan.branches:  # the stages that led to the best: its lineage, not its attempt's every stage
-                lineage = set(self.plan.lineage(best["stage"] - 1))
-                chosen_path = [r for r in chosen_path if r["stage"] - 1 in lineage]
+            # the stages that led to the best: its lineage, not its attempt's every stage (a
+            # validation may send a refinement before the last, or a branch)
+            lineage = set(self.plan.lineage(best["stage"] - 1))
+            chosen_path = [r for r in paths[best.get("attempt", 0)] if r["stage"] - 1 in lineage]
             for r in every:
                 r["chosen"] = any(r is p for p in chosen_path)
             self._write_course(chosen_path, every, best)
@@ -246,7 +247,8 @@ class RobotReadyRun:
         seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain + RETRY_SEED_STRIDE * attempt
         # only the last stage's figures (or a candidate's, when the validation chooses) can be the run directory's
         figures = k == len(self.plan.stages) - 1 or (self.plan.select_worlds > 0 and k in self.plan.candidates)
-        config = stage.config(seed, start, self.plan.stages[k - 1].algorithm if k else GA)
+        # a stage starts from the best of the algorithm of the stage it starts from (a branch's too)
+        config = stage.config(seed, start, self.plan.stages[self.plan.start_of(k)].algorithm if k else GA)
         exp = Experiment(self.task_cls, config, out=where, figures=figures, **self.placement)
         t0 = time.perf_counter()
         summary = exp.run(resume=exp.checkpoint_path.exists(), progress=progress)
@@ -283,6 +285,8 @@ class RobotReadyRun:
             every = [{"attempt": 0, **r} for r in every]
         atomic_write_text(self.out / "stages.csv", csv_text(columns, every, ignore_extra=True))
         last = self.stage_dir(best["stage"] - 1, best.get("restart", 0), best.get("attempt", 0))
+        if not (last / TRAJECTORY).exists() or not (last / "torques.csv").exists():
+            self._replay_stage(last, self.plan.stages[best["stage"] - 1].algorithm)
         for name in _COPIED:
             if (last / name).exists():
                 shutil.copyfile(last / name, self.out / name)
@@ -290,6 +294,18 @@ class RobotReadyRun:
         title = f"{self.plan.task}, robot-ready ({' -> '.join(s.name for s in self.plan.stages)})"
         plots.plot_fitness(course, self.out / "fitness.png", title)
         plots.plot_fall_rate(course, self.out / "fall_rate.png", title)
+
+    @staticmethod
+    def _replay_stage(stage: Path, algorithm: str) -> None:
+        """Write a finished stage's motion files and figures from its best.json: a stage
+        taken from a study's records (``REUSE``) keeps its best and not its trajectory or
+        torques, which the run directory and the motors' duty need. The replay must give
+        the stored fitness bit for bit (:func:`evohum.run.replay.replay` checks)."""
+        from evohum.run.replay import replay
+
+        motion_hz = read_json_file(stage / CONFIG, "stage configuration")["config"]["run"].get("motion_hz", 100.0)
+        replay(stage / BEST, stage, algorithms=[algorithm], html=stage / "replay.html", motion_hz=motion_hz,
+               progress=False)
 
     def motors_over_rated(self) -> dict[str, dict]:
         """The joints whose RMS torque over the final hold is above their probable rated

@@ -215,8 +215,10 @@ class Plan:
     @property
     def episodes(self) -> int:
         """Episodes at most: every stage's, and the validation's (each candidate nominally
-        and in ``select_worlds`` worlds in each engine)."""
-        validation = (1 + 2 * self.select_worlds) * len(self.candidates) if self.select_worlds else 0
+        and in ``select_worlds`` worlds in each engine, and once more for the motors' duty
+        with ``select_duty``)."""
+        per_candidate = 1 + 2 * self.select_worlds + (1 if self.select_duty else 0)
+        validation = per_candidate * len(self.candidates) if self.select_worlds else 0
         return (1 + self.retries) * (validation + sum(s.episodes * (self.restarts if k in self.curriculum else 1)
                                                       for k, s in enumerate(self.stages)))
 

@@ -24,7 +24,7 @@ STAGE_RECORD_FILES = (CONFIG, BEST, HISTORY, "stage.json")
 #: The columns of robot-ready.csv, one row per run.
 ROBOT_COLUMNS = ("run", "task", "seed", "best_fitness", "behaviour", "torque_feasible", "success_rate",
                  "other_engine_behaviour", "sendable", "motors_over_rated", "wall_seconds", "attempts", "chosen",
-                 "effort_scale")
+                 "chosen_attempt", "effort_scale")
 #: With ``--exact``: the behaviour replayed in the exact capped solution.
 EXACT_COLUMNS = ROBOT_COLUMNS + ("exact_behaviour",)
 #: With ``--other-worlds``: the behaviour's share of the report's worlds run in the other
@@ -68,6 +68,7 @@ def robot_ready_rows(dirs, exact: bool = False, other_worlds: bool = False) -> l
         primary, rate, in_other = held_behaviour(s)
         report = s["report"]
         over = s["motors_over_rated"] if "motors_over_rated" in s else RobotReadyRun.from_dir(d).motors_over_rated()
+        on_course = [r for r in s["stages"] if r.get("chosen", True)]  # the stages that led to the best
         rows.append({"run": str(d), "task": s["task"], "effort_scale": float(s.get("effort_scale", 1.0)),
                      "seed": s["seed"], "best_fitness": s["best_fitness"],
                      "behaviour": bool(s["verdicts"].get(primary, False)),
@@ -77,10 +78,11 @@ def robot_ready_rows(dirs, exact: bool = False, other_worlds: bool = False) -> l
                      "sendable": bool(s["sendable"]),
                      "motors_over_rated": ";".join(sorted(over)),
                      "wall_seconds": run_seconds(s["stages"]),
-                     # how many rounds of stages the run took, and which candidate its
-                     # validation sent (empty without one: the last stage's best)
+                     # how many rounds of stages the run took, which candidate its validation
+                     # sent (empty without one: the last stage's best) and from which round
                      "attempts": int(s.get("attempts", 1)),
-                     "chosen": s["selection"]["chosen"] if "selection" in s else ""})
+                     "chosen": s["selection"]["chosen"] if "selection" in s else "",
+                     "chosen_attempt": 1 + int(on_course[-1].get("attempt", 0))})
         if exact:
             algorithm = RobotReadyRun.from_dir(d).plan.stages[-1].algorithm
             rows[-1]["exact_behaviour"] = bool(exact_scores(d / BEST, algorithm)["metrics"].get(primary, False))
@@ -101,7 +103,7 @@ def robot_ready_markdown(rows: list[dict]) -> str:
     chosen = any(r.get("chosen") for r in rows)
     lines = ["| run | seed | F | behaviour | in the worlds | other engine | torques | sendable | motors above rated |"
              + (" exact solution |" if exact else "") + (" the worlds in the other engine | sendable there too |"
-                                                          if held else "") + (" sent (attempt) |" if chosen else ""),
+                                                          if held else "") + (" sent (its attempt of all) |" if chosen else ""),
              "|---|---|---|---|---|---|---|---|---|" + ("---|" if exact else "") + ("---|---|" if held else "")
              + ("---|" if chosen else "")]
     for r in rows:
@@ -112,7 +114,8 @@ def robot_ready_markdown(rows: list[dict]) -> str:
                      + (f" {'yes' if r['exact_behaviour'] else 'no'} |" if exact else "")
                      + (f" {100 * r['other_worlds_success_rate']:.0f} % | {'yes' if r['sendable_held_out'] else 'no'} |"
                         if held else "")
-                     + (f" {r.get('chosen') or '–'} ({r.get('attempts', 1)}) |" if chosen else ""))
+                     + (f" {r.get('chosen') or '–'} ({r.get('chosen_attempt', 1)} of {r.get('attempts', 1)}) |"
+                        if chosen else ""))
     lines.append("")
     for task, scale in sorted({(r["task"], r.get("effort_scale", 1.0)) for r in rows}):
         these = [r for r in rows if r["task"] == task and r.get("effort_scale", 1.0) == scale]
