@@ -157,6 +157,31 @@ def test_a_run_from_stages_kept_as_records_replays_the_sent_best_for_its_motion_
     assert summary["motors_over_rated"] == finished[1]["motors_over_rated"]
 
 
+def test_a_run_moved_mid_stage_resumes_from_its_new_place_to_the_same_bytes(finished, tmp_path, monkeypatch):
+    """A stage under way recorded its start as a path in the run's folder; the run, moved
+    (or named by another path) and resumed, continues that stage and ends with the bytes of
+    the uninterrupted run."""
+    import evohum.run.experiment as experiment
+
+    evaluate, calls = experiment.Evaluator.__call__, {"n": 0}
+
+    def interrupted_in_the_second_stage(self, genomes, **kwargs):
+        calls["n"] += 1
+        if calls["n"] > 3:  # stage 1's two generations, then stage 2's first
+            raise KeyboardInterrupt
+        return evaluate(self, genomes, **kwargs)
+
+    monkeypatch.setattr(experiment.Evaluator, "__call__", interrupted_in_the_second_stage)
+    with pytest.raises(KeyboardInterrupt):
+        RobotReadyRun(TINY, seed=5, out=tmp_path / "here", workers=1).run(progress=False, say=lambda s: None)
+    monkeypatch.setattr(experiment.Evaluator, "__call__", evaluate)
+    assert (tmp_path / "here/stages/2-robust/checkpoint.json").exists()
+    (tmp_path / "here").rename(tmp_path / "there")
+    RobotReadyRun.from_dir(tmp_path / "there", workers=1).run(resume=True, progress=False, say=lambda s: None)
+    for name in ("best.json", "history.csv", "trajectory.csv"):
+        assert (tmp_path / "there" / name).read_bytes() == (finished[0] / name).read_bytes(), name
+
+
 def test_a_resume_with_another_plan_or_seed_is_refused(finished, tmp_path):
     whole, _, _ = finished
     other = RobotReadyRun(TINY.scaled(population=6), seed=5, out=whole, workers=1)

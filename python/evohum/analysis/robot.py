@@ -244,6 +244,11 @@ class RobotReadyRun:
             + (f", each in {1 + stage.robust_worlds} worlds" if stage.robust_worlds else "")
             + ("" if start is None else ", from the previous stage's best" if not stage.start
                else f", from stage {stage.start}'s best"))
+        if start is not None and (where / "checkpoint.json").exists():
+            # a stage under way keeps the start path it began with (its configuration's hash is
+            # checked on resume), so the run resumes from another spelling or place of its folder;
+            # the start genome itself is recorded in the stage's config.json
+            start = read_json_file(where / CONFIG, "stage configuration")["config"]["run"].get("start_from", start)
         seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain + RETRY_SEED_STRIDE * attempt
         # only the last stage's figures (or a candidate's, when the validation chooses) can be the run directory's
         figures = k == len(self.plan.stages) - 1 or (self.plan.select_worlds > 0 and k in self.plan.candidates)
