@@ -60,8 +60,9 @@ for s in $seeds; do
       echo "$name seed $s: starts from $from's stages $(ls "$d/stages" | tr '\n' ' ')"
     elif [ -f "$from/summary.json" ] && [ -d "$from/stages" ]; then
       mkdir -p "$d" && cp -r "$from/stages" "$d/stages"
-      # its candidates' validation too: an entry is a function of the stage's best and the
-      # validation's worlds and seed, which the selection checks before it keeps one
+      # its candidates' validation too: an entry is a function of the stage's best (the run
+      # refuses a copied stage its plan would not have run) and of the validation's worlds
+      # and seed, which the selection checks before it keeps one
       [ -f "$from/selection.json" ] && cp "$from/selection.json" "$d/selection.json"
       echo "$name seed $s: starts from $from's finished stages"
     fi

@@ -182,6 +182,18 @@ def test_a_run_moved_mid_stage_resumes_from_its_new_place_to_the_same_bytes(fini
         assert (tmp_path / "there" / name).read_bytes() == (finished[0] / name).read_bytes(), name
 
 
+def test_a_finished_stage_the_plan_would_not_have_run_is_refused_by_what_differs(finished, tmp_path):
+    """Finished stages copied in from another run (REUSE) are taken only if the plan would
+    have run them: the same sizes, motors, stream and task options."""
+    for seed, plan, named in ((6, TINY, "run.seed = 5 there, 6"),
+                              (5, TINY.scaled(population=6), "population = 4 there, 6")):
+        out = tmp_path / f"run-{seed}-{plan.stages[0].population}"
+        out.mkdir()
+        shutil.copytree(finished[0] / "stages", out / "stages")
+        with pytest.raises(ValueError, match=named):
+            RobotReadyRun(plan, seed=seed, out=out, workers=1).run(progress=False, say=lambda s: None)
+
+
 def test_a_resume_with_another_plan_or_seed_is_refused(finished, tmp_path):
     whole, _, _ = finished
     other = RobotReadyRun(TINY.scaled(population=6), seed=5, out=whole, workers=1)

@@ -41,6 +41,7 @@ Every stage checkpoints, so ``resume`` continues where a run stopped, to the sam
 
 from __future__ import annotations
 
+import json
 import shutil
 import time
 from pathlib import Path
@@ -110,6 +111,28 @@ def run_seconds(rows: list[dict]) -> float:
     records of 2026-12-25 and before) may hold less than its search's own clock, which
     checkpoints carry across resumes; the larger of the two is taken."""
     return round(sum(max(r["stage_seconds"], r["wall_seconds"]) for r in rows), 1)
+
+
+def _check_finished_stage(where: Path, row: dict, stage: Stage, seed: int) -> None:
+    """Refuse a finished stage (its stage.json) that this plan would not have run: one
+    copied from another plan's run (``REUSE``) or left by an edit, whose sizes, motors,
+    algorithm, stream or task options differ from ``stage``'s at ``seed``. Named by the
+    first thing that differs."""
+    config = read_json_file(where / CONFIG, "stage configuration")["config"] if (where / CONFIG).exists() else None
+    wanted = {"population": stage.population, "generations": stage.generations, "effort_scale": stage.effort_scale}
+    found = [(key, row.get(key), value) for key, value in wanted.items() if row.get(key) != value]
+    if config is not None:
+        run = config.get("run", {})
+        found += [(f"run.{key}", run.get(key), value) for key, value in (("seed", seed), ("algorithm", stage.algorithm))
+                  if run.get(key) != value]
+        task = json.loads(json.dumps(stage.task))  # as the configuration records them (lists, not tuples)
+        found += [(f"task.{key}", config.get("task", {}).get(key), value) for key, value in task.items()
+                  if config.get("task", {}).get(key) != value]
+    if found:
+        key, there, here = found[0]
+        raise ValueError(f"{where}: a finished stage this plan would not have run ({key} = {there!r} there, "
+                         f"{here!r} in the plan's stage {stage.name!r}); remove it to run the stage, or choose "
+                         f"another --out")
 
 
 class RobotReadyRun:
@@ -235,8 +258,11 @@ class RobotReadyRun:
         result); its row of stages.csv."""
         where = self.stage_dir(k, chain, attempt)
         done = where / "stage.json"
+        seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain + RETRY_SEED_STRIDE * attempt
         if done.exists():
-            return read_json_file(done, "stage summary")
+            row = read_json_file(done, "stage summary")
+            _check_finished_stage(where, row, stage, seed)
+            return row
         say(f"stage {k + 1}/{len(self.plan.stages)} {stage.name}" + (f" (restart {chain + 1})" if chain else "")
             + (f" (retry {attempt})" if attempt else "")
             + f": efforts x{stage.effort_scale:g}, "
@@ -249,7 +275,6 @@ class RobotReadyRun:
             # checked on resume), so the run resumes from another spelling or place of its folder;
             # the start genome itself is recorded in the stage's config.json
             start = read_json_file(where / CONFIG, "stage configuration")["config"]["run"].get("start_from", start)
-        seed = self.seed + STAGE_SEED_STRIDE * k + RESTART_SEED_STRIDE * chain + RETRY_SEED_STRIDE * attempt
         # only the last stage's figures (or a candidate's, when the validation chooses) can be the run directory's
         figures = k == len(self.plan.stages) - 1 or (self.plan.select_worlds > 0 and k in self.plan.candidates)
         # a stage starts from the best of the algorithm of the stage it starts from (a branch's too)
