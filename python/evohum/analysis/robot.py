@@ -71,6 +71,7 @@ from evohum.rundir import (
     HISTORY_FIELDS,
     TRAJECTORY,
     RunDir,
+    read_config,
     read_history,
     read_history_rows,
     write_history,
@@ -118,7 +119,7 @@ def _check_finished_stage(where: Path, row: dict, stage: Stage, seed: int) -> No
     copied from another plan's run (``REUSE``) or left by an edit, whose sizes, motors,
     algorithm, stream or task options differ from ``stage``'s at ``seed``. Named by the
     first thing that differs."""
-    config = read_json_file(where / CONFIG, "stage configuration")["config"] if (where / CONFIG).exists() else None
+    config = read_config(where)["config"] if (where / CONFIG).exists() else None
     wanted = {"population": stage.population, "generations": stage.generations, "effort_scale": stage.effort_scale}
     found = [(key, row.get(key), value) for key, value in wanted.items() if row.get(key) != value]
     if config is not None:
@@ -274,7 +275,7 @@ class RobotReadyRun:
             # a stage under way keeps the start path it began with (its configuration's hash is
             # checked on resume), so the run resumes from another spelling or place of its folder;
             # the start genome itself is recorded in the stage's config.json
-            start = read_json_file(where / CONFIG, "stage configuration")["config"]["run"].get("start_from", start)
+            start = read_config(where)["config"]["run"].get("start_from", start)
         # only the last stage's figures (or a candidate's, when the validation chooses) can be the run directory's
         figures = k == len(self.plan.stages) - 1 or (self.plan.select_worlds > 0 and k in self.plan.candidates)
         # a stage starts from the best of the algorithm of the stage it starts from (a branch's too)
@@ -333,7 +334,7 @@ class RobotReadyRun:
         the stored fitness bit for bit (:func:`evohum.run.replay.replay` checks)."""
         from evohum.run.replay import replay
 
-        motion_hz = read_json_file(stage / CONFIG, "stage configuration")["config"]["run"].get("motion_hz", 100.0)
+        motion_hz = read_config(stage)["config"]["run"].get("motion_hz", 100.0)
         replay(stage / BEST, stage, algorithms=[algorithm], html=stage / "replay.html", motion_hz=motion_hz,
                progress=False)
 
