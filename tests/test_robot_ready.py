@@ -589,20 +589,29 @@ def test_a_branch_starts_from_the_named_stages_best_and_the_course_is_the_chosen
              restarts=2)
 
 
-def test_retries_run_the_stages_again_while_the_validation_choice_fails_and_choose_among_every_attempt(tmp_path):
+RETRIED = Plan("kick-v1", (Stage("search", 4, 0), Stage("robust", 4, 0, task={"robust": 1, "robust_draw": "run"}),
+                           Stage("robust2", 4, 0, task={"robust": 1, "robust_draw": "run"})),
+               report_worlds=1, select_worlds=1, retries=1)
+
+
+@pytest.fixture(scope="module")
+def retried(tmp_path_factory):
+    """RETRIED run at seed 4: a tiny search's best kicks in no world, so attempt 0 fails."""
+    out = tmp_path_factory.mktemp("retried") / "run"
+    return out, RobotReadyRun(RETRIED, seed=4, out=out, workers=1).run(progress=False, say=lambda s: None)
+
+
+@pytest.mark.xdist_group("retried")
+def test_retries_run_the_stages_again_while_the_validation_choice_fails_and_choose_among_every_attempt(retried):
     """retries (H-RR15): a choice that fails the validation's bar (a tiny search's best
     kicks in no world) sends every stage round again with new streams, at most retries
     times; the best is chosen among every attempt's candidates."""
     from evohum.analysis.validation import passes
 
-    plan = Plan("kick-v1", (Stage("search", 4, 0), Stage("robust", 4, 0, task={"robust": 1, "robust_draw": "run"}),
-                            Stage("robust2", 4, 0, task={"robust": 1, "robust_draw": "run"})),
-                report_worlds=1, select_worlds=1, retries=1)
+    plan, (out, summary) = RETRIED, retried
     assert plan.episodes == 2 * (4 + 8 + 8 + 2 * 3) and Plan.from_dict(plan.to_dict()) == plan
     with pytest.raises(ValueError, match="only with select_worlds"):
         Plan("kick-v1", plan.stages, retries=1)
-    out = tmp_path / "run"
-    summary = RobotReadyRun(plan, seed=4, out=out, workers=1).run(progress=False, say=lambda s: None)
     selection = json.loads((out / "selection.json").read_text())
     assert not passes(selection["candidates"][0]) and not passes(selection["candidates"][1])  # attempt 0 failed
     assert [c["stage"] for c in selection["candidates"]] == ["robust", "robust2", "robust-a1", "robust2-a1"]
@@ -625,6 +634,44 @@ def test_retries_run_the_stages_again_while_the_validation_choice_fails_and_choo
     resumed = RobotReadyRun(plan, seed=4, out=out, workers=1).run(resume=True, progress=False, say=said.append)
     assert resumed == summary
     assert not any("choosing the best" in line for line in said)  # no candidate validated again on resume
+
+
+@pytest.mark.xdist_group("retried")
+def test_an_attempt_whose_search_has_the_plans_retry_verdicts_is_retried_at_once_to_the_ungated_runs_bytes(
+        retried, tmp_path):
+    """retry_when (H-RR27): attempt 0's search best kicks not even nominally, so with
+    ``retry_when = {kick = false}`` its refinements are skipped and attempt 1 runs at once;
+    each attempt's streams are its own, so attempt 1's stages and the sent best are the bytes
+    of the ungated run's, which refined attempt 0 for nothing. The last attempt is refined
+    whatever its search holds."""
+    out, summary = retried
+    gated = replace(RETRIED, retry_when={"kick": False})
+    assert Plan.from_dict(gated.to_dict()) == gated and "retry_when" not in RETRIED.to_dict()
+    with pytest.raises(ValueError, match="only with retries"):
+        Plan("kick-v1", RETRIED.stages, select_worlds=1, retry_when={"kick": False})
+    with pytest.raises(ValueError, match="did you mean 'kick'"):
+        replace(RETRIED, retry_when={"kicks": False})
+    with pytest.raises(ValueError, match="true or false"):
+        replace(RETRIED, retry_when={"kick": 0})
+    # a verdict at the other value does not skip: the ungated run's first search kicks no more than this
+    assert not RobotReadyRun(replace(RETRIED, retry_when={"kick": True}), seed=4, out=tmp_path / "x")._skips(
+        0, summary["stages"][0])
+    lines: list[str] = []
+    there = tmp_path / "gated"
+    result = RobotReadyRun(gated, seed=4, out=there, workers=1).run(progress=False, say=lines.append)
+    assert not summary["stages"][0]["verdicts"]["kick"]  # the gate's condition, in the ungated run too
+    assert sorted(p.name for p in (there / "stages").iterdir()) == ["1-search", "1-search-a1", "2-robust-a1",
+                                                                    "3-robust2-a1"]
+    assert result["skipped_attempts"] == [0] and result["attempts"] == 2
+    assert any("refinements are skipped" in line for line in lines)
+    for stage in ("1-search", "1-search-a1", "2-robust-a1", "3-robust2-a1"):
+        assert (there / "stages" / stage / "best.json").read_bytes() == (out / "stages" / stage / "best.json").read_bytes()
+    selection = json.loads((there / "selection.json").read_text())
+    assert [c["stage"] for c in selection["candidates"]] == ["robust-a1", "robust2-a1"]
+    assert selection["chosen"] == summary["selection"]["chosen"]  # attempt 0's candidates passed nothing
+    for name in ("best.json", "trajectory.csv"):
+        assert (there / name).read_bytes() == (out / name).read_bytes()
+    assert any("retry_when (1 of them)" in line for line in sendable_lines(result))
 
 
 def test_the_validation_bar_is_the_plans_and_a_share_of_each_engines_worlds():

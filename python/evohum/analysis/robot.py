@@ -195,6 +195,8 @@ class RobotReadyRun:
                 if not self.plan.select_worlds:
                     best = path_rows[-1]
                     break
+                if self._skips(attempt, path_rows[0]):  # no refinement ran: nothing new to choose between
+                    continue
                 best, passed = self._select([r for p in paths for r in p], say)
                 if passed:
                     break
@@ -212,6 +214,11 @@ class RobotReadyRun:
         the stages that lead to its last stage's best, and of every stage it ran."""
         stages, last = self.plan.stages, len(self.plan.stages) - 1
         rows = [self._stage(0, stages[0], None, progress, say, attempt=attempt)]
+        if self._skips(attempt, rows[0]):
+            said = ", ".join(f"{k.replace('_', ' ')} {'yes' if v else 'no'}" for k, v in self.plan.retry_when.items())
+            say(f"attempt {attempt + 1}: the {stages[0].name} stage's best (F = {rows[0]['best_fitness']:.3f}) has "
+                f"{said}: its refinements are skipped and the stages run again (retry_when)")
+            return rows, rows
         if self.plan.restarts == 1:  # one chain: every stage from its start's best (the previous one's, or a branch's)
             for k in range(1, last + 1):
                 start = str(self.stage_dir(self.plan.start_of(k), attempt=attempt) / BEST)
@@ -229,6 +236,17 @@ class RobotReadyRun:
         path_rows = rows + chains[chosen][0]
         path_rows.append(self._stage(last, stages[last], chains[chosen][1], progress, say, attempt=attempt))
         return path_rows, rows + [r for c in chains for r in c[0]] + path_rows[len(rows) + len(chains[chosen][0]):]
+
+    @property
+    def _primary(self) -> str:
+        return primary_verdict({"task": self.plan.task})
+
+    def _skips(self, attempt: int, first: dict) -> bool:
+        """Whether attempt ``attempt`` stops after its first stage (``first``: its row):
+        when that stage's best has every verdict :attr:`Plan.retry_when` names at its value
+        and a retry is left."""
+        return (bool(self.plan.retry_when) and attempt < self.plan.retries
+                and all(first["verdicts"].get(k) == v for k, v in self.plan.retry_when.items()))
 
     def _select(self, rows: list[dict], say) -> tuple[dict, bool]:
         """The row of the candidate stage whose best the validation worlds choose
@@ -249,7 +267,7 @@ class RobotReadyRun:
     def _choose(self, chains: list[list[dict]]) -> int:
         """The restart the last stage continues: the one whose curriculum ends with the
         task's first verdict held, then with the highest fitness (ties: the first)."""
-        primary = primary_verdict({"task": self.plan.task})
+        primary = self._primary
         keys = [(bool(c[-1]["verdicts"].get(primary, False)), c[-1]["best_fitness"], -i) for i, c in enumerate(chains)]
         return max(range(len(chains)), key=lambda i: keys[i])
 
@@ -398,6 +416,11 @@ class RobotReadyRun:
         if self.plan.retries:
             summary["attempts"] = 1 + max(r.get("attempt", 0) for r in (every or rows))
             summary["select_bar"] = self.plan.select_bar
+        if self.plan.retry_when:  # the attempts whose refinements were skipped (0: the first)
+            by_attempt: dict[int, list[dict]] = {}
+            for r in every or rows:
+                by_attempt.setdefault(r.get("attempt", 0), []).append(r)
+            summary["skipped_attempts"] = [a for a, rs in sorted(by_attempt.items()) if self._skips(a, rs[0])]
         atomic_write_json(self.out / "summary.json", summary)
         say(format_report(report))
         return summary
@@ -443,8 +466,10 @@ def sendable_lines(summary: dict) -> list[str]:
                      "worlds: " + ", ".join(f"{e} {100 * v:.0f} %" for e, v in shares.items())
                      + (f" (after {summary['attempts']} attempts: the stages ran again while the choice held in "
                         f"under {100 * summary.get('select_bar', ROBUST_SURVIVAL):.0f} % of them"
-                        + (" or held a motor above its rated torque" if summary.get("select_duty") else "") + ")"
-                        if summary.get("attempts", 1) > 1 else ""))
+                        + (" or held a motor above its rated torque" if summary.get("select_duty") else "")
+                        + (f", or at once when the search's best had the verdicts of the plan's retry_when "
+                           f"({len(summary['skipped_attempts'])} of them)" if summary.get("skipped_attempts") else "")
+                        + ")" if summary.get("attempts", 1) > 1 else ""))
     held = bool(summary["verdicts"].get(primary, True))
     for joint, d in (summary.get("motors_over_rated") or {}).items() if held else ():  # a pose worth holding
         lines.append(f"  motor duty: {joint.replace('_', ' ')} holds at {d['rms_hold_nm']:.2f} N·m RMS over the final "

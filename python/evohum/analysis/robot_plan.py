@@ -118,7 +118,14 @@ class Plan:
     attempt's candidates (H-RR15); ``select_bar``: that bar's share of each engine's
     validation worlds (the report's 90 % by default; H-RR16 asks for more); ``select_duty``:
     the bar and the choice also ask that a candidate's nominal episode holds no joint above
-    its probable rated torque over the final hold (H-RR22, :func:`~evohum.analysis.validation.over_rated`)."""
+    its probable rated torque over the final hold (H-RR22, :func:`~evohum.analysis.validation.over_rated`);
+    ``retry_when`` (with ``retries``): verdict -> value; an attempt whose first stage's best
+    has every one of these verdicts (nominally, as its run judged it) is not refined, and the
+    stages run again at once, as they would once its refinements failed the validation
+    (H-RR27: the limbo's ``{limbo_posture = false, clears_bar = true}``, a forward bow that
+    no refinement has turned into a lean back); the last attempt is always refined. Each
+    attempt's streams are its own, so the attempts a gated run makes give the bytes of the
+    same attempts ungated."""
 
     task: str
     stages: tuple[Stage, ...]
@@ -138,6 +145,8 @@ class Plan:
     select_bar: float = ROBUST_SURVIVAL
     #: whether the validation's bar and choice ask for no joint above its rated torque over the hold
     select_duty: bool = False
+    #: the search best's verdicts (name -> value) at which an attempt skips its refinements (retries)
+    retry_when: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         get_task(self.task)  # a known task
@@ -179,6 +188,16 @@ class Plan:
         if not isinstance(self.select_duty, bool) or (self.select_duty and not self.select_worlds):
             raise ValueError(f"select_duty should be true or false, and true only with select_worlds (the validation "
                              f"whose bar it joins); got {self.select_duty!r}")
+        if self.retry_when and not self.retries:
+            raise ValueError(f"retry_when is set only with retries (an attempt it skips is retried); got "
+                             f"{self.retry_when!r} with retries = 0")
+        verdicts = get_task(self.task).verdicts
+        for name, value in self.retry_when.items():
+            if name not in verdicts:
+                raise ValueError(f"retry_when names {name!r}, not a verdict of {self.task}"
+                                 f"{suggest(name, verdicts, valid='listed')}")
+            if not isinstance(value, bool):
+                raise ValueError(f"retry_when's {name!r} should be true or false, got {value!r}")
 
     @property
     def candidates(self) -> tuple[int, ...]:
@@ -239,12 +258,14 @@ class Plan:
             out["select_bar"] = self.select_bar
         if self.select_duty:  # likewise left out when false
             out["select_duty"] = True
+        if self.retry_when:  # likewise left out when empty
+            out["retry_when"] = dict(self.retry_when)
         return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Plan":
         keys = ("task", "stages", "report_worlds", "report_seed", "restarts", "when_missing", "effort_scale",
-                "select_worlds", "retries", "select_bar", "select_duty")
+                "select_worlds", "retries", "select_bar", "select_duty", "retry_when")
         for key in data:
             if key not in keys:
                 raise ValueError(f"unknown key {key!r} in a robot-ready plan{suggest(key, keys)}")
@@ -261,7 +282,7 @@ class Plan:
                    when_missing=str(data.get("when_missing", "")), effort_scale=float(data.get("effort_scale", 1.0)),
                    select_worlds=int(data.get("select_worlds", 0)), retries=int(data.get("retries", 0)),
                    select_bar=float(data.get("select_bar", ROBUST_SURVIVAL)),
-                   select_duty=data.get("select_duty", False))
+                   select_duty=data.get("select_duty", False), retry_when=dict(data.get("retry_when", {})))
 
     def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
         """This plan with every stage's population and/or generations replaced (a quick
@@ -269,7 +290,7 @@ class Plan:
         stages = tuple(replace(s, population=population or s.population,
                                generations=s.generations if generations is None else generations,
                                task=dict(s.task), ga=dict(s.ga)) for s in self.stages)
-        return replace(self, stages=stages)
+        return replace(self, stages=stages, retry_when=dict(self.retry_when))
 
 
 #: The built-in plans, by task name (docs/guide/robot-ready.md gives the measurements
