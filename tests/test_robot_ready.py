@@ -645,6 +645,7 @@ def test_an_attempt_whose_search_has_the_plans_retry_verdicts_is_retried_at_once
     of the ungated run's, which refined attempt 0 for nothing. The last attempt is refined
     whatever its search holds."""
     out, summary = retried
+    assert not summary["stages"][0]["verdicts"]["kick"]  # the gate's condition, in the ungated run
     gated = replace(RETRIED, retry_when={"kick": False})
     assert Plan.from_dict(gated.to_dict()) == gated and "retry_when" not in RETRIED.to_dict()
     with pytest.raises(ValueError, match="only with retries"):
@@ -653,13 +654,15 @@ def test_an_attempt_whose_search_has_the_plans_retry_verdicts_is_retried_at_once
         replace(RETRIED, retry_when={"kicks": False})
     with pytest.raises(ValueError, match="true or false"):
         replace(RETRIED, retry_when={"kick": 0})
+    for bad in ("kick", [("kick", False)], True):  # not a table
+        with pytest.raises(ValueError, match="a table of verdicts"):
+            Plan.from_dict({**gated.to_dict(), "retry_when": bad})
     # a verdict at the other value does not skip: the ungated run's first search kicks no more than this
     assert not RobotReadyRun(replace(RETRIED, retry_when={"kick": True}), seed=4, out=tmp_path / "x")._skips(
         0, summary["stages"][0])
     lines: list[str] = []
     there = tmp_path / "gated"
     result = RobotReadyRun(gated, seed=4, out=there, workers=1).run(progress=False, say=lines.append)
-    assert not summary["stages"][0]["verdicts"]["kick"]  # the gate's condition, in the ungated run too
     assert sorted(p.name for p in (there / "stages").iterdir()) == ["1-search", "1-search-a1", "2-robust-a1",
                                                                     "3-robust2-a1"]
     assert result["skipped_attempts"] == [0] and result["attempts"] == 2
@@ -671,7 +674,12 @@ def test_an_attempt_whose_search_has_the_plans_retry_verdicts_is_retried_at_once
     assert selection["chosen"] == summary["selection"]["chosen"]  # attempt 0's candidates passed nothing
     for name in ("best.json", "trajectory.csv"):
         assert (there / name).read_bytes() == (out / name).read_bytes()
-    assert any("retry_when (1 of them)" in line for line in sendable_lines(result))
+    assert any("1 of the attempts skipped their refinements" in line for line in sendable_lines(result))
+    said: list[str] = []  # a resume takes every stage as finished, the skip too, and replays no candidate
+    assert RobotReadyRun(gated, seed=4, out=there, workers=1).run(resume=True, progress=False, say=said.append) == result
+    assert not any(line.startswith(("stage ", "choosing the best")) for line in said)
+    assert sorted(p.name for p in (there / "stages").iterdir()) == ["1-search", "1-search-a1", "2-robust-a1",
+                                                                    "3-robust2-a1"]
 
 
 def test_the_validation_bar_is_the_plans_and_a_share_of_each_engines_worlds():

@@ -33,7 +33,7 @@ def attempts_of(run: Path) -> dict[int, list[dict]]:
     return {a: sorted(rows, key=lambda r: (r["stage"], r.get("restart", 0))) for a, rows in sorted(by_attempt.items())}
 
 
-def candidate_name(plan: Plan, row: dict) -> str:
+def candidate_name(row: dict) -> str:
     """A candidate's name in selection.json (as the robot-ready run writes it)."""
     return (row["name"] + (f"-r{row['restart']}" if row.get("restart") else "")
             + (f"-a{row['attempt']}" if row.get("attempt") else ""))
@@ -43,17 +43,21 @@ def replay_choice(plan: Plan, attempts: dict[int, list[dict]], entries: dict[str
                   skipped: set[int]) -> tuple[str, int]:
     """The candidate a run sends and the attempt it stops at, when the attempts in
     ``skipped`` contribute no candidate (the run's own rule: choose among every attempt's
-    candidates so far, stop at the first choice that passes the bar)."""
+    candidates so far, stop at the first choice that passes the bar). A gated run that
+    would go on past the recorded attempts (they end before a choice passes, while retries
+    are left) cannot be replayed: ("beyond the records", -1)."""
     pool: list[str] = []
     chosen, last = "", -1
     for a, rows in attempts.items():
         last = a
         if a in skipped:
             continue
-        pool += [candidate_name(plan, r) for r in rows if r["stage"] - 1 in plan.candidates]
+        pool += [candidate_name(r) for r in rows if r["stage"] - 1 in plan.candidates]
         chosen = pool[choose([entries[n] for n in pool])]
         if passes(entries[chosen], plan.select_bar):
-            break
+            return chosen, a
+    if last < plan.retries or not chosen:  # the run went on, or every recorded attempt was skipped
+        return "beyond the records", -1
     return chosen, last
 
 
@@ -75,6 +79,8 @@ def main(argv=None) -> int:
     for run in args.runs:
         recorded = read_json_file(run / "robot-ready.json", "robot-ready plan")
         plan = Plan.from_dict({**recorded["plan"], "retry_when": when})  # the run's plan, gated
+        if plan.restarts != 1:  # a curriculum's chains: the run chooses among the chosen chain's stages only
+            raise SystemExit(f"{run}: a plan with restarts is not replayed by this script")
         summary = read_json_file(run / "summary.json", "robot-ready summary")
         selection = read_json_file(run / "selection.json", "selection")
         entries = {e["stage"]: e for e in selection["candidates"]}
@@ -85,7 +91,7 @@ def main(argv=None) -> int:
         for a, rows in attempts.items():
             matches = all(rows[0]["verdicts"].get(k) == v for k, v in when.items())
             skip = matches and a < plan.retries
-            names = [candidate_name(plan, r) for r in rows if r["stage"] - 1 in plan.candidates]
+            names = [candidate_name(r) for r in rows if r["stage"] - 1 in plan.candidates]
             passing = [n for n in names if passes(entries[n], plan.select_bar)]
             episodes = seconds = 0
             if skip:
@@ -97,8 +103,9 @@ def main(argv=None) -> int:
             out.writerow((run.name, recorded["seed"], a, matches, skip, " ".join(passing), episodes, seconds))
         ungated = replay_choice(plan, attempts, entries, set())
         gated = replay_choice(plan, attempts, entries, skipped)
-        if ungated[0] != selection["chosen"]:
-            raise SystemExit(f"{run}: the replayed choice {ungated[0]!r} is not the recorded {selection['chosen']!r}")
+        if ungated != (selection["chosen"], summary.get("attempts", 1) - 1):
+            raise SystemExit(f"{run}: the replayed choice {ungated[0]!r} at attempt {ungated[1] + 1} is not the "
+                             f"recorded {selection['chosen']!r} at attempt {summary.get('attempts', 1)}")
         total = run_seconds([r for rows in attempts.values() for r in rows])
         print(f"{run.name}: sent {ungated[0]} (attempt {ungated[1] + 1}); gated: {gated[0]} (attempt "
               f"{gated[1] + 1}){'' if gated == ungated else ' CHANGED'}; skipped {len(skipped)} attempt(s), "

@@ -197,7 +197,9 @@ class RobotReadyRun:
                     break
                 if self._skips(attempt, path_rows[0]):  # no refinement ran: nothing new to choose between
                     continue
-                best, passed = self._select([r for p in paths for r in p], say)
+                # the candidates of every attempt so far but the skipped ones (a skipped search is never sent)
+                best, passed = self._select([r for a, p in enumerate(paths) if not self._skips(a, p[0]) for r in p],
+                                            say)
                 if passed:
                     break
             # the stages that led to the best: its lineage, not its attempt's every stage (a
@@ -467,8 +469,9 @@ def sendable_lines(summary: dict) -> list[str]:
                      + (f" (after {summary['attempts']} attempts: the stages ran again while the choice held in "
                         f"under {100 * summary.get('select_bar', ROBUST_SURVIVAL):.0f} % of them"
                         + (" or held a motor above its rated torque" if summary.get("select_duty") else "")
-                        + (f", or at once when the search's best had the verdicts of the plan's retry_when "
-                           f"({len(summary['skipped_attempts'])} of them)" if summary.get("skipped_attempts") else "")
+                        + (f"; {len(summary['skipped_attempts'])} of the attempts skipped their refinements, "
+                           "their searches' bests having the verdicts of the plan's retry_when"
+                           if summary.get("skipped_attempts") else "")
                         + ")" if summary.get("attempts", 1) > 1 else ""))
     held = bool(summary["verdicts"].get(primary, True))
     for joint, d in (summary.get("motors_over_rated") or {}).items() if held else ():  # a pose worth holding

@@ -124,8 +124,9 @@ class Plan:
     stages run again at once, as they would once its refinements failed the validation
     (H-RR27: the limbo's ``{limbo_posture = false, clears_bar = true}``, a forward bow that
     no refinement has turned into a lean back); the last attempt is always refined. Each
-    attempt's streams are its own, so the attempts a gated run makes give the bytes of the
-    same attempts ungated."""
+    attempt's streams are its own, so the stages a gated run makes are the same attempts'
+    bytes ungated, and it sends the same best unless the ungated run would have sent, or
+    stopped at, a candidate of an attempt the gate skips."""
 
     task: str
     stages: tuple[Stage, ...]
@@ -188,6 +189,9 @@ class Plan:
         if not isinstance(self.select_duty, bool) or (self.select_duty and not self.select_worlds):
             raise ValueError(f"select_duty should be true or false, and true only with select_worlds (the validation "
                              f"whose bar it joins); got {self.select_duty!r}")
+        if not isinstance(self.retry_when, dict):
+            raise ValueError(f"retry_when should be a table of verdicts and true or false (e.g. "
+                             f"{{limbo_posture = false}}), got {self.retry_when!r}")
         if self.retry_when and not self.retries:
             raise ValueError(f"retry_when is set only with retries (an attempt it skips is retried); got "
                              f"{self.retry_when!r} with retries = 0")
@@ -282,7 +286,7 @@ class Plan:
                    when_missing=str(data.get("when_missing", "")), effort_scale=float(data.get("effort_scale", 1.0)),
                    select_worlds=int(data.get("select_worlds", 0)), retries=int(data.get("retries", 0)),
                    select_bar=float(data.get("select_bar", ROBUST_SURVIVAL)),
-                   select_duty=data.get("select_duty", False), retry_when=dict(data.get("retry_when", {})))
+                   select_duty=data.get("select_duty", False), retry_when=_copied(data.get("retry_when", {})))
 
     def scaled(self, population: int | None = None, generations: int | None = None) -> "Plan":
         """This plan with every stage's population and/or generations replaced (a quick
@@ -321,6 +325,12 @@ PLANS: dict[str, Plan] = {
         Stage("robust", 30, 5, task={"robust": 6, "robust_draw": "run"}),
     )),
 }
+
+
+def _copied(value: Any) -> Any:
+    """A table read from a plan file copied (so the plan holds its own), anything else as it
+    is (for :class:`Plan`'s check to name)."""
+    return dict(value) if isinstance(value, dict) else value
 
 
 def plan_for(task: str) -> Plan:
