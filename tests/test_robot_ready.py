@@ -675,6 +675,11 @@ def test_an_attempt_whose_search_has_the_plans_retry_verdicts_is_retried_at_once
     for name in ("best.json", "trajectory.csv"):
         assert (there / name).read_bytes() == (out / name).read_bytes()
     assert any("1 of the attempts skipped their refinements" in line for line in sendable_lines(result))
+    from evohum.analysis.robot_table import robot_ready_markdown, robot_ready_rows
+
+    row = robot_ready_rows([there])[0]
+    assert (row["attempts"], row["skipped_attempts"]) == (2, 1)
+    assert f"({row['chosen_attempt']} of 2, 1 skipped) |" in robot_ready_markdown([row]).splitlines()[2]
     said: list[str] = []  # a resume takes every stage as finished, the skip too, and replays no candidate
     assert RobotReadyRun(gated, seed=4, out=there, workers=1).run(resume=True, progress=False, say=said.append) == result
     assert not any(line.startswith(("stage ", "choosing the best")) for line in said)

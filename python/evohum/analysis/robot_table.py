@@ -24,7 +24,7 @@ STAGE_RECORD_FILES = (CONFIG, BEST, HISTORY, "stage.json")
 #: The columns of robot-ready.csv, one row per run.
 ROBOT_COLUMNS = ("run", "task", "seed", "best_fitness", "behaviour", "torque_feasible", "success_rate",
                  "other_engine_behaviour", "sendable", "motors_over_rated", "wall_seconds", "attempts", "chosen",
-                 "chosen_attempt", "effort_scale")
+                 "chosen_attempt", "effort_scale", "skipped_attempts")
 #: With ``--exact``: the behaviour replayed in the exact capped solution.
 EXACT_COLUMNS = ROBOT_COLUMNS + ("exact_behaviour",)
 #: With ``--other-worlds``: the behaviour's share of the report's worlds run in the other
@@ -82,7 +82,9 @@ def robot_ready_rows(dirs, exact: bool = False, other_worlds: bool = False) -> l
                      # sent (empty without one: the last stage's best) and from which round
                      "attempts": int(s.get("attempts", 1)),
                      "chosen": s["selection"]["chosen"] if "selection" in s else "",
-                     "chosen_attempt": 1 + int(on_course[-1].get("attempt", 0))})
+                     "chosen_attempt": 1 + int(on_course[-1].get("attempt", 0)),
+                     # the attempts whose refinements the plan's retry_when skipped
+                     "skipped_attempts": len(s.get("skipped_attempts", ()))})
         if exact:
             algorithm = RobotReadyRun.from_dir(d).plan.stages[-1].algorithm
             rows[-1]["exact_behaviour"] = bool(exact_scores(d / BEST, algorithm)["metrics"].get(primary, False))
@@ -114,7 +116,8 @@ def robot_ready_markdown(rows: list[dict]) -> str:
                      + (f" {'yes' if r['exact_behaviour'] else 'no'} |" if exact else "")
                      + (f" {100 * r['other_worlds_success_rate']:.0f} % | {'yes' if r['sendable_held_out'] else 'no'} |"
                         if held else "")
-                     + (f" {r.get('chosen') or '–'} ({r.get('chosen_attempt', 1)} of {r.get('attempts', 1)}) |"
+                     + (f" {r.get('chosen') or '–'} ({r.get('chosen_attempt', 1)} of {r.get('attempts', 1)}"
+                        + (f", {r['skipped_attempts']} skipped" if r.get("skipped_attempts") else "") + ") |"
                         if chosen else ""))
     lines.append("")
     for task, scale in sorted({(r["task"], r.get("effort_scale", 1.0)) for r in rows}):
