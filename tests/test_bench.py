@@ -1,5 +1,6 @@
 """The bench's MuJoCo counterpart of the high-gain mode follows its references."""
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -62,3 +63,20 @@ def test_the_chunks_bench_times_both_cuts_on_the_same_neighbours():
         assert len(rows["wall_s"]) == 1 and rows["cpu_s"][0] > 0
         assert 0 < rows["median_busy_cores"] <= 2.2  # two workers' CPU over the wall time
     assert lines[-1] == "results identical: True"
+
+
+def test_the_world_engines_bench_times_built_and_kept_engines_on_the_same_episodes(tmp_path, capsys, monkeypatch):
+    from evohum.cli.bench import main
+
+    monkeypatch.setenv("EVOHUM_WORLD_ENGINES", "3")  # restored afterwards, whatever the bench sets
+    out = tmp_path / "worlds.json"
+    assert main(["--world-engines", "--batch", "1", "--worlds", "2", "--repeats", "1", "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert report["identical"] and report["episodes"] == 4 and report["worlds"] == 2
+    assert report["stats"]["worlds"] == 2 and report["stats"]["episodes"] == 4  # the kept engines ran them all
+    assert len(report["built_s"]) == len(report["kept_s"]) == 1
+    assert "results identical: True" in capsys.readouterr().out
+    import os
+
+    assert os.environ["EVOHUM_WORLD_ENGINES"] == "3"
+    assert main(["--world-engines", "--worlds", "0"]) == 2

@@ -194,3 +194,33 @@ def test_the_prefix_cache_bench_reports_identical_results_and_names_a_bad_file(t
     assert report["stats"]["resumed"] >= 1  # the neighbours share the incumbent's early rebuilds
     assert bench_main(["--prefix-cache", str(tmp_path / "nowhere.json")]) == 2
     assert "nowhere.json" in capsys.readouterr().err
+
+
+def test_a_kept_worlds_engine_serves_its_prefixes_and_gives_the_bits_of_a_fresh_one(model, limbo_v3, monkeypatch):
+    """A perturbed world's engine is kept for the next episodes in an equal world
+    (EpisodeRunner, EVOHUM_WORLD_ENGINES), so a refinement's common worlds are served by
+    their own prefix caches: the relatives in two common worlds, interleaved as a robust
+    batch is, give the bits of engines built per episode, and the kept engines resumed."""
+    from evohum.physics.perturb import robust_worlds
+    from evohum.physics.simulator import EpisodeRunner
+
+    task, physics, spec, family = limbo_v3
+    scenario = Scenario(model, spec, physics, tuple(task.points))
+    worlds = robust_worlds(3, family[0], 2, model, spec, physics, ("mass", "friction", "timing"), common=True)
+    batch = np.stack([g for g in family[:5] for _ in worlds])
+    per_episode = [w for _ in family[:5] for w in worlds]
+    monkeypatch.setenv("EVOHUM_WORLD_ENGINES", "0")
+    fresh = EpisodeRunner(scenario).run("genomes", batch, 0, per_episode)
+    monkeypatch.setenv("EVOHUM_WORLD_ENGINES", "1")  # fewer kept than worlds met: each is dropped and rebuilt
+    rebuilt = EpisodeRunner(scenario).run("genomes", batch, 0, per_episode)
+    monkeypatch.delenv("EVOHUM_WORLD_ENGINES")
+    runner = EpisodeRunner(scenario)
+    kept = runner.run("genomes", batch, 0, per_episode)
+    for got in (rebuilt, kept):
+        _assert_same_bits(fresh, got)
+    assert len(runner._in_world) == len(worlds)
+    stats = [e.core.prefix_cache_stats() for e in runner._in_world.values()]
+    assert all(s["episodes"] == 5 and s["resumed"] >= 3 for s in stats)
+    monkeypatch.setenv("EVOHUM_WORLD_ENGINES", "-1")
+    with pytest.raises(ValueError, match="EVOHUM_WORLD_ENGINES"):
+        EpisodeRunner(scenario)

@@ -1,6 +1,6 @@
 """``evohum bench`` (``python -m evohum.bench``): simulation speed per step and per
-episode, MuJoCo on the same model in the same run, worker scaling, the prefix cache and
-Ray (BENCHMARKS.md)."""
+episode, MuJoCo on the same model in the same run, worker scaling, the prefix cache, kept
+world engines and Ray (BENCHMARKS.md)."""
 
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ from evohum._version import __version__
 from evohum.diagnostics.bench import (
     DEFAULT_CACHE_BEST,
     DEFAULT_CHUNKS_BEST,
+    DEFAULT_WORLDS_BEST,
     FALL_RAMP_RATE,
     bench_executors,
     best_time,
@@ -71,6 +72,13 @@ def _parser() -> argparse.ArgumentParser:
                         help="time the prefix cache instead: a hill-climbing block (the single-gene neighbours of "
                              "BEST's GA genome, default examples/handstand-v2-ga.json) with the cache off and on, "
                              "in turn, on one core")
+    parser.add_argument("--world-engines", nargs="?", const=str(DEFAULT_WORLDS_BEST), metavar="BEST",
+                        help="time kept perturbed worlds' engines instead: BEST's GA genome (default "
+                             "examples/limbo-v3-ga.json) and --batch single-gene neighbours, each in --worlds common "
+                             "perturbed worlds as a robust refinement scores them, with an engine built per episode "
+                             "and with each world's engine kept (its prefix cache serving it), in turn, on one core")
+    parser.add_argument("--worlds", type=int, default=12,
+                        help="with --world-engines: the common worlds (default 12, the limbo's refinement's)")
     parser.add_argument("--servo-v3", nargs="*", metavar="BEST",
                         help="time the v3 servos instead: each BEST's GA genome (default: the shipped v2 examples) and "
                              "--batch random and quiet genomes per task, under v2, the capped motors, v3's exact "
@@ -121,6 +129,8 @@ def main(argv: list[str] | None = None) -> int:
         return _main_ray(args)
     if args.prefix_cache:
         return _main_prefix_cache(args)
+    if args.world_engines:
+        return _main_world_engines(args)
     return _main_steps(args)
 
 
@@ -321,6 +331,68 @@ def _main_prefix_cache(args) -> int:
                        "off_s": times["off"], "on_s": times["on"], "speedup": off / on,
                        "skipped_share": stats["steps_skipped"] / total_steps, "stats": stats,
                        "identical": identical}, f, indent=2)
+    return 0 if identical else 1
+
+
+def _main_world_engines(args) -> int:
+    from evohum.physics.perturb import robust_worlds
+    from evohum.physics.scenario import Scenario
+    from evohum.physics.simulator import EpisodeRunner
+    from evohum.run.replay import open_best
+
+    path = Path(args.world_engines)
+    try:
+        opened = open_best(path)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if args.worlds < 1:
+        print(f"error: --worlds must be at least 1, got {args.worlds}", file=sys.stderr)
+        return 2
+    task, physics = opened.task, opened.physics
+    model = load_model()
+    scenario = Scenario.of_task(model, task, physics)
+    genome = opened.genome(default_algorithm(opened.algorithms))
+    family = [genome, *single_gene_neighbours(genome, scenario.spec.n_slots, args.batch, np.random.default_rng(0))]
+    worlds = robust_worlds(0, genome, args.worlds, model, scenario.spec, physics, task.robust_scoring().kinds,
+                           common=True)
+    batch = np.stack([g for g in family for _ in worlds])  # genome by genome, as a robust batch is
+    per_episode = [w for _ in family for w in worlds]
+    print(f"evohum {__version__} bench: kept world engines on {path.name} ({opened.best['task']}), the genome and "
+          f"{len(family) - 1} single-gene neighbours in {len(worlds)} common perturbed worlds ({len(batch)} "
+          f"episodes), one core, {args.repeats} rounds in turn")
+    times: dict[str, list[float]] = {"built": [], "kept": []}
+    results, stats = {}, {}
+    saved = os.environ.get("EVOHUM_WORLD_ENGINES")
+    try:
+        for r in range(args.repeats):
+            for mode in (("built", "kept") if r % 2 == 0 else ("kept", "built")):
+                os.environ["EVOHUM_WORLD_ENGINES"] = "0" if mode == "built" else str(len(worlds))
+                runner = EpisodeRunner(scenario)
+                t0 = time.perf_counter()
+                results[mode] = runner.run("genomes", batch, 0, per_episode)
+                times[mode].append(time.perf_counter() - t0)
+                if mode == "kept":
+                    stats = runner.world_cache_stats()
+                print(f"  round {r + 1}: engines {mode:<5} {len(batch) / times[mode][-1]:6.2f} episodes/s "
+                      f"({times[mode][-1]:.1f} s)", flush=True)
+    finally:
+        if saved is None:
+            os.environ.pop("EVOHUM_WORLD_ENGINES", None)
+        else:
+            os.environ["EVOHUM_WORLD_ENGINES"] = saved
+    identical = all(np.array_equal(getattr(results["built"], f), getattr(results["kept"], f))
+                    for f in ("steps", "fell", "final_links", "final_q", "peak_torque"))
+    built, kept = median(times["built"]), median(times["kept"])
+    skipped = stats.get("steps_skipped", 0) / max(1, int(results["built"].steps.sum()))
+    print(f"median: built {len(batch) / built:.2f}, kept {len(batch) / kept:.2f} episodes/s: x{built / kept:.2f}; "
+          f"{100 * skipped:.0f} % of the steps not simulated again ({stats.get('resumed', 0)} of "
+          f"{stats.get('episodes', 0)} episodes resumed); results identical: {identical}")
+    if args.json:
+        atomic_write_json(args.json, {"best": str(path), "task": opened.best["task"], "episodes": len(batch),
+                                      "worlds": len(worlds), "rounds": args.repeats, "built_s": times["built"],
+                                      "kept_s": times["kept"], "speedup": built / kept, "skipped_share": skipped,
+                                      "stats": stats, "identical": identical})
     return 0 if identical else 1
 
 

@@ -63,6 +63,7 @@ def examples_dir() -> Path:
 
 DEFAULT_CACHE_BEST = examples_dir() / "handstand-v2-ga.json"
 DEFAULT_CHUNKS_BEST = examples_dir() / "handstand-v3-x1.5-ga.json"
+DEFAULT_WORLDS_BEST = examples_dir() / "limbo-v3-ga.json"
 FALL_RAMP_RATE = 2.0  # rad/s: the high-gain "falling" episode's references move at this rate
 
 

@@ -14,7 +14,11 @@ own inputs: the same bits for 1, 2 or N workers and any order of episodes.
 An episode may run in a *world* of its own (``worlds=``): an object that changes the
 robot model (masses, friction, gains, standby pose: a :class:`~evohum.physics.model.Model`
 built in memory) and the references it plays (:mod:`evohum.physics.perturb`). Its engine is
-built for that episode from the changed model, in whichever process runs it.
+built from the changed model in whichever process runs it, and kept there for the next
+episodes in the same world (:func:`world_engines`): a run's common worlds
+(``robust_draw = "run"``) are met by every genome, and the kept engine's prefix cache
+spares the steps a genome shares with one simulated before it in that world. Every
+episode starts from the engine's settled state, so keeping it changes no result.
 
 Workers receive the :class:`~evohum.physics.model.Model` itself, pickled as its URDF text and
 companion dict (never a file path), rebuild it and check its hash: a model built or
@@ -33,6 +37,7 @@ import concurrent.futures as cf
 import os
 import pickle
 import time
+from collections import OrderedDict
 from typing import Sequence
 
 import numpy as np
@@ -51,12 +56,36 @@ from evohum.physics.model import Model
 from evohum.physics.scenario import Scenario
 from evohum.physics.spec import BatchResult, EpisodeSpec
 
-__all__ = ["Simulator", "EpisodeRunner", "build_runner", "run_cut", "software", "WORKER_RETRIES"]
+__all__ = ["Simulator", "EpisodeRunner", "build_runner", "run_cut", "software", "WORKER_RETRIES", "world_engines"]
 
 #: How many times a local batch whose worker died is rerun in a fresh pool before the
 #: Simulator gives up with a WorkerError (a worker that crashes on an episode crashes
 #: again, so one retry tells a killed worker from a crashing input).
 WORKER_RETRIES = 1
+
+#: Perturbed worlds whose engines one process keeps by default (least recently used
+#: dropped): a refinement's 12 common worlds and the validation's 10 per engine fit.
+WORLD_ENGINES = 24
+#: The prefix cache of a kept world's ODE engine holds this share of the nominal
+#: engine's entries (about 5 kB each): enough for a generation's parents, and 24 worlds
+#: stay within about 120 MB a process.
+WORLD_CACHE_SHARE = 1 / 8
+
+
+def world_engines() -> int:
+    """Perturbed worlds whose engines a process keeps: ``EVOHUM_WORLD_ENGINES`` (0: an
+    engine built for every episode in a world, as before), else :data:`WORLD_ENGINES`.
+    No result depends on it."""
+    raw = os.environ.get("EVOHUM_WORLD_ENGINES")
+    if raw is None or raw.strip() == "":
+        return WORLD_ENGINES
+    try:
+        value = int(raw)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise ValueError(f"EVOHUM_WORLD_ENGINES should be a number of worlds >= 0 (0 = none kept), got {raw!r}")
+    return value
 
 
 # ---------------------------------------------------------------------------------------
@@ -77,6 +106,9 @@ class EpisodeRunner:
         # the nominal world in another engine (World.in_engine), built once per process:
         # every episode starts from the engine's settled state, so reuse changes no result
         self._in_engine: dict[str, object] = {}
+        # perturbed worlds' engines, kept the same way (most recently used last)
+        self._in_world: OrderedDict = OrderedDict()
+        self._keep_worlds = world_engines()
 
     def run(self, kind: str, data: np.ndarray, record_every: int, worlds: Sequence | None = None) -> BatchResult:
 
@@ -89,11 +121,37 @@ class EpisodeRunner:
             engine = self.engine
             if world is not None and world.only_engine:  # the nominal world, in its engine
                 engine = self._engine_in(world)
-            elif world is not None:  # a changed model (a fresh engine) and changed references
-                engine = make_engine(world.apply(self.scenario))
+            elif world is not None:  # a changed model (its own engine) and changed references
+                engine = self._engine_of(world)
                 refs = world.apply_references(refs, self.scenario)
             parts.append(engine.run_references(refs[None], record_every))
         return BatchResult.concatenate(parts)
+
+    def _engine_of(self, world) -> object:
+        """The engine of a perturbed world: the one kept from an earlier episode in an
+        equal world, or one built now (and kept, the least recently used dropped beyond
+        :func:`world_engines`)."""
+        engine = self._in_world.pop(world, None)
+        if engine is None:
+            engine = make_engine(world.apply(self.scenario))
+            core = getattr(engine, "core", None)  # ODE's: a smaller prefix cache than the nominal engine's
+            if core is not None and self._keep_worlds:
+                core.prefix_cache_capacity = int(core.prefix_cache_capacity * WORLD_CACHE_SHARE)
+        if self._keep_worlds:
+            self._in_world[world] = engine
+            while len(self._in_world) > self._keep_worlds:
+                self._in_world.popitem(last=False)
+        return engine
+
+    def world_cache_stats(self) -> dict[str, int]:
+        """The prefix caches of the kept worlds' ODE engines, summed (episodes, resumed,
+        steps_skipped, stored, entries), and ``worlds``: how many engines are kept."""
+        total = {"worlds": len(self._in_world)}
+        for engine in self._in_world.values():
+            core = getattr(engine, "core", None)
+            for key, value in (core.prefix_cache_stats() if core is not None else {}).items():
+                total[key] = total.get(key, 0) + int(value)
+        return total
 
     def _engine_in(self, world) -> object:
         """The engine of the nominal world in ``world.engine`` (:meth:`~evohum.physics.perturb.World.in_engine`):
