@@ -212,15 +212,44 @@ def test_a_kept_worlds_engine_serves_its_prefixes_and_gives_the_bits_of_a_fresh_
     monkeypatch.setenv("EVOHUM_WORLD_ENGINES", "0")
     fresh = EpisodeRunner(scenario).run("genomes", batch, 0, per_episode)
     monkeypatch.setenv("EVOHUM_WORLD_ENGINES", "1")  # fewer kept than worlds met: each is dropped and rebuilt
-    rebuilt = EpisodeRunner(scenario).run("genomes", batch, 0, per_episode)
+    one = EpisodeRunner(scenario)
+    rebuilt = one.run("genomes", batch, 0, per_episode)
     monkeypatch.delenv("EVOHUM_WORLD_ENGINES")
     runner = EpisodeRunner(scenario)
     kept = runner.run("genomes", batch, 0, per_episode)
     for got in (rebuilt, kept):
-        _assert_same_bits(fresh, got)
-    assert len(runner._in_world) == len(worlds)
-    stats = [e.core.prefix_cache_stats() for e in runner._in_world.values()]
-    assert all(s["episodes"] == 5 and s["resumed"] >= 3 for s in stats)
+        assert fresh.first_difference(got) == ""
+    from dataclasses import replace as changed
+
+    assert fresh.first_difference(changed(fresh, wall_seconds=fresh.wall_seconds + 1)) == ""  # timing only
+    nudged = fresh.final_q.copy()
+    nudged[0, 0] = np.nextafter(nudged[0, 0], np.inf)  # one bit of one angle
+    assert fresh.first_difference(changed(fresh, final_q=nudged)) == "final_q"
+    assert one.world_cache_stats()["worlds"] == 1 and one.world_cache_stats()["resumed"] == 0  # never met again
+    stats = runner.world_cache_stats()
+    assert stats["worlds"] == len(worlds) and stats["episodes"] == 5 * len(worlds) and stats["resumed"] >= 3 * len(worlds)
     monkeypatch.setenv("EVOHUM_WORLD_ENGINES", "-1")
     with pytest.raises(ValueError, match="EVOHUM_WORLD_ENGINES"):
         EpisodeRunner(scenario)
+    # a world that changes only the references (timing) runs in the nominal engine
+    timing_only = robust_worlds(3, family[0], 1, model, spec, physics, ("timing",), common=True)
+    monkeypatch.delenv("EVOHUM_WORLD_ENGINES")
+    runner = EpisodeRunner(scenario)
+    runner.run("genomes", batch[:1], 0, timing_only)
+    assert runner.world_cache_stats()["worlds"] == 0
+
+
+def test_a_robust_run_is_byte_identical_with_world_engines_built_or_kept(tmp_path, monkeypatch):
+    """A whole robust refinement (common worlds, one process, where the variable is read)
+    writes the same best.json and history with every world's engine built per episode
+    and with them kept."""
+    from evohum.run.experiment import Experiment
+    from evohum.tasks import get_task
+
+    config = {"run": {"seed": 3, "algorithm": "ga"}, "ga": {"population": 4, "generations": 1},
+              "task": {"robust": 2, "robust_draw": "run"}}
+    for keep in ("0", "24"):
+        monkeypatch.setenv("EVOHUM_WORLD_ENGINES", keep)
+        Experiment(get_task("kick-v1"), config, out=tmp_path / keep, figures=False, workers=1).run(progress=False)
+    for name in ("best.json", "history.csv"):
+        assert (tmp_path / "0" / name).read_bytes() == (tmp_path / "24" / name).read_bytes()

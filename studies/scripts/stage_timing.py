@@ -1,8 +1,9 @@
 """Run a recorded robot-ready stage's configuration again and time it (BENCHMARKS.md,
 "Kept world engines"): the stage's config.json from a run or its records, its start
-genome taken from the start stage beside it (``START``, by default the stage's
-recorded start path, or ``1-search`` beside it), into ``OUT``; then check that its
-best.json is the recorded one, bit for bit.
+genome taken from the recorded start path, or from the stage of that name beside it
+(``--start`` to name another), checked against the recorded start's sha256, into
+``OUT``; then check that its best.json is the recorded one, bit for bit (the same
+evohum version: a best.json records it).
 
     EVOHUM_WORLD_ENGINES=0 /usr/bin/time -v python studies/scripts/stage_timing.py \\
         studies/records/rr-limbo-retry4/limbo-retry4-seed4/stages/2-robust /tmp/built
@@ -17,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from evohum.run.results import file_sha256
 from evohum.rundir import read_config
 from evohum.run.experiment import Experiment
 from evohum.tasks import get_task
@@ -36,8 +38,11 @@ def main(argv=None) -> int:
     recorded = read_config(args.stage)
     config = recorded["config"]
     start = config["run"].get("start_from")
-    if start is not None:
-        found = args.start or (Path(start) if Path(start).exists() else args.stage.parent / "1-search" / "best.json")
+    if start is not None:  # the recorded start, or the stage of that name beside this one (records)
+        found = args.start or (Path(start) if Path(start).exists() else args.stage.parent / Path(start).parent.name
+                               / "best.json")
+        if file_sha256(found) != recorded["start"]["sha256"]:
+            p.error(f"{found} is not the genome the stage started from (its sha256 differs from the recorded one)")
         config["run"]["start_from"] = str(found)
     t0 = time.perf_counter()
     Experiment(get_task(recorded["task"]), config, out=args.out, figures=False, workers=args.workers).run(progress=False)

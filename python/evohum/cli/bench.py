@@ -105,6 +105,14 @@ def main(argv: list[str] | None = None) -> int:
     limit_blas_threads()
     if args.batch is not None and args.batch < 1:
         parser.error(f"--batch must be at least 1, got {args.batch}")
+    if args.repeats < 1:
+        parser.error(f"--repeats must be at least 1, got {args.repeats}")
+    modes = [name for name, on in (("--chunks", args.chunks), ("--episode", args.episode), ("--props", args.props),
+                                   ("--servo-v3", args.servo_v3 is not None), ("--ray", args.ray),
+                                   ("--prefix-cache", args.prefix_cache), ("--world-engines", args.world_engines))
+             if on]
+    if len(modes) > 1:
+        parser.error(f"choose one of {', '.join(modes)}: each times something else")
     if args.chunks:
         return _main_chunks(args, args.batch or 100)
     args.batch = args.batch or 8
@@ -340,14 +348,14 @@ def _main_world_engines(args) -> int:
     from evohum.physics.simulator import EpisodeRunner
     from evohum.run.replay import open_best
 
+    if args.worlds < 1:
+        print(f"error: --worlds must be at least 1, got {args.worlds}", file=sys.stderr)
+        return 2
     path = Path(args.world_engines)
     try:
         opened = open_best(path)
     except (OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
-        return 2
-    if args.worlds < 1:
-        print(f"error: --worlds must be at least 1, got {args.worlds}", file=sys.stderr)
         return 2
     task, physics = opened.task, opened.physics
     model = load_model()
@@ -381,13 +389,14 @@ def _main_world_engines(args) -> int:
             os.environ.pop("EVOHUM_WORLD_ENGINES", None)
         else:
             os.environ["EVOHUM_WORLD_ENGINES"] = saved
-    identical = all(np.array_equal(getattr(results["built"], f), getattr(results["kept"], f))
-                    for f in ("steps", "fell", "final_links", "final_q", "peak_torque"))
+    difference = results["built"].first_difference(results["kept"])  # every result field, bit for bit
+    identical = not difference
     built, kept = median(times["built"]), median(times["kept"])
     skipped = stats.get("steps_skipped", 0) / max(1, int(results["built"].steps.sum()))
     print(f"median: built {len(batch) / built:.2f}, kept {len(batch) / kept:.2f} episodes/s: x{built / kept:.2f}; "
           f"{100 * skipped:.0f} % of the steps not simulated again ({stats.get('resumed', 0)} of "
-          f"{stats.get('episodes', 0)} episodes resumed); results identical: {identical}")
+          f"{stats.get('episodes', 0)} episodes resumed); the kept caches hold {stats.get('entries', 0)} states; "
+          f"results identical: {identical}" + (f" (first difference: {difference})" if difference else ""))
     if args.json:
         atomic_write_json(args.json, {"best": str(path), "task": opened.best["task"], "episodes": len(batch),
                                       "worlds": len(worlds), "rounds": args.repeats, "built_s": times["built"],

@@ -63,19 +63,22 @@ __all__ = ["Simulator", "EpisodeRunner", "build_runner", "run_cut", "software", 
 #: again, so one retry tells a killed worker from a crashing input).
 WORKER_RETRIES = 1
 
-#: Perturbed worlds whose engines one process keeps by default (least recently used
-#: dropped): a refinement's 12 common worlds and the validation's 10 per engine fit.
+#: Perturbed worlds whose engines one runner keeps by default (least recently used
+#: dropped): a refinement's 12 common worlds, or the robustness report's 20, fit. A run
+#: that meets more common worlds than this in turn gains nothing (each is dropped
+#: before it comes round again), and loses nothing either.
 WORLD_ENGINES = 24
 #: The prefix cache of a kept world's ODE engine holds this share of the nominal
-#: engine's entries (about 5 kB each): enough for a generation's parents, and 24 worlds
-#: stay within about 120 MB a process.
+#: engine's entries (about 5.3 kB each, so about 5.4 MB a kept world once full; one
+#: limbo-v3 episode stores about 255, a resumed one about 40).
 WORLD_CACHE_SHARE = 1 / 8
 
 
 def world_engines() -> int:
-    """Perturbed worlds whose engines a process keeps: ``EVOHUM_WORLD_ENGINES`` (0: an
+    """Perturbed worlds whose engines each runner keeps: ``EVOHUM_WORLD_ENGINES`` (0: an
     engine built for every episode in a world, as before), else :data:`WORLD_ENGINES`.
-    No result depends on it."""
+    No result depends on it. Worker processes read it when they start (set it before
+    evohum starts them; a forkserver keeps the environment it started with)."""
     raw = os.environ.get("EVOHUM_WORLD_ENGINES")
     if raw is None or raw.strip() == "":
         return WORLD_ENGINES
@@ -133,7 +136,10 @@ class EpisodeRunner:
         :func:`world_engines`)."""
         engine = self._in_world.pop(world, None)
         if engine is None:
-            engine = make_engine(world.apply(self.scenario))
+            scenario = world.apply(self.scenario)
+            if scenario is self.scenario:  # only the references change (timing): the nominal engine
+                return self.engine
+            engine = make_engine(scenario)
             core = getattr(engine, "core", None)  # ODE's: a smaller prefix cache than the nominal engine's
             if core is not None and self._keep_worlds:
                 core.prefix_cache_capacity = int(core.prefix_cache_capacity * WORLD_CACHE_SHARE)

@@ -212,6 +212,30 @@ class BatchResult:
         """Final world position ``(E, 3)`` of a reference point."""
         return self.final_points[:, self.point_names.index(name)]
 
+    def first_difference(self, other: "BatchResult") -> str:
+        """The first field in which ``other`` differs from this batch bit for bit (its
+        name; "" when every result is the same bits). ``wall_seconds`` is timing, not a
+        result, and is left out; a recording is compared array by array."""
+        def bits(x):
+            x = np.asarray(x)
+            return x.view(np.uint64) if x.dtype == np.float64 else x
+
+        for key in self.__dataclass_fields__:
+            if key == "wall_seconds":
+                continue
+            a, b = getattr(self, key), getattr(other, key)
+            if key == "recordings":
+                if len(a) != len(b) or any((x is None) != (y is None) or (x is not None and (
+                        x.keys() != y.keys() or any(not np.array_equal(bits(x[k]), bits(y[k])) for k in x)))
+                        for x, y in zip(a, b)):
+                    return key
+            elif isinstance(a, np.ndarray):
+                if a.shape != np.shape(b) or not np.array_equal(bits(a), bits(b)):
+                    return key
+            elif a != b:
+                return key
+        return ""
+
     @staticmethod
     def concatenate(parts: Sequence["BatchResult"]) -> "BatchResult":
         first = parts[0]
