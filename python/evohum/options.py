@@ -15,12 +15,28 @@ import dataclasses
 import difflib
 import functools
 import json
+import os
 import types
 import typing
 from collections.abc import Mapping
 from typing import Any, ClassVar, Literal, Self
 
-__all__ = ["Options", "suggest"]
+__all__ = ["Options", "suggest", "env_count"]
+
+
+def env_count(name: str, default: int, unit: str) -> int:
+    """A count >= 0 from the environment variable ``name`` (unset or empty: ``default``);
+    anything else is refused by name, with ``unit`` saying what it counts."""
+    raw = os.environ.get(name)
+    if raw is None or raw.strip() == "":
+        return default
+    try:
+        value = int(raw)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise ValueError(f"{name} should be a number of {unit} >= 0, got {raw!r}")
+    return value
 
 
 def suggest(word: str, choices, *, valid: Literal["sorted", "listed", None] = "sorted") -> str:

@@ -289,17 +289,26 @@ def _main_chunks(args, batch: int) -> int:
     return 0 if report["identical"] else 1
 
 
+def _opened_or_said(path: Path):
+    """``path``'s best.json opened (:func:`evohum.run.replay.open_best`), or None with the
+    reason said on stderr."""
+    from evohum.run.replay import open_best
+
+    try:
+        return open_best(path)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return None
+
+
 def _main_prefix_cache(args) -> int:
     from evohum.physics.decoding import GenomeDecoder
     from evohum.physics.engines import make_engine
     from evohum.physics.scenario import Scenario
-    from evohum.run.replay import open_best
 
     path = Path(args.prefix_cache)
-    try:
-        opened = open_best(path)
-    except (OSError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
+    opened = _opened_or_said(path)
+    if opened is None:
         return 2
     best, task, physics = opened.best, opened.task, opened.physics
     model = load_model()
@@ -346,16 +355,13 @@ def _main_world_engines(args) -> int:
     from evohum.physics.perturb import robust_worlds
     from evohum.physics.scenario import Scenario
     from evohum.physics.simulator import EpisodeRunner
-    from evohum.run.replay import open_best
 
     if args.worlds < 1:
         print(f"error: --worlds must be at least 1, got {args.worlds}", file=sys.stderr)
         return 2
     path = Path(args.world_engines)
-    try:
-        opened = open_best(path)
-    except (OSError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
+    opened = _opened_or_said(path)
+    if opened is None:
         return 2
     task, physics = opened.task, opened.physics
     model = load_model()

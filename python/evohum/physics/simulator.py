@@ -55,6 +55,7 @@ from evohum.physics.engines import make_engine
 from evohum.physics.model import Model
 from evohum.physics.scenario import Scenario
 from evohum.physics.spec import BatchResult, EpisodeSpec
+from evohum.options import env_count
 
 __all__ = ["Simulator", "EpisodeRunner", "build_runner", "run_cut", "software", "WORKER_RETRIES", "world_engines"]
 
@@ -79,16 +80,7 @@ def world_engines() -> int:
     engine built for every episode in a world, as before), else :data:`WORLD_ENGINES`.
     No result depends on it. Worker processes read it when they start (set it before
     evohum starts them; a forkserver keeps the environment it started with)."""
-    raw = os.environ.get("EVOHUM_WORLD_ENGINES")
-    if raw is None or raw.strip() == "":
-        return WORLD_ENGINES
-    try:
-        value = int(raw)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise ValueError(f"EVOHUM_WORLD_ENGINES should be a number of worlds >= 0 (0 = none kept), got {raw!r}")
-    return value
+    return env_count("EVOHUM_WORLD_ENGINES", WORLD_ENGINES, "worlds (0 = none kept)")
 
 
 # ---------------------------------------------------------------------------------------

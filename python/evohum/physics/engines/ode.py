@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
 from evohum import _core
+from evohum.options import env_count
 from evohum.physics.scenario import Scenario
 from evohum.physics.spec import BatchResult, resolve_geoms
 
@@ -18,16 +18,7 @@ def prefix_cache_entries() -> int:
     """States each simulator's prefix cache holds: ``EVOHUM_PREFIX_CACHE`` (entries of
     about 5 kB; 0 turns it off), else the core's default. The cache changes no result
     (docs/guide/physics.md): it only spares the steps an episode shares with one before it."""
-    raw = os.environ.get("EVOHUM_PREFIX_CACHE")
-    if raw is None or raw.strip() == "":
-        return int(_core.Simulator.default_prefix_cache_entries)
-    try:
-        value = int(raw)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise ValueError(f"EVOHUM_PREFIX_CACHE should be a number of entries >= 0 (0 = off), got {raw!r}")
-    return value
+    return env_count("EVOHUM_PREFIX_CACHE", int(_core.Simulator.default_prefix_cache_entries), "entries (0 = off)")
 
 
 class OdeEngine:
