@@ -43,7 +43,9 @@ mkdir -p "$out"
 records=studies/records/rr-$name
 for s in $seeds; do
   d=$out/$name-seed$s
+  fresh=  # set when this seed runs or is restored here: only then does the table change
   if [ ! -e "$d" ] && [ -f "$records/$name-seed$s/summary.json" ]; then
+    fresh=1
     mkdir -p "$d" && cp -r "$records/$name-seed$s/." "$d/"
     echo "$name seed $s: restored from $records/$name-seed$s (finished earlier)"
   fi
@@ -73,6 +75,7 @@ for s in $seeds; do
     done
   fi
   if [ ! -f "$d/summary.json" ]; then
+    fresh=1
     if [ -f "$d/robot-ready.json" ]; then  # a resume appends its clock and log to the first process's
       /usr/bin/time -v -a -o "$d.time" python -m evohum.experiment --resume "$d" --no-progress >> "$d.log" 2>&1
     else
@@ -83,7 +86,7 @@ for s in $seeds; do
   fi
   done_dirs=()
   for f in "$out/$name"-seed*/summary.json; do [ -f "$f" ] && done_dirs+=("$(dirname "$f")"); done
-  write_table "docs/studies/rr-$name" "$records" --other-worlds "${done_dirs[@]}"
+  if [ -n "$fresh" ]; then write_table "docs/studies/rr-$name" "$records" --other-worlds "${done_dirs[@]}"; fi
   # The seed's wall clock (/usr/bin/time -v) kept with its records: the cost varies by seed.
   if [ -f "$d.time" ]; then keep_clock "$records/$name-seed$s" "$d.time"; fi
   if [ -n "${STOP_AT_MISSES:-}" ]; then  # the hypothesis' stopping rule: "supported" out of reach
