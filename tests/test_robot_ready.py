@@ -658,8 +658,8 @@ def test_an_attempt_whose_search_has_the_plans_retry_verdicts_is_retried_at_once
         with pytest.raises(ValueError, match="a table of verdicts"):
             Plan.from_dict({**gated.to_dict(), "retry_when": bad})
     # a verdict at the other value does not skip: the ungated run's first search kicks no more than this
-    assert not RobotReadyRun(replace(RETRIED, retry_when={"kick": True}), seed=4, out=tmp_path / "x")._skips(
-        0, summary["stages"][0])
+    other = RobotReadyRun(replace(RETRIED, retry_when={"kick": True}), seed=4, out=tmp_path / "x")
+    assert not other.skips_refinements(0, summary["stages"][0])
     lines: list[str] = []
     there = tmp_path / "gated"
     result = RobotReadyRun(gated, seed=4, out=there, workers=1).run(progress=False, say=lines.append)
@@ -668,7 +668,8 @@ def test_an_attempt_whose_search_has_the_plans_retry_verdicts_is_retried_at_once
     assert result["skipped_attempts"] == [0] and result["attempts"] == 2
     assert any("refinements are skipped" in line for line in lines)
     for stage in ("1-search", "1-search-a1", "2-robust-a1", "3-robust2-a1"):
-        assert (there / "stages" / stage / "best.json").read_bytes() == (out / "stages" / stage / "best.json").read_bytes()
+        kept = (there / "stages" / stage / "best.json").read_bytes()
+        assert kept == (out / "stages" / stage / "best.json").read_bytes()
     selection = json.loads((there / "selection.json").read_text())
     assert [c["stage"] for c in selection["candidates"]] == ["robust-a1", "robust2-a1"]
     assert selection["chosen"] == summary["selection"]["chosen"]  # attempt 0's candidates passed nothing
@@ -681,7 +682,8 @@ def test_an_attempt_whose_search_has_the_plans_retry_verdicts_is_retried_at_once
     assert (row["attempts"], row["skipped_attempts"]) == (2, 1)
     assert f"({row['chosen_attempt']} of 2, 1 skipped) |" in robot_ready_markdown([row]).splitlines()[2]
     said: list[str] = []  # a resume takes every stage as finished, the skip too, and replays no candidate
-    assert RobotReadyRun(gated, seed=4, out=there, workers=1).run(resume=True, progress=False, say=said.append) == result
+    again = RobotReadyRun(gated, seed=4, out=there, workers=1).run(resume=True, progress=False, say=said.append)
+    assert again == result
     assert not any(line.startswith(("stage ", "choosing the best")) for line in said)
     assert sorted(p.name for p in (there / "stages").iterdir()) == ["1-search", "1-search-a1", "2-robust-a1",
                                                                     "3-robust2-a1"]

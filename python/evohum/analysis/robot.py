@@ -195,11 +195,11 @@ class RobotReadyRun:
                 if not self.plan.select_worlds:
                     best = path_rows[-1]
                     break
-                if self._skips(attempt, path_rows[0]):  # no refinement ran: nothing new to choose between
+                if self.skips_refinements(attempt, path_rows[0]):  # no refinement ran: nothing new to choose between
                     continue
                 # the candidates of every attempt so far but the skipped ones (a skipped search is never sent)
-                best, passed = self._select([r for a, p in enumerate(paths) if not self._skips(a, p[0]) for r in p],
-                                            say)
+                refined = [r for a, p in enumerate(paths) if not self.skips_refinements(a, p[0]) for r in p]
+                best, passed = self._select(refined, say)
                 if passed:
                     break
             # the stages that led to the best: its lineage, not its attempt's every stage (a
@@ -216,7 +216,7 @@ class RobotReadyRun:
         the stages that lead to its last stage's best, and of every stage it ran."""
         stages, last = self.plan.stages, len(self.plan.stages) - 1
         rows = [self._stage(0, stages[0], None, progress, say, attempt=attempt)]
-        if self._skips(attempt, rows[0]):
+        if self.skips_refinements(attempt, rows[0]):
             said = ", ".join(f"{k.replace('_', ' ')} {'yes' if v else 'no'}" for k, v in self.plan.retry_when.items())
             say(f"attempt {attempt + 1}: the {stages[0].name} stage's best (F = {rows[0]['best_fitness']:.3f}) has "
                 f"{said}: its refinements are skipped and the stages run again (retry_when)")
@@ -243,7 +243,7 @@ class RobotReadyRun:
     def _primary(self) -> str:
         return primary_verdict({"task": self.plan.task})
 
-    def _skips(self, attempt: int, first: dict) -> bool:
+    def skips_refinements(self, attempt: int, first: dict) -> bool:
         """Whether attempt ``attempt`` stops after its first stage (``first``: its row):
         when that stage's best has every verdict :attr:`Plan.retry_when` names at its value
         and a retry is left."""
@@ -422,7 +422,8 @@ class RobotReadyRun:
             by_attempt: dict[int, list[dict]] = {}
             for r in every or rows:
                 by_attempt.setdefault(r.get("attempt", 0), []).append(r)
-            summary["skipped_attempts"] = [a for a, rs in sorted(by_attempt.items()) if self._skips(a, rs[0])]
+            summary["skipped_attempts"] = [a for a, rs in sorted(by_attempt.items())
+                                           if self.skips_refinements(a, rs[0])]
         atomic_write_json(self.out / "summary.json", summary)
         say(format_report(report))
         return summary
