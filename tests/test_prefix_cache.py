@@ -20,19 +20,9 @@ from evohum.tasks import HandstandV2
 pytestmark = pytest.mark.xdist_group("test_prefix_cache")
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "handstand-v2-ga.json"
-# Every field of a BatchResult but the wall-clock time.
-FIELDS = ("steps", "elapsed", "fell", "fall_step", "unstable", "max_torso_tilt", "final_points", "min_point_z",
-          "max_point_z", "final_links", "final_q", "final_ground_contact", "peak_torque", "over_effort_steps",
-          "longest_flight_steps")
-
-
-def _bits(x: np.ndarray) -> np.ndarray:
-    return x.view(np.uint64) if x.dtype == np.float64 else x
-
-
 def _assert_same_bits(a, b):
-    for name in FIELDS:
-        assert np.array_equal(_bits(getattr(a, name)), _bits(getattr(b, name))), name
+    """Every result field of a BatchResult the same bits (all but the wall-clock time)."""
+    assert a.first_difference(b) == ""
 
 
 @pytest.fixture(scope="module")
@@ -218,7 +208,7 @@ def test_a_kept_worlds_engine_serves_its_prefixes_and_gives_the_bits_of_a_fresh_
     runner = EpisodeRunner(scenario)
     kept = runner.run("genomes", batch, 0, per_episode)
     for got in (rebuilt, kept):
-        assert fresh.first_difference(got) == ""
+        _assert_same_bits(fresh, got)
     from dataclasses import replace as changed
 
     assert fresh.first_difference(changed(fresh, wall_seconds=fresh.wall_seconds + 1)) == ""  # timing only

@@ -45,7 +45,7 @@ import json
 import shutil
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 from evohum._version import __version__
 from evohum.analysis.duty import CHATTER_SHARE, RATED_TORQUE, SMOOTHING_SECONDS, above_rated, motor_duty, rated_torque
@@ -187,7 +187,7 @@ class RobotReadyRun:
         with directory_lock(self.out, "robot-ready run"):
             if not resume:
                 atomic_write_json(plan_path, self._plan_json())
-            paths, every, best = [], [], None
+            paths, every, best, skipped = [], [], None, []
             for attempt in range(1 + self.plan.retries):
                 path_rows, rows = self._attempt(attempt, progress, say)
                 paths.append(path_rows)
@@ -196,10 +196,10 @@ class RobotReadyRun:
                     best = path_rows[-1]
                     break
                 if self.skips_refinements(attempt, path_rows[0]):  # no refinement ran: nothing new to choose between
+                    skipped.append(attempt)
                     continue
                 # the candidates of every attempt so far but the skipped ones (a skipped search is never sent)
-                refined = [r for a, p in enumerate(paths) if not self.skips_refinements(a, p[0]) for r in p]
-                best, passed = self._select(refined, say)
+                best, passed = self._select([r for a, p in enumerate(paths) if a not in skipped for r in p], say)
                 if passed:
                     break
             # the stages that led to the best: its lineage, not its attempt's every stage (a
@@ -209,7 +209,7 @@ class RobotReadyRun:
             for r in every:
                 r["chosen"] = any(r is p for p in chosen_path)
             self._write_course(chosen_path, every, best)
-            return self._report(chosen_path, say, every, best)
+            return self._report(chosen_path, say, every, best, skipped)
 
     def _attempt(self, attempt: int, progress: bool, say) -> tuple[list[dict], list[dict]]:
         """Every stage once (attempt 0) or again with new streams (a retry): the rows of
@@ -239,10 +239,6 @@ class RobotReadyRun:
         path_rows.append(self._stage(last, stages[last], chains[chosen][1], progress, say, attempt=attempt))
         return path_rows, rows + [r for c in chains for r in c[0]] + path_rows[len(rows) + len(chains[chosen][0]):]
 
-    @property
-    def _primary(self) -> str:
-        return primary_verdict({"task": self.plan.task})
-
     def skips_refinements(self, attempt: int, first: dict) -> bool:
         """Whether attempt ``attempt`` stops after its first stage (``first``: its row):
         when that stage's best has every verdict :attr:`Plan.retry_when` names at its value
@@ -269,7 +265,7 @@ class RobotReadyRun:
     def _choose(self, chains: list[list[dict]]) -> int:
         """The restart the last stage continues: the one whose curriculum ends with the
         task's first verdict held, then with the highest fitness (ties: the first)."""
-        primary = self._primary
+        primary = primary_verdict({"task": self.plan.task})
         keys = [(bool(c[-1]["verdicts"].get(primary, False)), c[-1]["best_fitness"], -i) for i, c in enumerate(chains)]
         return max(range(len(chains)), key=lambda i: keys[i])
 
@@ -377,7 +373,8 @@ class RobotReadyRun:
         options = self.task_cls.Options.from_dict(self.plan.stages[-1].task)
         return float(getattr(options, "hold_seconds", 0.0)) or 1.0
 
-    def _report(self, rows: list[dict], say, every: list[dict] | None = None, best: dict | None = None) -> dict:
+    def _report(self, rows: list[dict], say, every: list[dict] | None = None, best: dict | None = None,
+                skipped: Sequence[int] = ()) -> dict:
         """The robustness report of the best (robustness.json, robustness.png) and the
         summary the run ends with."""
         best = best or rows[-1]
@@ -419,11 +416,7 @@ class RobotReadyRun:
             summary["attempts"] = 1 + max(r.get("attempt", 0) for r in (every or rows))
             summary["select_bar"] = self.plan.select_bar
         if self.plan.retry_when:  # the attempts whose refinements were skipped (0: the first)
-            by_attempt: dict[int, list[dict]] = {}
-            for r in every or rows:
-                by_attempt.setdefault(r.get("attempt", 0), []).append(r)
-            summary["skipped_attempts"] = [a for a, rs in sorted(by_attempt.items())
-                                           if self.skips_refinements(a, rs[0])]
+            summary["skipped_attempts"] = list(skipped)
         atomic_write_json(self.out / "summary.json", summary)
         say(format_report(report))
         return summary

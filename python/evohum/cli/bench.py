@@ -377,24 +377,16 @@ def _main_world_engines(args) -> int:
           f"episodes), one core, {args.repeats} rounds in turn")
     times: dict[str, list[float]] = {"built": [], "kept": []}
     results, stats = {}, {}
-    saved = os.environ.get("EVOHUM_WORLD_ENGINES")
-    try:
-        for r in range(args.repeats):
-            for mode in (("built", "kept") if r % 2 == 0 else ("kept", "built")):
-                os.environ["EVOHUM_WORLD_ENGINES"] = "0" if mode == "built" else str(len(worlds))
-                runner = EpisodeRunner(scenario)
-                t0 = time.perf_counter()
-                results[mode] = runner.run("genomes", batch, 0, per_episode)
-                times[mode].append(time.perf_counter() - t0)
-                if mode == "kept":
-                    stats = runner.world_cache_stats()
-                print(f"  round {r + 1}: engines {mode:<5} {len(batch) / times[mode][-1]:6.2f} episodes/s "
-                      f"({times[mode][-1]:.1f} s)", flush=True)
-    finally:
-        if saved is None:
-            os.environ.pop("EVOHUM_WORLD_ENGINES", None)
-        else:
-            os.environ["EVOHUM_WORLD_ENGINES"] = saved
+    for r in range(args.repeats):
+        for mode in (("built", "kept") if r % 2 == 0 else ("kept", "built")):
+            runner = EpisodeRunner(scenario, keep_worlds=0 if mode == "built" else len(worlds))
+            t0 = time.perf_counter()
+            results[mode] = runner.run("genomes", batch, 0, per_episode)
+            times[mode].append(time.perf_counter() - t0)
+            if mode == "kept":
+                stats = runner.world_cache_stats()
+            print(f"  round {r + 1}: engines {mode:<5} {len(batch) / times[mode][-1]:6.2f} episodes/s "
+                  f"({times[mode][-1]:.1f} s)", flush=True)
     difference = results["built"].first_difference(results["kept"])  # every result field, bit for bit
     identical = not difference
     built, kept = median(times["built"]), median(times["kept"])

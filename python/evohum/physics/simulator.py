@@ -92,7 +92,8 @@ class EpisodeRunner:
     """One process's engine for a scenario's episodes (a local worker's, a Ray actor's,
     or the Simulator's own for ``workers=1``)."""
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, keep_worlds: int | None = None):
+        """``keep_worlds``: perturbed worlds whose engines it keeps (None: :func:`world_engines`)."""
         self.scenario = scenario
         self.model, self.spec, self.physics = scenario.model, scenario.spec, scenario.physics
         self.point_names = list(scenario.point_names)
@@ -103,7 +104,7 @@ class EpisodeRunner:
         self._in_engine: dict[str, object] = {}
         # perturbed worlds' engines, kept the same way (most recently used last)
         self._in_world: OrderedDict = OrderedDict()
-        self._keep_worlds = world_engines()
+        self._keep_worlds = world_engines() if keep_worlds is None else int(keep_worlds)
 
     def run(self, kind: str, data: np.ndarray, record_every: int, worlds: Sequence | None = None) -> BatchResult:
 
