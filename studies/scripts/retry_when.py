@@ -18,7 +18,7 @@ import csv
 import sys
 from pathlib import Path
 
-from evohum.analysis.robot import run_seconds
+from evohum.analysis.robot import candidate_name, run_seconds
 from evohum.analysis.robot_plan import Plan
 from evohum.analysis.validation import choose, passes
 from evohum.fileio import read_json_file
@@ -31,12 +31,6 @@ def attempts_of(run: Path) -> dict[int, list[dict]]:
         row = read_json_file(done, "stage summary")
         by_attempt.setdefault(row.get("attempt", 0), []).append(row)
     return {a: sorted(rows, key=lambda r: (r["stage"], r.get("restart", 0))) for a, rows in sorted(by_attempt.items())}
-
-
-def candidate_name(row: dict) -> str:
-    """A candidate's name in selection.json (as the robot-ready run writes it)."""
-    return (row["name"] + (f"-r{row['restart']}" if row.get("restart") else "")
-            + (f"-a{row['attempt']}" if row.get("attempt") else ""))
 
 
 def replay_choice(plan: Plan, attempts: dict[int, list[dict]], entries: dict[str, dict],

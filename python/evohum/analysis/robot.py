@@ -79,7 +79,7 @@ from evohum.rundir import (
 from evohum.search.registry import GA
 from evohum.tasks import Task, get_task
 
-__all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "stage_row", "FORMAT", "is_robot_ready_dir", "sendable_lines",
+__all__ = ["Stage", "Plan", "PLANS", "plan_for", "RobotReadyRun", "stage_row", "candidate_name", "FORMAT", "is_robot_ready_dir", "sendable_lines",
            "load_plan", "motor_duty", "rated_torque", "held_behaviour", "RATED_TORQUE"]
 
 FORMAT = "evohum-robot-ready-1"
@@ -104,6 +104,13 @@ def stage_row(k: int, stage: Stage, ga: dict, stage_seconds: float, chain: int =
             "generations": stage.generations, "evaluations": ga["evaluations"],
             "best_fitness": ga["best_fitness"], "verdicts": ga["verdicts"],
             "wall_seconds": round(ga["wall_seconds"], 1), "stage_seconds": round(stage_seconds, 1)}
+
+
+def candidate_name(row: dict) -> str:
+    """A stage row's name as selection.json names its candidate: the stage's name, then
+    ``-rK`` for a restart and ``-aK`` for a retry (``robust2-a1``)."""
+    return (row["name"] + (f"-r{row['restart']}" if row.get("restart") else "")
+            + (f"-a{row['attempt']}" if row.get("attempt") else ""))
 
 
 def run_seconds(rows: list[dict]) -> float:
@@ -251,8 +258,7 @@ class RobotReadyRun:
         (:func:`~evohum.analysis.validation.select_best`, recorded in selection.json),
         and whether it passes the validation's bar (:func:`~evohum.analysis.validation.passes`)."""
         rows = [r for r in rows if r["stage"] - 1 in self.plan.candidates]
-        names = [r["name"] + (f"-r{r['restart']}" if r.get("restart") else "")
-                 + (f"-a{r['attempt']}" if r.get("attempt") else "") for r in rows]
+        names = [candidate_name(r) for r in rows]
         selection = select_best({n: (self.stage_dir(r["stage"] - 1, r.get("restart", 0), r.get("attempt", 0)) / BEST,
                                      self.plan.stages[r["stage"] - 1].algorithm) for n, r in zip(names, rows)},
                                 worlds=self.plan.select_worlds, seed=self.seed, record=self.out / SELECTION,
